@@ -1,0 +1,83 @@
+"""robokit's typed errors.
+
+One root, :class:`RobokitError`; every subclass also inherits the built-in exception a Python user would
+catch (``ValueError``, ``KeyError``, ``FileNotFoundError``, ``RuntimeError``), and its message says what was
+expected, what came, and, for names, the closest valid choices.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class RobokitError(Exception):
+    """Root of every error robokit raises on purpose."""
+
+    def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
+        return str(self.args[0]) if self.args else ""
+
+
+class DimensionError(RobokitError, ValueError):
+    """An array has the wrong shape: ``expected`` and ``received`` hold both."""
+
+    def __init__(self, name: str, expected: tuple[int, ...], received: tuple[int, ...]) -> None:
+        self.name, self.expected, self.received = name, expected, received
+        super().__init__(f"{name}: expected shape {expected}, received shape {received}")
+
+
+class InvalidConfiguration(RobokitError, ValueError):
+    """A configuration (or velocity) of the right size is not a point of the configuration space."""
+
+
+class NonFiniteInput(InvalidConfiguration):
+    """An input holds NaN or infinity (``indices`` says where)."""
+
+
+class NotARotation(RobokitError, ValueError):
+    """A 3×3 matrix is not in SO(3): ``orthogonality_defect`` is ‖RᵀR − I‖_F, ``determinant`` is det R."""
+
+    def __init__(self, message: str, orthogonality_defect: float, determinant: float) -> None:
+        self.orthogonality_defect, self.determinant = orthogonality_defect, determinant
+        super().__init__(message)
+
+
+class NameNotFound(RobokitError, KeyError):
+    """A name (frame, joint, model) does not exist; ``closest`` lists the nearest valid names."""
+
+    kind = "name"
+
+    def __init__(self, name: str, valid: Iterable[str]) -> None:
+        valid = list(valid)
+        self.name = name
+        self.closest = difflib.get_close_matches(name, valid, n=5, cutoff=0.4)
+        hint = f"closest: {', '.join(self.closest)}" if self.closest else f"{len(valid)} valid names"
+        super().__init__(f"unknown {self.kind} {name!r} ({hint})")
+
+
+class FrameNotFound(NameNotFound):
+    kind = "frame"
+
+
+class JointNotFound(NameNotFound):
+    kind = "joint"
+
+
+class ModelNotFound(NameNotFound):
+    kind = "robot model"
+
+
+class ModelFileNotFound(RobokitError, FileNotFoundError):
+    """A URDF/SRDF/mesh path does not exist."""
+
+
+class ModelLoadError(RobokitError, ValueError):
+    """A model file exists but cannot be parsed or built."""
+
+
+class ViewerError(RobokitError, RuntimeError):
+    """The Meshcat viewer could not start, connect or render."""
+
+
+class BrowserNotFound(ViewerError):
+    """No headless Chromium is installed (``apt-get install chromium``)."""
