@@ -9,6 +9,7 @@ about half a microsecond, and the validation must not cost more.
 from __future__ import annotations
 
 import math
+import sys
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -23,6 +24,10 @@ if TYPE_CHECKING:
 ROTATION_TOLERANCE = 1e-6
 #: Tolerance on the norm of quaternions (and unit complex numbers) inside configurations.
 NORMALIZATION_TOLERANCE = 1e-8
+
+_FLOAT64 = np.dtype(np.float64)
+#: Position of the most significant byte (sign + top 7 exponent bits) of a float64 in memory.
+_TOP_BYTE = 7 if sys.byteorder == "little" else 0
 
 
 def _as_float_array(x: Any, name: str) -> np.ndarray:
@@ -76,13 +81,21 @@ def rotation(R: Any, name: str = "R", *, project: bool = False, tol: float = ROT
 
     With ``project=True`` a finite 3×3 matrix is replaced by the nearest rotation instead of being rejected
     (useful for matrices that drifted numerically). Otherwise a matrix whose defect exceeds ``tol`` raises
-    :class:`~robokit.errors.NotARotation` with the measured defect.
+    :class:`~robokit.errors.NotARotation` with the measured defect. The check runs on nine Python floats:
+    about 1 µs, where ``np.linalg.norm`` and ``det`` cost several.
     """
-    arr = matrix(R, (3, 3), name)
+    arr = R if type(R) is np.ndarray and R.dtype == np.float64 else _as_float_array(R, name)
+    if arr.shape != (3, 3):
+        raise DimensionError(name, (3, 3), arr.shape)
+    a, b, c, d, e, f, g, h, i = arr.ravel().tolist()
+    if not math.isfinite(a + b + c + d + e + f + g + h + i):
+        _raise_non_finite(arr, name)
     if project:
         return project_to_rotation(arr)
-    defect = float(np.linalg.norm(arr.T @ arr - np.eye(3)))
-    det = float(np.linalg.det(arr))
+    n11, n22, n33 = a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0
+    n12, n13, n23 = a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i
+    defect = math.sqrt(n11 * n11 + n22 * n22 + n33 * n33 + 2.0 * (n12 * n12 + n13 * n13 + n23 * n23))
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
     if defect > tol or abs(det - 1.0) > tol:
         what = "a reflection (det −1)" if det < 0 else "not orthonormal"
         raise NotARotation(
@@ -110,11 +123,15 @@ def configuration(robot: Robot, q: Any, name: str = "q") -> np.ndarray:
     Raises :class:`DimensionError`, :class:`NonFiniteInput` or :class:`InvalidConfiguration` with the
     expected and received values. This is the hot-path check of every public kinematics function.
     """
-    if type(q) is not np.ndarray:
+    if type(q) is not np.ndarray or q.dtype is not _FLOAT64:
         q = _as_float_array(q, name)
     if q.shape != robot.q_shape:
         raise DimensionError(name, robot.q_shape, q.shape)
-    if not math.isfinite(sum(q.tolist())):
+    # Finiteness in one C-level pass: NaN and ±inf have all 11 exponent bits set, so the top byte of their
+    # float64 is 0x7F or 0xFF; a finite number has such a top byte only if |x| ≥ 2¹⁰⁰⁹, and then the exact
+    # test runs and passes. (About 0.1 µs, against 0.3-0.5 µs for sum(q.tolist()) or q.dot(q) at nq = 39.)
+    top = q.tobytes()[_TOP_BYTE::8]
+    if 0x7F in top or 0xFF in top:
         _raise_non_finite(q, name)
     if robot.has_normalized_joints and not pin.isNormalized(robot.model, q, NORMALIZATION_TOLERANCE):
         raise InvalidConfiguration(
@@ -126,10 +143,11 @@ def configuration(robot: Robot, q: Any, name: str = "q") -> np.ndarray:
 
 def tangent(robot: Robot, v: Any, name: str = "v") -> np.ndarray:
     """``v`` as a finite tangent vector (velocity, acceleration, torque) of shape ``(nv,)``."""
-    if type(v) is not np.ndarray:
+    if type(v) is not np.ndarray or v.dtype is not _FLOAT64:
         v = _as_float_array(v, name)
     if v.shape != robot.v_shape:
         raise DimensionError(name, robot.v_shape, v.shape)
-    if not math.isfinite(sum(v.tolist())):
+    top = v.tobytes()[_TOP_BYTE::8]  # finiteness, as in configuration
+    if 0x7F in top or 0xFF in top:
         _raise_non_finite(v, name)
     return v

@@ -30,6 +30,14 @@ class InvalidConfiguration(RobokitError, ValueError):
     """A configuration (or velocity) of the right size is not a point of the configuration space."""
 
 
+class InvalidArgument(RobokitError, ValueError):
+    """An option or keyword has a value outside its valid choices (the message lists them)."""
+
+
+class UnsupportedJoint(RobokitError, NotImplementedError):
+    """A joint type that this code path does not implement (the message names the type and the joint)."""
+
+
 class NonFiniteInput(InvalidConfiguration):
     """An input holds NaN or infinity (``indices`` says where)."""
 

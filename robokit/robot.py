@@ -128,7 +128,7 @@ class Robot:
         self._frame_ids: dict[str, int] = {}
         for fid, frame in enumerate(model.frames):
             self._frame_ids.setdefault(frame.name, fid)  # same rule as model.getFrameId: first match
-        self._joint_ids = {n: j for j, n in enumerate(model.names)}
+        self._joint_ids: dict[str, int] = {n: j for j, n in enumerate(model.names)}
         q0 = pin.neutral(model) if q0 is None else np.array(q0, dtype=float)
         if q0.shape != self.q_shape:
             raise DimensionError("q0", self.q_shape, q0.shape)
@@ -160,21 +160,21 @@ class Robot:
 
         (``model.getFrameId`` silently returns ``nframes`` for an unknown name.)
         """
-        try:
-            return self._frame_ids[frame]  # type: ignore[index]
-        except (KeyError, TypeError):
-            pass
-        if isinstance(frame, (int, np.integer)) and not isinstance(frame, bool) and 0 <= frame < self.model.nframes:
+        if isinstance(frame, str):
+            fid = self._frame_ids.get(frame)
+            if fid is not None:
+                return fid
+        elif isinstance(frame, (int, np.integer)) and not isinstance(frame, bool) and 0 <= frame < self.model.nframes:
             return int(frame)
         raise FrameNotFound(str(frame), self._frame_ids)
 
     def joint_id(self, joint: str | int) -> int:
         """Index of ``joint`` in ``model.joints``; raises :class:`JointNotFound` with the closest names."""
-        try:
-            return self._joint_ids[joint]  # type: ignore[index]
-        except (KeyError, TypeError):
-            pass
-        if isinstance(joint, (int, np.integer)) and not isinstance(joint, bool) and 0 <= joint < self.model.njoints:
+        if isinstance(joint, str):
+            jid = self._joint_ids.get(joint)
+            if jid is not None:
+                return jid
+        elif isinstance(joint, (int, np.integer)) and not isinstance(joint, bool) and 0 <= joint < self.model.njoints:
             return int(joint)
         raise JointNotFound(str(joint), self._joint_ids)
 
@@ -259,7 +259,11 @@ def _choose_q0(model: pin.Model, preferred: str | None = None) -> np.ndarray:
 
 
 def _load_urdf(
-    urdf: str, srdf: str | None, package_dirs: Sequence[str] | None, free_flyer: bool, posture: str | None = None
+    urdf: str,
+    srdf: str | None,
+    package_dirs: Sequence[str | os.PathLike[str]] | None,
+    free_flyer: bool,
+    posture: str | None = None,
 ) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel, np.ndarray]:
     urdf = os.fspath(urdf)
     if not os.path.isfile(urdf):

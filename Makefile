@@ -1,0 +1,35 @@
+# robokit — two commands on a fresh machine with Python >= 3.10 and make:
+#   make tour   walk the chapters (creates .venv and installs robokit on first use)
+#   make test   lint + tests
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.robokit-installed
+SOURCES := robokit tests examples
+
+.PHONY: install tour test lint bench clean
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit("robokit needs Python >= 3.10, found " + sys.version.split()[0]) if sys.version_info < (3, 10) else None'
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+tour: $(STAMP)
+	$(BIN)/robokit tour
+
+lint: $(STAMP)
+	$(BIN)/ruff check $(SOURCES)
+	$(BIN)/ruff format --check $(SOURCES)
+
+test: lint
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/robokit bench --json bench-results/bench.json
+
+clean:
+	rm -rf $(VENV) build dist *.egg-info tour bench-results .pytest_cache .ruff_cache

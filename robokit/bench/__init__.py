@@ -1,0 +1,175 @@
+"""Benchmarks: robokit's fast path, the textbook path and the raw Pinocchio call, side by side in one process.
+
+``robokit bench [TOPIC ...] [--json FILE] [--quick]`` runs :func:`run`. Each topic module yields
+:class:`Case` objects: one concept (a function of the notes) with its implementations as zero-argument
+callables, the accuracy of each against the fast path measured on a sample of inputs (near-singular ones
+included), and optional speed targets. Times are medians of interleaved rounds (:mod:`robokit.bench.timing`);
+what matters are the ratios, which the JSON records carry next to the medians.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robokit.bench.timing import compare
+
+#: Implementation names, in display order.
+IMPLS = ("robokit", "pinocchio", "textbook")
+
+
+@dataclass(frozen=True)
+class Target:
+    """``impl`` must run within ``factor`` × the time of ``baseline`` (as measured by this benchmark)."""
+
+    impl: str
+    baseline: str
+    factor: float
+
+
+@dataclass(frozen=True)
+class Case:
+    topic: str
+    name: str
+    section: str
+    robot: str
+    impls: dict[str, Callable[[], object]]
+    max_error: dict[str, float] = field(default_factory=dict)  #: per impl, against the robokit fast path
+    targets: tuple[Target, ...] = ()
+    note: str = ""
+
+
+def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
+    from robokit.bench import kinematics, spatial
+
+    return {"spatial": spatial.cases, "kinematics": kinematics.cases}
+
+
+TOPICS = ("spatial", "kinematics")
+
+
+def run(
+    topics: Iterable[str] = TOPICS,
+    *,
+    quick: bool = False,
+    json_path: str | None = None,
+    seed: int = 0,
+    progress: bool = True,
+    echo: Callable[[str], None] = print,
+) -> list[dict[str, object]]:
+    """Run the benchmark topics and return (and optionally write) the JSON records.
+
+    Each record: ``{topic, name, section, robot, impl, median_s, max_error, ratio_to_robokit,
+    ratio_to_pinocchio, rounds, calls_per_round}``; each :class:`Target` adds a record field
+    ``targets`` on the impl it concerns: ``[{baseline, factor, ratio, met}]``.
+    """
+    from tqdm import tqdm
+
+    available = _topics()
+    unknown = [t for t in topics if t not in available]
+    if unknown:
+        from robokit.errors import InvalidArgument
+
+        raise InvalidArgument(f"unknown benchmark topic(s) {unknown}; choose from {sorted(available)}")
+    rng = np.random.default_rng(seed)
+    rounds = 7 if quick else 21
+    records: list[dict[str, object]] = []
+    for topic in topics:
+        cases = list(available[topic](quick, rng))
+        bar = tqdm(cases, desc=f"bench {topic}", unit="case", disable=not progress, leave=False)
+        topic_records = []
+        for case in bar:
+            bar.set_postfix_str(f"{case.name} {case.robot}".strip())
+            timings = compare(case.impls, rounds=rounds, batch_s=1e-3 if quick else 4e-3)
+            for impl, t in timings.items():
+                rec: dict[str, object] = {
+                    "topic": case.topic,
+                    "name": case.name,
+                    "section": case.section,
+                    "robot": case.robot,
+                    "impl": impl,
+                    "median_s": t.median_s,
+                    "max_error": case.max_error.get(impl, 0.0 if impl == "robokit" else None),
+                    "ratio_to_robokit": _ratio(t.median_s, timings.get("robokit")),
+                    "ratio_to_pinocchio": _ratio(t.median_s, timings.get("pinocchio")),
+                    "rounds": t.rounds,
+                    "calls_per_round": t.calls_per_round,
+                }
+                tg = [
+                    {"baseline": g.baseline, "factor": g.factor, "ratio": _ratio(t.median_s, timings[g.baseline]),
+                     "met": t.median_s <= g.factor * timings[g.baseline].median_s}
+                    for g in case.targets
+                    if g.impl == impl and g.baseline in timings
+                ]
+                if tg:
+                    rec["targets"] = tg
+                topic_records.append(rec)
+        bar.close()
+        echo(format_table(topic, topic_records))
+        records.extend(topic_records)
+    if json_path:
+        write_json(json_path, records, quick=quick, seed=seed)
+    return records
+
+
+def _ratio(t: float, base: object) -> float | None:
+    median = getattr(base, "median_s", None)
+    return t / median if median else None
+
+
+def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed: int) -> None:
+    """Write the records with a small header (machine, versions); non-finite floats become strings."""
+    import pinocchio
+
+    def clean(x: object) -> object:
+        if isinstance(x, float) and not math.isfinite(x):
+            return str(x)
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [clean(v) for v in x]
+        return x
+
+    doc = {
+        "machine": {"python": platform.python_version(), "processor": platform.machine(),
+                    "cpus": os.cpu_count(), "pinocchio": pinocchio.__version__, "numpy": np.__version__},
+        "quick": quick,
+        "seed": seed,
+        "records": clean(records),
+    }
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = f"{path}.tmp"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(doc, fh, indent=1)
+    os.replace(tmp, path)  # never leave a half-written file behind
+
+
+def format_table(topic: str, records: list[dict[str, object]]) -> str:
+    """One line per (case, robot): medians in µs, ratios to robokit and to raw Pinocchio, textbook accuracy."""
+    rows: dict[tuple[str, str], dict[str, dict[str, object]]] = {}
+    for r in records:
+        rows.setdefault((str(r["name"]), str(r["robot"])), {})[str(r["impl"])] = r
+    head = (f"{'concept':<24} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
+            f"{'textbook µs':>11} {'textbook/robokit':>16} {'textbook err':>12}  target")
+    lines = [f"\n== bench {topic} (medians of interleaved rounds; compare ratios, not absolute times)", head]
+    for (name, robot), by in rows.items():
+        rk, raw, tb = by.get("robokit"), by.get("pinocchio"), by.get("textbook")
+
+        def us(r: dict[str, object] | None) -> str:
+            return f"{float(r['median_s']) * 1e6:10.3f}" if r else f"{'—':>10}"  # type: ignore[arg-type]
+
+        rk_raw = f"{float(rk['ratio_to_pinocchio']):11.2f}" if rk and rk["ratio_to_pinocchio"] else f"{'—':>11}"  # type: ignore[arg-type]
+        tb_rk = f"{float(tb['ratio_to_robokit']):16.1f}" if tb and tb["ratio_to_robokit"] else f"{'—':>16}"  # type: ignore[arg-type]
+        err = f"{float(tb['max_error']):12.1e}" if tb and tb["max_error"] is not None else f"{'—':>12}"  # type: ignore[arg-type]
+        target = ""
+        for r in by.values():
+            for g in r.get("targets", []):  # type: ignore[attr-defined]
+                target += f"{r['impl']}/{g['baseline']} ≤ {g['factor']}×: {'met' if g['met'] else 'MISSED'} "
+        lines.append(f"{name:<24} {robot:<8} {us(rk)} {us(raw)} {rk_raw} {us(tb):>11} {tb_rk} {err}  {target}")
+    return "\n".join(lines)

@@ -1,0 +1,50 @@
+"""Side-by-side timing: several implementations of one concept measured in the same process, interleaved.
+
+The machine is shared and noisy, so absolute times mean little. Each *round* times a batch of calls of every
+implementation in turn (interleaving spreads the noise over all of them alike); the reported time of an
+implementation is the median over rounds of its per-call time, and ratios are taken between those medians.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Timing:
+    median_s: float  #: median over rounds of the per-call time [s]
+    rounds: int
+    calls_per_round: int
+
+
+def _calls_for(fn: Callable[[], object], target_s: float) -> int:
+    """Number of calls so that one batch of ``fn`` lasts about ``target_s``."""
+    n = 1
+    while True:
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        dt = time.perf_counter() - t0
+        if dt >= target_s / 4 or n >= 1 << 20:
+            return max(1, int(n * target_s / max(dt, 1e-9)))
+        n *= 4
+
+
+def compare(
+    impls: Mapping[str, Callable[[], object]], *, rounds: int = 15, batch_s: float = 2e-3
+) -> dict[str, Timing]:
+    """Time every zero-argument callable of ``impls`` side by side; see the module docstring."""
+    sizes = {name: _calls_for(fn, batch_s) for name, fn in impls.items()}
+    samples: dict[str, list[float]] = {name: [] for name in impls}
+    perf = time.perf_counter
+    for _ in range(rounds):
+        for name, fn in impls.items():
+            n = sizes[name]
+            t0 = perf()
+            for _ in range(n):
+                fn()
+            samples[name].append((perf() - t0) / n)
+    return {name: Timing(statistics.median(s), rounds, sizes[name]) for name, s in samples.items()}

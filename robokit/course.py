@@ -1,0 +1,211 @@
+"""The course map: every section of the notes → the code, tests, benchmark and example that cover it.
+
+This table is data: ``robokit map`` prints it, the tests check it (every section of the notes is present,
+every registered function exists and is exercised by one of the listed test files), and the tour and README
+read it. Sections that later issues will bring are ``planned``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+
+#: The numbered entries of the notes' table of contents, from 2.2 to 8, with their titles.
+SECTIONS: tuple[tuple[str, str], ...] = (
+    ("2.2", "Points, frames and transformations"),
+    ("2.2.1", "Position of a point in space"),
+    ("2.2.2", "Position and orientation of a body in space"),
+    ("2.2.3", "Rotation matrices"),
+    ("2.3", "Rotation representations"),
+    ("2.3.1", "Euler angles"),
+    ("2.3.2", "Axis-angle and quaternions"),
+    ("2.4", "Angular velocity of rotation matrices"),
+    ("2.5", "Exponential and logarithm map"),
+    ("2.6", "Rigid Body Transformations"),
+    ("2.6.1", "Definition"),
+    ("2.6.2", "Homogeneous transformations"),
+    ("2.6.3", "Linear and angular velocities"),
+    ("3", "Forward Kinematics"),
+    ("3.1", "Articulations and joint speed"),
+    ("3.1.1", "Joint types and degrees of freedom"),
+    ("3.1.2", "Joint speed"),
+    ("3.2", "Direct geometry"),
+    ("3.2.1", "Transformation matrix"),
+    ("3.2.2", "Kinematic Jacobian"),
+    ("4", "Inverse Kinematics"),
+    ("4.1", "Optimization problem and resolution"),
+    ("4.2", "Trajectory tracking"),
+    ("4.3", "Exploiting the redundancy of solutions"),
+    ("4.3.1", "Relaxed approach"),
+    ("4.3.2", "Strict approach"),
+    ("5", "Direct and Inverse Dynamics"),
+    ("5.1", "Physical equations"),
+    ("5.2", "Contact forces"),
+    ("5.3", "Soft contact"),
+    ("5.4", "Rigid bilateral contacts"),
+    ("5.4.1", "Optimization problem"),
+    ("5.4.2", "Solution using the KKT conditions"),
+    ("5.4.3", "Sparse Cholesky factorization"),
+    ("5.4.4", "The maximum dissipation principle"),
+    ("5.5", "Rigid unilateral contacts"),
+    ("5.5.1", "Unilateral contact as a Nonlinear Complementarity Problem"),
+    ("5.5.2", "Relaxed contact problem"),
+    ("5.6", "Inverse dynamics"),
+    ("6", "Motion Planning"),
+    ("6.1", "Configuration space"),
+    ("6.1.1", "Definitions"),
+    ("6.1.2", "Joints"),
+    ("6.1.3", "Examples"),
+    ("6.2", "Obstacles and collisions"),
+    ("6.2.1", "Representations and modelisation"),
+    ("6.2.2", "Example: translation without rotation of a rigid body"),
+    ("6.3", "Motion planning algorithms"),
+    ("6.3.1", "Algorithm paradigms"),
+    ("6.3.2", "Combinatorial planning"),
+    ("6.3.3", "Trajectory optimization (local planning)"),
+    ("6.4", "Sampling-based motion planning (probabilistic planning)"),
+    ("6.4.1", "Principle"),
+    ("6.4.2", "Sampling"),
+    ("6.4.3", "Collision detection"),
+    ("6.4.4", "Probabilistic roadmap"),
+    ("6.4.5", "Tree"),
+    ("7", "Collision Detection"),
+    ("7.1", "The broad phase"),
+    ("7.1.1", "Bounding volumes"),
+    ("7.1.2", "Example of bounding volumes"),
+    ("7.1.3", "Dynamic tree representation"),
+    ("7.1.4", "Sweep and Prune algorithm"),
+    ("7.2", "The narrow phase"),
+    ("7.2.1", "Introduction"),
+    ("7.2.2", "Minkowski-based algorithms"),
+    ("7.2.3", "Frank-Wolfe algorithm"),
+    ("7.2.4", "GJK algorithm"),
+    ("8", "Optimal Control"),
+)
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """What covers one section: dotted names of functions, test files, benchmark topic, example scripts."""
+
+    fast: tuple[str, ...] = ()
+    textbook: tuple[str, ...] = ()
+    tests: tuple[str, ...] = ()
+    benchmark: tuple[str, ...] = ()
+    example: tuple[str, ...] = ()
+    planned: str = ""  #: for planned sections: what will bring them
+
+
+@dataclass(frozen=True)
+class Entry:
+    section: str
+    title: str
+    status: str  #: "done" or "planned"
+    coverage: Coverage = field(default_factory=Coverage)
+
+    def record(self) -> dict[str, object]:
+        c = self.coverage
+        return {
+            "section": self.section,
+            "title": self.title,
+            "status": self.status,
+            "fast": list(c.fast),
+            "textbook": list(c.textbook),
+            "tests": list(c.tests),
+            "benchmark": list(c.benchmark),
+            "example": list(c.example),
+        }
+
+
+_SP, _TS = "robokit.spatial.", "robokit.textbook.spatial."
+_KI, _TK = "robokit.kinematics.", "robokit.textbook.kinematics."
+_EX2, _EX3 = "examples/ch2_position_orientation", "examples/ch3_forward_kinematics"
+
+
+def _pairs(fast: str, textbook: str, *names: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    return tuple(fast + n for n in names), tuple(textbook + n for n in names)
+
+
+def _spatial(*names: str, tests: tuple[str, ...], example: str, extra_fast: tuple[str, ...] = ()) -> Coverage:
+    fast, textbook = _pairs(_SP, _TS, *names)
+    return Coverage(fast + extra_fast, textbook, tests, ("spatial",), (f"{_EX2}/{example}",))
+
+
+def _kinematics(*names: str, tests: tuple[str, ...], example: str, extra_fast: tuple[str, ...] = ()) -> Coverage:
+    fast, textbook = _pairs(_KI, _TK, *names)
+    return Coverage(fast + extra_fast, textbook, tests, ("kinematics",), (f"{_EX3}/{example}",))
+
+
+_T_ROT = ("tests/spatial/test_spatial_rotations.py",)
+_T_REP = ("tests/spatial/test_spatial_representations.py",)
+_T_EXP = ("tests/spatial/test_spatial_exp_log.py",)
+_T_SE3 = ("tests/spatial/test_spatial_homogeneous.py",)
+_T_FK = ("tests/kinematics/test_kinematics_forward.py",)
+_T_JNT = ("tests/kinematics/test_kinematics_joints.py",)
+_T_JAC = ("tests/kinematics/test_kinematics_jacobian.py",)
+
+_DONE: dict[str, Coverage] = {
+    "2.2": _spatial("homogeneous", "act", tests=_T_SE3, example="frames.py"),
+    "2.2.1": _spatial("act", tests=_T_SE3, example="frames.py"),
+    "2.2.2": _spatial("homogeneous", tests=_T_SE3, example="frames.py",
+                      extra_fast=("robokit._validate.rotation",)),
+    "2.2.3": _spatial("rot_x", "rot_y", "rot_z", tests=_T_ROT, example="rotations.py",
+                      extra_fast=("robokit._validate.rotation", "robokit._validate.project_to_rotation")),
+    "2.3": _spatial("rpy_to_matrix", "quat_to_matrix", "axis_angle_to_matrix", tests=_T_REP, example="rotations.py"),
+    "2.3.1": _spatial("rpy_to_matrix", "matrix_to_rpy", tests=_T_REP, example="rotations.py"),
+    "2.3.2": _spatial("quat_to_matrix", "matrix_to_quat", "axis_angle_to_matrix", "matrix_to_axis_angle",
+                      tests=_T_REP, example="rotations.py"),
+    "2.4": _spatial("skew", "unskew", "exp3", tests=_T_ROT + _T_EXP, example="exp_log.py"),
+    "2.5": _spatial("exp3", "log3", "jexp3", "jlog3", "rotation_distance", tests=_T_EXP, example="exp_log.py"),
+    "2.6": _spatial("homogeneous", "compose", "se3_inverse", tests=_T_SE3, example="frames.py"),
+    "2.6.1": _spatial("compose", "se3_inverse", tests=_T_SE3, example="frames.py"),
+    "2.6.2": _spatial("homogeneous", "compose", "se3_inverse", "act", tests=_T_SE3, example="frames.py"),
+    "2.6.3": _spatial("exp6", "log6", "jexp6", "jlog6", "adjoint", "pose_distance", tests=_T_EXP + _T_SE3,
+                      example="exp_log.py"),
+    "3": _kinematics("forward_kinematics", "frame_placement", "frame_jacobian", tests=_T_FK + _T_JAC,
+                     example="forward_kinematics.py"),
+    "3.1": _kinematics("joint_transform", "joint_motion_subspace", tests=_T_JNT, example="joints.py"),
+    "3.1.1": _kinematics("joint_transform", tests=_T_JNT, example="joints.py"),
+    "3.1.2": _kinematics("joint_motion_subspace", tests=_T_JNT, example="joints.py"),
+    "3.2": _kinematics("forward_kinematics", "frame_placement", tests=_T_FK, example="forward_kinematics.py"),
+    "3.2.1": _kinematics("forward_kinematics", "frame_placement", tests=_T_FK, example="forward_kinematics.py"),
+    "3.2.2": _kinematics("frame_jacobian", "frame_velocity", tests=_T_JAC, example="forward_kinematics.py"),
+}
+
+_PLANNED: dict[str, str] = {
+    "4": "issue 5: robokit.ik (solve, track, task hierarchies) with ProxSuite",
+    "5": "issue 4 (§5.1–5.2 rigid-body dynamics) and a later contact issue (§5.3–5.6)",
+    "6": "a later issue: robokit.planning (configuration space, PRM, RRT) on robokit.collision",
+    "7": "issue 3: robokit.collision (bounding volumes, broad phase, GJK, Frank-Wolfe) on Coal",
+    "8": "a later issue: robokit.control (optimal control)",
+}
+
+
+def course_map() -> list[Entry]:
+    """Every section 2.2 … 8 of the notes, in the notes' order."""
+    entries = []
+    for number, title in SECTIONS:
+        if number in _DONE:
+            entries.append(Entry(number, title, "done", _DONE[number]))
+        else:
+            entries.append(Entry(number, title, "planned", Coverage(planned=_PLANNED[number.split(".")[0]])))
+    return entries
+
+
+def resolve(dotted: str) -> object:
+    """The object a dotted name of the map refers to (raises ImportError / AttributeError if it is gone)."""
+    module, _, attr = dotted.rpartition(".")
+    return getattr(importlib.import_module(module), attr)
+
+
+def format_map(entries: list[Entry]) -> str:
+    """A plain-text table for ``robokit map``."""
+    lines = [f"{'section':<8} {'status':<8} {'title':<58} covered by"]
+    for e in entries:
+        c = e.coverage
+        what = ", ".join(n.rsplit(".", 1)[1] for n in c.fast) if e.status == "done" else c.planned
+        lines.append(f"{e.section:<8} {e.status:<8} {e.title[:58]:<58} {what}")
+    done = sum(e.status == "done" for e in entries)
+    lines.append(f"\n{done} of {len(entries)} sections done; `robokit map --json FILE` has the tests, "
+                 "benchmarks and examples of each.")
+    return "\n".join(lines)

@@ -1,0 +1,282 @@
+"""Errata of Chapter 3 (forward kinematics), found by computation.
+
+The ``printed_*`` functions are the formulas of Chapter 3 transcribed as printed, in plain numpy (Pinocchio
+is only used to read a joint's own motion subspace Sᵢ, which §3.1.2 defines). Each erratum of :data:`ERRATA`
+measures the printed formula or claim, and the corrected one (the textbook layer
+:mod:`robokit.textbook.kinematics`, or Pinocchio's manifold operations), against Pinocchio on the same inputs.
+
+Robots: ``planar_3r`` (robokit's own, 3 revolute joints about y), ``panda`` (7 revolute joints and 2
+prismatic fingers) and ``talos`` (free-flyer root, nq = 39, nv = 38). Panda and Talos are built from the URDF
+files that ``robokit.load`` uses, kinematics only (no meshes), so that each check runs in milliseconds.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+
+import numpy as np
+import pinocchio as pin
+
+import robokit
+from robokit.errata import Erratum, max_error
+from robokit.textbook import kinematics as tbk
+
+__all__ = [
+    "ERRATA",
+    "printed_configuration_step",
+    "printed_jacobian",
+    "printed_revolute_K",
+    "printed_revolute_S",
+    "printed_revolute_joint_speed",
+]
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The printed formulas
+# ---------------------------------------------------------------------------------------------------------
+
+
+def printed_revolute_K(q: float) -> np.ndarray:
+    """§3.1.1: the revolute joint Kᵢ : 𝕊¹ ≃ ℝ → SE(3), q ↦ [[cos q, −sin q, 0, 0], [sin q, cos q, 0, 0], ...].
+
+    q [rad]. Returns (4, 4).
+    """
+    c, s = np.cos(q), np.sin(q)
+    return np.array([[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
+def printed_revolute_joint_speed(q: float, q_dot: float) -> tuple[np.ndarray, np.ndarray]:
+    """§3.1.2: kᵢ : T_q𝕊¹ ≃ ℝ² → se(3), (q, q̇) ↦ (v, w) = ((0, 0, 0, 0, 0, 0), (0, 0, 0, 0, 0, 1)).
+
+    Returns the two printed 6-vectors (v, w); neither depends on q or q̇.
+    """
+    return np.zeros(6), np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+
+
+def printed_revolute_S(q: float) -> np.ndarray:
+    """§3.1.2: Sᵢ(q) = (0, 0, 0, 0, 0, 1) ∈ ℳ₆,₁(ℝ), the revolute joint's motion subspace. Returns (6, 1)."""
+    return np.array([[0.0], [0.0], [0.0], [0.0], [0.0], [1.0]])
+
+
+def printed_configuration_step(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """§3.2.1: "Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σnᵢ}": configurations move by vector addition, q + dq. Returns (nq,)."""
+    return q + dq
+
+
+def printed_jacobian(robot: robokit.Robot, q: np.ndarray, frame: str | int) -> np.ndarray:
+    """§3.2.2: J(q) = [S₁(q₁) ⋯ Sₙ(qₙ)], ⁰kₙ(q, q̇) = Σᵢ kᵢ(qᵢ, q̇ᵢ) = J(q) q̇. Returns (6, nv).
+
+    Sᵢ(qᵢ) is joint i's own motion subspace (§3.1.2: the twist of Kᵢ, in the joint's frame), placed in the
+    columns of joint i for the joints 1 … n of the chain from the root to ``frame`` (other columns are 0), and
+    the columns are summed as printed: nothing expresses them in a common frame.
+    """
+    model = robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    joint = model.frames[robot.frame_id(frame)].parentJoint
+    J = np.zeros((6, model.nv))
+    for j in model.supports[joint][1:]:
+        jm = model.joints[j]
+        J[:, jm.idx_v : jm.idx_v + jm.nv] = np.asarray(data.joints[j].S, dtype=float).reshape(6, jm.nv)
+    return J
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Robots and models
+# ---------------------------------------------------------------------------------------------------------
+
+
+@functools.cache
+def _robot(name: str) -> robokit.Robot:
+    """``planar_3r`` by robokit.load; ``panda``, ``talos`` from example-robot-data's URDF, kinematics only."""
+    if name == "planar_3r":
+        return robokit.load(name)
+    from example_robot_data import getModelPath
+    from example_robot_data.robots_loader import ROBOTS
+
+    loader = ROBOTS[name]
+    relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+    urdf = os.path.join(getModelPath(relative), relative)
+    model = (
+        pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+        if loader.free_flyer
+        else pin.buildModelFromUrdf(urdf)
+    )
+    return robokit.Robot(model, name=name, urdf_path=urdf)
+
+
+@functools.cache
+def _continuous_joint_model() -> pin.Model:
+    """One continuous revolute joint about z (JointModelRUBZ): q stored as (cos θ, sin θ), nq = 2, nv = 1."""
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "continuous")
+    return model
+
+
+@functools.cache
+def _revolute_joint_model() -> tuple[pin.Model, pin.Data]:
+    """One revolute joint about z (JointModelRZ), nq = nv = 1."""
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "revolute")
+    return model, model.createData()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Checks: each returns (printed_error, corrected_error)
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _check_circle_is_not_line(rng: np.random.Generator) -> tuple[float, float]:
+    model = _continuous_joint_model()
+    printed, corrected = [], []
+    for q in rng.uniform(-np.pi, np.pi, 100):
+        q2 = q + 2 * np.pi
+        if np.linalg.norm(printed_revolute_K(q2) - printed_revolute_K(q)) > 1e-12:
+            continue  # not the same joint placement: not a pair that shows the claim wrong
+        printed.append(abs(q2 - q))  # distance of the two configurations in ℝ
+        on_circle = [np.array([np.cos(x), np.sin(x)]) for x in (q, q2)]
+        corrected.append(float(np.linalg.norm(pin.difference(model, *on_circle))))
+    return (float(min(printed)) if printed else math.nan), max_error(corrected)
+
+
+def _check_joint_speed(rng: np.random.Generator) -> tuple[float, float]:
+    model, data = _revolute_joint_model()
+    printed, corrected = [], []
+    for q, q_dot in zip(rng.uniform(-np.pi, np.pi, 100), rng.uniform(-10.0, 10.0, 100), strict=True):
+        pin.forwardKinematics(model, data, np.array([q]), np.array([q_dot]))
+        truth = data.v[1].vector  # relative twist [v; w] of the joint, by Pinocchio
+        _, twist = printed_revolute_joint_speed(q, q_dot)
+        printed.append(np.linalg.norm(twist - truth))
+        corrected.append(np.linalg.norm(printed_revolute_S(q) @ np.array([q_dot]) - truth))
+    return max_error(printed), max_error(corrected)
+
+
+def _check_configuration_space(rng: np.random.Generator) -> tuple[float, float]:
+    robot = _robot("talos")
+    model = robot.model
+    ff = model.joints[1]
+    quat = slice(ff.idx_q + 3, ff.idx_q + 7)
+    printed, corrected = [], []
+    for _ in range(100):
+        q = robot.random_configuration(rng)
+        dq = rng.normal(scale=0.1, size=model.nq)
+        v = rng.normal(scale=0.1, size=model.nv)
+        printed.append(abs(np.linalg.norm(printed_configuration_step(q, dq)[quat]) - 1.0))
+        corrected.append(abs(np.linalg.norm(pin.integrate(model, q, v)[quat]) - 1.0))
+    return max_error(printed), max_error(corrected)
+
+
+_REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD, "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
+
+
+def _check_jacobian(rng: np.random.Generator) -> tuple[float, float]:
+    printed: dict[str, list[float]] = {name: [] for name in _REFERENCES}
+    corrected = []
+    for name, frame in (("planar_3r", "ee"), ("panda", "panda_hand")):
+        robot = _robot(name)
+        model, data = robot.model, robot.model.createData()
+        fid = robot.frame_id(frame)
+        for _ in range(25):
+            q = robot.random_configuration(rng)
+            J_printed = printed_jacobian(robot, q, frame)
+            for ref, rf in _REFERENCES.items():
+                truth = pin.computeFrameJacobian(model, data, q, fid, rf)
+                scale = np.linalg.norm(truth)
+                printed[ref].append(np.linalg.norm(J_printed - truth) / scale)
+                corrected.append(np.linalg.norm(tbk.frame_jacobian(robot, q, frame, ref) - truth) / scale)
+    # the print does not say in which frame J is expressed: it is given its best reading
+    return min(max_error(errs) for errs in printed.values()), max_error(corrected)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The errata
+# ---------------------------------------------------------------------------------------------------------
+
+ERRATA: tuple[Erratum, ...] = (
+    Erratum(
+        section="3.1.1",
+        title="the circle 𝕊¹ is not the line ℝ",
+        printed="the configuration space is Qᵢ = 𝕊¹ ≃ ℝ;  Kᵢ : 𝕊¹ ≃ ℝ → SE(3)",
+        corrected=(
+            "Qᵢ = 𝕊¹ ≅ ℝ/2πℤ (a continuous joint; Pinocchio stores (cos q, sin q)); ℝ is only a covering (q "
+            "↦ q + 2π gives the same Kᵢ), or an interval of it for a joint with limits"
+        ),
+        explanation=(
+            "Kᵢ(q + 2π) = Kᵢ(q), so on ℝ one placement of the joint has infinitely many configurations 2π "
+            "apart; on 𝕊¹ they are one point."
+        ),
+        metric=(
+            "over 100 random q with ‖Kᵢ(q + 2π) − Kᵢ(q)‖_F ≤ 1e-12 (checked): printed: min distance |(q + "
+            "2π) − q| in ℝ; corrected: max geodesic distance on 𝕊¹ by pin.difference on a JointModelRUBZ"
+        ),
+        check=_check_circle_is_not_line,
+        threshold=1.0,
+        tolerance=1e-9,
+    ),
+    Erratum(
+        section="3.1.2",
+        title="revolute joint speed printed without q̇",
+        printed="kᵢ : (q, q̇) ↦ (v, w) = ((0, 0, 0, 0, 0, 0), (0, 0, 0, 0, 0, 1))",
+        corrected=(
+            "kᵢ(q, q̇) = Sᵢ(q) q̇ = (v, w) = ((0, 0, 0), (0, 0, q̇)), i.e. the 6-vector (0, 0, 0, 0, 0, q̇)"
+        ),
+        explanation=(
+            "The printed value is Sᵢ itself, the twist for q̇ = 1 whatever q̇ is, and it is written as two "
+            "6-vectors (12 numbers) where se(3) has 3 + 3. (Also T_q𝕊¹ ≃ ℝ; the pairs (q, q̇) form T𝕊¹ ≅ 𝕊¹ "
+            "× ℝ, not ℝ².)"
+        ),
+        metric=(
+            "max ‖k_printed − ν‖ over 100 random (q, q̇ ∈ [−10, 10]), ν = data.v[1] of a Pinocchio revolute "
+            "joint about z; the printed pair is read as the twist of its second 6-vector; corrected Sᵢ(q)q̇ "
+            "with the printed Sᵢ"
+        ),
+        check=_check_joint_speed,
+        threshold=0.5,
+        tolerance=1e-12,
+    ),
+    Erratum(
+        section="3.2.1",
+        title="Q = ⨉ Qᵢ is a manifold, not ℝ^{Σnᵢ}",
+        printed="Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σᵢ nᵢ}",
+        corrected=(
+            "Q is a product of manifolds (ℝ, 𝕊¹, SO(3), SE(3), ...), stored with nq coordinates for nv = Σnᵢ "
+            "degrees of freedom (nq > nv with a free-flyer); configurations move by q ⊕ v = integrate(q, v), "
+            "not q + v"
+        ),
+        explanation=(
+            "A free-flyer or spherical joint stores a unit quaternion (4 numbers, 3 DoF) and a continuous "
+            "joint a unit complex number; adding vectors leaves the unit sphere, i.e. leaves Q."
+        ),
+        metric=(
+            "max unit-quaternion norm defect |‖q_quat‖ − 1| of the talos free-flyer after one step from 100 "
+            "random configurations: printed q + δ, δ ∈ ℝ^nq; corrected pin.integrate(q, v), v ∈ ℝ^nv; "
+            "every coordinate of δ and v ~ N(0, 0.1²)"
+        ),
+        check=_check_configuration_space,
+        threshold=1e-3,
+        tolerance=1e-12,
+    ),
+    Erratum(
+        section="3.2.2",
+        title="J(q) = [S₁ ⋯ Sₙ] needs every Sᵢ in one frame",
+        printed="⁰kₙ(q, q̇) = Σᵢ kᵢ(qᵢ, q̇ᵢ) = [S₁(q₁) ⋯ Sₙ(qₙ)] q̇ = J(q) q̇",
+        corrected=(
+            "⁰vₙ = Σᵢ Ad(⁰Mᵢ(q)) Sᵢ(qᵢ) q̇ᵢ: J(q) = [Ad(⁰M₁)S₁ ⋯ Ad(⁰Mₙ)Sₙ] (WORLD), or ⁿJ = Ad(ⁿM₀) ⁰J in "
+            "the frame of body n"
+        ),
+        explanation=(
+            "Each kᵢ is a twist in joint i's own frame; twists in different frames cannot be added, and the "
+            "printed J is a constant matrix while the true one depends on q."
+        ),
+        metric=(
+            "relative error ‖J − J_pin‖_F/‖J_pin‖_F, J_pin = pin.computeFrameJacobian, max over 25 random q "
+            "on planar_3r ('ee') and panda ('panda_hand'); printed: the best of the LOCAL / WORLD / "
+            "LOCAL_WORLD_ALIGNED readings; corrected: textbook frame_jacobian, max over the three references"
+        ),
+        check=_check_jacobian,
+        threshold=0.1,
+        tolerance=1e-9,
+    ),
+)

@@ -1,0 +1,118 @@
+"""Checks and conventions shared by the fast path (``robokit.spatial``) and the textbook path.
+
+Plain numpy (no Pinocchio call), so that ``robokit.textbook.spatial`` can use it too. The array checks
+themselves (shapes, finiteness, SO(3) membership) are those of :mod:`robokit._validate`; this module only adds
+what Chapter 2 needs on top: scalar angles, unit axes and quaternions, 4×4 homogeneous matrices with the
+``project`` pass-through, point sets, and the canonical quaternion sign.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from robokit import _validate
+from robokit.errors import DimensionError, InvalidConfiguration, NonFiniteInput
+
+#: Tolerance on |‖q‖ − 1| (quaternions) and |‖k‖ − 1| (rotation axes) without ``normalize=True``.
+UNIT_TOLERANCE = 1e-6
+#: Below this value of cos β = √(r11² + r21²) the Euler angles are at gimbal lock (§2.3.1).
+GIMBAL_LOCK_TOLERANCE = 1e-9
+#: Tolerance on ‖W + Wᵀ‖_F / max(1, ‖W‖_F) for a matrix to be accepted as skew-symmetric.
+SKEW_TOLERANCE = 1e-9
+#: Axis returned for the identity rotation, whose axis is undefined (angle 0).
+DEFAULT_AXIS = (1.0, 0.0, 0.0)
+
+
+class AxisAngle(NamedTuple):
+    """A rotation as a unit axis ``k`` (3,) and an angle θ [rad] in [0, π] (§2.3.2)."""
+
+    axis: np.ndarray
+    angle: float
+
+
+def scalar(x: Any, name: str = "angle") -> float:
+    """``x`` as a finite Python float; a 0-d array is accepted, any other shape raises DimensionError."""
+    if type(x) is float:
+        value = x
+    else:
+        try:
+            arr = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidConfiguration(
+                f"{name}: expected a number, received {type(x).__name__}: {exc}"
+            ) from exc
+        if arr.shape != ():
+            raise DimensionError(name, (), arr.shape)
+        value = float(arr)
+    if not math.isfinite(value):
+        raise NonFiniteInput(f"{name}: expected a finite number, received {value}")
+    return value
+
+
+def unit_vector(x: Any, size: int, name: str, normalize: bool) -> np.ndarray:
+    """``x`` as a finite vector of norm 1; rescaled when ``normalize`` is true, otherwise checked.
+
+    Raises :class:`InvalidConfiguration` if |‖x‖ − 1| > :data:`UNIT_TOLERANCE` (and ``normalize`` is false) or
+    if ‖x‖ = 0. A vector within the tolerance is rescaled anyway, so that the result is exactly unit.
+    """
+    arr = _validate.vector(x, size, name)
+    norm = math.sqrt(float(arr @ arr))
+    if norm == 0.0 or (not normalize and abs(norm - 1.0) > UNIT_TOLERANCE):
+        raise InvalidConfiguration(
+            f"{name}: expected a unit vector, received norm {norm:.9g} (tolerance {UNIT_TOLERANCE:g}); "
+            + ("a zero vector has no direction" if norm == 0.0 else "pass normalize=True to rescale it")
+        )
+    return arr / norm
+
+
+def pose_matrix(M: Any, name: str = "M", *, project: bool = False) -> np.ndarray:
+    """``M`` as a 4×4 homogeneous matrix of SE(3) (§2.6.2): last row [0 0 0 1], rotation block in SO(3).
+
+    Anything with a ``homogeneous`` attribute (a ``pin.SE3``) is read through it. With ``project=True`` the
+    rotation block is replaced by the nearest rotation (a new array is returned); otherwise a rotation defect
+    raises :class:`~robokit.errors.NotARotation`.
+    """
+    arr = _validate.matrix(getattr(M, "homogeneous", M), (4, 4), name)
+    last = arr[3].tolist()
+    if last != [0.0, 0.0, 0.0, 1.0] and not np.allclose(last, [0.0, 0.0, 0.0, 1.0]):
+        raise InvalidConfiguration(
+            f"{name}: the last row of a homogeneous matrix must be [0 0 0 1], got {arr[3]}"
+        )
+    R = _validate.rotation(arr[:3, :3], f"{name}[:3, :3]", project=project)
+    if project:
+        arr = arr.copy()
+        arr[:3, :3] = R
+    return arr
+
+
+def points(x: Any, name: str = "points") -> np.ndarray:
+    """``x`` as finite points: one point of shape (3,) or N points of shape (N, 3)."""
+    arr = x if type(x) is np.ndarray and x.dtype == np.float64 else _validate._as_float_array(x, name)
+    if arr.ndim == 1:
+        return _validate.vector(arr, 3, name)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise DimensionError(name, (-1, 3), arr.shape)  # -1: any number of points
+    _validate.check_finite(arr, name)
+    return arr
+
+
+def skew_defect(W: np.ndarray) -> float:
+    """‖W + Wᵀ‖_F / max(1, ‖W‖_F): zero exactly for the matrices of so(3) (§2.4)."""
+    return float(np.linalg.norm(W + W.T)) / max(1.0, float(np.linalg.norm(W)))
+
+
+def canonical_quaternion(q: np.ndarray) -> np.ndarray:
+    """The representative of ±q (x, y, z, w) with w > 0; if w = 0, the first non-zero of x, y, z is positive.
+
+    ``q`` and ``-q`` give the same rotation (the double cover of SO(3) by the unit quaternions, §2.3.2); this
+    picks one of the two. Modifies and returns ``q``.
+    """
+    w = q[3]
+    if w < 0.0 or (
+        w == 0.0 and (q[0] < 0.0 or (q[0] == 0.0 and (q[1] < 0.0 or (q[1] == 0.0 and q[2] < 0.0))))
+    ):
+        np.negative(q, out=q)
+    return q

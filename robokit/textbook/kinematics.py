@@ -1,0 +1,283 @@
+"""Chapter 3 in plain numpy: joint models Kᵢ, Sᵢ (§3.1), direct geometry (§3.2.1), Jacobian (§3.2.2).
+
+Same names and signatures as :mod:`robokit.kinematics`; placements are 4×4 homogeneous matrices and twists
+are ``(6,)`` arrays [linear; angular]. Nothing here calls a Pinocchio algorithm: the ``pin.Model`` is only
+*read* — ``jointPlacements`` (ⁱ⁻¹Pᵢ), ``parents``, the joints' types, axes, pitches and index ranges, the
+frames' parents and placements.
+
+Convention for Sᵢ (as in Pinocchio): Kᵢ(qᵢ)⁻¹ K̇ᵢ(qᵢ) = Sᵢ(qᵢ) vᵢ, the relative twist of the child expressed in
+the child joint frame; the notes write the parent-frame form K̇ᵢ Kᵢ⁻¹ (§3.2.2), equal for the revolute,
+prismatic and helical joints, different for the others. See :mod:`robokit.kinematics.joints`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from robokit._validate import configuration, tangent
+from robokit.errors import UnsupportedJoint
+from robokit.kinematics.jacobian import reference_frame
+from robokit.kinematics.joints import joint_configuration, joint_model
+
+if TYPE_CHECKING:
+    from robokit.robot import Robot
+
+_E = np.eye(3)
+_AXES = {"X": _E[0], "Y": _E[1], "Z": _E[2]}
+
+
+# -- SO(3) / SE(3) helpers (Chapter 2) ----------------------------------------------------------------------
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    """[a]ₓ, the 3×3 matrix with [a]ₓ b = a × b (§2.2)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def _rodrigues(axis: np.ndarray, c: float, s: float) -> np.ndarray:
+    """Rotation of angle θ about the unit ``axis`` from c = cos θ, s = sin θ (Rodrigues, exp_so(3) of §2):
+    R = c I + s [a]ₓ + (1 − c) a aᵀ."""
+    return c * _E + s * _skew(axis) + (1.0 - c) * np.outer(axis, axis)
+
+
+def _quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """Rotation matrix of the unit quaternion w + x i + y j + z k (stored (x, y, z, w) in q)."""
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    M = np.eye(4)
+    M[:3, :3], M[:3, 3] = R, p
+    return M
+
+
+def _inverse(M: np.ndarray) -> np.ndarray:
+    """M⁻¹ = [Rᵀ, −Rᵀp; 0, 1]."""
+    R, p = M[:3, :3], M[:3, 3]
+    return _homogeneous(R.T, -R.T @ p)
+
+
+def _adjoint(M: np.ndarray) -> np.ndarray:
+    """The 6×6 adjoint Ad(M) = [R, [p]ₓR; 0, R] acting on twists [linear; angular] (§2.6)."""
+    R, p = M[:3, :3], M[:3, 3]
+    Ad = np.zeros((6, 6))
+    Ad[:3, :3] = Ad[3:, 3:] = R
+    Ad[:3, 3:] = _skew(p) @ R
+    return Ad
+
+
+def _revolute_subspace(axis: np.ndarray, pitch: float = 0.0) -> np.ndarray:
+    return np.concatenate([pitch * axis, axis]).reshape(6, 1)
+
+
+def _unbounded_unaligned_axis(jm: pin.JointModel) -> np.ndarray:
+    """The axis of a ``JointModelRevoluteUnboundedUnaligned``: Pinocchio 4.1's Python bindings do not expose
+    it, so it is read once from the joint's (constant) motion subspace — the only place this module asks a
+    Pinocchio joint for a value rather than reading a model field."""
+    probe = pin.JointModel(jm)
+    probe.setIndexes(1, 0, 0, 0)
+    jdata = probe.createData()
+    probe.calc(jdata, np.array([1.0, 0.0]))
+    return np.array(jdata.S, dtype=float).reshape(6)[3:]
+
+
+# -- §3.1 joint models ---------------------------------------------------------------------------------------
+
+
+def _joint_kinematics(jm: pin.JointModel, qj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(Kᵢ(qᵢ) as 4×4, Sᵢ(qᵢ) as 6×nvᵢ) of one joint, in closed form, per joint type."""
+    kind = jm.shortname()[len("JointModel") :]
+    zero = np.zeros(3)
+    if kind in ("RX", "RY", "RZ", "RevoluteUnaligned"):  # Q = ℝ (or S¹): rotation of qᵢ about the axis a
+        a = _AXES[kind[1]] if len(kind) == 2 else np.asarray(jm.extract().axis, dtype=float)
+        return _homogeneous(_rodrigues(a, np.cos(qj[0]), np.sin(qj[0])), zero), _revolute_subspace(a)
+    if kind in ("RUBX", "RUBY", "RUBZ", "RevoluteUnboundedUnaligned"):  # S¹ stored as (cos θ, sin θ)
+        a = _AXES[kind[3]] if len(kind) == 4 else _unbounded_unaligned_axis(jm)
+        return _homogeneous(_rodrigues(a, qj[0], qj[1]), zero), _revolute_subspace(a)
+    if kind in ("PX", "PY", "PZ", "PrismaticUnaligned"):  # translation of qᵢ [m] along a
+        a = _AXES[kind[1]] if len(kind) == 2 else np.asarray(jm.extract().axis, dtype=float)
+        return _homogeneous(_E, qj[0] * a), np.concatenate([a, zero]).reshape(6, 1)
+    if kind in ("HX", "HY", "HZ", "HelicalUnaligned"):  # screw: exp_se(3)(qᵢ (h a, a)), pitch h [m/rad]
+        ext = jm.extract()
+        a = _AXES[kind[1]] if len(kind) == 2 else np.asarray(ext.axis, dtype=float)
+        h = float(ext.pitch)
+        R = _rodrigues(a, np.cos(qj[0]), np.sin(qj[0]))
+        return _homogeneous(R, h * qj[0] * a), _revolute_subspace(a, h)
+    if kind == "Spherical":  # SO(3) as a unit quaternion (x, y, z, w); vᵢ = angular velocity, child axes
+        S = np.zeros((6, 3))
+        S[3:] = _E
+        return _homogeneous(_quaternion_matrix(*qj), zero), S
+    if kind == "SphericalZYX":  # R = Rz(q₀) Ry(q₁) Rx(q₂); vᵢ = (q̇₀, q̇₁, q̇₂)
+        Rz, Ry, Rx = (_rodrigues(_E[k], np.cos(t), np.sin(t)) for k, t in zip((2, 1, 0), qj, strict=True))
+        S = np.zeros((6, 3))
+        S[3:, 0], S[3:, 1], S[3:, 2] = Rx.T @ Ry.T @ _E[2], Rx.T @ _E[1], _E[0]
+        return _homogeneous(Rz @ Ry @ Rx, zero), S
+    if kind == "Planar":  # SE(2) in the x-y plane: q = (x, y, cos θ, sin θ); vᵢ = (vx, vy, ω), child axes
+        S = np.zeros((6, 3))
+        S[0, 0] = S[1, 1] = S[5, 2] = 1.0
+        return _homogeneous(_rodrigues(_E[2], qj[2], qj[3]), np.array([qj[0], qj[1], 0.0])), S
+    if kind == "Translation":  # ℝ³
+        return _homogeneous(_E, qj.copy()), np.vstack([_E, np.zeros((3, 3))])
+    if kind == "FreeFlyer":  # SE(3) as (p, quaternion); vᵢ = body twist, so Sᵢ = I₆
+        return _homogeneous(_quaternion_matrix(*qj[3:]), qj[:3].copy()), np.eye(6)
+    if kind == "Universal":  # R = R(a₁, q₀) R(a₂, q₁); ω = R(a₂, q₁)ᵀ a₁ q̇₀ + a₂ q̇₁
+        ext = jm.extract()
+        a1, a2 = np.asarray(ext.axis1, dtype=float), np.asarray(ext.axis2, dtype=float)
+        R1 = _rodrigues(a1, np.cos(qj[0]), np.sin(qj[0]))
+        R2 = _rodrigues(a2, np.cos(qj[1]), np.sin(qj[1]))
+        S = np.zeros((6, 2))
+        S[3:, 0], S[3:, 1] = R2.T @ a1, a2
+        return _homogeneous(R1 @ R2, zero), S
+    if kind == "Ellipsoid":  # R = Rx(q₀) Ry(q₁) Rz(q₂), origin on the ellipsoid: p = diag(r) n, n = R e_z
+        ext = jm.extract()
+        r = np.array([ext.radius_x, ext.radius_y, ext.radius_z], dtype=float)
+        (c0, c1, c2), (s0, s1, s2) = np.cos(qj), np.sin(qj)
+        Rx, Ry, Rz = (_rodrigues(_E[k], c, s) for k, c, s in ((0, c0, s0), (1, c1, s1), (2, c2, s2)))
+        R = Rx @ Ry @ Rz
+        dn = np.array([[0.0, c1, 0.0], [-c0 * c1, s0 * s1, 0.0], [-s0 * c1, -c0 * s1, 0.0]])  # ∂n/∂q
+        S = np.zeros((6, 3))
+        S[:3] = R.T @ (r[:, None] * dn)  # linear velocity of the origin, child axes
+        S[3:, 0], S[3:, 1], S[3:, 2] = Rz.T @ Ry.T @ _E[0], Rz.T @ _E[1], _E[2]
+        return _homogeneous(R, r * R[:, 2]), S
+    if kind == "Composite":  # K = Π_k ᵏ⁻¹P_k K_k; each S_k transported into the last frame
+        ext = jm.extract()
+        M, blocks, iq = np.eye(4), [], 0
+        for sub, placement in zip(ext.joints, ext.jointPlacements, strict=True):
+            Kk, Sk = _joint_kinematics(sub, qj[iq : iq + sub.nq])
+            iq += sub.nq
+            M = M @ placement.homogeneous @ Kk
+            blocks.append((M, Sk))
+        S = np.hstack([_adjoint(_inverse(M) @ Mk) @ Sk for Mk, Sk in blocks])
+        return M, S
+    raise UnsupportedJoint(
+        f"robokit.textbook has no closed form for {jm.shortname()} joints "
+        "(covered: revolute, continuous revolute, prismatic, helical — aligned or not —, "
+        "spherical, spherical ZYX, planar, translation, free-flyer, universal, ellipsoid, "
+        "composite); use robokit.kinematics instead"
+    )
+
+
+def joint_transform(robot: Robot, joint: str | int, q_joint: Any) -> np.ndarray:
+    """Kᵢ(qᵢ) of §3.1.1 as a 4×4 homogeneous matrix, without the placement ⁱ⁻¹Pᵢ.
+
+    Closed forms: Rodrigues R = cos qᵢ I + sin qᵢ [a]ₓ + (1 − cos qᵢ) a aᵀ for a revolute joint (the notes'
+    matrix for a = e_z), a translation qᵢ a for a prismatic joint, exp_se(3)(qᵢ (h a, a)) for a helical one,
+    the quaternion's rotation matrix for spherical and free-flyer joints, and so on per joint type.
+
+    Args:
+        robot: the robot owning the joint.
+        joint: joint name or index (≥ 1).
+        q_joint: the joint's slice of q, shape ``(nqᵢ,)``.
+
+    Raises:
+        UnsupportedJoint: a joint type without closed form here (mimic).
+    """
+    _, jm = joint_model(robot, joint)
+    return _joint_kinematics(jm, joint_configuration(jm, q_joint))[0]
+
+
+def joint_motion_subspace(robot: Robot, joint: str | int, q_joint: Any) -> np.ndarray:
+    """Sᵢ(qᵢ) of §3.1.2, shape ``(6, nvᵢ)``: Kᵢ⁻¹ K̇ᵢ = Sᵢ vᵢ (child-frame twist [linear; angular]).
+
+    Revolute: Sᵢ = [0; a] (the notes' (0, 0, 0, 0, 0, 1) for a = e_z); prismatic: [a; 0]; helical: [h a; a];
+    spherical: [0; I₃]; free-flyer: I₆; spherical ZYX and universal depend on qᵢ.
+    """
+    _, jm = joint_model(robot, joint)
+    return _joint_kinematics(jm, joint_configuration(jm, q_joint))[1]
+
+
+# -- §3.2.1 direct geometry ----------------------------------------------------------------------------------
+
+
+def _chain(model: pin.Model, joint: int) -> list[int]:
+    """Joints from the root down to ``joint`` (its support), following ``model.parents``."""
+    chain = []
+    while joint > 0:
+        chain.append(joint)
+        joint = model.parents[joint]
+    return chain[::-1]
+
+
+def _placements(model: pin.Model, q: np.ndarray, joints: list[int]) -> dict[int, np.ndarray]:
+    """⁰Mᵢ = ⁰M_λ(i) ⁱ⁻¹Pᵢ Kᵢ(qᵢ) for ``joints``, listed parents first (§3.2.1)."""
+    oMi = {0: np.eye(4)}
+    for i in joints:
+        jm = model.joints[i]
+        K, _ = _joint_kinematics(jm, q[jm.idx_q : jm.idx_q + jm.nq])
+        oMi[i] = oMi[model.parents[i]] @ model.jointPlacements[i].homogeneous @ K
+    return oMi
+
+
+def forward_kinematics(robot: Robot, q: Any) -> list[np.ndarray]:
+    """⁰Mᵢ(q) of every joint as 4×4 matrices (index 0 = universe = I): the product of ⁱ⁻¹Pᵢ Kᵢ(qᵢ) down
+    each branch of the tree, ⁰Mᵢ = ⁰M_λ(i) ⁱ⁻¹Pᵢ Kᵢ(qᵢ) with λ(i) the parent of i (§3.2.1)."""
+    q = configuration(robot, q)
+    model = robot.model
+    oMi = _placements(model, q, list(range(1, model.njoints)))  # Pinocchio numbers parents before children
+    return [oMi[i] for i in range(model.njoints)]
+
+
+def frame_placement(robot: Robot, q: Any, frame: str | int) -> np.ndarray:
+    """⁰M_f(q) = ⁰Mⱼ(q) ʲP_f as a 4×4 matrix, j the parent joint of the frame (§3.2.1); only the chain from
+    the root to j is multiplied."""
+    q = configuration(robot, q)
+    fr = robot.model.frames[robot.frame_id(frame)]
+    oMi = _placements(robot.model, q, _chain(robot.model, fr.parentJoint))
+    return oMi[fr.parentJoint] @ fr.placement.homogeneous
+
+
+# -- §3.2.2 kinematic Jacobian -------------------------------------------------------------------------------
+
+
+def frame_jacobian(
+    robot: Robot, q: Any, frame: str | int, reference: str | pin.ReferenceFrame = "local"
+) -> np.ndarray:
+    """J(q) of the frame, shape ``(6, nv)``, rows [linear; angular], from the joints' Sⱼ (§3.2.2).
+
+    Correction of the notes: they print J(q) = [S₁(q₁) … Sₙ(qₙ)], but each Sⱼ is a twist in joint j's own
+    frame, and twists in different frames cannot be added. Each block must first be transported into one
+    common frame by the adjoint of the joint placement:
+
+        ⁰J = [ Ad(⁰Mⱼ(q)) Sⱼ(qⱼ) ]_{j ∈ chain(f)}   (WORLD: spatial twist at the world origin),
+        ᶠJ = Ad(⁰M_f)⁻¹ ⁰J                         (LOCAL),
+        blockdiag(⁰R_f, ⁰R_f) ᶠJ                   (LOCAL_WORLD_ALIGNED),
+
+    with zero columns for the joints that do not carry the frame. For a serial chain of revolute joints
+    with all axes parallel and no offsets the printed form is accidentally right in the angular rows.
+    """
+    rf = reference_frame(reference)
+    q = configuration(robot, q)
+    model = robot.model
+    fr = model.frames[robot.frame_id(frame)]
+    chain = _chain(model, fr.parentJoint)
+    oMi = _placements(model, q, chain)
+    J0 = np.zeros((6, model.nv))
+    for j in chain:
+        jm = model.joints[j]
+        _, S = _joint_kinematics(jm, q[jm.idx_q : jm.idx_q + jm.nq])
+        J0[:, jm.idx_v : jm.idx_v + jm.nv] = _adjoint(oMi[j]) @ S
+    if rf == pin.WORLD:
+        return J0
+    oMf = oMi[fr.parentJoint] @ fr.placement.homogeneous
+    J_local = _adjoint(_inverse(oMf)) @ J0
+    if rf == pin.LOCAL:
+        return J_local
+    R = oMf[:3, :3]
+    return np.vstack([R @ J_local[:3], R @ J_local[3:]])
+
+
+def frame_velocity(
+    robot: Robot, q: Any, v: Any, frame: str | int, reference: str | pin.ReferenceFrame = "local"
+) -> np.ndarray:
+    """Twist ν_f = J(q) v of the frame (§3.2.2), shape ``(6,)`` [linear [m/s]; angular [rad/s]]."""
+    v = tangent(robot, v)
+    return frame_jacobian(robot, q, frame, reference) @ v

@@ -1,0 +1,415 @@
+"""The :class:`Viewer`: a robot in Meshcat, served on 127.0.0.1 only, exportable as a static page.
+
+A :class:`Viewer` starts its own Meshcat server process (:mod:`robokit.viewer.server`), connects a
+``meshcat.Visualizer`` to it, and draws the robot with Pinocchio's own ``MeshcatVisualizer``. Both are
+attributes (``viewer.vis``, ``viewer.viz``): anything Meshcat or Pinocchio can do stays one attribute away.
+
+Scene layout (Meshcat paths under ``/meshcat``):
+
+- ``pinocchio/visuals/<geometry name>``, ``pinocchio/collisions/<geometry name>``: the robot's geometries,
+  placed at ``oMg`` (world placement of each geometry, Pinocchio's ``updateGeometryPlacements``);
+- ``pinocchio/frames/<frame name>``: the triads of :meth:`Viewer.show_frames`, placed at ``oMf``;
+- ``robokit/markers/<name>``, ``robokit/triads/<name>``: what :meth:`Viewer.add_marker` and
+  :meth:`Viewer.add_triad` draw, in world coordinates.
+
+Nothing opens a browser unless ``open=True``: the viewer works headless (scripts, CI, static HTML export).
+
+Example::
+
+    import robokit
+    from robokit.viewer import Viewer
+
+    robot = robokit.load("panda")
+    with Viewer(robot) as viewer:
+        viewer.display(robot.q0)
+        viewer.add_marker("target", [0.5, 0.2, 0.4])
+        viewer.save_html("panda.html")   # a self-contained page, viewable offline
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import pathlib
+import warnings
+import webbrowser
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import zmq
+
+from robokit import _validate
+from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, ViewerError
+from robokit.robot import Robot
+from robokit.viewer.server import MeshcatServer
+
+with warnings.catch_warnings():  # meshcat 0.3.2 imports zmq.eventloop.ioloop, deprecated since pyzmq 17
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.animation
+    import meshcat.geometry as mg
+    import meshcat.transformations as tf
+    from meshcat.commands import SetAnimation
+    from meshcat.visualizer import ViewerWindow
+    from pinocchio.visualize import MeshcatVisualizer
+
+#: Seconds a request to the server may take before :class:`ViewerError` (the Panda's static page: ~0.3 s).
+REQUEST_TIMEOUT_S = 30.0
+
+#: Meshcat path (relative to ``/meshcat``) of robokit's own objects.
+ROBOKIT_GROUP = "robokit"
+#: Server-side node that stores the animation of :meth:`Viewer.animate` (see :class:`_SetAnimationLast`).
+ANIMATION_NODE = "/robokit-animation"
+
+
+class _SetAnimationLast:
+    """meshcat's ``SetAnimation`` command, stored by the server on its own top-level node.
+
+    The server replays its scene tree (to a browser that connects, and in ``static_html``) root first.
+    meshcat stores animations on the root, so the animation starts *before* the objects and their
+    transforms arrive, and those later transforms overwrite the animated poses. A top-level node created at
+    the first ``animate`` comes after the robot's ``/meshcat`` subtree. The browser ignores the command's
+    path (only the tracks' paths matter), so nothing else changes.
+    """
+
+    def __init__(self, animation: meshcat.animation.Animation, play: bool, repetitions: int) -> None:
+        self.command = SetAnimation(animation, play=play, repetitions=repetitions)
+
+    def lower(self) -> dict[str, Any]:
+        return {**self.command.lower(), "path": ANIMATION_NODE}
+
+
+class _LoopbackWindow(ViewerWindow):
+    """meshcat's ``ViewerWindow`` for a server robokit started, with timeouts and a working ``close()``.
+
+    meshcat 0.3.2's window blocks forever when the server does not answer, opens two zmq sockets and leaks
+    the first, prints the URL on stdout, and has no ``close`` (``Visualizer.close`` raises AttributeError).
+    """
+
+    def __init__(self, zmq_url: str, web_url: str, timeout_s: float = REQUEST_TIMEOUT_S) -> None:
+        self.server_proc = None  # the process belongs to a MeshcatServer
+        self.zmq_url, self.web_url = zmq_url, web_url
+        self._timeout_ms = max(1, int(timeout_s * 1000))
+        self.zmq_socket: Any = None
+        self.connect_zmq()
+
+    def connect_zmq(self) -> None:
+        sock = self.context.socket(zmq.REQ)
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.setsockopt(zmq.RCVTIMEO, self._timeout_ms)
+        sock.setsockopt(zmq.SNDTIMEO, self._timeout_ms)
+        sock.connect(self.zmq_url)
+        self.zmq_socket = sock
+
+    def _request(self, fn: Any, *args: Any) -> Any:
+        if self.zmq_socket is None:
+            raise ViewerError("the viewer is closed")
+        try:
+            return fn(*args)
+        except zmq.Again:
+            self.close()  # a REQ socket that missed its reply cannot send again: start afresh
+            self.connect_zmq()
+            raise ViewerError(
+                f"the Meshcat server at {self.zmq_url} did not answer within {self._timeout_ms / 1000:g} s"
+            ) from None
+        except zmq.ZMQError as exc:
+            raise ViewerError(f"zmq error talking to the Meshcat server at {self.zmq_url}: {exc}") from exc
+
+    def send(self, command: Any) -> None:
+        self._request(super().send, command)
+
+    def get_scene(self) -> str:
+        return str(self._request(super().get_scene))
+
+    def get_image(self) -> Any:
+        return self._request(super().get_image)
+
+    def wait(self) -> str:
+        return str(self._request(super().wait))
+
+    def close(self) -> None:
+        if self.zmq_socket is not None:
+            self.zmq_socket.close(linger=0)
+            self.zmq_socket = None
+
+
+def _check_name(name: Any, what: str) -> str:
+    if not isinstance(name, str) or not name or any(not part for part in name.split("/")):
+        raise InvalidArgument(
+            f"{what}: expected a non-empty name whose '/'-separated parts are non-empty, received {name!r}"
+        )
+    return name
+
+
+def _positive(x: Any, name: str) -> float:
+    try:
+        value = float(x)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgument(f"{name}: expected a positive number, received {x!r}") from exc
+    if not (math.isfinite(value) and value > 0.0):
+        raise InvalidArgument(f"{name}: expected a positive finite number, received {x!r}")
+    return value
+
+
+def _color(color: Any) -> int:
+    if isinstance(color, bool) or not isinstance(color, (int, np.integer)) or not 0 <= color <= 0xFFFFFF:
+        raise InvalidArgument(f"color: expected an integer 0xRRGGBB in [0, 0xffffff], received {color!r}")
+    return int(color)
+
+
+def _placement(x: Any, name: str) -> np.ndarray:
+    """A world placement as a 4×4 homogeneous matrix, from a ``pin.SE3``, a (4, 4) matrix or a (3,) point."""
+    if isinstance(x, pin.SE3):
+        return np.array(x.homogeneous)
+    shape = np.shape(x)
+    if shape == (3,):
+        return tf.translation_matrix(_validate.vector(x, 3, name))
+    return np.array(_validate.se3(x, name).homogeneous)
+
+
+class Viewer:
+    """A robot drawn in Meshcat, served on 127.0.0.1 only (see the module docstring).
+
+    Args:
+        robot: the :class:`~robokit.Robot` to draw (its ``model``, ``collision_model``, ``visual_model``).
+        open: open the page in the system's web browser (nothing is opened otherwise).
+        collision: draw the collision geometry instead of the visual geometry.
+
+    Attributes:
+        robot: the robot.
+        server: the :class:`~robokit.viewer.server.MeshcatServer` this viewer started (``pid``, URLs).
+        vis: the ``meshcat.Visualizer`` connected to it.
+        viz: Pinocchio's ``MeshcatVisualizer``; ``viz.data`` is its own ``pin.Data`` (``robot.data`` is left
+            untouched).
+        q: the configuration displayed last, ``(nq,)``.
+
+    The viewer is a context manager: ``with Viewer(robot) as viewer: ...`` ends the server on exit, also
+    when the body raises. :meth:`close` does the same; so do garbage collection and interpreter exit.
+
+    Raises:
+        ViewerError: the server could not start or does not answer.
+    """
+
+    def __init__(self, robot: Robot, *, open: bool = False, collision: bool = False) -> None:
+        self.robot = robot
+        self.server: MeshcatServer | None = None
+        self._window: _LoopbackWindow | None = None
+        self.server = MeshcatServer.start()
+        try:
+            self._window = _LoopbackWindow(self.server.zmq_url, self.server.web_url)
+            self.vis = meshcat.Visualizer(window=self._window)
+            self.viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
+            self.viz.initViewer(viewer=self.vis, open=False, loadModel=True)
+            if collision:
+                self.viz.displayCollisions(True)
+                self.viz.displayVisuals(False)
+            self.q = np.array(robot.q0, dtype=float)
+            self.viz.display(self.q)
+            if open:
+                webbrowser.open(self.url, new=2)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- lifetime -----------------------------------------------------------------------------------------
+    @property
+    def closed(self) -> bool:
+        return self._window is None
+
+    def close(self) -> None:
+        """Disconnect and end the server process (by its pid). Safe to call more than once."""
+        window, self._window = self._window, None
+        if window is not None:
+            window.close()
+        if self.server is not None:
+            self.server.stop()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            self.close()
+
+    def _check_open(self) -> None:
+        if self._window is None:
+            raise ViewerError("the viewer is closed")
+
+    @property
+    def url(self) -> str:
+        """The page to open in a browser: ``http://127.0.0.1:<port>/static/``."""
+        if self.server is None:
+            raise ViewerError("the viewer has no server")
+        return self.server.web_url
+
+    def __repr__(self) -> str:
+        state = "closed" if self.closed else self.url
+        return f"Viewer({self.robot.name!r}, {state})"
+
+    # -- the robot ----------------------------------------------------------------------------------------
+    def display(self, q: Any) -> None:
+        """Place every geometry (and the triads of :meth:`show_frames`) at configuration ``q`` ``(nq,)``.
+
+        Raises:
+            DimensionError, NonFiniteInput, InvalidConfiguration: ``q`` is not a configuration of the robot.
+        """
+        self._check_open()
+        q = _validate.configuration(self.robot, q)
+        self.viz.display(q)
+        self.q = np.array(q, dtype=float)
+
+    def show_frames(self, frame_names: Sequence[str | int], axis_length: float = 0.1) -> None:
+        """Draw a triad (x red, y green, z blue) of ``axis_length`` [m] at each frame; ``[]`` hides them all.
+
+        The triads follow the robot: every :meth:`display` (and :meth:`play`, :meth:`animate`) moves them to
+        the frames' world placements ``oMf``.
+
+        Raises:
+            FrameNotFound: an unknown frame name (the message lists the closest names).
+        """
+        self._check_open()
+        if isinstance(frame_names, str):
+            frame_names = [frame_names]
+        ids = [self.robot.frame_id(name) for name in frame_names]
+        length = _positive(axis_length, "axis_length")
+        if not ids:
+            self.viz.displayFrames(False)
+            return
+        self.viz.displayFrames(True, frame_ids=ids, axis_length=length)
+        self.viz.display(self.q)
+
+    def play(self, qs: Any, dt: float) -> None:
+        """Show the configurations ``qs`` ``(T, nq)`` one after the other, ``dt`` [s] apart, in the live page.
+
+        Blocks for about ``T·dt`` seconds. The exported page does not keep this motion: use :meth:`animate`.
+        """
+        self._check_open()
+        traj = self._trajectory(qs)
+        step = _positive(dt, "dt")
+        self.viz.play(traj, step)
+        self.q = traj[-1].copy()
+
+    def animate(
+        self, qs: Any, dt: float, *, repetitions: int = 1, play: bool = True
+    ) -> meshcat.animation.Animation:
+        """Send the configurations ``qs`` ``(T, nq)``, ``dt`` [s] apart, as a Meshcat animation.
+
+        Unlike :meth:`play`, the motion is part of the scene: the live page and the page of :meth:`save_html`
+        both play it (``repetitions`` times; the page's "Animations" panel replays and scrubs it). Frame ``k``
+        sets the world placement ``oMg(q_k)`` of every displayed geometry and ``oMf(q_k)`` of every triad
+        of :meth:`show_frames`. The robot is first displayed at ``qs[0]``.
+
+        Returns:
+            the ``meshcat.animation.Animation`` that was sent.
+        """
+        self._check_open()
+        traj = self._trajectory(qs)
+        fps = 1.0 / _positive(dt, "dt")
+        if isinstance(repetitions, bool) or not isinstance(repetitions, (int, np.integer)) or repetitions < 1:
+            raise InvalidArgument(f"repetitions: expected an integer ≥ 1, received {repetitions!r}")
+        viz, model = self.viz, self.robot.model
+        data = viz.data
+        groups = []
+        if viz.display_visuals:
+            groups.append((viz.visual_model, viz.visual_data, pin.GeometryType.VISUAL))
+        if viz.display_collisions:
+            groups.append((viz.collision_model, viz.collision_data, pin.GeometryType.COLLISION))
+        frame_ids = list(viz.frame_ids) if getattr(viz, "display_frames", False) else []
+        anim = meshcat.animation.Animation(default_framerate=fps)
+        for k, q in enumerate(traj):
+            pin.forwardKinematics(model, data, q)
+            frame = anim.at_frame(self.vis, k)
+            for gmodel, gdata, gtype in groups:
+                pin.updateGeometryPlacements(model, data, gmodel, gdata)
+                for gid, gobj in enumerate(gmodel.geometryObjects):
+                    # rigid part only: the mesh scale stays the one display() set on the node
+                    frame[viz.getViewerNodeName(gobj, gtype)].set_transform(gdata.oMg[gid].homogeneous)
+            if frame_ids:
+                pin.updateFramePlacements(model, data)
+                for fid in frame_ids:
+                    node = f"{viz.viewerFramesGroupName}/{model.frames[fid].name}"
+                    frame[node].set_transform(data.oMf[fid].homogeneous)
+        self.viz.display(traj[0])
+        self.q = traj[0].copy()
+        self._window.send(_SetAnimationLast(anim, play=bool(play), repetitions=int(repetitions)))
+        return anim
+
+    def _trajectory(self, qs: Any) -> np.ndarray:
+        try:
+            traj = np.array(qs, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidConfiguration(f"qs: expected a (T, nq) array of numbers: {exc}") from exc
+        nq = self.robot.nq
+        if traj.ndim != 2 or traj.shape[1] != nq or traj.shape[0] == 0:
+            rows = traj.shape[0] if traj.ndim >= 1 and traj.shape[0] > 0 else 1
+            raise DimensionError("qs", (rows, nq), traj.shape)
+        for k, q in enumerate(traj):
+            _validate.configuration(self.robot, q, f"qs[{k}]")
+        return traj
+
+    # -- markers and camera -------------------------------------------------------------------------------
+    def add_marker(
+        self, name: str, placement_or_position: Any, *, radius: float = 0.03, color: int = 0xFF0000
+    ) -> None:
+        """A sphere of ``radius`` [m] at a world position ``(3,)`` or placement (``pin.SE3``, 4×4): a target.
+
+        Calling again with the same ``name`` replaces the marker (move a target by re-adding it).
+        """
+        self._check_open()
+        path = f"{ROBOKIT_GROUP}/markers/{_check_name(name, 'name')}"
+        T = _placement(placement_or_position, "placement_or_position")
+        r = _positive(radius, "radius")
+        node = self.vis[path]
+        node.set_object(mg.Sphere(r), mg.MeshLambertMaterial(color=_color(color)))
+        node.set_transform(T)
+
+    def add_triad(self, name: str, placement: Any, scale: float = 0.1) -> None:
+        """A fixed triad (x red, y green, z blue) of length ``scale`` [m] at a world placement (``pin.SE3``,
+        4×4 or a (3,) position)."""
+        self._check_open()
+        path = f"{ROBOKIT_GROUP}/triads/{_check_name(name, 'name')}"
+        T = _placement(placement, "placement")
+        node = self.vis[path]
+        node.set_object(mg.triad(_positive(scale, "scale")))
+        node.set_transform(T)
+
+    def remove(self, name: str) -> None:
+        """Delete the marker or triad called ``name`` (nothing happens if there is none)."""
+        self._check_open()
+        name = _check_name(name, "name")
+        self.vis[f"{ROBOKIT_GROUP}/markers/{name}"].delete()
+        self.vis[f"{ROBOKIT_GROUP}/triads/{name}"].delete()
+
+    def set_camera(self, position: Any, target: Any = (0.0, 0.0, 0.0)) -> None:
+        """Look from ``position`` (3,) [m] at ``target`` (3,) [m], both in world (z-up) coordinates.
+
+        Meshcat's camera sits at an offset from the pivot ``/Cameras/default``; that offset is expressed in
+        three.js's y-up axes, so the world offset (x, y, z) is sent as (x, z, −y).
+        """
+        self._check_open()
+        p = _validate.vector(position, 3, "position")
+        t = _validate.vector(target, 3, "target")
+        d = p - t
+        if not np.linalg.norm(d) > 1e-9:
+            raise InvalidArgument("set_camera: position and target coincide")
+        self.vis["/Cameras/default"].set_transform(tf.translation_matrix(t))
+        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
+
+    # -- export -------------------------------------------------------------------------------------------
+    def static_html(self) -> str:
+        """The scene as one self-contained HTML page (three.js and meshes inlined; ~15 MB for the Panda)."""
+        self._check_open()
+        return str(self.vis.static_html())
+
+    def save_html(self, path: str | os.PathLike[str]) -> pathlib.Path:
+        """Write :meth:`static_html` to ``path`` (UTF-8) and return the absolute path."""
+        html = self.static_html()
+        out = pathlib.Path(path).expanduser().resolve()
+        out.write_text(html, encoding="utf-8")
+        return out

@@ -1,0 +1,330 @@
+"""The errata of Chapters 2 and 3: every erratum is confirmed by computation, the table is reproducible and
+serialisable, and the printed formulas are faithful transcriptions (they agree with Pinocchio where the print
+is right), so that an erratum measures the notes and not a strawman."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from robokit import errata
+from robokit.errata import chapter2 as ch2
+from robokit.errata import chapter3 as ch3
+from robokit.textbook import kinematics as tbk
+
+NOTES = os.environ.get("ROBOKIT_COURSE_NOTES", "/work/shared/course-notes.md")
+SEEDS = (0, 20241119)
+
+
+@pytest.fixture(scope="module", params=SEEDS)
+def results(request: pytest.FixtureRequest) -> list[errata.ErratumResult]:
+    return errata.compute(request.param)
+
+
+def _unit(rng: np.random.Generator, n: int = 1) -> np.ndarray:
+    x = rng.normal(size=(n, 3))
+    return x / np.linalg.norm(x, axis=1, keepdims=True)
+
+
+# -- the table ----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "index", range(len(errata.ERRATA)), ids=[f"{e.section} {e.title}" for e in errata.ERRATA]
+)
+def test_each_erratum_is_confirmed(results: list[errata.ErratumResult], index: int) -> None:
+    r = results[index]
+    assert math.isnan(r.printed_error) or r.printed_error > r.threshold, r
+    assert r.corrected_error < r.tolerance, r
+    assert r.confirmed
+
+
+def test_errata_cover_both_chapters_and_are_sorted() -> None:
+    sections = [e.section for e in errata.ERRATA]
+    keys = [tuple(int(p) for p in s.split(".")) for s in sections]
+    assert keys == sorted(keys)
+    assert {s.split(".")[0] for s in sections} == {"2", "3"}
+    assert len(errata.ERRATA) == len(ch2.ERRATA) + len(ch3.ERRATA)
+    assert len({e.title for e in errata.ERRATA}) == len(errata.ERRATA)
+    for e in errata.ERRATA:
+        assert e.threshold > e.tolerance > 0
+        assert all(getattr(e, f).strip() for f in ("title", "printed", "corrected", "explanation", "metric"))
+
+
+def test_compute_is_deterministic_for_a_seed() -> None:
+    a = json.dumps(errata.to_records(errata.compute(7)))
+    b = json.dumps(errata.to_records(errata.compute(np.random.default_rng(7))))
+    assert a == b
+
+
+def test_errors_are_measured_not_fixed() -> None:
+    a, b = errata.compute(1), errata.compute(2)
+    changed = [x.title for x, y in zip(a, b, strict=True) if x.corrected_error != y.corrected_error]
+    assert len(changed) >= len(a) // 2  # the inputs, hence the measured errors, depend on the seed
+
+
+def test_each_check_depends_only_on_its_generator() -> None:
+    for e in errata.ERRATA:
+        first = e.check(np.random.default_rng(3))
+        np.random.default_rng(99).normal(size=10)  # unrelated draws elsewhere change nothing
+        second = e.check(np.random.default_rng(3))
+        assert json.dumps(first) == json.dumps(second), e.title
+
+
+def test_to_records_is_json_serialisable(results: list[errata.ErratumResult]) -> None:
+    records = errata.to_records(results)
+    text = json.dumps(records, allow_nan=False, ensure_ascii=False)
+    assert json.loads(text) == records
+    required = {
+        "section",
+        "title",
+        "printed_error",
+        "corrected_error",
+        "explanation",
+        "printed",
+        "corrected",
+        "metric",
+        "confirmed",
+        "threshold",
+        "tolerance",
+    }
+    for rec, res in zip(records, results, strict=True):
+        assert required <= rec.keys()
+        for key in ("printed_error", "corrected_error"):
+            value, measured = rec[key], getattr(res, key)
+            if math.isfinite(measured):
+                assert value == measured
+            else:
+                assert value == str(measured) and value in {"inf", "-inf", "nan"}
+
+
+def test_format_table_lists_every_erratum(results: list[errata.ErratumResult]) -> None:
+    table = errata.format_table(results)
+    header = table.splitlines()[0]
+    for column in ("section", "title", "printed error", "corrected error"):
+        assert column in header
+    for r in results:
+        assert r.title in table and r.explanation in table
+    assert "NOT CONFIRMED" not in table
+
+
+def test_confirmation_rule(monkeypatch: pytest.MonkeyPatch) -> None:
+    def make(title: str, errors: tuple[float, float]) -> errata.Erratum:
+        return errata.Erratum(
+            "2.4", title, "p", "c", "e", "m", lambda _rng: errors, threshold=0.1, tolerance=1e-9
+        )
+
+    fake = (
+        make("nan printed", (math.nan, 0.0)),
+        make("small printed", (0.01, 0.0)),
+        make("nan corrected", (1.0, math.nan)),
+        make("ok", (1.0, 1e-12)),
+    )
+    monkeypatch.setattr(errata, "ERRATA", fake)
+    got = {r.title: r.confirmed for r in errata.compute(0)}
+    assert got == {"nan printed": True, "small printed": False, "nan corrected": False, "ok": True}
+    records = errata.to_records(errata.compute(0))
+    assert records[0]["printed_error"] == "nan" and records[2]["corrected_error"] == "nan"
+    assert "NOT CONFIRMED" in errata.format_table(errata.compute(0))
+
+
+def test_max_error() -> None:
+    assert errata.max_error([1.0, 3.0, 2.0]) == 3.0
+    assert math.isnan(errata.max_error([1.0, math.nan]))
+    assert errata.max_error([]) == 0.0
+    assert errata.max_error([math.inf, 1.0]) == math.inf
+
+
+def test_every_section_exists_in_the_notes() -> None:
+    if not os.path.isfile(NOTES):
+        pytest.skip(f"course notes not found at {NOTES} (set ROBOKIT_COURSE_NOTES)")
+    with open(NOTES, encoding="utf-8") as fh:
+        text = fh.read()
+    contents = text[text.index("Contents") : text.index("Abstract")]
+    toc = {m.group(1) for m in re.finditer(r"^(\d+(?:\.\d+)*)\s+\S", contents, re.MULTILINE)}
+    assert {"2.2.3", "2.6.3", "3.2.2"} <= toc
+    for e in errata.ERRATA:
+        assert e.section in toc, e.section
+
+
+# -- chapter 2: the printed formulas are faithful where the print is right -----------------------------------
+
+
+def test_printed_is_rotation_accepts_rotations_and_rejects_non_orthogonal(rng: np.random.Generator) -> None:
+    for w in _unit(rng, 20) * rng.uniform(0, np.pi, (20, 1)):
+        assert ch2.printed_is_rotation(pin.exp3(w))
+        assert ch2.printed_is_rotation(-pin.exp3(w))  # the erratum: a reflection passes too
+        assert not ch2.printed_is_rotation(1.01 * pin.exp3(w))
+
+
+def test_printed_euler_angles_agree_with_pinocchio_away_from_gimbal_lock(rng: np.random.Generator) -> None:
+    for _ in range(50):
+        g, a = rng.uniform(-np.pi, np.pi, 2)
+        b = rng.uniform(-1.5, 1.5)
+        R = ch2.printed_rpy_to_matrix(g, b, a)
+        np.testing.assert_allclose(R, pin.rpy.rpyToMatrix(g, b, a), atol=1e-14)
+        np.testing.assert_allclose(ch2.printed_matrix_to_rpy(R), pin.rpy.matrixToRpy(R), atol=1e-12)
+
+
+def test_printed_euler_angles_fail_at_gimbal_lock() -> None:
+    R = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])  # R_Z(π/2) R_Y(π/2), exact entries
+    assert np.linalg.norm(pin.rpy.rpyToMatrix(np.array(ch2.printed_matrix_to_rpy(R))) - R) > 1.0
+    assert np.linalg.norm(pin.rpy.rpyToMatrix(pin.rpy.matrixToRpy(R)) - R) < 1e-12
+
+
+def test_printed_quaternion_formulas_agree_with_pinocchio_away_from_pi(rng: np.random.Generator) -> None:
+    for w in _unit(rng, 50) * rng.uniform(0, 3.0, (50, 1)):
+        R = pin.exp3(w)
+        quat = pin.Quaternion(R).coeffs()  # (x, y, z, w)
+        np.testing.assert_allclose(ch2.printed_quat_to_matrix(quat), R, atol=1e-14)
+        eps = ch2.printed_matrix_to_quat(R)
+        np.testing.assert_allclose(eps * np.sign(eps[3] * quat[3]), quat, atol=1e-12)
+
+
+def test_printed_quaternion_from_matrix_is_nan_at_pi() -> None:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eps = ch2.printed_matrix_to_quat(np.diag([1.0, -1.0, -1.0]))  # rotation of π about x
+    assert eps[3] == 0 and np.isnan(eps[:3]).any()
+
+
+def test_printed_hat_and_identities_hold_for_unit_w(rng: np.random.Generator) -> None:
+    for w in _unit(rng, 20):
+        W = ch2.printed_hat(w)
+        np.testing.assert_array_equal(W, pin.skew(w))
+        np.testing.assert_allclose(W @ W, ch2.printed_hat_squared(w), atol=1e-14)
+        np.testing.assert_allclose(W @ W @ W, ch2.printed_hat_cubed(w), atol=1e-14)
+
+
+def test_printed_exp3_is_right_at_t_equal_1(rng: np.random.Generator) -> None:
+    for k in _unit(rng, 20):
+        np.testing.assert_allclose(ch2.printed_exp3(k, 1.0), pin.exp3(k), atol=1e-14)
+        t = rng.uniform(1.5, 3.0)
+        assert np.linalg.norm(ch2.printed_exp3(k, t) - pin.exp3(t * k)) > 1e-2
+
+
+def test_printed_log3_agrees_with_pinocchio_away_from_0_and_pi(rng: np.random.Generator) -> None:
+    for w in _unit(rng, 50) * rng.uniform(1e-3, 3.0, (50, 1)):
+        np.testing.assert_allclose(ch2.printed_log3(pin.exp3(w)), w, atol=1e-12)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        assert np.isnan(ch2.printed_log3(np.eye(3))).all()
+
+
+def test_printed_ode_solution_is_right_when_w_and_r0_commute(rng: np.random.Generator) -> None:
+    w = rng.normal(size=3)
+    R0 = pin.exp3(0.7 * w)  # a rotation about w commutes with ŵ
+    np.testing.assert_allclose(
+        ch2.printed_rotation_ode_solution(R0, pin.skew(w), 1.3), pin.exp3(2.0 * w), atol=1e-12
+    )
+
+
+def test_printed_angular_velocity_is_skew_only_at_identity(rng: np.random.Generator) -> None:
+    w = rng.normal(size=3)
+    X = ch2.printed_angular_velocity(pin.skew(w) @ np.eye(3))  # Ṙ of exp3(ws) at s = 0
+    np.testing.assert_allclose(X, -X.T, atol=0)
+
+
+def test_printed_rigid_motion_criterion_accepts_isometries_only(rng: np.random.Generator) -> None:
+    R, t = pin.exp3(rng.normal(size=3)), rng.normal(size=3)
+    points = rng.normal(size=(20, 3))
+    assert ch2.printed_is_rigid_motion(lambda x: R @ x + t, points)
+    assert not ch2.printed_is_rigid_motion(lambda x: 1.1 * R @ x + t, points)
+
+
+def test_printed_direct_product_is_right_when_r1_is_identity(rng: np.random.Generator) -> None:
+    t1, t2 = rng.normal(size=(2, 3))
+    R2 = pin.exp3(rng.normal(size=3))
+    t, R = ch2.printed_direct_product(t1, np.eye(3), t2, R2)
+    truth = pin.SE3(np.eye(3), t1) * pin.SE3(R2, t2)
+    np.testing.assert_allclose(t, truth.translation, atol=1e-14)
+    np.testing.assert_allclose(R, truth.rotation, atol=1e-14)
+
+
+def test_printed_se3_inverse_agrees_with_pinocchio() -> None:
+    M = pin.SE3.Random()
+    np.testing.assert_allclose(ch2.printed_se3_inverse(M.homogeneous), M.inverse().homogeneous, atol=1e-14)
+
+
+def test_printed_twist_of_curve_differs_from_truth_exactly_by_the_misprints(rng: np.random.Generator) -> None:
+    xi = rng.normal(size=6)
+    M = pin.SE3.Random()  # the curve M(s) = exp6(sξ) M at s = 0 has ṀM⁻¹ = ξ̂
+    R, t = M.rotation, M.translation
+    R_dot, t_dot = pin.skew(xi[3:]) @ R, pin.skew(xi[3:]) @ t + xi[:3]
+    truth = np.zeros((4, 4))
+    truth[:3, :3], truth[:3, 3] = pin.skew(xi[3:]), xi[:3]
+    diff = ch2.printed_twist_of_curve(R, R_dot, t, t_dot) - truth
+    expected = np.zeros((4, 4))
+    expected[:3, 3], expected[3, 3] = t - t_dot, 1.0  # t printed for ṫ, and 1 for 0
+    np.testing.assert_allclose(diff, expected, atol=1e-13)
+
+
+def test_printed_exp6_and_log6_are_right_for_unit_w(rng: np.random.Generator) -> None:
+    for k in _unit(rng, 20):
+        nu = np.concatenate([rng.normal(size=3), k])
+        M = pin.exp6(nu)
+        np.testing.assert_allclose(ch2.printed_exp6(nu), M.homogeneous, atol=1e-13)
+        np.testing.assert_allclose(ch2.printed_log6(M.homogeneous), nu, atol=1e-12)
+        half = np.concatenate([nu[:3], 0.5 * k])  # ‖w‖ = ½: the printed 1/‖w‖ is wrong
+        assert np.linalg.norm(ch2.printed_exp6(half) - pin.exp6(half).homogeneous) > 1e-3
+
+
+def test_printed_exp6_is_nan_at_w_zero() -> None:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        assert np.isnan(ch2.printed_exp6(np.array([1.0, 2.0, 3.0, 0.0, 0.0, 0.0]))[:3, 3]).all()
+
+
+def test_printed_se3_distance_is_symmetric_and_left_invariant(rng: np.random.Generator) -> None:
+    A, B, G = (pin.exp6(rng.normal(size=6)) for _ in range(3))
+    d = ch2.printed_se3_distance(A.homogeneous, B.homogeneous)
+    assert d == pytest.approx(np.linalg.norm(pin.log6(A.inverse() * B).vector), abs=1e-12)
+    assert d == pytest.approx(ch2.printed_se3_distance(B.homogeneous, A.homogeneous), abs=1e-12)
+    assert d == pytest.approx(ch2.printed_se3_distance((G * A).homogeneous, (G * B).homogeneous), abs=1e-12)
+
+
+# -- chapter 3 -----------------------------------------------------------------------------------------------
+
+
+def test_printed_revolute_joint_agrees_with_pinocchio_and_textbook(panda, rng: np.random.Generator) -> None:
+    assert panda.model.joints[panda.joint_id("panda_joint2")].shortname() == "JointModelRZ"
+    for q in rng.uniform(-np.pi, np.pi, 10):
+        K = ch3.printed_revolute_K(q)
+        np.testing.assert_allclose(K, pin.exp6(np.array([0, 0, 0, 0, 0, q])).homogeneous, atol=1e-14)
+        np.testing.assert_allclose(K, tbk.joint_transform(panda, "panda_joint2", [q]), atol=1e-14)
+        np.testing.assert_allclose(
+            ch3.printed_revolute_S(q), tbk.joint_motion_subspace(panda, "panda_joint2", [q]), atol=1e-14
+        )
+
+
+def test_printed_joint_speed_is_right_only_for_unit_speed() -> None:
+    _, twist = ch3.printed_revolute_joint_speed(0.3, 1.0)
+    np.testing.assert_array_equal(twist, ch3.printed_revolute_S(0.3) @ [1.0])
+    _, twist = ch3.printed_revolute_joint_speed(0.3, 2.0)
+    assert np.linalg.norm(twist - ch3.printed_revolute_S(0.3) @ [2.0]) == pytest.approx(1.0)
+
+
+def test_printed_configuration_step_is_right_on_a_vector_space(panda, rng: np.random.Generator) -> None:
+    q, v = panda.random_configuration(rng), 0.1 * rng.normal(size=panda.nv)
+    np.testing.assert_allclose(
+        ch3.printed_configuration_step(q, v), pin.integrate(panda.model, q, v), atol=1e-15
+    )
+
+
+def test_printed_jacobian_is_right_for_one_joint_and_parallel_axes(panda, rng: np.random.Generator) -> None:
+    q = panda.random_configuration(rng)
+    fid = panda.frame_id("panda_joint1")  # the frame of joint 1: the chain is one joint
+    np.testing.assert_allclose(
+        ch3.printed_jacobian(panda, q, "panda_joint1"),
+        pin.computeFrameJacobian(panda.model, panda.data, q, fid, pin.LOCAL),
+        atol=1e-14,
+    )
+    arm = ch3._robot("planar_3r")  # three parallel axes: the angular rows are right, the linear ones are not
+    q = arm.random_configuration(rng)
+    J = pin.computeFrameJacobian(arm.model, arm.data, q, arm.frame_id("ee"), pin.LOCAL)
+    J_printed = ch3.printed_jacobian(arm, q, "ee")
+    np.testing.assert_allclose(J_printed[3:], J[3:], atol=1e-14)
+    assert np.linalg.norm(J_printed[:3] - J[:3]) > 0.1
