@@ -7,7 +7,9 @@ import argparse
 
 def parse_args(doc: str | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=(doc or "").strip().splitlines()[0])
-    parser.add_argument("--headless", action="store_true", help="print only, open no viewer (used by the tests)")
+    parser.add_argument(
+        "--headless", action="store_true", help="print only, open no viewer (used by the tests)"
+    )
     return parser.parse_args()
 
 

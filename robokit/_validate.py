@@ -42,7 +42,9 @@ def _as_float_array(x: Any, name: str) -> np.ndarray:
 def _raise_non_finite(x: np.ndarray, name: str) -> None:
     bad = np.flatnonzero(~np.isfinite(x))
     if bad.size:
-        raise NonFiniteInput(f"{name}: non-finite values at indices {bad.tolist()}: {x.ravel()[bad].tolist()}")
+        raise NonFiniteInput(
+            f"{name}: non-finite values at indices {bad.tolist()}: {x.ravel()[bad].tolist()}"
+        )
 
 
 def check_finite(x: np.ndarray, name: str) -> None:
@@ -76,7 +78,9 @@ def project_to_rotation(R: np.ndarray) -> np.ndarray:
     return U @ D @ Vt
 
 
-def rotation(R: Any, name: str = "R", *, project: bool = False, tol: float = ROTATION_TOLERANCE) -> np.ndarray:
+def rotation(
+    R: Any, name: str = "R", *, project: bool = False, tol: float = ROTATION_TOLERANCE
+) -> np.ndarray:
     """``R`` as a rotation matrix of SO(3) (§2.2.3, eq. 2.2.1: RRᵀ = I and det R = +1).
 
     With ``project=True`` a finite 3×3 matrix is replaced by the nearest rotation instead of being rejected
@@ -113,7 +117,9 @@ def se3(M: Any, name: str = "M") -> pin.SE3:
         return M
     arr = matrix(M, (4, 4), name)
     if not np.allclose(arr[3], [0.0, 0.0, 0.0, 1.0]):
-        raise InvalidConfiguration(f"{name}: the last row of a homogeneous matrix must be [0 0 0 1], got {arr[3]}")
+        raise InvalidConfiguration(
+            f"{name}: the last row of a homogeneous matrix must be [0 0 0 1], got {arr[3]}"
+        )
     return pin.SE3(rotation(arr[:3, :3], f"{name}[:3, :3]"), arr[:3, 3].copy())
 
 

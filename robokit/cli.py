@@ -26,8 +26,13 @@ def _cmd_models(args: argparse.Namespace) -> int:
 
     models = available_models()
     if args.json:
-        _write_json(args.json, [{"name": m.name, "source": m.source, "description": m.description,
-                                 "free_flyer": m.free_flyer} for m in models])
+        _write_json(
+            args.json,
+            [
+                {"name": m.name, "source": m.source, "description": m.description, "free_flyer": m.free_flyer}
+                for m in models
+            ],
+        )
         return 0
     print(f"{'name':<28} {'source':<20} {'root':<11} description")
     for m in models:
@@ -59,8 +64,13 @@ def _cmd_errata(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from robokit import bench
 
-    bench.run(args.topics or bench.TOPICS, quick=args.quick, json_path=args.json, seed=args.seed,
-              progress=not args.no_progress)
+    bench.run(
+        args.topics or bench.TOPICS,
+        quick=args.quick,
+        json_path=args.json,
+        seed=args.seed,
+        progress=not args.no_progress,
+    )
     if args.json:
         print(f"wrote {args.json}")
     return 0
@@ -94,7 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_errata)
 
     p = sub.add_parser("bench", help="fast vs textbook vs raw Pinocchio, side by side (medians, ratios)")
-    p.add_argument("topics", nargs="*", metavar="TOPIC", help="topics to run: spatial, kinematics (default: all)")
+    p.add_argument(
+        "topics", nargs="*", metavar="TOPIC", help="topics to run: spatial, kinematics (default: all)"
+    )
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records")
     p.add_argument("--quick", action="store_true", help="fewer rounds and inputs (a smoke run, noisier)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random inputs (default 0)")
@@ -103,7 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("tour", help="walk the chapters and write tour/index.html with the animated scenes")
     p.add_argument("--out", default="tour", metavar="DIR", help="output folder (default: tour)")
-    p.add_argument("--serve", action="store_true", help="keep a live Meshcat viewer open instead (Ctrl-C ends)")
+    p.add_argument(
+        "--serve", action="store_true", help="keep a live Meshcat viewer open instead (Ctrl-C ends)"
+    )
     p.add_argument("--quick", action="store_true", help="shorter animations (used by the tests)")
     p.set_defaults(func=_cmd_tour)
     return parser

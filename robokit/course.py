@@ -131,44 +131,89 @@ def _spatial(*names: str, tests: tuple[str, ...], example: str, extra_fast: tupl
     return Coverage(fast + extra_fast, textbook, tests, ("spatial",), (f"{_EX2}/{example}",))
 
 
-def _kinematics(*names: str, tests: tuple[str, ...], example: str, extra_fast: tuple[str, ...] = ()) -> Coverage:
+def _kinematics(
+    *names: str, tests: tuple[str, ...], example: str, extra_fast: tuple[str, ...] = ()
+) -> Coverage:
     fast, textbook = _pairs(_KI, _TK, *names)
     return Coverage(fast + extra_fast, textbook, tests, ("kinematics",), (f"{_EX3}/{example}",))
 
 
-_T_ROT = ("tests/spatial/test_spatial_rotations.py",)
-_T_REP = ("tests/spatial/test_spatial_representations.py",)
-_T_EXP = ("tests/spatial/test_spatial_exp_log.py",)
-_T_SE3 = ("tests/spatial/test_spatial_homogeneous.py",)
-_T_FK = ("tests/kinematics/test_kinematics_forward.py",)
+_T_ROT = (
+    "tests/spatial/test_spatial_rotations.py",
+    "tests/spatial/test_spatial_cross.py",
+    "tests/test_validate.py",
+)
+_T_REP = (
+    "tests/spatial/test_spatial_rotations.py",
+    "tests/spatial/test_spatial_cross.py",
+    "tests/spatial/test_spatial_errors.py",
+)
+_T_EXP = ("tests/spatial/test_spatial_exp_log.py", "tests/spatial/test_spatial_cross.py")
+_T_SE3 = ("tests/spatial/test_spatial_homogeneous.py", "tests/spatial/test_spatial_cross.py")
+_T_FK = ("tests/kinematics/test_kinematics_forward.py", "tests/kinematics/test_kinematics_tree.py")
 _T_JNT = ("tests/kinematics/test_kinematics_joints.py",)
 _T_JAC = ("tests/kinematics/test_kinematics_jacobian.py",)
 
 _DONE: dict[str, Coverage] = {
     "2.2": _spatial("homogeneous", "act", tests=_T_SE3, example="frames.py"),
     "2.2.1": _spatial("act", tests=_T_SE3, example="frames.py"),
-    "2.2.2": _spatial("homogeneous", tests=_T_SE3, example="frames.py",
-                      extra_fast=("robokit._validate.rotation",)),
-    "2.2.3": _spatial("rot_x", "rot_y", "rot_z", tests=_T_ROT, example="rotations.py",
-                      extra_fast=("robokit._validate.rotation", "robokit._validate.project_to_rotation")),
-    "2.3": _spatial("rpy_to_matrix", "quat_to_matrix", "axis_angle_to_matrix", tests=_T_REP, example="rotations.py"),
+    "2.2.2": _spatial(
+        "homogeneous",
+        tests=(*_T_SE3, "tests/test_validate.py"),
+        example="frames.py",
+        extra_fast=("robokit._validate.rotation",),
+    ),
+    "2.2.3": _spatial(
+        "rot_x",
+        "rot_y",
+        "rot_z",
+        tests=_T_ROT,
+        example="rotations.py",
+        extra_fast=("robokit._validate.rotation", "robokit._validate.project_to_rotation"),
+    ),
+    "2.3": _spatial(
+        "rpy_to_matrix", "quat_to_matrix", "axis_angle_to_matrix", tests=_T_REP, example="rotations.py"
+    ),
     "2.3.1": _spatial("rpy_to_matrix", "matrix_to_rpy", tests=_T_REP, example="rotations.py"),
-    "2.3.2": _spatial("quat_to_matrix", "matrix_to_quat", "axis_angle_to_matrix", "matrix_to_axis_angle",
-                      tests=_T_REP, example="rotations.py"),
+    "2.3.2": _spatial(
+        "quat_to_matrix",
+        "matrix_to_quat",
+        "axis_angle_to_matrix",
+        "matrix_to_axis_angle",
+        tests=_T_REP,
+        example="rotations.py",
+    ),
     "2.4": _spatial("skew", "unskew", "exp3", tests=_T_ROT + _T_EXP, example="exp_log.py"),
-    "2.5": _spatial("exp3", "log3", "jexp3", "jlog3", "rotation_distance", tests=_T_EXP, example="exp_log.py"),
+    "2.5": _spatial(
+        "exp3", "log3", "jexp3", "jlog3", "rotation_distance", tests=_T_EXP, example="exp_log.py"
+    ),
     "2.6": _spatial("homogeneous", "compose", "se3_inverse", tests=_T_SE3, example="frames.py"),
     "2.6.1": _spatial("compose", "se3_inverse", tests=_T_SE3, example="frames.py"),
     "2.6.2": _spatial("homogeneous", "compose", "se3_inverse", "act", tests=_T_SE3, example="frames.py"),
-    "2.6.3": _spatial("exp6", "log6", "jexp6", "jlog6", "adjoint", "pose_distance", tests=_T_EXP + _T_SE3,
-                      example="exp_log.py"),
-    "3": _kinematics("forward_kinematics", "frame_placement", "frame_jacobian", tests=_T_FK + _T_JAC,
-                     example="forward_kinematics.py"),
+    "2.6.3": _spatial(
+        "exp6",
+        "log6",
+        "jexp6",
+        "jlog6",
+        "adjoint",
+        "pose_distance",
+        tests=_T_EXP + _T_SE3,
+        example="exp_log.py",
+    ),
+    "3": _kinematics(
+        "forward_kinematics",
+        "frame_placement",
+        "frame_jacobian",
+        tests=_T_FK + _T_JAC,
+        example="forward_kinematics.py",
+    ),
     "3.1": _kinematics("joint_transform", "joint_motion_subspace", tests=_T_JNT, example="joints.py"),
     "3.1.1": _kinematics("joint_transform", tests=_T_JNT, example="joints.py"),
     "3.1.2": _kinematics("joint_motion_subspace", tests=_T_JNT, example="joints.py"),
     "3.2": _kinematics("forward_kinematics", "frame_placement", tests=_T_FK, example="forward_kinematics.py"),
-    "3.2.1": _kinematics("forward_kinematics", "frame_placement", tests=_T_FK, example="forward_kinematics.py"),
+    "3.2.1": _kinematics(
+        "forward_kinematics", "frame_placement", tests=_T_FK, example="forward_kinematics.py"
+    ),
     "3.2.2": _kinematics("frame_jacobian", "frame_velocity", tests=_T_JAC, example="forward_kinematics.py"),
 }
 
@@ -206,6 +251,8 @@ def format_map(entries: list[Entry]) -> str:
         what = ", ".join(n.rsplit(".", 1)[1] for n in c.fast) if e.status == "done" else c.planned
         lines.append(f"{e.section:<8} {e.status:<8} {e.title[:58]:<58} {what}")
     done = sum(e.status == "done" for e in entries)
-    lines.append(f"\n{done} of {len(entries)} sections done; `robokit map --json FILE` has the tests, "
-                 "benchmarks and examples of each.")
+    lines.append(
+        f"\n{done} of {len(entries)} sections done; `robokit map --json FILE` has the tests, "
+        "benchmarks and examples of each."
+    )
     return "\n".join(lines)

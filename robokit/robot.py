@@ -51,14 +51,32 @@ class ModelInfo:
 
 
 _OWN_MODELS: tuple[ModelInfo, ...] = (
-    ModelInfo("planar_2r", "robokit", "planar 2R arm in the x-z plane (§3 examples), uniform rods", False,
-              "planar_2r.urdf", "planar_2r.srdf"),
-    ModelInfo("planar_3r", "robokit", "planar 3R arm in the x-z plane (§3, §4 examples), uniform rods", False,
-              "planar_3r.urdf", "planar_3r.srdf"),
-    ModelInfo("planar_double_pendulum", "robokit", "compound double pendulum hanging along −z (§5)", False,
-              "planar_double_pendulum.urdf"),
-    ModelInfo("free_cube", "robokit", "free-flying 0.2 m cube of 1 kg (free-flyer root, §5)", True,
-              "free_cube.urdf"),
+    ModelInfo(
+        "planar_2r",
+        "robokit",
+        "planar 2R arm in the x-z plane (§3 examples), uniform rods",
+        False,
+        "planar_2r.urdf",
+        "planar_2r.srdf",
+    ),
+    ModelInfo(
+        "planar_3r",
+        "robokit",
+        "planar 3R arm in the x-z plane (§3, §4 examples), uniform rods",
+        False,
+        "planar_3r.urdf",
+        "planar_3r.srdf",
+    ),
+    ModelInfo(
+        "planar_double_pendulum",
+        "robokit",
+        "compound double pendulum hanging along −z (§5)",
+        False,
+        "planar_double_pendulum.urdf",
+    ),
+    ModelInfo(
+        "free_cube", "robokit", "free-flying 0.2 m cube of 1 kg (free-flyer root, §5)", True, "free_cube.urdf"
+    ),
 )
 
 
@@ -164,7 +182,11 @@ class Robot:
             fid = self._frame_ids.get(frame)
             if fid is not None:
                 return fid
-        elif isinstance(frame, (int, np.integer)) and not isinstance(frame, bool) and 0 <= frame < self.model.nframes:
+        elif (
+            isinstance(frame, (int, np.integer))
+            and not isinstance(frame, bool)
+            and 0 <= frame < self.model.nframes
+        ):
             return int(frame)
         raise FrameNotFound(str(frame), self._frame_ids)
 
@@ -174,7 +196,11 @@ class Robot:
             jid = self._joint_ids.get(joint)
             if jid is not None:
                 return jid
-        elif isinstance(joint, (int, np.integer)) and not isinstance(joint, bool) and 0 <= joint < self.model.njoints:
+        elif (
+            isinstance(joint, (int, np.integer))
+            and not isinstance(joint, bool)
+            and 0 <= joint < self.model.njoints
+        ):
             return int(joint)
         raise JointNotFound(str(joint), self._joint_ids)
 
@@ -273,7 +299,9 @@ def _load_urdf(
     dirs = [os.fspath(d) for d in package_dirs] if package_dirs else []
     dirs += _default_package_dirs(urdf)
     try:
-        built = pin.buildModelsFromUrdf(urdf, package_dirs=dirs, root_joint=pin.JointModelFreeFlyer() if free_flyer else None)
+        built = pin.buildModelsFromUrdf(
+            urdf, package_dirs=dirs, root_joint=pin.JointModelFreeFlyer() if free_flyer else None
+        )
     except (RuntimeError, ValueError, OSError) as exc:
         raise ModelLoadError(f"cannot build a model from {urdf!r}: {exc}") from exc
     model, cmodel, vmodel = built
@@ -328,7 +356,9 @@ def _lock(
                 (model.lowerPositionLimit[joint.idx_q : joint.idx_q + joint.nq] <= val)
                 & (val <= model.upperPositionLimit[joint.idx_q : joint.idx_q + joint.nq])
             ):
-                raise InvalidConfiguration(f"locked_joints[{name!r}] = {val.tolist()} is outside the joint limits")
+                raise InvalidConfiguration(
+                    f"locked_joints[{name!r}] = {val.tolist()} is outside the joint limits"
+                )
             q_ref[joint.idx_q : joint.idx_q + joint.nq] = val
         ids.append(jid)
     if not ids:
@@ -374,7 +404,9 @@ def load(
     erd_robots = _erd_robots()
     posture = None
     if srdf is not None and (key in own or key in erd_robots):
-        raise ModelLoadError(f"{key!r} is a registry model with its own SRDF; pass a URDF path to use another SRDF")
+        raise ModelLoadError(
+            f"{key!r} is a registry model with its own SRDF; pass a URDF path to use another SRDF"
+        )
     if key in own:
         info = own[key]
         urdf = os.path.join(models_dir(), info.urdf)
@@ -387,7 +419,9 @@ def load(
         ff = bool(loader_cls.free_flyer) if free_flyer is None else free_flyer
         try:
             loader = loader_cls(verbose=False)
-        except Exception as exc:  # example-robot-data raises bare exceptions (e.g. SDF models without SDFormat)
+        except (
+            Exception
+        ) as exc:  # example-robot-data raises bare exceptions (e.g. SDF models without SDFormat)
             raise ModelLoadError(f"example-robot-data cannot load {key!r}: {exc}") from exc
         urdf, srdf_path = loader.df_path, loader.srdf_path
         if ff == bool(loader_cls.free_flyer):
@@ -396,8 +430,9 @@ def load(
             q0 = np.array(wrapper.q0, dtype=float)
         else:
             posture = loader_cls.ref_posture
-            model, cmodel, vmodel, q0 = _load_urdf(urdf, srdf_path, [os.path.join(loader.model_path, "../..")], ff,
-                                                   posture)
+            model, cmodel, vmodel, q0 = _load_urdf(
+                urdf, srdf_path, [os.path.join(loader.model_path, "../..")], ff, posture
+            )
         name = key
     else:
         looks_like_path = key.endswith(".urdf") or os.sep in key or os.path.exists(key)

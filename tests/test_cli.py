@@ -15,8 +15,13 @@ COMMANDS = ["models", "map", "errata", "bench", "tour"]
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "robokit", *args], capture_output=True, text=True, timeout=300,
-                          stdin=subprocess.DEVNULL)
+    return subprocess.run(
+        [sys.executable, "-m", "robokit", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        stdin=subprocess.DEVNULL,
+    )
 
 
 @pytest.mark.parametrize("command", COMMANDS)
@@ -28,8 +33,17 @@ def test_help(command: str) -> None:
 def test_models_lists_course_and_erd_robots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["models", "--json", str(tmp_path / "m.json")]) == 0
     names = {m["name"] for m in json.loads((tmp_path / "m.json").read_text())}
-    assert {"planar_2r", "planar_3r", "planar_double_pendulum", "free_cube", "panda", "ur5", "talos", "solo12",
-            "double_pendulum"} <= names
+    assert {
+        "planar_2r",
+        "planar_3r",
+        "planar_double_pendulum",
+        "free_cube",
+        "panda",
+        "ur5",
+        "talos",
+        "solo12",
+        "double_pendulum",
+    } <= names
 
 
 def test_map_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -42,8 +56,9 @@ def test_map_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
 def test_errata_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["errata", "--json", str(tmp_path / "errata.json")]) == 0
     records = json.loads((tmp_path / "errata.json").read_text())
-    assert records and all({"section", "title", "printed_error", "corrected_error", "explanation"} <= set(r)
-                           for r in records)
+    assert records and all(
+        {"section", "title", "printed_error", "corrected_error", "explanation"} <= set(r) for r in records
+    )
 
 
 def test_bench_quick_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -56,7 +71,9 @@ def test_bench_quick_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
         assert {"topic", "name", "section", "impl", "median_s", "max_error", "ratio_to_robokit"} <= set(r)
         assert r["median_s"] > 0
     textbook_errors = [r["max_error"] for r in records if r["impl"] == "textbook"]
-    assert max(textbook_errors) < 1e-6  # the textbook layer agrees with the fast path, singular inputs included
+    assert (
+        max(textbook_errors) < 1e-6
+    )  # the textbook layer agrees with the fast path, singular inputs included
 
 
 def test_bench_unknown_topic_is_a_clean_error(tmp_path: Path) -> None:

@@ -57,7 +57,9 @@ def test_registered_code_exists_and_is_tested(entry) -> None:  # type: ignore[no
     for dotted in (*c.fast, *c.textbook):
         assert callable(resolve(dotted)), dotted
         short = dotted.rsplit(".", 1)[1]
-        assert re.search(rf"\b{re.escape(short)}\b", sources), f"§{entry.section}: {dotted} has no test in {c.tests}"
+        assert re.search(rf"\b{re.escape(short)}\b", sources), (
+            f"§{entry.section}: {dotted} has no test in {c.tests}"
+        )
     for topic in c.benchmark:
         assert topic in bench.TOPICS
     for ex in c.example:
@@ -68,4 +70,6 @@ def test_records_are_json() -> None:
     records = json.loads(json.dumps([e.record() for e in course_map()]))
     keys = {"section", "title", "status", "fast", "textbook", "tests", "benchmark", "example"}
     assert all(set(r) == keys for r in records)
-    assert all(isinstance(r[k], list) for r in records for k in ("fast", "textbook", "tests", "benchmark", "example"))
+    assert all(
+        isinstance(r[k], list) for r in records for k in ("fast", "textbook", "tests", "benchmark", "example")
+    )

@@ -17,8 +17,13 @@ def test_examples_exist() -> None:
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_example_headless(path: Path) -> None:
-    proc = subprocess.run([sys.executable, str(path), "--headless"], capture_output=True, text=True, timeout=120,
-                          stdin=subprocess.DEVNULL)
+    proc = subprocess.run(
+        [sys.executable, str(path), "--headless"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        stdin=subprocess.DEVNULL,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip(), "an example must print its lesson"
     assert "nan" not in proc.stdout.lower().split(), proc.stdout

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from _common import parse_args, show  # noqa: E402
+from _common import parse_args, show
 
-import robokit  # noqa: E402
-from robokit import spatial  # noqa: E402
+import robokit
+from robokit import spatial
 
 
 def main() -> None:
@@ -26,9 +26,11 @@ def main() -> None:
     bMc = spatial.homogeneous(spatial.rot_x(-0.4), np.array([0.0, 0.3, 0.1]))
     aMc = spatial.compose(aMb, bMc)
     p_b = np.array([0.1, 0.2, 0.3])
-    print("ᴬM_B =\n", aMb.homogeneous)
+    print("ᴬM_B (4×4 homogeneous matrix) =\n", aMb)
     print("point ᴮp =", p_b, "→ ᴬp = ᴬM_B ᴮp =", spatial.act(aMb, p_b))
-    print("composition equals the 4×4 product:", np.allclose(aMc.homogeneous, aMb.homogeneous @ bMc.homogeneous))
+    print(
+        "composition equals the 4×4 product:", np.allclose(aMc.homogeneous, aMb @ bMc)
+    )
     print("M M⁻¹ = I:", np.allclose(spatial.compose(aMb, spatial.se3_inverse(aMb)).homogeneous, np.eye(4)))
     twist_b = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 1.0])
     print("twist [v; w] in {B} → in {A}: Ad(ᴬM_B) ν =", spatial.adjoint(aMb) @ twist_b)

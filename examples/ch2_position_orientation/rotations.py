@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from _common import parse_args, show  # noqa: E402
+from _common import parse_args, show
 
-import robokit  # noqa: E402
-from robokit import spatial  # noqa: E402
+import robokit
+from robokit import spatial
 
 
 def main() -> None:
@@ -30,8 +30,12 @@ def main() -> None:
     np.set_printoptions(precision=4, suppress=True)
     print("R = R_Z(α) R_Y(β) R_X(γ) =\n", R)
     print("Euler ZYX (γ, β, α)      =", spatial.matrix_to_rpy(R))
-    print("quaternion (x, y, z, w)  =", quat, "   and −q gives the same matrix:",
-          np.allclose(spatial.quat_to_matrix(-quat), R))
+    print(
+        "quaternion (x, y, z, w)  =",
+        quat,
+        "   and −q gives the same matrix:",
+        np.allclose(spatial.quat_to_matrix(-quat), R),
+    )
     print(f"axis-angle               = {axis} , {angle:.4f} rad")
     print("rotation vector log₃(R)  =", w)
     errors = {
@@ -43,8 +47,13 @@ def main() -> None:
     for name, back in errors.items():
         print(f"round trip through {name:<10}: ‖R − R'‖ = {np.linalg.norm(back - R):.1e}")
     locked = spatial.rpy_to_matrix([0.4, np.pi / 2, 0.9])
-    print("gimbal lock, β = π/2: (γ, β, α) = (0.4, π/2, 0.9) comes back as", spatial.matrix_to_rpy(locked),
-          "(same rotation:", np.allclose(spatial.rpy_to_matrix(spatial.matrix_to_rpy(locked)), locked), ")")
+    print(
+        "gimbal lock, β = π/2: (γ, β, α) = (0.4, π/2, 0.9) comes back as",
+        spatial.matrix_to_rpy(locked),
+        "(same rotation:",
+        np.allclose(spatial.rpy_to_matrix(spatial.matrix_to_rpy(locked)), locked),
+        ")",
+    )
     if args.headless:
         return
     from robokit.viewer import Viewer

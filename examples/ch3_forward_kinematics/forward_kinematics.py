@@ -14,11 +14,11 @@ import numpy as np
 import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from _common import parse_args, show  # noqa: E402
+from _common import parse_args, show
 
-import robokit  # noqa: E402
+import robokit
 from robokit import kinematics
-from robokit.textbook import kinematics as textbook  # noqa: E402
+from robokit.textbook import kinematics as textbook
 
 FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
@@ -29,7 +29,9 @@ def joint_sweep(robot: robokit.Robot, steps: int = 40) -> np.ndarray:
     for j in range(robot.nv):
         for s in np.sin(np.linspace(0, 2 * np.pi, steps)):
             q = robot.q0.copy()
-            q[j] = np.clip(q[j] + 0.6 * s, robot.model.lowerPositionLimit[j], robot.model.upperPositionLimit[j])
+            q[j] = np.clip(
+                q[j] + 0.6 * s, robot.model.lowerPositionLimit[j], robot.model.upperPositionLimit[j]
+            )
             qs.append(q)
     return np.array(qs)
 
@@ -45,11 +47,17 @@ def main() -> None:
     print(f"textbook product of ⁱ⁻¹Pᵢ Kᵢ(qᵢ) differs by {np.max(np.abs(M.homogeneous - M_tb)):.1e}")
     J = kinematics.frame_jacobian(robot, q, "panda_hand", "local")
     eps = 1e-6
-    fd = np.column_stack([
-        pin.log6(M.actInv(kinematics.frame_placement(robot, pin.integrate(robot.model, q, eps * e), "panda_hand"))).vector
-        / eps
-        for e in np.eye(robot.nv)
-    ])
+    fd = np.column_stack(
+        [
+            pin.log6(
+                M.actInv(
+                    kinematics.frame_placement(robot, pin.integrate(robot.model, q, eps * e), "panda_hand")
+                )
+            ).vector
+            / eps
+            for e in np.eye(robot.nv)
+        ]
+    )
     print(f"J (local, 6×{robot.nv}) vs forward finite differences: max error {np.max(np.abs(J - fd)):.1e}")
     v = np.linspace(-0.5, 0.5, robot.nv)
     print("frame velocity J q̇ =", kinematics.frame_velocity(robot, q, v, "panda_hand", "local_world_aligned"))

@@ -15,10 +15,10 @@ import numpy as np
 import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from _common import parse_args  # noqa: E402
+from _common import parse_args
 
-import robokit  # noqa: E402
-from robokit import kinematics  # noqa: E402
+import robokit
+from robokit import kinematics
 
 
 def main() -> None:

@@ -102,8 +102,12 @@ def run(
                     "calls_per_round": t.calls_per_round,
                 }
                 tg = [
-                    {"baseline": g.baseline, "factor": g.factor, "ratio": _ratio(t.median_s, timings[g.baseline]),
-                     "met": t.median_s <= g.factor * timings[g.baseline].median_s}
+                    {
+                        "baseline": g.baseline,
+                        "factor": g.factor,
+                        "ratio": _ratio(t.median_s, timings[g.baseline]),
+                        "met": t.median_s <= g.factor * timings[g.baseline].median_s,
+                    }
                     for g in case.targets
                     if g.impl == impl and g.baseline in timings
                 ]
@@ -137,8 +141,13 @@ def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed
         return x
 
     doc = {
-        "machine": {"python": platform.python_version(), "processor": platform.machine(),
-                    "cpus": os.cpu_count(), "pinocchio": pinocchio.__version__, "numpy": np.__version__},
+        "machine": {
+            "python": platform.python_version(),
+            "processor": platform.machine(),
+            "cpus": os.cpu_count(),
+            "pinocchio": pinocchio.__version__,
+            "numpy": np.__version__,
+        },
         "quick": quick,
         "seed": seed,
         "records": clean(records),
@@ -155,8 +164,10 @@ def format_table(topic: str, records: list[dict[str, object]]) -> str:
     rows: dict[tuple[str, str], dict[str, dict[str, object]]] = {}
     for r in records:
         rows.setdefault((str(r["name"]), str(r["robot"])), {})[str(r["impl"])] = r
-    head = (f"{'concept':<24} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
-            f"{'textbook µs':>11} {'textbook/robokit':>16} {'textbook err':>12}  target")
+    head = (
+        f"{'concept':<24} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
+        f"{'textbook µs':>11} {'textbook/robokit':>16} {'textbook err':>12}  target"
+    )
     lines = [f"\n== bench {topic} (medians of interleaved rounds; compare ratios, not absolute times)", head]
     for (name, robot), by in rows.items():
         rk, raw, tb = by.get("robokit"), by.get("pinocchio"), by.get("textbook")
@@ -164,12 +175,16 @@ def format_table(topic: str, records: list[dict[str, object]]) -> str:
         def us(r: dict[str, object] | None) -> str:
             return f"{float(r['median_s']) * 1e6:10.3f}" if r else f"{'—':>10}"  # type: ignore[arg-type]
 
-        rk_raw = f"{float(rk['ratio_to_pinocchio']):11.2f}" if rk and rk["ratio_to_pinocchio"] else f"{'—':>11}"  # type: ignore[arg-type]
+        rk_raw = (
+            f"{float(rk['ratio_to_pinocchio']):11.2f}" if rk and rk["ratio_to_pinocchio"] else f"{'—':>11}"
+        )  # type: ignore[arg-type]
         tb_rk = f"{float(tb['ratio_to_robokit']):16.1f}" if tb and tb["ratio_to_robokit"] else f"{'—':>16}"  # type: ignore[arg-type]
         err = f"{float(tb['max_error']):12.1e}" if tb and tb["max_error"] is not None else f"{'—':>12}"  # type: ignore[arg-type]
         target = ""
         for r in by.values():
             for g in r.get("targets", []):  # type: ignore[attr-defined]
                 target += f"{r['impl']}/{g['baseline']} ≤ {g['factor']}×: {'met' if g['met'] else 'MISSED'} "
-        lines.append(f"{name:<24} {robot:<8} {us(rk)} {us(raw)} {rk_raw} {us(tb):>11} {tb_rk} {err}  {target}")
+        lines.append(
+            f"{name:<24} {robot:<8} {us(rk)} {us(raw)} {rk_raw} {us(tb):>11} {tb_rk} {err}  {target}"
+        )
     return "\n".join(lines)

@@ -20,7 +20,11 @@ from robokit.bench import Case, Target
 from robokit.textbook import kinematics as textbook
 
 #: robot → (end-effector frame, speed target of robokit vs raw Pinocchio)
-ROBOTS: dict[str, tuple[str, float]] = {"panda": ("panda_hand", 3.0), "ur5": ("tool0", 3.0), "talos": ("gripper_left_base_link", 2.0)}
+ROBOTS: dict[str, tuple[str, float]] = {
+    "panda": ("panda_hand", 3.0),
+    "ur5": ("tool0", 3.0),
+    "talos": ("gripper_left_base_link", 2.0),
+}
 
 
 def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
@@ -32,36 +36,72 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         qs = [robot.random_configuration(rng) for _ in range(n_acc)]
         q = qs[0]
         fk_err = max(
-            float(np.max(np.abs(fast.frame_placement(robot, x, frame).homogeneous
-                                - textbook.frame_placement(robot, x, frame))))
+            float(
+                np.max(
+                    np.abs(
+                        fast.frame_placement(robot, x, frame).homogeneous
+                        - textbook.frame_placement(robot, x, frame)
+                    )
+                )
+            )
             for x in qs
         )
 
-        def raw_placement(q: np.ndarray = q, model: pin.Model = model, data: pin.Data = data, fid: int = fid) -> pin.SE3:
+        def raw_placement(
+            q: np.ndarray = q, model: pin.Model = model, data: pin.Data = data, fid: int = fid
+        ) -> pin.SE3:
             pin.forwardKinematics(model, data, q)
             return pin.updateFramePlacement(model, data, fid)
 
-        yield Case("kinematics", "frame_placement", "3.2.1", name, {
-            "robokit": lambda q=q, r=robot, f=frame: fast.frame_placement(r, q, f),
-            "pinocchio": raw_placement,
-            "textbook": lambda q=q, r=robot, f=frame: textbook.frame_placement(r, q, f),
-        }, {"textbook": fk_err}, (Target("robokit", "pinocchio", factor),))
+        yield Case(
+            "kinematics",
+            "frame_placement",
+            "3.2.1",
+            name,
+            {
+                "robokit": lambda q=q, r=robot, f=frame: fast.frame_placement(r, q, f),
+                "pinocchio": raw_placement,
+                "textbook": lambda q=q, r=robot, f=frame: textbook.frame_placement(r, q, f),
+            },
+            {"textbook": fk_err},
+            (Target("robokit", "pinocchio", factor),),
+        )
 
         for ref, rf in (("local", pin.LOCAL), ("world", pin.WORLD)):
             jac_err = max(
-                float(np.max(np.abs(fast.frame_jacobian(robot, x, frame, ref)
-                                    - textbook.frame_jacobian(robot, x, frame, ref))))
+                float(
+                    np.max(
+                        np.abs(
+                            fast.frame_jacobian(robot, x, frame, ref)
+                            - textbook.frame_jacobian(robot, x, frame, ref)
+                        )
+                    )
+                )
                 for x in qs
             )
-            yield Case("kinematics", f"frame_jacobian[{ref}]", "3.2.2", name, {
-                "robokit": lambda q=q, r=robot, f=frame, ref=ref: fast.frame_jacobian(r, q, f, ref),
-                "pinocchio": lambda q=q, rf=rf, m=model, d=data, f=fid: pin.computeFrameJacobian(m, d, q, f, rf),
-                "textbook": lambda q=q, r=robot, f=frame, ref=ref: textbook.frame_jacobian(r, q, f, ref),
-            }, {"textbook": jac_err}, (Target("robokit", "pinocchio", factor),))
+            yield Case(
+                "kinematics",
+                f"frame_jacobian[{ref}]",
+                "3.2.2",
+                name,
+                {
+                    "robokit": lambda q=q, r=robot, f=frame, ref=ref: fast.frame_jacobian(r, q, f, ref),
+                    "pinocchio": lambda q=q, rf=rf, m=model, d=data, f=fid: pin.computeFrameJacobian(
+                        m, d, q, f, rf
+                    ),
+                    "textbook": lambda q=q, r=robot, f=frame, ref=ref: textbook.frame_jacobian(r, q, f, ref),
+                },
+                {"textbook": jac_err},
+                (Target("robokit", "pinocchio", factor),),
+            )
 
         all_err = max(
-            max(float(np.max(np.abs(a.homogeneous - b)))
-                for a, b in zip(fast.forward_kinematics(robot, x), textbook.forward_kinematics(robot, x)))
+            max(
+                float(np.max(np.abs(a.homogeneous - b)))
+                for a, b in zip(
+                    fast.forward_kinematics(robot, x), textbook.forward_kinematics(robot, x), strict=False
+                )
+            )
             for x in qs
         )
 
@@ -69,8 +109,16 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             pin.forwardKinematics(model, data, q)
             return data.oMi.tolist(True)  # real copies (list(data.oMi) aliases data's memory)
 
-        yield Case("kinematics", "forward_kinematics", "3.2.1", name, {
-            "robokit": lambda q=q, r=robot: fast.forward_kinematics(r, q),
-            "pinocchio": raw_all,
-            "textbook": lambda q=q, r=robot: textbook.forward_kinematics(r, q),
-        }, {"textbook": all_err}, note="all joint placements, copied out of data.oMi")
+        yield Case(
+            "kinematics",
+            "forward_kinematics",
+            "3.2.1",
+            name,
+            {
+                "robokit": lambda q=q, r=robot: fast.forward_kinematics(r, q),
+                "pinocchio": raw_all,
+                "textbook": lambda q=q, r=robot: textbook.forward_kinematics(r, q),
+            },
+            {"textbook": all_err},
+            note="all joint placements, copied out of data.oMi",
+        )

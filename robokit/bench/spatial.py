@@ -6,6 +6,7 @@ ones of Chapter 2 (rotation angles near 0 and π, pitch near ±π/2), and the la
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
@@ -28,7 +29,9 @@ def _as_array(x: Any) -> np.ndarray:
 
 
 def _max_error(
-    f: Callable[..., Any], g: Callable[..., Any], inputs: Sequence[tuple[Any, ...]],
+    f: Callable[..., Any],
+    g: Callable[..., Any],
+    inputs: Sequence[tuple[Any, ...]],
     compare: Callable[[Any, Any], float] | None = None,
 ) -> float:
     cmp = compare or (lambda a, b: float(np.max(np.abs(_as_array(a) - _as_array(b)))))
@@ -54,8 +57,12 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     nus = np.hstack([rng.normal(size=(n, 3)), ws])
     Ms = [pin.exp6(nu) for nu in nus]
     Hs = [M.homogeneous for M in Ms]
-    pitches = np.concatenate([rng.uniform(-np.pi / 2, np.pi / 2, n - 4), [np.pi / 2, -np.pi / 2, np.pi / 2 - 1e-8,
-                                                                           -np.pi / 2 + 1e-8]])
+    pitches = np.concatenate(
+        [
+            rng.uniform(-np.pi / 2, np.pi / 2, n - 4),
+            [np.pi / 2, -np.pi / 2, np.pi / 2 - 1e-8, -np.pi / 2 + 1e-8],
+        ]
+    )
     rpys = np.column_stack([rng.uniform(-np.pi, np.pi, n), pitches, rng.uniform(-np.pi, np.pi, n)])
     quats = np.array([pin.Quaternion(R).coeffs() for R in Rs])
     w, R, nu, M, H = ws[0], Rs[1], nus[2], Ms[3], Hs[3]
@@ -65,50 +72,132 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     def case(name: str, section: str, impls: dict[str, Callable[[], object]], err: float) -> Case:
         return Case("spatial", name, section, "", impls, {"textbook": err})
 
-    yield case("exp3", "2.4", {
-        "robokit": lambda: fast.exp3(w), "pinocchio": lambda: pin.exp3(w), "textbook": lambda: textbook.exp3(w),
-    }, _max_error(fast.exp3, textbook.exp3, [(x,) for x in ws]))
-    yield case("log3", "2.5", {
-        "robokit": lambda: fast.log3(R), "pinocchio": lambda: pin.log3(R), "textbook": lambda: textbook.log3(R),
-    }, _max_error(fast.log3, textbook.log3, [(x,) for x in Rs]))
-    yield case("exp6", "2.6.3", {
-        "robokit": lambda: fast.exp6(nu), "pinocchio": lambda: pin.exp6(nu), "textbook": lambda: textbook.exp6(nu),
-    }, _max_error(fast.exp6, textbook.exp6, [(x,) for x in nus]))
-    yield case("log6", "2.6.3", {
-        "robokit": lambda: fast.log6(M), "pinocchio": lambda: pin.log6(M).vector, "textbook": lambda: textbook.log6(H),
-    }, max(float(np.max(np.abs(fast.log6(a) - textbook.log6(b)))) for a, b in zip(Ms, Hs)))
-    yield case("rpy_to_matrix", "2.3.1", {
-        "robokit": lambda: fast.rpy_to_matrix(rpy), "pinocchio": lambda: pin.rpy.rpyToMatrix(rpy),
-        "textbook": lambda: textbook.rpy_to_matrix(rpy),
-    }, _max_error(fast.rpy_to_matrix, textbook.rpy_to_matrix, [(x,) for x in rpys]))
+    yield case(
+        "exp3",
+        "2.4",
+        {
+            "robokit": lambda: fast.exp3(w),
+            "pinocchio": lambda: pin.exp3(w),
+            "textbook": lambda: textbook.exp3(w),
+        },
+        _max_error(fast.exp3, textbook.exp3, [(x,) for x in ws]),
+    )
+    yield case(
+        "log3",
+        "2.5",
+        {
+            "robokit": lambda: fast.log3(R),
+            "pinocchio": lambda: pin.log3(R),
+            "textbook": lambda: textbook.log3(R),
+        },
+        _max_error(fast.log3, textbook.log3, [(x,) for x in Rs]),
+    )
+    yield case(
+        "exp6",
+        "2.6.3",
+        {
+            "robokit": lambda: fast.exp6(nu),
+            "pinocchio": lambda: pin.exp6(nu),
+            "textbook": lambda: textbook.exp6(nu),
+        },
+        _max_error(fast.exp6, textbook.exp6, [(x,) for x in nus]),
+    )
+    yield case(
+        "log6",
+        "2.6.3",
+        {
+            "robokit": lambda: fast.log6(M),
+            "pinocchio": lambda: pin.log6(M).vector,
+            "textbook": lambda: textbook.log6(H),
+        },
+        max(float(np.max(np.abs(fast.log6(a) - textbook.log6(b)))) for a, b in zip(Ms, Hs, strict=False)),
+    )
+    yield case(
+        "rpy_to_matrix",
+        "2.3.1",
+        {
+            "robokit": lambda: fast.rpy_to_matrix(rpy),
+            "pinocchio": lambda: pin.rpy.rpyToMatrix(rpy),
+            "textbook": lambda: textbook.rpy_to_matrix(rpy),
+        },
+        _max_error(fast.rpy_to_matrix, textbook.rpy_to_matrix, [(x,) for x in rpys]),
+    )
     R_rpy = pin.rpy.rpyToMatrix(rpy)
-    yield case("matrix_to_rpy", "2.3.1", {
-        "robokit": lambda: fast.matrix_to_rpy(R_rpy), "pinocchio": lambda: pin.rpy.matrixToRpy(R_rpy),
-        "textbook": lambda: textbook.matrix_to_rpy(R_rpy),
-    }, _max_error(fast.matrix_to_rpy, textbook.matrix_to_rpy, [(pin.rpy.rpyToMatrix(x),) for x in rpys], _rpy_error))
-    yield case("quat_to_matrix", "2.3.2", {
-        "robokit": lambda: fast.quat_to_matrix(quat), "pinocchio": lambda: pin.Quaternion(quat).toRotationMatrix(),
-        "textbook": lambda: textbook.quat_to_matrix(quat),
-    }, _max_error(fast.quat_to_matrix, textbook.quat_to_matrix, [(x,) for x in quats]))
-    yield case("matrix_to_quat", "2.3.2", {
-        "robokit": lambda: fast.matrix_to_quat(R), "pinocchio": lambda: pin.Quaternion(R).coeffs(),
-        "textbook": lambda: textbook.matrix_to_quat(R),
-    }, _max_error(fast.matrix_to_quat, textbook.matrix_to_quat, [(x,) for x in Rs], _quat_error))
-    yield case("jlog6", "2.6.3", {
-        "robokit": lambda: fast.jlog6(M), "pinocchio": lambda: pin.Jlog6(M), "textbook": lambda: textbook.jlog6(H),
-    }, max(float(np.max(np.abs(fast.jlog6(a) - textbook.jlog6(b)))) for a, b in zip(Ms, Hs)))
+    yield case(
+        "matrix_to_rpy",
+        "2.3.1",
+        {
+            "robokit": lambda: fast.matrix_to_rpy(R_rpy),
+            "pinocchio": lambda: pin.rpy.matrixToRpy(R_rpy),
+            "textbook": lambda: textbook.matrix_to_rpy(R_rpy),
+        },
+        _max_error(
+            fast.matrix_to_rpy, textbook.matrix_to_rpy, [(pin.rpy.rpyToMatrix(x),) for x in rpys], _rpy_error
+        ),
+    )
+    yield case(
+        "quat_to_matrix",
+        "2.3.2",
+        {
+            "robokit": lambda: fast.quat_to_matrix(quat),
+            "pinocchio": lambda: pin.Quaternion(quat).toRotationMatrix(),
+            "textbook": lambda: textbook.quat_to_matrix(quat),
+        },
+        _max_error(fast.quat_to_matrix, textbook.quat_to_matrix, [(x,) for x in quats]),
+    )
+    yield case(
+        "matrix_to_quat",
+        "2.3.2",
+        {
+            "robokit": lambda: fast.matrix_to_quat(R),
+            "pinocchio": lambda: pin.Quaternion(R).coeffs(),
+            "textbook": lambda: textbook.matrix_to_quat(R),
+        },
+        _max_error(fast.matrix_to_quat, textbook.matrix_to_quat, [(x,) for x in Rs], _quat_error),
+    )
+    yield case(
+        "jlog6",
+        "2.6.3",
+        {
+            "robokit": lambda: fast.jlog6(M),
+            "pinocchio": lambda: pin.Jlog6(M),
+            "textbook": lambda: textbook.jlog6(H),
+        },
+        max(float(np.max(np.abs(fast.jlog6(a) - textbook.jlog6(b)))) for a, b in zip(Ms, Hs, strict=False)),
+    )
     R2 = Rs[7]
-    yield case("rotation_distance", "2.5", {
-        "robokit": lambda: fast.rotation_distance(R, R2),
-        "pinocchio": lambda: np.linalg.norm(pin.log3(R.T @ R2)),
-        "textbook": lambda: textbook.rotation_distance(R, R2),
-    }, _max_error(fast.rotation_distance, textbook.rotation_distance, list(zip(Rs, Rs[1:]))))
-    yield case("pose_distance", "2.6.3", {
-        "robokit": lambda: fast.pose_distance(M, M2),
-        "pinocchio": lambda: np.linalg.norm(pin.log6(M.actInv(M2)).vector),
-        "textbook": lambda: textbook.pose_distance(H, H2),
-    }, max(abs(fast.pose_distance(a, b) - textbook.pose_distance(c, d))
-           for a, b, c, d in zip(Ms, Ms[1:], Hs, Hs[1:])))
-    yield case("adjoint", "2.6.3", {
-        "robokit": lambda: fast.adjoint(M), "pinocchio": lambda: M.action, "textbook": lambda: textbook.adjoint(H),
-    }, max(float(np.max(np.abs(fast.adjoint(a) - textbook.adjoint(b)))) for a, b in zip(Ms, Hs)))
+    yield case(
+        "rotation_distance",
+        "2.5",
+        {
+            "robokit": lambda: fast.rotation_distance(R, R2),
+            "pinocchio": lambda: np.linalg.norm(pin.log3(R.T @ R2)),
+            "textbook": lambda: textbook.rotation_distance(R, R2),
+        },
+        _max_error(fast.rotation_distance, textbook.rotation_distance, list(itertools.pairwise(Rs))),
+    )
+    yield case(
+        "pose_distance",
+        "2.6.3",
+        {
+            "robokit": lambda: fast.pose_distance(M, M2),
+            "pinocchio": lambda: np.linalg.norm(pin.log6(M.actInv(M2)).vector),
+            "textbook": lambda: textbook.pose_distance(H, H2),
+        },
+        max(
+            abs(fast.pose_distance(a, b) - textbook.pose_distance(c, d))
+            for a, b, c, d in zip(Ms, Ms[1:], Hs, Hs[1:], strict=False)
+        ),
+    )
+    yield case(
+        "adjoint",
+        "2.6.3",
+        {
+            "robokit": lambda: fast.adjoint(M),
+            "pinocchio": lambda: M.action,
+            "textbook": lambda: textbook.adjoint(H),
+        },
+        max(
+            float(np.max(np.abs(fast.adjoint(a) - textbook.adjoint(b)))) for a, b in zip(Ms, Hs, strict=False)
+        ),
+    )

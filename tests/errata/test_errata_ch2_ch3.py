@@ -6,19 +6,17 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import re
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from robokit import errata
+from robokit.course import SECTIONS
 from robokit.errata import chapter2 as ch2
 from robokit.errata import chapter3 as ch3
 from robokit.textbook import kinematics as tbk
 
-NOTES = os.environ.get("ROBOKIT_COURSE_NOTES", "/work/shared/course-notes.md")
 SEEDS = (0, 20241119)
 
 
@@ -142,13 +140,8 @@ def test_max_error() -> None:
 
 
 def test_every_section_exists_in_the_notes() -> None:
-    if not os.path.isfile(NOTES):
-        pytest.skip(f"course notes not found at {NOTES} (set ROBOKIT_COURSE_NOTES)")
-    with open(NOTES, encoding="utf-8") as fh:
-        text = fh.read()
-    contents = text[text.index("Contents") : text.index("Abstract")]
-    toc = {m.group(1) for m in re.finditer(r"^(\d+(?:\.\d+)*)\s+\S", contents, re.MULTILINE)}
-    assert {"2.2.3", "2.6.3", "3.2.2"} <= toc
+    # robokit.course.SECTIONS is the notes' table of contents (tests/test_course.py checks it against the notes)
+    toc = {number for number, _ in SECTIONS}
     for e in errata.ERRATA:
         assert e.section in toc, e.section
 

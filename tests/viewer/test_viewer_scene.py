@@ -66,7 +66,9 @@ def test_show_frames_draws_triads_that_follow_display(viewer, panda, rng):
     data, _ = placements(panda, q)
     for name in ("panda_hand", "panda_link4"):
         np.testing.assert_allclose(
-            transforms[f"/meshcat/pinocchio/frames/{name}"], data.oMf[panda.frame_id(name)].homogeneous, atol=1e-12
+            transforms[f"/meshcat/pinocchio/frames/{name}"],
+            data.oMf[panda.frame_id(name)].homogeneous,
+            atol=1e-12,
         )
     objects = {c["path"] for c in commands if c["type"] == "set_object"}
     assert "/meshcat/pinocchio/frames/panda_hand" in objects
@@ -75,7 +77,9 @@ def test_show_frames_draws_triads_that_follow_display(viewer, panda, rng):
     visible = [
         c["value"]
         for c in scene(viewer.static_html())
-        if c["type"] == "set_property" and c["path"] == "/meshcat/pinocchio/frames" and c["property"] == "visible"
+        if c["type"] == "set_property"
+        and c["path"] == "/meshcat/pinocchio/frames"
+        and c["property"] == "visible"
     ]
     assert visible[-1] is False
 
@@ -92,7 +96,9 @@ def test_markers_and_triads_sit_at_their_world_placements(viewer, rng):
     np.testing.assert_allclose(transforms["/meshcat/robokit/markers/target"][:3, :3], np.eye(3))
     np.testing.assert_allclose(transforms["/meshcat/robokit/markers/pose"], M.homogeneous, atol=1e-12)
     np.testing.assert_allclose(transforms["/meshcat/robokit/triads/goal"], M.homogeneous, atol=1e-12)
-    target = next(c for c in commands if c["type"] == "set_object" and c["path"] == "/meshcat/robokit/markers/target")
+    target = next(
+        c for c in commands if c["type"] == "set_object" and c["path"] == "/meshcat/robokit/markers/target"
+    )
     assert target["object"]["geometries"][0]["radius"] == 0.05
     assert target["object"]["materials"][0]["color"] == 0x00FF00
     viewer.remove("target")
@@ -106,7 +112,11 @@ def test_set_camera_sends_target_and_y_up_offset(viewer):
     commands = scene(viewer.static_html())
     pivot = last_transforms(commands)["/Cameras/default"]
     np.testing.assert_allclose(pivot[:3, 3], [0.1, 0.0, 0.4])
-    offset = [c for c in commands if c["type"] == "set_property" and c["path"] == "/Cameras/default/rotated/<object>"]
+    offset = [
+        c
+        for c in commands
+        if c["type"] == "set_property" and c["path"] == "/Cameras/default/rotated/<object>"
+    ]
     # world offset (1.4, 0.8, 0.7) in three.js's y-up axes: (x, z, −y)
     np.testing.assert_allclose(offset[-1]["value"], [1.4, 0.7, -0.8], atol=1e-12)
 
@@ -156,7 +166,9 @@ def test_play_ends_at_the_last_configuration(panda):
         transforms = last_transforms(scene(viewer.static_html()))
     _, gdata = placements(panda, qs[-1])
     name = panda.visual_model.geometryObjects[4].name
-    np.testing.assert_allclose(transforms[f"/meshcat/pinocchio/visuals/{name}"], gdata.oMg[4].homogeneous, atol=1e-12)
+    np.testing.assert_allclose(
+        transforms[f"/meshcat/pinocchio/visuals/{name}"], gdata.oMg[4].homogeneous, atol=1e-12
+    )
 
 
 def test_collision_viewer_shows_collision_geometry(panda):

@@ -1,0 +1,150 @@
+"""robokit.load and Robot: every model source, reduced models, name lookups and clear errors."""
+
+from __future__ import annotations
+
+import importlib.resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import cached_robot
+
+import robokit
+from robokit.errors import (
+    DimensionError,
+    FrameNotFound,
+    InvalidConfiguration,
+    JointNotFound,
+    ModelFileNotFound,
+    ModelLoadError,
+    ModelNotFound,
+)
+
+OWN = {"planar_2r": (2, 2), "planar_3r": (3, 3), "planar_double_pendulum": (4, 2), "free_cube": (7, 6)}
+
+
+@pytest.mark.parametrize("name", sorted(OWN))
+def test_course_models_load_from_package_data(name: str) -> None:
+    robot = robokit.load(name)
+    assert (robot.nq, robot.nv) == OWN[name]
+    assert Path(robot.urdf_path).exists()
+    assert robot.collision_model.ngeoms >= 1 and robot.visual_model.ngeoms >= 1
+    assert all(body.mass > 0 for body in robot.model.inertias[1:])  # real inertias, no massless links
+    files = {p.name for p in importlib.resources.files("robokit.models").iterdir()}
+    assert Path(robot.urdf_path).name in files
+
+
+def test_planar_arm_geometry() -> None:
+    robot = cached_robot("planar_3r")
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.zeros(3))
+    np.testing.assert_allclose(data.oMf[robot.frame_id("ee")].translation, [2.3, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(robot.q0, [0.3, 0.6, -0.4])  # the SRDF "default" posture
+    assert len(robot.collision_model.collisionPairs) == 1  # 3 pairs, minus the 2 adjacent ones of the SRDF
+
+
+@pytest.mark.parametrize(
+    ("name", "nq", "nv"),
+    [("panda", 9, 9), ("ur5", 6, 6), ("talos", 39, 38), ("solo12", 19, 18), ("double_pendulum", 2, 2)],
+)
+def test_example_robot_data_models(name: str, nq: int, nv: int) -> None:
+    robot = cached_robot(name)
+    assert (robot.nq, robot.nv) == (nq, nv)
+    assert pin.isNormalized(robot.model, robot.q0)
+    assert robot.q_shape == (nq,)
+    assert robot.has_normalized_joints == (nq != nv)
+
+
+def test_reference_posture_comes_from_the_srdf() -> None:
+    talos = cached_robot("talos")
+    np.testing.assert_allclose(talos.q0, talos.reference_configurations["half_sitting"])
+    assert not talos.q0.flags.writeable  # q0 is shared: users copy it before editing
+
+
+def test_locked_joints_give_a_reduced_model() -> None:
+    fingers = ("panda_finger_joint1", "panda_finger_joint2")
+    arm = robokit.load("panda", locked_joints=fingers)
+    full = cached_robot("panda")
+    assert (arm.nq, arm.nv) == (7, 7)
+    np.testing.assert_allclose(arm.q0, full.q0[:7])
+    d_arm, d_full = arm.model.createData(), full.model.createData()
+    pin.framesForwardKinematics(arm.model, d_arm, arm.q0)
+    pin.framesForwardKinematics(full.model, d_full, full.q0)
+    assert d_arm.oMf[arm.frame_id("panda_hand")].isApprox(d_full.oMf[full.frame_id("panda_hand")])
+    opened = robokit.load("panda", locked_joints={"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03})
+    pin.framesForwardKinematics(opened.model, d_arm, opened.q0)
+    assert d_arm.oMf[opened.frame_id("panda_leftfinger")].translation[1] != pytest.approx(
+        d_full.oMf[full.frame_id("panda_leftfinger")].translation[1]
+    )
+    with pytest.raises(JointNotFound, match="panda_finger_joint1"):
+        robokit.load("panda", locked_joints=["panda_finger_joint"])
+    with pytest.raises(InvalidConfiguration, match="outside the joint limits"):
+        robokit.load("panda", locked_joints={"panda_finger_joint1": 1.0})
+    with pytest.raises(DimensionError):
+        robokit.load("panda", locked_joints={"panda_finger_joint1": [0.0, 0.0]})
+
+
+def test_free_flyer_can_be_added_or_removed() -> None:
+    floating = robokit.load("ur5", free_flyer=True)
+    assert (floating.nq, floating.nv) == (13, 12)
+    assert floating.model.joints[1].shortname() == "JointModelFreeFlyer"
+    fixed_cube = robokit.load("free_cube", free_flyer=False)
+    assert fixed_cube.nq == 0
+
+
+def test_urdf_path_with_srdf(tmp_path: Path) -> None:
+    models = Path(robokit.robot.models_dir())
+    robot = robokit.load(models / "planar_3r.urdf", srdf=models / "planar_3r.srdf")
+    assert robot.name == "planar_3r" and len(robot.collision_model.collisionPairs) == 1
+    no_srdf = robokit.load(str(models / "planar_3r.urdf"))
+    assert len(no_srdf.collision_model.collisionPairs) == 0
+    np.testing.assert_array_equal(no_srdf.q0, np.zeros(3))
+
+
+def test_load_errors(tmp_path: Path) -> None:
+    with pytest.raises(ModelNotFound) as info:
+        robokit.load("pandaa")
+    assert isinstance(info.value, KeyError) and "panda" in info.value.closest
+    assert "closest: panda" in str(info.value)
+    with pytest.raises(ModelFileNotFound):
+        robokit.load(tmp_path / "missing.urdf")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'></robot>")
+    with pytest.raises(ModelLoadError, match=r"bad\.urdf"):
+        robokit.load(bad)
+    with pytest.raises(ModelFileNotFound):
+        robokit.load(Path(robokit.robot.models_dir()) / "planar_2r.urdf", srdf=tmp_path / "none.srdf")
+    with pytest.raises(ModelLoadError, match="its own SRDF"):
+        robokit.load("panda", srdf=tmp_path / "x.srdf")
+
+
+def test_frame_and_joint_lookup() -> None:
+    panda = cached_robot("panda")
+    assert panda.frame_id("panda_hand") == panda.model.getFrameId("panda_hand")
+    assert panda.frame_id(3) == 3
+    with pytest.raises(FrameNotFound) as info:
+        panda.frame_id("panda_hnd")
+    assert isinstance(info.value, KeyError) and info.value.closest[0] == "panda_hand"
+    with pytest.raises(FrameNotFound):
+        panda.frame_id(panda.model.nframes)  # Pinocchio's "not found" index is not a frame
+    with pytest.raises(FrameNotFound):
+        panda.frame_id(True)
+    assert panda.joint_id("panda_joint7") == 7
+    with pytest.raises(JointNotFound, match="panda_joint7"):
+        panda.joint_id("panda_joint77")
+
+
+@pytest.mark.parametrize("name", ["panda", "talos", "solo12", "planar_double_pendulum", "free_cube"])
+def test_random_configuration_is_seeded_valid_and_within_limits(name: str) -> None:
+    robot = cached_robot(name)
+    a, b = robot.random_configuration(7), robot.random_configuration(7)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, robot.random_configuration(8))
+    for q in (robot.random_configuration(np.random.default_rng(s)) for s in range(20)):
+        assert pin.isNormalized(robot.model, q, 1e-12)
+        lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        for j in robot.model.joints[1:]:
+            if j.nq == j.nv:
+                s = slice(j.idx_q, j.idx_q + j.nq)
+                assert np.all(q[s] >= lo[s]) and np.all(q[s] <= hi[s])

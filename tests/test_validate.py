@@ -1,0 +1,95 @@
+"""robokit._validate: the one place that checks inputs (rotations, vectors, configurations)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import cached_robot
+
+from robokit import _validate
+from robokit.errors import DimensionError, InvalidConfiguration, NonFiniteInput, NotARotation
+
+
+def test_rotation_accepts_rotations_and_returns_them(rng: np.random.Generator) -> None:
+    for _ in range(20):
+        R = pin.exp3(rng.normal(size=3))
+        assert _validate.rotation(R) is R
+
+
+@pytest.mark.parametrize(
+    ("matrix", "what"),
+    [
+        (np.diag([1.0, 1.0, -1.0]), "reflection"),
+        (np.diag([1.0, 2.0, 1.0]), "not orthonormal"),
+        (np.eye(3) + 1e-3, "not orthonormal"),
+    ],
+)
+def test_rotation_rejects_with_the_measured_defect(matrix: np.ndarray, what: str) -> None:
+    with pytest.raises(NotARotation, match=what) as info:
+        _validate.rotation(matrix)
+    err = info.value
+    assert isinstance(err, ValueError)
+    assert err.orthogonality_defect == pytest.approx(np.linalg.norm(matrix.T @ matrix - np.eye(3)))
+    assert err.determinant == pytest.approx(np.linalg.det(matrix))
+
+
+def test_rotation_rejects_nan_and_bad_shapes() -> None:
+    bad = np.eye(3)
+    bad[1, 2] = np.nan
+    with pytest.raises(NonFiniteInput, match=r"\[5\]"):
+        _validate.rotation(bad)
+    with pytest.raises(DimensionError) as info:
+        _validate.rotation(np.eye(4))
+    assert info.value.expected == (3, 3) and info.value.received == (4, 4)
+    with pytest.raises(InvalidConfiguration):
+        _validate.rotation("not a matrix")
+
+
+def test_project_to_rotation_is_the_nearest_rotation(rng: np.random.Generator) -> None:
+    for _ in range(20):
+        R = pin.exp3(rng.normal(size=3))
+        noisy = R + 1e-2 * rng.normal(size=(3, 3))
+        P = _validate.rotation(noisy, project=True)
+        assert np.allclose(P.T @ P, np.eye(3), atol=1e-12) and np.linalg.det(P) == pytest.approx(1.0)
+        np.testing.assert_allclose(_validate.project_to_rotation(P), P, atol=1e-12)  # idempotent
+        others = [pin.exp3(pin.log3(P) + 1e-3 * rng.normal(size=3)) for _ in range(10)]
+        assert all(np.linalg.norm(noisy - P) <= np.linalg.norm(noisy - Q) for Q in others)
+    # a reflection projects onto a rotation (det forced to +1), not onto itself
+    P = _validate.project_to_rotation(np.diag([1.0, 1.0, -1.0]))
+    assert np.linalg.det(P) == pytest.approx(1.0)
+
+
+def test_configuration_checks(rng: np.random.Generator) -> None:
+    talos = cached_robot("talos")
+    q = talos.random_configuration(rng)
+    assert _validate.configuration(talos, q) is q
+    with pytest.raises(DimensionError) as info:
+        _validate.configuration(talos, q[:-1])
+    assert info.value.expected == (talos.nq,) and info.value.received == (talos.nq - 1,)
+    for value in (np.nan, np.inf, -np.inf):
+        bad = q.copy()
+        bad[10] = value
+        with pytest.raises(NonFiniteInput, match=r"\[10\]"):
+            _validate.configuration(talos, bad)
+    unnormalised = q.copy()
+    unnormalised[3:7] *= 1.1
+    with pytest.raises(InvalidConfiguration, match="normalised"):
+        _validate.configuration(talos, unnormalised)
+    huge = q.copy()
+    huge[10] = 1e307  # finite, beyond the fast byte test's range: the exact test must accept it
+    assert _validate.configuration(talos, huge) is huge
+    panda = cached_robot("panda")
+    as_list = panda.q0.tolist()
+    np.testing.assert_array_equal(_validate.configuration(panda, as_list), panda.q0)
+
+
+def test_tangent_and_vector() -> None:
+    panda = cached_robot("panda")
+    with pytest.raises(DimensionError):
+        _validate.tangent(panda, np.zeros(panda.nv + 1))
+    with pytest.raises(NonFiniteInput):
+        _validate.tangent(panda, np.full(panda.nv, np.nan))
+    np.testing.assert_array_equal(_validate.vector([1, 2, 3], 3), [1.0, 2.0, 3.0])
+    with pytest.raises(DimensionError):
+        _validate.vector(np.zeros((3, 1)), 3)
