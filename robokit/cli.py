@@ -132,6 +132,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RobokitError as exc:
         print(f"robokit: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `robokit errata | head`: the reader left, which is not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

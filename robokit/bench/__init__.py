@@ -159,6 +159,12 @@ def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed
     os.replace(tmp, path)  # never leave a half-written file behind
 
 
+def _cell(record: dict[str, object], key: str, spec: str, scale: float = 1.0) -> str:
+    value = record.get(key)
+    width = int(spec.split(".")[0])
+    return format(float(value) * scale, spec) if isinstance(value, (int, float)) else f"{'—':>{width}}"
+
+
 def format_table(topic: str, records: list[dict[str, object]]) -> str:
     """One line per (case, robot): medians in µs, ratios to robokit and to raw Pinocchio, textbook accuracy."""
     rows: dict[tuple[str, str], dict[str, dict[str, object]]] = {}
@@ -170,21 +176,15 @@ def format_table(topic: str, records: list[dict[str, object]]) -> str:
     )
     lines = [f"\n== bench {topic} (medians of interleaved rounds; compare ratios, not absolute times)", head]
     for (name, robot), by in rows.items():
-        rk, raw, tb = by.get("robokit"), by.get("pinocchio"), by.get("textbook")
-
-        def us(r: dict[str, object] | None) -> str:
-            return f"{float(r['median_s']) * 1e6:10.3f}" if r else f"{'—':>10}"  # type: ignore[arg-type]
-
-        rk_raw = (
-            f"{float(rk['ratio_to_pinocchio']):11.2f}" if rk and rk["ratio_to_pinocchio"] else f"{'—':>11}"
-        )  # type: ignore[arg-type]
-        tb_rk = f"{float(tb['ratio_to_robokit']):16.1f}" if tb and tb["ratio_to_robokit"] else f"{'—':>16}"  # type: ignore[arg-type]
-        err = f"{float(tb['max_error']):12.1e}" if tb and tb["max_error"] is not None else f"{'—':>12}"  # type: ignore[arg-type]
-        target = ""
-        for r in by.values():
-            for g in r.get("targets", []):  # type: ignore[attr-defined]
-                target += f"{r['impl']}/{g['baseline']} ≤ {g['factor']}×: {'met' if g['met'] else 'MISSED'} "
+        rk, raw, tb = by.get("robokit", {}), by.get("pinocchio", {}), by.get("textbook", {})
+        target = " ".join(
+            f"{r['impl']}/{g['baseline']} ≤ {g['factor']}×: {'met' if g['met'] else 'MISSED'}"
+            for r in by.values()
+            for g in r.get("targets", [])  # type: ignore[attr-defined]
+        )
         lines.append(
-            f"{name:<24} {robot:<8} {us(rk)} {us(raw)} {rk_raw} {us(tb):>11} {tb_rk} {err}  {target}"
+            f"{name:<24} {robot:<8} {_cell(rk, 'median_s', '10.3f', 1e6)} {_cell(raw, 'median_s', '10.3f', 1e6)} "
+            f"{_cell(rk, 'ratio_to_pinocchio', '11.2f')} {_cell(tb, 'median_s', '11.3f', 1e6)} "
+            f"{_cell(tb, 'ratio_to_robokit', '16.1f')} {_cell(tb, 'max_error', '12.1e')}  {target}"
         )
     return "\n".join(lines)

@@ -10,6 +10,7 @@ Targets (issue 2): robokit within 3× of raw on the Panda, 2× on Talos, for fra
 from __future__ import annotations
 
 from collections.abc import Iterator
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
@@ -59,9 +60,9 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             "3.2.1",
             name,
             {
-                "robokit": lambda q=q, r=robot, f=frame: fast.frame_placement(r, q, f),
+                "robokit": partial(fast.frame_placement, robot, q, frame),
                 "pinocchio": raw_placement,
-                "textbook": lambda q=q, r=robot, f=frame: textbook.frame_placement(r, q, f),
+                "textbook": partial(textbook.frame_placement, robot, q, frame),
             },
             {"textbook": fk_err},
             (Target("robokit", "pinocchio", factor),),
@@ -85,11 +86,9 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
                 "3.2.2",
                 name,
                 {
-                    "robokit": lambda q=q, r=robot, f=frame, ref=ref: fast.frame_jacobian(r, q, f, ref),
-                    "pinocchio": lambda q=q, rf=rf, m=model, d=data, f=fid: pin.computeFrameJacobian(
-                        m, d, q, f, rf
-                    ),
-                    "textbook": lambda q=q, r=robot, f=frame, ref=ref: textbook.frame_jacobian(r, q, f, ref),
+                    "robokit": partial(fast.frame_jacobian, robot, q, frame, ref),
+                    "pinocchio": partial(pin.computeFrameJacobian, model, data, q, fid, rf),
+                    "textbook": partial(textbook.frame_jacobian, robot, q, frame, ref),
                 },
                 {"textbook": jac_err},
                 (Target("robokit", "pinocchio", factor),),
@@ -99,7 +98,7 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             max(
                 float(np.max(np.abs(a.homogeneous - b)))
                 for a, b in zip(
-                    fast.forward_kinematics(robot, x), textbook.forward_kinematics(robot, x), strict=False
+                    fast.forward_kinematics(robot, x), textbook.forward_kinematics(robot, x), strict=True
                 )
             )
             for x in qs
@@ -115,9 +114,9 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             "3.2.1",
             name,
             {
-                "robokit": lambda q=q, r=robot: fast.forward_kinematics(r, q),
+                "robokit": partial(fast.forward_kinematics, robot, q),
                 "pinocchio": raw_all,
-                "textbook": lambda q=q, r=robot: textbook.forward_kinematics(r, q),
+                "textbook": partial(textbook.forward_kinematics, robot, q),
             },
             {"textbook": all_err},
             note="all joint placements, copied out of data.oMi",

@@ -105,14 +105,22 @@ def _positive(x: Any, name: str, *, allow_zero: bool = False) -> float:
 # -- the process --------------------------------------------------------------------------------------------
 
 
-def _wait_exited(pid: int, timeout_s: float) -> bool:
-    """Wait until child ``pid`` exits, WITHOUT reaping it (its pid and process group stay reserved)."""
+def _wait_exited(proc: subprocess.Popen[bytes], timeout_s: float) -> bool:
+    """Wait until child ``proc`` exits, WITHOUT reaping it (its pid and process group stay reserved).
+
+    Where ``os.waitid`` is missing (macOS) this falls back to ``Popen.poll``, which reaps.
+    """
     deadline = time.monotonic() + timeout_s
     while True:
-        try:
-            if os.waitid(os.P_PID, pid, os.WEXITED | os.WNOWAIT | os.WNOHANG) is not None:
+        if proc.returncode is not None:
+            return True
+        if hasattr(os, "waitid"):
+            try:
+                if os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOWAIT | os.WNOHANG) is not None:
+                    return True
+            except ChildProcessError:  # already reaped
                 return True
-        except ChildProcessError:  # already reaped
+        elif proc.poll() is not None:
             return True
         if time.monotonic() >= deadline:
             return False
@@ -126,12 +134,13 @@ def _end_process(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
     reused by an unrelated process.
     """
     if proc.returncode is None:
-        if not _wait_exited(proc.pid, 0.0):
+        if not _wait_exited(proc, 0.0):
             with contextlib.suppress(ProcessLookupError):
                 os.kill(proc.pid, signal.SIGTERM)
-            _wait_exited(proc.pid, grace_s)
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(proc.pid, signal.SIGKILL)  # the leader, if still alive, and any helper left behind
+            _wait_exited(proc, grace_s)
+        if proc.returncode is None:  # not reaped yet: the group id cannot belong to anyone else
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(proc.pid, signal.SIGKILL)  # the leader, if still alive, and any helper left behind
     proc.wait()
 
 
@@ -200,7 +209,7 @@ def screenshot_file(
         with open(log_path, "wb") as log:
             proc = _start(cmd, log)
             try:
-                finished = _wait_exited(proc.pid, limit)
+                finished = _wait_exited(proc, limit)
             finally:
                 _end_process(proc, grace_s=2.0)
         if not finished:
@@ -271,7 +280,8 @@ class HeadlessChromium:
             self._proc = _start(cmd, log)
         self.pid = self._proc.pid
         port = self._devtools_port(profile / "DevToolsActivePort", timeout_s)
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=timeout_s) as resp:
+        no_proxy = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+        with no_proxy.open(f"http://127.0.0.1:{port}/json/list", timeout=timeout_s) as resp:
             targets = json.load(resp)
         pages = [t for t in targets if t.get("type") == "page" and "webSocketDebuggerUrl" in t]
         if not pages:

@@ -155,9 +155,17 @@ class MeshcatServer:
         """
         log = tempfile.TemporaryFile(prefix="robokit-meshcat-")  # noqa: SIM115 (owned by the server object)
         cmd = [sys.executable, "-u", "-c", _CHILD_CODE, "--parent-pid", str(os.getpid())]
+        env = dict(os.environ)  # the child must import this robokit, even one put on sys.path by hand
+        package_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH", "")) if p)
         try:
             proc = subprocess.Popen(
-                cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=log, start_new_session=True
+                cmd,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=log,
+                env=env,
+                start_new_session=True,
             )
         except OSError as exc:
             log.close()

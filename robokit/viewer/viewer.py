@@ -237,9 +237,10 @@ class Viewer:
         with contextlib.suppress(Exception):
             self.close()
 
-    def _check_open(self) -> None:
+    def _check_open(self) -> _LoopbackWindow:
         if self._window is None:
             raise ViewerError("the viewer is closed")
+        return self._window
 
     @property
     def url(self) -> str:
@@ -303,12 +304,14 @@ class Viewer:
         Unlike :meth:`play`, the motion is part of the scene: the live page and the page of :meth:`save_html`
         both play it (``repetitions`` times; the page's "Animations" panel replays and scrubs it). Frame ``k``
         sets the world placement ``oMg(q_k)`` of every displayed geometry and ``oMf(q_k)`` of every triad
-        of :meth:`show_frames`. The robot is first displayed at ``qs[0]``.
+        of :meth:`show_frames`. The robot is first displayed at ``qs[0]``. The scene keeps one animation: a
+        new call replaces it, :meth:`clear_animation` drops it (a page that is opened or exported later
+        replays it and ends at ``qs[-1]``, whatever :meth:`display` showed since).
 
         Returns:
             the ``meshcat.animation.Animation`` that was sent.
         """
-        self._check_open()
+        window = self._check_open()
         traj = self._trajectory(qs)
         fps = 1.0 / _positive(dt, "dt")
         if isinstance(repetitions, bool) or not isinstance(repetitions, (int, np.integer)) or repetitions < 1:
@@ -337,8 +340,13 @@ class Viewer:
                     frame[node].set_transform(data.oMf[fid].homogeneous)
         self.viz.display(traj[0])
         self.q = traj[0].copy()
-        self._window.send(_SetAnimationLast(anim, play=bool(play), repetitions=int(repetitions)))
+        window.send(_SetAnimationLast(anim, play=bool(play), repetitions=int(repetitions)))
         return anim
+
+    def clear_animation(self) -> None:
+        """Drop the animation of :meth:`animate` (live page and export); the robot stays where it is."""
+        window = self._check_open()
+        window.send(_SetAnimationLast(meshcat.animation.Animation(), play=False, repetitions=1))
 
     def _trajectory(self, qs: Any) -> np.ndarray:
         try:

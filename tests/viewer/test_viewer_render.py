@@ -23,6 +23,7 @@ import pytest
 from PIL import Image
 from scipy import ndimage
 
+import robokit
 from robokit.viewer import Viewer, find_chromium, screenshot_file, screenshot_url
 
 needs_browser = pytest.mark.skipif(
@@ -53,7 +54,7 @@ def difference(image: np.ndarray, reference: np.ndarray) -> Difference:
     mask = np.abs(image - reference).max(axis=2) > THRESHOLD
     if not mask.any():
         return Difference(0.0, 0.0, 0.0, (0.0, 0.0))
-    labels, n = ndimage.label(mask, structure=np.ones((3, 3)))
+    labels, _ = ndimage.label(mask, structure=np.ones((3, 3)))
     sizes = np.bincount(labels.ravel())[1:]
     big = int(np.argmax(sizes)) + 1
     ys, xs = np.nonzero(labels == big)
@@ -184,21 +185,26 @@ def test_live_page_draws_the_robot(scene_viewer, panda, static_png, empty_png, t
 
 @pytest.mark.browser
 @needs_browser
-def test_exported_animation_plays_to_its_last_frame(panda, static_png, tmp_path):
+def test_exported_animation_plays_to_its_last_frame(tmp_path):
     """(e) animate(q0 → q1) + save_html: the page plays the motion and rests at q1.
 
     The page's stored transforms are those of q0 (animate displays qs[0]); only the animation can bring the
-    robot to q1. So the screenshot must match a plain page at q1 and differ from the page at q0.
+    arm to q1. So its screenshot must match a plain page at q1 and differ from the plain page at q0. (The
+    planar 3R arm of primitives keeps the three pages light: ~1.5 s per screenshot instead of ~4.5 s.)
     """
-    q1 = panda.q0.copy()
-    q1[:2] += [1.2, -0.6]
-    qs = np.array([pin.interpolate(panda.model, panda.q0, q1, s) for s in np.linspace(0.0, 1.0, 31)])
-    with Viewer(panda) as viewer:
-        viewer.set_camera(**CAMERA)
+    robot = robokit.load("planar_3r")
+    q0 = robot.q0.copy()
+    q1 = q0 + np.array([0.8, -0.7, 0.5])
+    qs = np.array([pin.interpolate(robot.model, q0, q1, s) for s in np.linspace(0.0, 1.0, 31)])
+    with Viewer(robot) as viewer:
+        viewer.set_camera(position=(0.0, -2.5, 0.6), target=(0.0, 0.0, 0.5))
+        at_q0 = screenshot_file(viewer.save_html(tmp_path / "q0.html"), tmp_path / "q0.png")
         viewer.display(q1)
         at_q1 = screenshot_file(viewer.save_html(tmp_path / "q1.html"), tmp_path / "q1.png")
         viewer.animate(qs, dt=1 / 30)
-        played = screenshot_file(viewer.save_html(tmp_path / "anim.html"), tmp_path / "anim.png")
-    assert difference(rgb(played), rgb(at_q1)).fraction < 0.005
-    moved = difference(rgb(played), rgb(static_png))
-    assert moved.fraction > 0.01, moved
+        html = viewer.save_html(tmp_path / "anim.html")
+    played = screenshot_file(html, tmp_path / "anim.png")
+    moved = difference(rgb(at_q1), rgb(at_q0)).fraction
+    assert moved > 0.003  # the arm visibly moves between q0 and q1
+    assert difference(rgb(played), rgb(at_q1)).fraction < 0.1 * moved
+    assert difference(rgb(played), rgb(at_q0)).fraction > 0.5 * moved

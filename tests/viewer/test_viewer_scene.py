@@ -158,6 +158,15 @@ def test_animate_exports_one_keyframe_per_configuration(panda, tmp_path):
     np.testing.assert_allclose(last_transforms(commands)[names[3]], gdata0.oMg[3].homogeneous, atol=1e-12)
 
 
+def test_clear_animation_leaves_an_empty_one(panda):
+    qs = np.tile(panda.q0, (3, 1))
+    with Viewer(panda) as viewer:
+        viewer.animate(qs, 0.1)
+        viewer.clear_animation()
+        [cmd] = [c for c in scene(viewer.static_html()) if c["type"] == "set_animation"]
+    assert cmd["animations"] == [] and cmd["options"]["play"] is False
+
+
 def test_play_ends_at_the_last_configuration(panda):
     qs = np.array([panda.q0 + s * np.eye(panda.nq)[0] for s in np.linspace(0.0, 0.5, 5)])
     with Viewer(panda) as viewer:

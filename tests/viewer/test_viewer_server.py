@@ -15,6 +15,7 @@ import urllib.request
 
 import pytest
 
+from robokit.errors import ViewerError
 from robokit.viewer import MeshcatServer, Viewer
 
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc (Linux only)")
@@ -88,7 +89,8 @@ def test_server_listens_on_loopback_only_and_ends_on_close(panda):
             ours = [line.split()[3] for line in out.splitlines() if f"pid={pid}," in line]
             assert len(ours) == 2, out
             assert all(local.startswith("127.0.0.1:") for local in ours), ours
-        with urllib.request.urlopen(viewer.url, timeout=5) as resp:  # the page is really served
+        no_proxy = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+        with no_proxy.open(viewer.url, timeout=5) as resp:  # the page is really served
             assert b"MeshCat.Viewer" in resp.read()
     finally:
         viewer.close()
@@ -172,3 +174,38 @@ def test_meshcat_server_start_and_stop():
     assert server.process.returncode is not None
     assert "stopped" in repr(server)
     server.stop()  # idempotent
+
+
+@linux_only
+def test_a_server_that_exits_early_raises_viewer_error(monkeypatch, panda):
+    from robokit.viewer import server as server_module
+
+    monkeypatch.setattr(
+        server_module, "_CHILD_CODE", "import sys; print('no urls', file=sys.stderr); sys.exit(3)"
+    )
+    with pytest.raises(ViewerError, match="exit code 3") as info:
+        MeshcatServer.start()
+    assert "no urls" in str(info.value)  # the server's stderr is in the message
+    with pytest.raises(ViewerError):
+        Viewer(panda)
+
+
+@linux_only
+def test_a_silent_server_times_out_and_is_ended(monkeypatch):
+    from robokit.viewer import server as server_module
+
+    code = "import os, sys, time; print(os.getpid(), file=sys.stderr, flush=True); time.sleep(60)"
+    monkeypatch.setattr(server_module, "_CHILD_CODE", code)
+    started = []
+    real_popen = subprocess.Popen
+
+    def recording_popen(*args, **kwargs):
+        proc = real_popen(*args, **kwargs)
+        started.append(proc.pid)
+        return proc
+
+    monkeypatch.setattr(server_module.subprocess, "Popen", recording_popen)
+    with pytest.raises(ViewerError, match=r"no URLs within 0\.5 s"):
+        MeshcatServer.start(timeout_s=0.5)
+    [pid] = started
+    assert _wait_ended(pid, 1.0)
