@@ -1,0 +1,105 @@
+"""The guided tour (``make tour`` / ``robokit tour``): the chapters that exist, computed and animated.
+
+Each chapter module builds a :class:`Chapter`: lines of text whose every number is computed in this run, and
+Meshcat scenes. :func:`run_tour` prints the text, exports each scene as a self-contained HTML page and writes
+``tour/index.html`` that embeds them; ``--serve`` keeps live viewers open instead.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from robokit.robot import Robot
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str  #: file stem of the exported page
+    title: str
+    robot: Robot
+    build: Callable[..., None]  #: build(viewer): display, markers, animation
+
+
+@dataclass(frozen=True)
+class Chapter:
+    number: str
+    title: str
+    lines: list[str] = field(default_factory=list)
+    scenes: list[Scene] = field(default_factory=list)
+
+
+def chapters(quick: bool = False) -> list[Chapter]:
+    from robokit.tour import chapter2, chapter3
+
+    return [chapter2.build(quick), chapter3.build(quick), errata_chapter()]
+
+
+def errata_chapter() -> Chapter:
+    """The notes' mistakes in the chapters above, recomputed now (``robokit errata`` has the details)."""
+    from robokit import errata
+
+    results = errata.compute(0)
+    lines = [f"{sum(r.confirmed for r in results)} of {len(results)} errata confirmed by computation in this run:"]
+    lines += [
+        f"  §{r.section:<6} {r.title:<56} printed {r.printed_error:9.2e}   corrected {r.corrected_error:9.2e}"
+        for r in results
+    ]
+    lines.append("Each printed formula is run as printed and compared with Pinocchio; `robokit errata` explains each.")
+    return Chapter("2–3", "Errata found by computation", lines)
+
+
+def run_tour(
+    out_dir: str = "tour", *, serve: bool = False, quick: bool = False, echo: Callable[[str], None] = print
+) -> int:
+    """Print every chapter, then export the scenes and ``index.html`` to ``out_dir`` (or serve them live)."""
+    from robokit.tour.page import write_index
+    from robokit.viewer import Viewer
+
+    t0 = time.perf_counter()
+    built = chapters(quick)
+    for ch in built:
+        echo(f"\n=== Chapter {ch.number} — {ch.title}")
+        for line in ch.lines:
+            echo(f"  {line}")
+    if serve:
+        return _serve(built, echo)
+    os.makedirs(out_dir, exist_ok=True)
+    pages: dict[str, str] = {}
+    for ch in built:
+        for scene in ch.scenes:
+            with Viewer(scene.robot) as viewer:
+                scene.build(viewer)
+                path = os.path.join(out_dir, f"{scene.name}.html")
+                viewer.save_html(path)
+            pages[scene.name] = os.path.basename(path)
+    index = write_index(out_dir, built, pages)
+    echo(
+        f"\nTour written to {index} ({sum(len(c.scenes) for c in built)} animated scenes, "
+        f"{time.perf_counter() - t0:.1f} s). Open it in a browser; `robokit tour --serve` shows live viewers."
+    )
+    return 0
+
+
+def _serve(built: list[Chapter], echo: Callable[[str], None]) -> int:
+    from robokit.viewer import Viewer
+
+    viewers = []
+    try:
+        for ch in built:
+            for scene in ch.scenes:
+                viewer = Viewer(scene.robot)
+                viewers.append(viewer)
+                scene.build(viewer)
+                echo(f"Chapter {ch.number} — {scene.title}: {viewer.url}")
+        echo("Live viewers are open (127.0.0.1 only). Press Ctrl-C to end them.")
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        echo("ending the viewers")
+    finally:
+        for viewer in viewers:
+            viewer.close()
+    return 0
