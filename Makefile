@@ -1,6 +1,6 @@
 # robokit — two commands on a fresh machine with Python >= 3.10 and make:
 #   make tour   walk the chapters (creates .venv and installs robokit on first use)
-#   make test   lint + tests
+#   make test   lint (ruff, mypy) + tests
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -24,6 +24,7 @@ tour: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check $(SOURCES)
 	$(BIN)/ruff format --check $(SOURCES)
+	$(BIN)/mypy
 
 test: lint
 	$(BIN)/python -m pytest

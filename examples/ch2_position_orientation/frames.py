@@ -28,9 +28,7 @@ def main() -> None:
     p_b = np.array([0.1, 0.2, 0.3])
     print("ᴬM_B (4×4 homogeneous matrix) =\n", aMb)
     print("point ᴮp =", p_b, "→ ᴬp = ᴬM_B ᴮp =", spatial.act(aMb, p_b))
-    print(
-        "composition equals the 4×4 product:", np.allclose(aMc.homogeneous, aMb @ bMc)
-    )
+    print("composition equals the 4×4 product:", np.allclose(aMc.homogeneous, aMb @ bMc))
     print("M M⁻¹ = I:", np.allclose(spatial.compose(aMb, spatial.se3_inverse(aMb)).homogeneous, np.eye(4)))
     twist_b = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 1.0])
     print("twist [v; w] in {B} → in {A}: Ad(ᴬM_B) ν =", spatial.adjoint(aMb) @ twist_b)

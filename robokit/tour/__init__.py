@@ -42,12 +42,16 @@ def errata_chapter() -> Chapter:
     from robokit import errata
 
     results = errata.compute(0)
-    lines = [f"{sum(r.confirmed for r in results)} of {len(results)} errata confirmed by computation in this run:"]
+    lines = [
+        f"{sum(r.confirmed for r in results)} of {len(results)} errata confirmed by computation in this run:"
+    ]
     lines += [
         f"  §{r.section:<6} {r.title:<56} printed {r.printed_error:9.2e}   corrected {r.corrected_error:9.2e}"
         for r in results
     ]
-    lines.append("Each printed formula is run as printed and compared with Pinocchio; `robokit errata` explains each.")
+    lines.append(
+        "Each printed formula is run as printed and compared with Pinocchio; `robokit errata` explains each."
+    )
     return Chapter("2–3", "Errata found by computation", lines)
 
 

@@ -29,7 +29,6 @@ def build(quick: bool = False) -> Chapter:
     robot = load("panda", locked_joints=FINGERS)
     q = robot.q0.copy()
     M = kinematics.frame_placement(robot, q, HAND)
-    tb = textbook.frame_placement(robot, q, HAND)
     J = kinematics.frame_jacobian(robot, q, HAND, "local")
     eps = 1e-6
     fd = np.column_stack(
