@@ -69,9 +69,7 @@ def test_textbook_log3_is_exact_just_below_pi(angle, rng):
         np.testing.assert_allclose(textbook.log3(pin.exp3(w)), w, rtol=0, atol=2e-15)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="Pinocchio 4.1 log3 errs by up to ~4e-11 at ‖w‖ ≈ π − 3.5e-3 (see report)"
-)
+@pytest.mark.xfail(strict=True, reason="Pinocchio 4.1 log3 errs by up to ~4e-11 at ‖w‖ ≈ π − 3.5e-3")
 def test_pinocchio_log3_just_below_pi(rng):
     for _ in range(20):
         w = (PI - 3.5e-3) * unit(rng)
@@ -217,9 +215,7 @@ def test_textbook_se3_jacobians_stay_exact_at_small_angles(angle, rng):
         np.testing.assert_allclose(textbook.jlog6(textbook.exp6(nu)), np.linalg.inv(J), atol=1e-13)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="Pinocchio 4.1 Jexp6/Jlog6 lose 5-6 digits near ‖w‖ = 3e-4 (see report)"
-)
+@pytest.mark.xfail(strict=True, reason="Pinocchio 4.1 Jexp6/Jlog6 lose 5-6 digits near ‖w‖ = 3e-4")
 def test_pinocchio_se3_jacobians_at_small_angles(rng):
     nu = np.concatenate([rng.normal(size=3), 3e-4 * unit(rng)])
     J = integral_right_jacobian(nu)

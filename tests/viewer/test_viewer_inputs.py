@@ -1,4 +1,4 @@
-"""(d) Every bad input to the viewer and the browser helpers raises robokit's typed errors."""
+"""Every bad input to the viewer and the browser helpers raises robokit's typed errors."""
 
 from __future__ import annotations
 

@@ -163,7 +163,7 @@ def static_png(scene_viewer, tmp_path_factory):
 @pytest.mark.browser
 @needs_browser
 def test_static_page_draws_the_robot(static_png, empty_png):
-    """(a) save_html at q0 → screenshot_file: the robot is there, compared with the robot-less page."""
+    """Save_html at q0 → screenshot_file: the robot is there, compared with the robot-less page."""
     with Image.open(static_png) as im:
         assert im.size == (1024, 768)
     d = assert_robot_drawn(static_png, empty_png)
@@ -173,7 +173,7 @@ def test_static_page_draws_the_robot(static_png, empty_png):
 @pytest.mark.browser
 @needs_browser
 def test_live_page_draws_the_robot(scene_viewer, panda, static_png, empty_png, tmp_path):
-    """(b) screenshot_url of the live viewer after display(q0): same check; it also matches the static page."""
+    """Screenshot_url of the live viewer after display(q0): same check; it also matches the static page."""
     scene_viewer.display(panda.q0)
     t0 = time.perf_counter()
     live = screenshot_url(scene_viewer.url, tmp_path / "live.png", wait_s=8.0)
@@ -186,7 +186,7 @@ def test_live_page_draws_the_robot(scene_viewer, panda, static_png, empty_png, t
 @pytest.mark.browser
 @needs_browser
 def test_exported_animation_plays_to_its_last_frame(tmp_path):
-    """(e) animate(q0 → q1) + save_html: the page plays the motion and rests at q1.
+    """Animate(q0 → q1) + save_html: the page plays the motion and rests at q1.
 
     The page's stored transforms are those of q0 (animate displays qs[0]); only the animation can bring the
     arm to q1. So its screenshot must match a plain page at q1 and differ from the plain page at q0. (The

@@ -22,7 +22,7 @@ def scene(html: str) -> list[dict]:
 
 
 def last_transforms(commands: list[dict]) -> dict[str, np.ndarray]:
-    """path → 4×4 matrix of the last ``set_transform`` (meshcat sends matrices column-major)."""
+    """Path → 4×4 matrix of the last ``set_transform`` (meshcat sends matrices column-major)."""
     return {
         c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
         for c in commands
@@ -122,7 +122,7 @@ def test_set_camera_sends_target_and_y_up_offset(viewer):
 
 
 def test_animate_exports_one_keyframe_per_configuration(panda, tmp_path):
-    """(e) the saved page holds the animation: tracks of every link, keyed at q_k's placements oMg(q_k)."""
+    """The saved page holds the animation: tracks of every link, keyed at q_k's placements oMg(q_k)."""
     T, dt = 12, 0.05
     q1 = panda.q0.copy()
     q1[:2] += [1.0, -0.5]
