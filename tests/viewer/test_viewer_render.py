@@ -163,7 +163,7 @@ def static_png(scene_viewer, tmp_path_factory):
 @pytest.mark.browser
 @needs_browser
 def test_static_page_draws_the_robot(static_png, empty_png):
-    """Save_html at q0 → screenshot_file: the robot is there, compared with the robot-less page."""
+    """`save_html` at q0 → screenshot_file: the robot is there, compared with the robot-less page."""
     with Image.open(static_png) as im:
         assert im.size == (1024, 768)
     d = assert_robot_drawn(static_png, empty_png)
@@ -173,7 +173,7 @@ def test_static_page_draws_the_robot(static_png, empty_png):
 @pytest.mark.browser
 @needs_browser
 def test_live_page_draws_the_robot(scene_viewer, panda, static_png, empty_png, tmp_path):
-    """Screenshot_url of the live viewer after display(q0): same check; it also matches the static page."""
+    """`screenshot_url` of the live viewer after display(q0): same check; it also matches the static page."""
     scene_viewer.display(panda.q0)
     t0 = time.perf_counter()
     live = screenshot_url(scene_viewer.url, tmp_path / "live.png", wait_s=8.0)
