@@ -48,14 +48,24 @@ def _raise_non_finite(x: np.ndarray, name: str) -> None:
 
 
 def check_finite(x: np.ndarray, name: str) -> None:
-    """Raise :class:`NonFiniteInput` if ``x`` holds NaN or ±inf (one cheap reduction, exact fallback)."""
-    if not math.isfinite(sum(x.ravel().tolist())):
-        _raise_non_finite(x, name)  # the sum may also overflow on huge finite values: then nothing is raised
+    """Raise :class:`NonFiniteInput` if the float64 array ``x`` holds NaN or ±inf.
+
+    One C-level pass over the bytes: NaN and ±inf have all 11 exponent bits set, so the top byte of their
+    float64 is 0x7F or 0xFF; a finite number has such a top byte only if |x| ≥ 2¹⁰⁰⁹, and then the exact
+    test runs and passes. (About 0.1 µs, against 0.3-0.5 µs for ``sum(x.tolist())`` or ``x.dot(x)``.)
+    :func:`configuration` and :func:`tangent` inline the same test.
+    """
+    if x.dtype is not _FLOAT64:
+        _raise_non_finite(x, name)  # the exact test, for any other dtype
+        return
+    top = x.tobytes()[_TOP_BYTE::8]
+    if 0x7F in top or 0xFF in top:
+        _raise_non_finite(x, name)
 
 
 def vector(x: Any, size: int, name: str = "x") -> np.ndarray:
     """``x`` as a finite float64 vector of shape ``(size,)``."""
-    arr = x if type(x) is np.ndarray and x.dtype == np.float64 else _as_float_array(x, name)
+    arr = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else _as_float_array(x, name)
     if arr.shape != (size,):
         raise DimensionError(name, (size,), arr.shape)
     check_finite(arr, name)
@@ -64,7 +74,7 @@ def vector(x: Any, size: int, name: str = "x") -> np.ndarray:
 
 def matrix(x: Any, shape: tuple[int, int], name: str = "M") -> np.ndarray:
     """``x`` as a finite float64 array of the given shape."""
-    arr = x if type(x) is np.ndarray and x.dtype == np.float64 else _as_float_array(x, name)
+    arr = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else _as_float_array(x, name)
     if arr.shape != shape:
         raise DimensionError(name, shape, arr.shape)
     check_finite(arr, name)
@@ -88,7 +98,7 @@ def rotation(
     :class:`~robokit.errors.NotARotation` with the measured defect. The check runs on nine Python floats:
     about 1 µs, where ``np.linalg.norm`` and ``det`` cost several.
     """
-    arr = R if type(R) is np.ndarray and R.dtype == np.float64 else _as_float_array(R, name)
+    arr = R if type(R) is np.ndarray and R.dtype is _FLOAT64 else _as_float_array(R, name)
     if arr.shape != (3, 3):
         raise DimensionError(name, (3, 3), arr.shape)
     a, b, c, d, e, f, g, h, i = arr.ravel().tolist()
@@ -133,10 +143,7 @@ def configuration(robot: Robot, q: Any, name: str = "q") -> np.ndarray:
         q = _as_float_array(q, name)
     if q.shape != robot.q_shape:
         raise DimensionError(name, robot.q_shape, q.shape)
-    # Finiteness in one C-level pass: NaN and ±inf have all 11 exponent bits set, so the top byte of their
-    # float64 is 0x7F or 0xFF; a finite number has such a top byte only if |x| ≥ 2¹⁰⁰⁹, and then the exact
-    # test runs and passes. (About 0.1 µs, against 0.3-0.5 µs for sum(q.tolist()) or q.dot(q) at nq = 39.)
-    top = q.tobytes()[_TOP_BYTE::8]
+    top = q.tobytes()[_TOP_BYTE::8]  # finiteness, inlined from check_finite (this is the hot path)
     if 0x7F in top or 0xFF in top:
         _raise_non_finite(q, name)
     if robot.has_normalized_joints and not pin.isNormalized(robot.model, q, NORMALIZATION_TOLERANCE):
@@ -153,7 +160,7 @@ def tangent(robot: Robot, v: Any, name: str = "v") -> np.ndarray:
         v = _as_float_array(v, name)
     if v.shape != robot.v_shape:
         raise DimensionError(name, robot.v_shape, v.shape)
-    top = v.tobytes()[_TOP_BYTE::8]  # finiteness, as in configuration
+    top = v.tobytes()[_TOP_BYTE::8]  # finiteness, inlined from check_finite
     if 0x7F in top or 0xFF in top:
         _raise_non_finite(v, name)
     return v

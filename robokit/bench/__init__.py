@@ -78,7 +78,7 @@ def run(
 
         raise InvalidArgument(f"unknown benchmark topic(s) {unknown}; choose from {sorted(available)}")
     rng = np.random.default_rng(seed)
-    rounds = 7 if quick else 21
+    rounds = 7 if quick else 41
     records: list[dict[str, object]] = []
     for topic in topics:
         cases = list(available[topic](quick, rng))
