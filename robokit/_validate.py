@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 import sys
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 import pinocchio as pin
 
-from robokit.errors import DimensionError, InvalidConfiguration, NonFiniteInput, NotARotation
+from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, NotARotation
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -31,12 +31,19 @@ _TOP_BYTE = 7 if sys.byteorder == "little" else 0
 
 
 def _as_float_array(x: Any, name: str) -> np.ndarray:
+    """``x`` converted to float64; only integer and real floating-point data are accepted (no bool, complex,
+    strings or objects, which numpy would otherwise convert, or truncate, without a word)."""
     try:
-        return np.asarray(x, dtype=np.float64)
+        arr = np.asarray(x)
     except (TypeError, ValueError) as exc:
         raise InvalidConfiguration(
             f"{name}: expected an array of numbers, received {type(x).__name__}: {exc}"
         ) from exc
+    if arr.dtype.kind not in "iuf":
+        raise InvalidConfiguration(
+            f"{name}: expected real numbers, received an array of dtype {arr.dtype} ({type(x).__name__})"
+        )
+    return arr.astype(np.float64, copy=False)
 
 
 def _raise_non_finite(x: np.ndarray, name: str) -> None:
@@ -133,6 +140,13 @@ def se3(M: Any, name: str = "M") -> pin.SE3:
     return pin.SE3(rotation(arr[:3, :3], f"{name}[:3, :3]"), arr[:3, 3].copy())
 
 
+def _not_a_robot(robot: Any) -> NoReturn:
+    raise InvalidArgument(
+        f"robot: expected a robokit.Robot (from robokit.load, or robokit.Robot(model)), "
+        f"received {type(robot).__module__}.{type(robot).__name__}"
+    )
+
+
 def configuration(robot: Robot, q: Any, name: str = "q") -> np.ndarray:
     """``q`` as a valid configuration of ``robot``: shape ``(nq,)``, finite, unit quaternions.
 
@@ -141,8 +155,12 @@ def configuration(robot: Robot, q: Any, name: str = "q") -> np.ndarray:
     """
     if type(q) is not np.ndarray or q.dtype is not _FLOAT64:
         q = _as_float_array(q, name)
-    if q.shape != robot.q_shape:
-        raise DimensionError(name, robot.q_shape, q.shape)
+    try:
+        shape = robot.q_shape
+    except AttributeError:
+        _not_a_robot(robot)
+    if q.shape != shape:
+        raise DimensionError(name, shape, q.shape)
     top = q.tobytes()[_TOP_BYTE::8]  # finiteness, inlined from check_finite (this is the hot path)
     if 0x7F in top or 0xFF in top:
         _raise_non_finite(q, name)
@@ -158,8 +176,12 @@ def tangent(robot: Robot, v: Any, name: str = "v") -> np.ndarray:
     """``v`` as a finite tangent vector (velocity, acceleration, torque) of shape ``(nv,)``."""
     if type(v) is not np.ndarray or v.dtype is not _FLOAT64:
         v = _as_float_array(v, name)
-    if v.shape != robot.v_shape:
-        raise DimensionError(name, robot.v_shape, v.shape)
+    try:
+        shape = robot.v_shape
+    except AttributeError:
+        _not_a_robot(robot)
+    if v.shape != shape:
+        raise DimensionError(name, shape, v.shape)
     top = v.tobytes()[_TOP_BYTE::8]  # finiteness, inlined from check_finite
     if 0x7F in top or 0xFF in top:
         _raise_non_finite(v, name)

@@ -13,11 +13,9 @@ from collections.abc import Sequence
 
 
 def _write_json(path: str, payload: object) -> None:
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = f"{path}.tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(payload, fh, indent=1, ensure_ascii=False)
-    os.replace(tmp, path)  # never leave a half-written file
+    from robokit._io import write_text_atomic
+
+    write_text_atomic(path, json.dumps(payload, indent=1, ensure_ascii=False))
     print(f"wrote {path}")
 
 

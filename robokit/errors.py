@@ -83,6 +83,10 @@ class ModelLoadError(RobokitError, ValueError):
     """A model file exists but cannot be parsed or built."""
 
 
+class OutputError(RobokitError, OSError):
+    """An output file (JSON, HTML page) cannot be written."""
+
+
 class ViewerError(RobokitError, RuntimeError):
     """The Meshcat viewer could not start, connect or render."""
 

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from robokit import _validate
 from robokit.errors import (
     DimensionError,
     FrameNotFound,
@@ -93,8 +94,11 @@ def available_models() -> list[ModelInfo]:
     for name, loader in sorted(_erd_robots().items()):
         if name in own:
             continue
-        fname = loader.urdf_filename or loader.sdf_filename
-        erd.append(ModelInfo(name, "example-robot-data", f"{loader.path}/{fname}", bool(loader.free_flyer)))
+        if loader.urdf_filename:
+            description = f"{loader.path}/{loader.urdf_filename}"
+        else:  # the Python wheels of Pinocchio are built without SDFormat
+            description = f"{loader.path}/{loader.sdf_filename} (SDF: needs a Pinocchio built with SDFormat)"
+        erd.append(ModelInfo(name, "example-robot-data", description, bool(loader.free_flyer)))
     return [*_OWN_MODELS, *erd]
 
 
@@ -222,8 +226,9 @@ class Robot:
 
         Quaternions (free-flyer, spherical joints) are uniform on SO(3); continuous joints and planar joints
         draw their angle uniformly in [−π, π). Coordinates whose limits are unbounded (±DBL_MAX) are drawn in
-        [−π, π] for revolute coordinates and [−1, 1] otherwise. Joint types robokit does not know
-        (composite, mimic) fall back to ``pin.randomConfiguration`` for their block, which is not seeded.
+        [−1, 1] for prismatic coordinates and [−π, π] otherwise. Other joints with nq ≠ nv (composites
+        holding a spherical joint, for instance) fall back to ``pin.randomConfiguration`` within bounded
+        limits for their block, which is not seeded.
         """
         gen = np.random.default_rng(rng)
         model = self.model
@@ -244,12 +249,19 @@ class Robot:
             elif nq == 2 and joint.nv == 1:  # continuous revolute (RUBX/Y/Z, unbounded unaligned)
                 theta = gen.uniform(-np.pi, np.pi)
                 q[i : i + 2] = np.cos(theta), np.sin(theta)
-            elif nq == joint.nv and ("Composite" not in kind and "Mimic" not in kind):
-                scale = np.pi if ("Revolute" in kind or kind[-2:] in ("RX", "RY", "RZ")) else 1.0
+            elif nq == joint.nv:  # vector-space joints (revolute, prismatic, ..., composites of them)
+                scale = (
+                    1.0
+                    if ("Prismatic" in kind or "Translation" in kind or kind[-2:] in ("PX", "PY", "PZ"))
+                    else np.pi
+                )
                 q[i : i + nq] = _uniform(gen, lo[i : i + nq], hi[i : i + nq], scale)
             else:
-                if fallback is None:
-                    fallback = pin.randomConfiguration(model)
+                if fallback is None:  # Pinocchio's own sampler, within bounded limits
+                    bounded = (np.abs(lo) < 1e10) & (np.abs(hi) < 1e10)
+                    fallback = pin.randomConfiguration(
+                        model, np.where(bounded, lo, -1.0), np.where(bounded, hi, 1.0)
+                    )
                 q[i : i + nq] = fallback[i : i + nq]
         return q
 
@@ -303,7 +315,10 @@ def _load_urdf(
             urdf, package_dirs=dirs, root_joint=pin.JointModelFreeFlyer() if free_flyer else None
         )
     except (RuntimeError, ValueError, OSError) as exc:
-        raise ModelLoadError(f"cannot build a model from {urdf!r}: {exc}") from exc
+        hint = ""
+        if "package://" in str(exc):
+            hint = "; pass package_dirs=[the folder that contains the package named in that path]"
+        raise ModelLoadError(f"cannot build a model from {urdf!r}: {exc}{hint}") from exc
     model, cmodel, vmodel = built
     if free_flyer:  # same convention as example-robot-data: the free-flyer translation is bounded to ±1 m
         lo, hi = model.lowerPositionLimit, model.upperPositionLimit
@@ -342,6 +357,8 @@ def _lock(
     """Reduced model with ``locked`` joints fixed at their value in ``q0`` (or the value given in a mapping)."""
     q_ref = np.array(q0, dtype=float)
     ids, valid = [], {n: j for j, n in enumerate(model.names) if j > 0}
+    if isinstance(locked, str):  # one name, not a sequence of letters
+        locked = (locked,)
     items = locked.items() if isinstance(locked, Mapping) else ((name, None) for name in locked)
     for name, value in items:
         if name not in valid:
@@ -349,18 +366,23 @@ def _lock(
         jid = valid[name]
         joint = model.joints[jid]
         if value is not None:
-            val = np.atleast_1d(np.asarray(value, dtype=float))
+            label = f"locked_joints[{name!r}]"
+            val = np.atleast_1d(_validate._as_float_array(value, label))
             if val.shape != (joint.nq,):
-                raise DimensionError(f"locked_joints[{name!r}]", (joint.nq,), val.shape)
-            if joint.nq == joint.nv and not np.all(
-                (model.lowerPositionLimit[joint.idx_q : joint.idx_q + joint.nq] <= val)
-                & (val <= model.upperPositionLimit[joint.idx_q : joint.idx_q + joint.nq])
-            ):
+                raise DimensionError(label, (joint.nq,), val.shape)
+            _validate.check_finite(val, label)
+            lo = model.lowerPositionLimit[joint.idx_q : joint.idx_q + joint.nq]
+            hi = model.upperPositionLimit[joint.idx_q : joint.idx_q + joint.nq]
+            if joint.nq == joint.nv and not np.all((lo <= val) & (val <= hi)):
                 raise InvalidConfiguration(
-                    f"locked_joints[{name!r}] = {val.tolist()} is outside the joint limits"
+                    f"{label} = {val.tolist()} is outside the joint limits [{lo.tolist()}, {hi.tolist()}]"
                 )
             q_ref[joint.idx_q : joint.idx_q + joint.nq] = val
         ids.append(jid)
+    if not pin.isNormalized(model, q_ref, _validate.NORMALIZATION_TOLERANCE):
+        raise InvalidConfiguration(
+            "locked_joints: the quaternion / unit-complex values given are not normalised"
+        )
     if not ids:
         return model, cmodel, vmodel, q0
     reduced, (rc, rv) = pin.buildReducedModel(model, [cmodel, vmodel], sorted(set(ids)), q_ref)
@@ -417,11 +439,14 @@ def load(
     elif key in erd_robots and not key.endswith(".urdf"):
         loader_cls = erd_robots[key]
         ff = bool(loader_cls.free_flyer) if free_flyer is None else free_flyer
+        if not loader_cls.urdf_filename and not hasattr(pin, "buildModelFromSdf"):
+            raise ModelLoadError(
+                f"{key!r} is described in SDF ({loader_cls.sdf_filename}), and this Pinocchio build has no "
+                "SDFormat support; load a URDF model instead"
+            )
         try:
             loader = loader_cls(verbose=False)
-        except (
-            Exception
-        ) as exc:  # example-robot-data raises bare exceptions (e.g. SDF models without SDFormat)
+        except Exception as exc:  # example-robot-data raises bare exceptions
             raise ModelLoadError(f"example-robot-data cannot load {key!r}: {exc}") from exc
         urdf, srdf_path = loader.df_path, loader.srdf_path
         if ff == bool(loader_cls.free_flyer):

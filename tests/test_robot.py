@@ -19,6 +19,7 @@ from robokit.errors import (
     ModelFileNotFound,
     ModelLoadError,
     ModelNotFound,
+    NonFiniteInput,
 )
 
 OWN = {"planar_2r": (2, 2), "planar_3r": (3, 3), "planar_double_pendulum": (4, 2), "free_cube": (7, 6)}
@@ -148,3 +149,48 @@ def test_random_configuration_is_seeded_valid_and_within_limits(name: str) -> No
             if j.nq == j.nv:
                 s = slice(j.idx_q, j.idx_q + j.nq)
                 assert np.all(q[s] >= lo[s]) and np.all(q[s] <= hi[s])
+
+
+def test_locked_joints_values_are_validated() -> None:
+    one = robokit.load("panda", locked_joints="panda_finger_joint1")  # one name, not its letters
+    assert one.nq == 8
+    with pytest.raises(NonFiniteInput):
+        robokit.load("panda", locked_joints={"panda_joint1": np.nan})
+    with pytest.raises(NonFiniteInput):
+        robokit.load("talos", locked_joints={"root_joint": [0, 0, 1, 0, 0, 0, np.nan]})
+    with pytest.raises(InvalidConfiguration, match="normalised"):
+        robokit.load("talos", locked_joints={"root_joint": [0, 0, 1, 0, 0, 0, 2.0]})
+    fixed = robokit.load("talos", locked_joints={"root_joint": [0, 0, 1.0, 0, 0, 0, 1.0]})
+    assert (fixed.nq, fixed.nv) == (32, 32)
+
+
+def test_random_configuration_of_unbounded_and_composite_joints() -> None:
+    model = pin.Model()
+    composite = pin.JointModelComposite(pin.JointModelRX())
+    composite.addJoint(pin.JointModelRY())
+    j = model.addJoint(0, composite, pin.SE3.Identity(), "wrist")
+    model.addJoint(j, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
+    model.addJoint(j, pin.JointModelPZ(), pin.SE3.Identity(), "slider")
+    robot = robokit.Robot(model)
+    for seed in range(10):
+        q = robot.random_configuration(seed)
+        assert np.all(np.isfinite(q)) and pin.isNormalized(model, q, 1e-12)
+        assert np.all(np.abs(q[:2]) <= np.pi) and abs(q[6]) <= 1.0
+
+
+def test_sdf_models_say_why_they_cannot_load() -> None:
+    cassie = next(m for m in robokit.available_models() if m.name == "cassie")
+    assert "SDF" in cassie.description
+    if not hasattr(pin, "buildModelFromSdf"):
+        with pytest.raises(ModelLoadError, match="SDFormat"):
+            robokit.load("cassie")
+
+
+def test_unresolved_mesh_paths_hint_at_package_dirs(tmp_path: Path) -> None:
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(
+        "<robot name='r'><link name='a'><visual><geometry><mesh filename='package://nowhere_pkg/m.stl'/>"
+        "</geometry></visual></link></robot>"
+    )
+    with pytest.raises(ModelLoadError, match="package_dirs"):
+        robokit.load(urdf)

@@ -8,7 +8,7 @@ import pytest
 from conftest import cached_robot
 
 from robokit import _validate
-from robokit.errors import DimensionError, InvalidConfiguration, NonFiniteInput, NotARotation
+from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, NotARotation
 
 
 def test_rotation_accepts_rotations_and_returns_them(rng: np.random.Generator) -> None:
@@ -93,3 +93,19 @@ def test_tangent_and_vector() -> None:
     np.testing.assert_array_equal(_validate.vector([1, 2, 3], 3), [1.0, 2.0, 3.0])
     with pytest.raises(DimensionError):
         _validate.vector(np.zeros((3, 1)), 3)
+
+
+@pytest.mark.parametrize(
+    "bad", [np.array([1j, 0.0, 0.0]), ["1", "2", "3"], np.array([True, False, True]), [None] * 3]
+)
+def test_only_real_numbers_are_accepted(bad: object) -> None:
+    with pytest.raises(InvalidConfiguration, match=r"real numbers|array of numbers"):
+        _validate.vector(bad, 3)
+
+
+def test_a_pinocchio_model_is_not_a_robot() -> None:
+    panda = cached_robot("panda")
+    with pytest.raises(InvalidArgument, match=r"robokit\.Robot"):
+        _validate.configuration(panda.model, panda.q0)
+    with pytest.raises(InvalidArgument, match=r"robokit\.Robot"):
+        _validate.tangent(None, np.zeros(9))

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robokit._io import write_text_atomic
 from robokit.bench.timing import compare
 
 #: Implementation names, in display order.
@@ -152,11 +153,7 @@ def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed
         "seed": seed,
         "records": clean(records),
     }
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = f"{path}.tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(doc, fh, indent=1)
-    os.replace(tmp, path)  # never leave a half-written file behind
+    write_text_atomic(path, json.dumps(doc, indent=1))
 
 
 def _cell(record: dict[str, object], key: str, spec: str, scale: float = 1.0) -> str:

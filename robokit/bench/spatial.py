@@ -56,7 +56,6 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     Rs = [pin.exp3(w) for w in ws]
     nus = np.hstack([rng.normal(size=(n, 3)), ws])
     Ms = [pin.exp6(nu) for nu in nus]
-    Hs = [M.homogeneous for M in Ms]
     pitches = np.concatenate(
         [
             rng.uniform(-np.pi / 2, np.pi / 2, n - 4),
@@ -65,8 +64,7 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     )
     rpys = np.column_stack([rng.uniform(-np.pi, np.pi, n), pitches, rng.uniform(-np.pi, np.pi, n)])
     quats = np.array([pin.Quaternion(R).coeffs() for R in Rs])
-    w, R, nu, M, H = ws[0], Rs[1], nus[2], Ms[3], Hs[3]
-    M2, H2 = Ms[4], Hs[4]
+    w, R, nu, M, M2 = ws[0], Rs[1], nus[2], Ms[3], Ms[4]
     rpy, quat = rpys[5], quats[6]
 
     def case(name: str, section: str, impls: dict[str, Callable[[], object]], err: float) -> Case:
@@ -108,9 +106,9 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         {
             "robokit": lambda: fast.log6(M),
             "pinocchio": lambda: pin.log6(M).vector,
-            "textbook": lambda: textbook.log6(H),
+            "textbook": lambda: textbook.log6(M),
         },
-        max(float(np.max(np.abs(fast.log6(a) - textbook.log6(b)))) for a, b in zip(Ms, Hs, strict=False)),
+        _max_error(fast.log6, textbook.log6, [(x,) for x in Ms]),
     )
     yield case(
         "rpy_to_matrix",
@@ -161,9 +159,9 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         {
             "robokit": lambda: fast.jlog6(M),
             "pinocchio": lambda: pin.Jlog6(M),
-            "textbook": lambda: textbook.jlog6(H),
+            "textbook": lambda: textbook.jlog6(M),
         },
-        max(float(np.max(np.abs(fast.jlog6(a) - textbook.jlog6(b)))) for a, b in zip(Ms, Hs, strict=False)),
+        _max_error(fast.jlog6, textbook.jlog6, [(x,) for x in Ms]),
     )
     R2 = Rs[7]
     yield case(
@@ -182,12 +180,9 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         {
             "robokit": lambda: fast.pose_distance(M, M2),
             "pinocchio": lambda: np.linalg.norm(pin.log6(M.actInv(M2)).vector),
-            "textbook": lambda: textbook.pose_distance(H, H2),
+            "textbook": lambda: textbook.pose_distance(M, M2),
         },
-        max(
-            abs(fast.pose_distance(a, b) - textbook.pose_distance(c, d))
-            for a, b, c, d in zip(Ms, Ms[1:], Hs, Hs[1:], strict=False)
-        ),
+        _max_error(fast.pose_distance, textbook.pose_distance, list(itertools.pairwise(Ms))),
     )
     yield case(
         "adjoint",
@@ -195,9 +190,7 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         {
             "robokit": lambda: fast.adjoint(M),
             "pinocchio": lambda: M.action,
-            "textbook": lambda: textbook.adjoint(H),
+            "textbook": lambda: textbook.adjoint(M),
         },
-        max(
-            float(np.max(np.abs(fast.adjoint(a) - textbook.adjoint(b)))) for a, b in zip(Ms, Hs, strict=False)
-        ),
+        _max_error(fast.adjoint, textbook.adjoint, [(x,) for x in Ms]),
     )

@@ -18,8 +18,12 @@ from robokit.errors import DimensionError, InvalidConfiguration, NonFiniteInput
 
 #: Tolerance on |‖q‖ − 1| (quaternions) and |‖k‖ − 1| (rotation axes) without ``normalize=True``.
 UNIT_TOLERANCE = 1e-6
-#: Below this value of cos β = √(r11² + r21²) the Euler angles are at gimbal lock (§2.3.1).
-GIMBAL_LOCK_TOLERANCE = 1e-9
+#: Below this value of cos β = √(r11² + r21²) the Euler angles are at gimbal lock (§2.3.1): a rounding-level
+#: threshold, since the convention γ = 0 can only reproduce R to about cos β.
+GIMBAL_LOCK_TOLERANCE = 1e-14
+#: Largest accepted rotation angle ‖w‖ [rad] of a rotation vector: beyond it the angle modulo 2π has lost
+#: its significant digits (and ‖w‖² overflows past 1e154).
+MAX_ROTATION_ANGLE = 1e8
 #: Tolerance on ‖W + Wᵀ‖_F / max(1, ‖W‖_F) for a matrix to be accepted as skew-symmetric.
 SKEW_TOLERANCE = 1e-9
 #: Axis returned for the identity rotation, whose axis is undefined (angle 0).
@@ -38,12 +42,9 @@ def scalar(x: Any, name: str = "angle") -> float:
     if type(x) is float:
         value = x
     else:
-        try:
-            arr = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidConfiguration(
-                f"{name}: expected a number, received {type(x).__name__}: {exc}"
-            ) from exc
+        if isinstance(x, (bool, np.bool_, str, bytes)):
+            raise InvalidConfiguration(f"{name}: expected a number, received {type(x).__name__} {x!r}")
+        arr = _validate._as_float_array(x, name)
         if arr.shape != ():
             raise DimensionError(name, (), arr.shape)
         value = float(arr)
@@ -59,13 +60,31 @@ def unit_vector(x: Any, size: int, name: str, normalize: bool) -> np.ndarray:
     if ‖x‖ = 0. A vector within the tolerance is rescaled anyway, so that the result is exactly unit.
     """
     arr = _validate.vector(x, size, name)
-    norm = math.sqrt(float(arr @ arr))
-    if norm == 0.0 or (not normalize and abs(norm - 1.0) > UNIT_TOLERANCE):
+    scale = float(np.max(np.abs(arr)))  # scale first: ‖x‖² overflows past 1e154 and underflows below 1e-154
+    if scale == 0.0:
+        raise InvalidConfiguration(f"{name}: expected a unit vector, received the zero vector (no direction)")
+    scaled = arr / scale
+    r = math.sqrt(float(scaled @ scaled))  # in [1, √size]
+    norm = scale * r  # may round to inf for huge inputs: only used in the message below
+    if not normalize and abs(norm - 1.0) > UNIT_TOLERANCE:
         raise InvalidConfiguration(
             f"{name}: expected a unit vector, received norm {norm:.9g} (tolerance {UNIT_TOLERANCE:g}); "
-            + ("a zero vector has no direction" if norm == 0.0 else "pass normalize=True to rescale it")
+            "pass normalize=True to rescale it"
         )
-    return arr / norm
+    return scaled / r
+
+
+def rotation_vector(x: Any, size: int, name: str) -> np.ndarray:
+    """``x`` as a finite vector (3,) — or twist (6,), whose last three entries are the rotation — whose angle
+    ‖w‖ is at most :data:`MAX_ROTATION_ANGLE`; raises :class:`InvalidConfiguration` beyond."""
+    arr = _validate.vector(x, size, name)
+    w = arr[size - 3 :]
+    if float(np.max(np.abs(w))) > MAX_ROTATION_ANGLE:
+        raise InvalidConfiguration(
+            f"{name}: rotation angle too large (max |w_i| = {float(np.max(np.abs(w))):.3g} rad > "
+            f"{MAX_ROTATION_ANGLE:g} rad): reduce it modulo 2π first"
+        )
+    return arr
 
 
 def pose_matrix(M: Any, name: str = "M", *, project: bool = False) -> np.ndarray:

@@ -5,10 +5,11 @@ about the fixed axes of {A}. :func:`matrix_to_rpy` returns the pitch in [−π/2
 (−π, π].
 
 Gimbal lock. At |β| = π/2 only α − γ (β = π/2) or α + γ (β = −π/2) is defined; the printed inverse formulas
-of §2.3.1 divide r21, r11, r32, r33 by cos β, which is 0 there. When cos β = √(r11² + r21²) is below
-:data:`GIMBAL_LOCK_TOLERANCE` (1e-9) the convention is roll γ = 0, and the whole rotation about the vertical
-goes into the yaw, α = atan2(−r12, r22). Near (not at) the lock Pinocchio's ``matrixToRpy`` is used as is: it
-reconstructs R to rounding error even at β = π/2 − 1e-8.
+of §2.3.1 divide r21, r11, r32, r33 by cos β, which is 0 there. When cos β = √(r11² + r21²) is at rounding
+level (below :data:`GIMBAL_LOCK_TOLERANCE`, 1e-14) the convention is roll γ = 0, and the whole rotation about
+the vertical goes into the yaw, α = atan2(−r12, r22). Near (not at) the lock Pinocchio's ``matrixToRpy`` is
+used as is: it reconstructs R to rounding error even at β = π/2 − 1e-12, where forcing γ = 0 could only
+reproduce R to about cos β.
 """
 
 from __future__ import annotations

@@ -17,25 +17,28 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import pose_matrix
+from robokit.spatial._common import pose_matrix, rotation_vector
 
 __all__ = ["exp3", "exp6", "jexp3", "jexp6", "jlog3", "jlog6", "log3", "log6"]
 
 
 def as_se3(M: Any, name: str = "M", *, project: bool = False) -> pin.SE3:
-    """``M`` (``pin.SE3`` or 4×4) as a ``pin.SE3``; a ``pin.SE3`` is passed through unless ``project``.
+    """``M`` (``pin.SE3`` or 4×4) as a ``pin.SE3`` whose rotation block is checked (or projected).
 
     Same checks as ``_validate.se3``, plus ``project``, through ``_common.pose_matrix`` (which tests the last
     row exactly before falling back to ``np.allclose``: about 3× cheaper on a 4×4 input).
     """
-    if not project and isinstance(M, pin.SE3):
-        return M
+    if isinstance(M, pin.SE3):
+        if not project:
+            _validate.rotation(M.rotation, f"{name}.rotation")  # pin.SE3 accepts any 3×3 block
+            return M
+        return pin.SE3(_validate.rotation(M.rotation, project=True), M.translation)
     return pin.SE3(pose_matrix(M, name, project=project))
 
 
 def exp3(w: Any) -> np.ndarray:
     """exp: so(3) → SO(3) (§2.4, eq. 2.4.1): the rotation (3, 3) of the rotation vector ``w`` (3,) [rad]."""
-    return pin.exp3(_validate.vector(w, 3, "w"))
+    return pin.exp3(rotation_vector(w, 3, "w"))
 
 
 def log3(R: Any, *, project: bool = False) -> np.ndarray:
@@ -49,7 +52,7 @@ def log3(R: Any, *, project: bool = False) -> np.ndarray:
 
 def exp6(nu: Any) -> pin.SE3:
     """exp: se(3) → SE(3) (§2.6.3) of the twist ``nu`` = [v; w] (6,) ([m], [rad]). Returns ``pin.SE3``."""
-    return pin.exp6(_validate.vector(nu, 6, "nu"))
+    return pin.exp6(rotation_vector(nu, 6, "nu"))
 
 
 def log6(M: Any, *, project: bool = False) -> np.ndarray:
@@ -59,7 +62,7 @@ def log6(M: Any, *, project: bool = False) -> np.ndarray:
 
 def jexp3(w: Any) -> np.ndarray:
     """Right Jacobian (3, 3) of exp3 at ``w`` (3,): exp3(w + δ) ≈ exp3(w) exp3(jexp3(w) δ)."""
-    return pin.Jexp3(_validate.vector(w, 3, "w"))
+    return pin.Jexp3(rotation_vector(w, 3, "w"))
 
 
 def jlog3(R: Any, *, project: bool = False) -> np.ndarray:
@@ -75,7 +78,7 @@ def jexp6(nu: Any) -> np.ndarray:
 
     Pinocchio 4.1 loses up to 6 digits for 1e-4 < ‖w‖ < 1e-2 (the textbook version does not).
     """
-    return pin.Jexp6(_validate.vector(nu, 6, "nu"))
+    return pin.Jexp6(rotation_vector(nu, 6, "nu"))
 
 
 def jlog6(M: Any, *, project: bool = False) -> np.ndarray:

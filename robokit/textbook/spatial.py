@@ -40,6 +40,7 @@ from robokit.spatial._common import (
     canonical_quaternion,
     points,
     pose_matrix,
+    rotation_vector,
     scalar,
     skew_defect,
     unit_vector,
@@ -344,7 +345,7 @@ def exp3(w: Any) -> np.ndarray:
     exp(ŵ) = I + (sin θ/θ) ŵ + ((1 − cos θ)/θ²) ŵ², θ = ‖w‖. For a unit axis and angle t this is
     I + sin t ŵ + (1 − cos t) ŵ²: the printed (2.4.2) has (1 − cos t)/t, which is wrong.
     """
-    return _exp3(_validate.vector(w, 3, "w"))
+    return _exp3(rotation_vector(w, 3, "w"))
 
 
 def _log3(R: np.ndarray) -> np.ndarray:
@@ -381,7 +382,7 @@ def _jexp3(w: np.ndarray) -> np.ndarray:
 
 def jexp3(w: Any) -> np.ndarray:
     """Right Jacobian (3, 3) of exp3: I − ((1 − cos θ)/θ²) ŵ + ((θ − sin θ)/θ³) ŵ² (not in the notes)."""
-    return _jexp3(_validate.vector(w, 3, "w"))
+    return _jexp3(rotation_vector(w, 3, "w"))
 
 
 def _jlog3_of(w: np.ndarray) -> np.ndarray:
@@ -468,7 +469,7 @@ def exp6(nu: Any) -> np.ndarray:
     wrong (for v ∥ w the screw advances by v; the printed formula gives ‖w‖ v). Below
     θ = 0.1 the equivalent V v = v + ((1 − cos θ)/θ²) w × v + ((θ − sin θ)/θ³) w × (w × v) is used.
     """
-    return _exp6(_validate.vector(nu, 6, "nu"))
+    return _exp6(rotation_vector(nu, 6, "nu"))
 
 
 def _log6(R: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -509,7 +510,7 @@ def jexp6(nu: Any) -> np.ndarray:
     J = jexp3(w) and Q the closed-form coupling block evaluated at −ν (the right Jacobian at ν is the left
     Jacobian at −ν).
     """
-    nu = _validate.vector(nu, 6, "nu")
+    nu = rotation_vector(nu, 6, "nu")
     out = np.zeros((6, 6))
     out[:3, :3] = out[3:, 3:] = _jexp3(nu[3:])
     out[:3, 3:] = _Q(-nu[:3], -nu[3:])

@@ -50,7 +50,8 @@ def errata_chapter() -> Chapter:
         for r in results
     ]
     lines.append(
-        "Each printed formula is run as printed and compared with Pinocchio; `robokit errata` explains each."
+        "Each printed formula is run as printed and compared with a ground truth (Pinocchio, scipy or finite "
+        "differences); `robokit errata` explains each."
     )
     return Chapter("2–3", "Errata found by computation", lines)
 

@@ -6,6 +6,8 @@ import html
 import os
 from typing import TYPE_CHECKING
 
+from robokit._io import write_text_atomic
+
 if TYPE_CHECKING:
     from robokit.tour import Chapter
 
@@ -36,9 +38,4 @@ def write_index(out_dir: str, chapters: list[Chapter], pages: dict[str, str]) ->
                     f"<p><a href='{page}'>open full page</a></p><iframe src='{page}' loading='lazy'></iframe>"
                 )
     parts.append("</body></html>")
-    path = os.path.join(out_dir, "index.html")
-    tmp = f"{path}.tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write("\n".join(parts))
-    os.replace(tmp, path)
-    return path
+    return str(write_text_atomic(os.path.join(out_dir, "index.html"), "\n".join(parts)))

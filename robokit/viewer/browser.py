@@ -45,6 +45,8 @@ HEADLESS_FLAGS = (
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
+    "--disable-crash-reporter",
+    "--disable-breakpad",
     "--no-first-run",
     "--no-default-browser-check",
     "--hide-scrollbars",

@@ -42,7 +42,8 @@ import pinocchio as pin
 import zmq
 
 from robokit import _validate
-from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, ViewerError
+from robokit._io import write_text_atomic
+from robokit.errors import DimensionError, InvalidArgument, ViewerError
 from robokit.robot import Robot
 from robokit.viewer.server import MeshcatServer
 
@@ -349,14 +350,14 @@ class Viewer:
         window.send(_SetAnimationLast(meshcat.animation.Animation(), play=False, repetitions=1))
 
     def _trajectory(self, qs: Any) -> np.ndarray:
-        try:
-            traj = np.array(qs, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidConfiguration(f"qs: expected a (T, nq) array of numbers: {exc}") from exc
+        traj = _validate._as_float_array(qs, "qs")
         nq = self.robot.nq
         if traj.ndim != 2 or traj.shape[1] != nq or traj.shape[0] == 0:
-            rows = traj.shape[0] if traj.ndim >= 1 and traj.shape[0] > 0 else 1
-            raise DimensionError("qs", (rows, nq), traj.shape)
+            raise DimensionError(
+                f"qs (a sequence of T ≥ 1 configurations, shape (T, {nq}); for one configuration use display)",
+                (-1, nq),
+                traj.shape,
+            )
         for k, q in enumerate(traj):
             _validate.configuration(self.robot, q, f"qs[{k}]")
         return traj
@@ -416,8 +417,9 @@ class Viewer:
         return str(self.vis.static_html())
 
     def save_html(self, path: str | os.PathLike[str]) -> pathlib.Path:
-        """Write :meth:`static_html` to ``path`` (UTF-8) and return the absolute path."""
+        """Write :meth:`static_html` to ``path`` (UTF-8, atomically) and return the absolute path.
+
+        Raises :class:`~robokit.errors.OutputError` when the file cannot be written.
+        """
         html = self.static_html()
-        out = pathlib.Path(path).expanduser().resolve()
-        out.write_text(html, encoding="utf-8")
-        return out
+        return write_text_atomic(pathlib.Path(path).expanduser().resolve(), html)

@@ -209,3 +209,57 @@ def test_project_returns_the_nearest_rotation(impl, rng):
         for _ in range(5):  # no other rotation nearby is closer
             other = R @ pin.exp3(1e-4 * rng.normal(size=3))
             assert np.linalg.norm(R - R_drift) <= np.linalg.norm(other - R_drift)
+
+
+# -- inputs found by review: huge values, pin.SE3 holding a non-rotation, gimbal-lock neighbourhood ------------
+
+
+@pytest.mark.parametrize("impl", [fast, textbook], ids=["fast", "textbook"])
+def test_huge_rotation_vectors_raise(impl) -> None:
+    for fn, x in (
+        (impl.exp3, [1e200, 0, 0]),
+        (impl.jexp3, [0, 1e9, 0]),
+        (impl.exp6, [0, 0, 0, 1e200, 0, 0]),
+        (impl.jexp6, [0, 0, 0, 0, 0, 1e9]),
+    ):
+        with pytest.raises(InvalidConfiguration, match="too large"):
+            fn(np.array(x, dtype=float))
+
+
+@pytest.mark.parametrize("impl", [fast, textbook], ids=["fast", "textbook"])
+def test_normalize_huge_and_tiny_axes(impl) -> None:
+    R = impl.axis_angle_to_matrix([1e200, 0, 0], 1.0, normalize=True)
+    np.testing.assert_allclose(R, pin.exp3(np.array([1.0, 0, 0])), atol=1e-15)
+    np.testing.assert_allclose(
+        impl.quat_to_matrix([1e200, 0, 0, 0], normalize=True), np.diag([1.0, -1, -1]), atol=1e-15
+    )
+    np.testing.assert_allclose(
+        impl.quat_to_matrix([0, 0, 1e-200, 0], normalize=True), np.diag([-1.0, -1, 1]), atol=1e-15
+    )
+
+
+def test_fast_path_checks_the_rotation_inside_a_pin_se3() -> None:
+    bad = pin.SE3(np.diag([2.0, 1.0, 1.0]), np.zeros(3))
+    for fn in (
+        fast.log6,
+        fast.jlog6,
+        fast.se3_inverse,
+        fast.adjoint,
+        lambda M: fast.compose(M, M),
+        lambda M: fast.act(M, np.zeros(3)),
+        lambda M: fast.pose_distance(M, pin.SE3.Identity()),
+    ):
+        with pytest.raises(NotARotation):
+            fn(bad)
+    near = pin.SE3(pin.exp3(np.array([0.1, 0.2, 0.3])) + 1e-4, np.zeros(3))
+    assert np.allclose(fast.log6(near, project=True)[3:], [0.1, 0.2, 0.3], atol=1e-3)
+
+
+@pytest.mark.parametrize("impl", [fast, textbook], ids=["fast", "textbook"])
+@pytest.mark.parametrize("gap", [1e-15, 1e-13, 1e-12, 1e-10, 1e-9, 1e-7])
+def test_rpy_round_trip_near_gimbal_lock(impl, gap: float, rng) -> None:
+    for _ in range(50):
+        roll, yaw = rng.uniform(-np.pi, np.pi, 2)
+        for pitch in (np.pi / 2 - gap, -np.pi / 2 + gap):
+            R = pin.rpy.rpyToMatrix(roll, pitch, yaw)
+            np.testing.assert_allclose(impl.rpy_to_matrix(impl.matrix_to_rpy(R)), R, atol=1e-13)

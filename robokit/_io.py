@@ -1,0 +1,33 @@
+"""Writing output files: whole or not at all."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pathlib
+import tempfile
+
+from robokit.errors import OutputError
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> pathlib.Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder, renamed into place.
+
+    A reader never sees a half-written file, and a failed write leaves neither a partial file nor the
+    temporary behind. The parent folder is created if needed. Raises :class:`OutputError` (an ``OSError``).
+    """
+    target = pathlib.Path(path)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            os.replace(tmp, target)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+    except OSError as exc:
+        raise OutputError(f"cannot write {target}: {exc.strerror or exc}") from exc
+    return target
