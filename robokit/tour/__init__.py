@@ -8,6 +8,7 @@ Meshcat scenes. :func:`run_tour` prints the text, exports each scene as a self-c
 from __future__ import annotations
 
 import os
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -88,10 +89,15 @@ def run_tour(
     return 0
 
 
+def _stop(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def _serve(built: list[Chapter], echo: Callable[[str], None]) -> int:
     from robokit.viewer import Viewer
 
     viewers = []
+    previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}  # Ctrl-C or kill
     try:
         for ch in built:
             for scene in ch.scenes:
@@ -107,4 +113,6 @@ def _serve(built: list[Chapter], echo: Callable[[str], None]) -> int:
     finally:
         for viewer in viewers:
             viewer.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
