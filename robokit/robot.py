@@ -182,31 +182,17 @@ class Robot:
 
         (``model.getFrameId`` silently returns ``nframes`` for an unknown name.)
         """
-        if isinstance(frame, str):
-            fid = self._frame_ids.get(frame)
-            if fid is not None:
-                return fid
-        elif (
-            isinstance(frame, (int, np.integer))
-            and not isinstance(frame, bool)
-            and 0 <= frame < self.model.nframes
-        ):
-            return int(frame)
-        raise FrameNotFound(str(frame), self._frame_ids)
+        fid = self._frame_ids.get(frame) if isinstance(frame, str) else _index(frame, self.model.nframes)
+        if fid is None:
+            raise FrameNotFound(str(frame), self._frame_ids)
+        return fid
 
     def joint_id(self, joint: str | int) -> int:
         """Index of ``joint`` in ``model.joints``; raises :class:`JointNotFound` with the closest names."""
-        if isinstance(joint, str):
-            jid = self._joint_ids.get(joint)
-            if jid is not None:
-                return jid
-        elif (
-            isinstance(joint, (int, np.integer))
-            and not isinstance(joint, bool)
-            and 0 <= joint < self.model.njoints
-        ):
-            return int(joint)
-        raise JointNotFound(str(joint), self._joint_ids)
+        jid = self._joint_ids.get(joint) if isinstance(joint, str) else _index(joint, self.model.njoints)
+        if jid is None:
+            raise JointNotFound(str(joint), self._joint_ids)
+        return jid
 
     # -- configurations -----------------------------------------------------------------------------------
     @property
@@ -270,6 +256,13 @@ class Robot:
             f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, frames={self.model.nframes}, "
             f"collision geometries={self.collision_model.ngeoms}, pairs={len(self.collision_model.collisionPairs)})"
         )
+
+
+def _index(x: object, n: int) -> int | None:
+    """``x`` as an index in [0, n) when it is an integer (not a bool), else None."""
+    if isinstance(x, (int, np.integer)) and not isinstance(x, bool) and 0 <= x < n:
+        return int(x)
+    return None
 
 
 def _uniform(gen: np.random.Generator, lo: np.ndarray, hi: np.ndarray, scale: float) -> np.ndarray:

@@ -8,10 +8,14 @@ truth disagree, the textbook layer (:mod:`robokit.textbook`) keeps the corrected
 Claims of the text that a computation shows false (not only formulas) are errata too: for those, the printed
 error is the measured violation of the claim and the corrected error that of the corrected statement.
 
-Nothing is hard-coded but the formulas: every number is measured when :func:`compute` runs.
+Nothing is hard-coded but the formulas: every number is measured when :func:`compute` runs. A printed error is
+NaN only when the printed formula itself returned NaN on some input (e.g. 0/0 at angle π); a check whose sample
+came out empty measured nothing, and :func:`compute` raises :class:`EmptySample` for it rather than report it.
 
 - :class:`Erratum`        one mistake: where, what is printed, the correction, and the ``check``.
 - :class:`ErratumResult`  an erratum with the errors measured on one run, and whether it is ``confirmed``.
+- :func:`max_error`, :func:`min_error`  the reductions the checks use (NaN-propagating; empty raises).
+- :class:`EmptySample`    raised when a check's sample is empty (a check that tested nothing).
 - :data:`ERRATA`          all errata of Chapters 2 and 3, sorted by section.
 - :func:`compute`         runs every check with a seeded generator; :func:`to_records` (JSON-ready dicts);
   :func:`format_table` (the plain-text table of the CLI).
@@ -28,11 +32,13 @@ import numpy as np
 
 __all__ = [
     "ERRATA",
+    "EmptySample",
     "Erratum",
     "ErratumResult",
     "compute",
     "format_table",
     "max_error",
+    "min_error",
     "to_records",
 ]
 
@@ -49,8 +55,8 @@ class Erratum:
         explanation: one or two sentences: what goes wrong, where.
         metric: what the two errors measure (inputs, norm, ground truth).
         check: ``check(rng) -> (printed_error, corrected_error)``, measured on inputs drawn from ``rng``.
-        threshold: the erratum is confirmed when printed_error > threshold (or is NaN: the printed formula
-            returned NaN) ...
+        threshold: the erratum is confirmed when printed_error > threshold (or is NaN, which only means that
+            the printed formula returned NaN on some input: an empty sample raises :class:`EmptySample`) ...
         tolerance: ... and corrected_error < tolerance.
     """
 
@@ -82,14 +88,38 @@ class ErratumResult:
     confirmed: bool
 
 
-def max_error(values: Iterable[SupportsFloat]) -> float:
-    """The largest of ``values``; NaN if any value is NaN (a formula that returned NaN is not "small")."""
+class EmptySample(RuntimeError):
+    """A check's sample came out empty: it measured nothing, so it can confirm nothing.
+
+    :func:`max_error` and :func:`min_error` raise it; :func:`compute` re-raises it naming the erratum.
+    """
+
+
+def _values(values: Iterable[SupportsFloat], what: str) -> np.ndarray:
     arr = np.asarray([float(x) for x in values], dtype=float)
     if arr.size == 0:
-        return 0.0
-    if np.isnan(arr).any():
-        return math.nan
-    return float(arr.max())
+        raise EmptySample(f"empty sample ({what}): the check measured nothing")
+    return arr
+
+
+def max_error(values: Iterable[SupportsFloat], what: str = "errors") -> float:
+    """The largest of ``values``; NaN if any value is NaN (a formula that returned NaN is not "small").
+
+    Raises:
+        EmptySample: ``values`` is empty (``what`` names the sample in the message).
+    """
+    arr = _values(values, what)
+    return math.nan if np.isnan(arr).any() else float(arr.max())
+
+
+def min_error(values: Iterable[SupportsFloat], what: str = "errors") -> float:
+    """The smallest of ``values``; NaN if any value is NaN.
+
+    Raises:
+        EmptySample: ``values`` is empty (``what`` names the sample in the message).
+    """
+    arr = _values(values, what)
+    return math.nan if np.isnan(arr).any() else float(arr.min())
 
 
 def _section_key(section: str) -> tuple[int, ...]:
@@ -105,6 +135,7 @@ ERRATA: tuple[Erratum, ...] = tuple(
 
 
 def _confirmed(erratum: Erratum, printed_error: float, corrected_error: float) -> bool:
+    # NaN printed: the printed formula returned NaN on some input (an empty sample never gets here: it raises)
     printed_wrong = math.isnan(printed_error) or printed_error > erratum.threshold
     return bool(printed_wrong and corrected_error < erratum.tolerance)
 
@@ -115,11 +146,17 @@ def compute(rng: int | np.random.Generator | None = 0) -> list[ErratumResult]:
     Args:
         rng: seed or generator. Each erratum gets its own child generator (``Generator.spawn``), so its inputs
             do not depend on the other errata; a fixed seed gives the same results on every run.
+
+    Raises:
+        EmptySample: the sample of some erratum's check came out empty (the message names the erratum).
     """
     gen = np.random.default_rng(rng)
     results = []
     for erratum, child in zip(ERRATA, gen.spawn(len(ERRATA)), strict=True):
-        printed_error, corrected_error = (float(x) for x in erratum.check(child))
+        try:
+            printed_error, corrected_error = (float(x) for x in erratum.check(child))
+        except EmptySample as exc:
+            raise EmptySample(f"erratum §{erratum.section} “{erratum.title}”: {exc}") from exc
         results.append(
             ErratumResult(
                 section=erratum.section,

@@ -6,13 +6,15 @@ guard against division by zero, no clipping, no special case the notes do not pr
 wrong ones have an :class:`~robokit.errata.Erratum` in :data:`ERRATA`, whose check measures the printed
 formula and the textbook layer (:mod:`robokit.textbook.spatial`) against Pinocchio on the same inputs.
 
+A ``reading_*`` function is not a printed formula: it is what a printed statement says when read literally
+(here, "×" in SE(3) = ℝ³ × SO(3) read as the direct product of groups), and its erratum says so.
+
 Conventions: rotation vectors w ∈ ℝ³ (3,), rotations R (3, 3), homogeneous transforms M (4, 4), twists
 ν = [v; w] (6,), quaternions ε = (ε1, ε2, ε3, ε4) = (x, y, z, w), Euler angles (γ, β, α) = (roll, pitch, yaw).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -21,14 +23,13 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from robokit import _validate
-from robokit.errata import Erratum, max_error
+from robokit.errata import Erratum, max_error, min_error
 from robokit.errors import NotARotation
 from robokit.textbook import spatial as tb
 
 __all__ = [
     "ERRATA",
     "printed_angular_velocity",
-    "printed_direct_product",
     "printed_exp3",
     "printed_exp6",
     "printed_hat",
@@ -46,6 +47,7 @@ __all__ = [
     "printed_se3_distance",
     "printed_se3_inverse",
     "printed_twist_of_curve",
+    "reading_direct_product",
 ]
 
 
@@ -161,10 +163,14 @@ def printed_is_rigid_motion(
     return bool(np.all(np.abs(d_after - d_before) <= tol * (1.0 + d_before)))
 
 
-def printed_direct_product(
+def reading_direct_product(
     t1: np.ndarray, R1: np.ndarray, t2: np.ndarray, R2: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """§2.6.1: "SE(3) = ℝ³ × SO(3)": the direct product's law (t₁, R₁)(t₂, R₂) = (t₁ + t₂, R₁R₂)."""
+    """§2.6.1 "SE(3) = ℝ³ × SO(3)" with "×" read as the direct product of groups: (t₁ + t₂, R₁R₂).
+
+    Not printed: the notes print the set equality only, and no group law in §2.6.1; this is the law of the
+    direct product ℝ³ × SO(3), the group that "×" names when its factors are groups. t [m] (3,), R (3, 3).
+    """
     return t1 + t2, R1 @ R2
 
 
@@ -272,7 +278,10 @@ def _check_so3_criterion(rng: np.random.Generator) -> tuple[float, float]:
         except NotARotation:
             continue
         corrected.append(dist)
-    return max_error(printed), max_error(corrected)
+    return (
+        max_error(printed, "matrices the printed criterion accepts"),
+        max_error(corrected, "matrices the corrected criterion accepts"),
+    )
 
 
 def _check_gimbal_lock_claim(rng: np.random.Generator) -> tuple[float, float]:
@@ -291,8 +300,8 @@ def _check_gimbal_lock_claim(rng: np.random.Generator) -> tuple[float, float]:
         for g, a in rng.uniform(-np.pi, np.pi, (50, 2)):
             J = pin.rpy.computeRpyJacobian(np.array([g, sign * np.pi / 2, a]))
             sigma_lock.append(np.linalg.svd(J, compute_uv=False)[-1])
-    printed = float(min(sigma_generic)) if sigma_generic else math.nan
-    return printed, max_error(sigma_lock)
+    printed = min_error(sigma_generic, "triples whose second triple gives the same R")
+    return printed, max_error(sigma_lock, "triples at β = ±π/2")
 
 
 def _gimbal_rotations(rng: np.random.Generator) -> list[np.ndarray]:
@@ -385,7 +394,7 @@ def _check_nilpotent(rng: np.random.Generator) -> tuple[float, float]:
         n3 = np.linalg.norm(w) ** 3
         printed.append(np.linalg.norm(W3) / n3)
         corrected.append(np.linalg.norm(W3 + (w @ w) * W) / n3)
-    return float(min(printed)), max_error(corrected)
+    return min_error(printed), max_error(corrected)
 
 
 def _check_hat_identities(rng: np.random.Generator) -> tuple[float, float]:
@@ -466,7 +475,10 @@ def _check_rigid_definition(rng: np.random.Generator) -> tuple[float, float]:
         )
         if cross_kept:
             corrected.append(dist)
-    return max_error(printed), max_error(corrected)
+    return (
+        max_error(printed, "maps the printed criterion accepts"),
+        max_error(corrected, "maps that also keep the vector product"),
+    )
 
 
 def _check_direct_product(rng: np.random.Generator) -> tuple[float, float]:
@@ -475,7 +487,7 @@ def _check_direct_product(rng: np.random.Generator) -> tuple[float, float]:
         t1, t2 = rng.normal(size=(2, 3))
         R1, R2 = (pin.exp3(w) for w in _rotation_vectors(rng, 2))
         truth = pin.SE3(R1, t1) * pin.SE3(R2, t2)
-        t, R = printed_direct_product(t1, R1, t2, R2)
+        t, R = reading_direct_product(t1, R1, t2, R2)
         printed.append(np.linalg.norm(t - truth.translation) + np.linalg.norm(R - truth.rotation))
         M1, M2 = np.eye(4), np.eye(4)
         M1[:3, :3], M1[:3, 3], M2[:3, :3], M2[:3, 3] = R1, t1, R2, t2
@@ -545,12 +557,13 @@ def _check_se3_distance(rng: np.random.Generator) -> tuple[float, float]:
         theta = np.linalg.norm(tb.log3(A[:3, :3].T @ B[:3, :3]))
         return float(np.hypot(theta, np.linalg.norm(B[:3, 3] - A[:3, 3])))
 
-    printed, corrected = [0.0], [0.0]
+    printed, corrected = [], []
     for _ in range(1000):
         A, B, C = (pin.exp6(rng.normal(size=6) * rng.uniform(0.1, 3.0)).homogeneous for _ in range(3))
         printed.append(printed_se3_distance(A, C) - printed_se3_distance(A, B) - printed_se3_distance(B, C))
         corrected.append(product_metric(A, C) - product_metric(A, B) - product_metric(B, C))
-    return max_error(printed), max_error(corrected)
+    # the excess is clipped at 0 (np.maximum keeps a NaN, where the built-in max would drop it)
+    return max_error(np.maximum(printed, 0.0)), max_error(np.maximum(corrected, 0.0))
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -772,9 +785,10 @@ ERRATA: tuple[Erratum, ...] = (
             "of norm ≤ π, not w."
         ),
         metric=(
-            "printed: max ‖log(exp w) − w‖ over 200 w with ‖w‖ ∈ (π, 4π); corrected: max of ‖log(exp w) − w‖ "
-            "over 200 w with ‖w‖ < π − 1e-6 and of ‖exp(log R) − R‖_F over the rotations R = exp(w) of the "
-            "first set (log = textbook log3, exp = pin.exp3)"
+            "printed: max ‖log(exp w) − w‖ over 200 w with ‖w‖ ∈ (π, 4π) (0 if log were the inverse; by the "
+            "2π-periodicity each value is a multiple of 2π); corrected: max of ‖log(exp w) − w‖ over 200 w "
+            "with ‖w‖ < π − 1e-6 and of ‖exp(log R) − R‖_F over the rotations R = exp(w) of the first set "
+            "(log = textbook log3, exp = pin.exp3)"
         ),
         check=_check_log_inverse,
         threshold=0.1,
@@ -801,16 +815,26 @@ ERRATA: tuple[Erratum, ...] = (
     ),
     Erratum(
         section="2.6.1",
-        title="SE(3) is a semidirect product ℝ³ ⋊ SO(3)",
-        printed="SE(3) = ℝ³ × SO(3) = {(t, R) | t ∈ ℝ³, R ∈ SO(3)}",
-        corrected="SE(3) = ℝ³ ⋊ SO(3): (t₁, R₁)(t₂, R₂) = (t₁ + R₁t₂, R₁R₂), the law of §2.6.2",
+        title="SE(3) = ℝ³ × SO(3) holds as sets, not as groups (ℝ³ ⋊ SO(3))",
+        printed=(
+            "Note that the rotation matrices (SO(3)) form a subgroup of the rigid body transformations group. "
+            "Therefore, we also denote: SE(3) = ℝ³ x × SO(3) = {(t, R) | t ∈ ℝ³, R ∈ SO(3)}"
+        ),
+        corrected=(
+            "as a set SE(3) = ℝ³ × SO(3), as printed; as a group SE(3) = ℝ³ ⋊ SO(3), the semidirect product: "
+            "(t₁, R₁)(t₂, R₂) = (t₁ + R₁t₂, R₁R₂), the law of §2.6.2"
+        ),
         explanation=(
-            "As a set SE(3) is ℝ³ × SO(3), but the group is not the direct product: its law rotates the "
-            "second translation before adding it."
+            "As sets the printed equality holds, and §2.6.1 prints no group law. The erratum is the reading "
+            "of “×” as a product of groups, which the text invites by writing it right after “SO(3) form a "
+            "subgroup ... Therefore”: the direct product's law (t₁ + t₂, R₁R₂) is not the composition of "
+            "SE(3), which rotates the second translation before adding it (SO(3) is not a normal subgroup). "
+            "The stray “x” before “×” is a typo."
         ),
         metric=(
-            "max error (translation + rotation, Frobenius) of the product law against pin.SE3 multiplication "
-            "over 200 random pairs (‖t‖ ~ N(0, I₃)); corrected: the 4×4 product M₁M₂ of §2.6.2"
+            "max error (translation [m] + rotation, Frobenius) of the direct-product law (the reading, not a "
+            "printed formula) against pin.SE3 multiplication over 200 random pairs (t ~ N(0, I₃)); "
+            "corrected: the 4×4 product M₁M₂ of §2.6.2"
         ),
         check=_check_direct_product,
         threshold=0.1,

@@ -5,6 +5,10 @@ is only used to read a joint's own motion subspace Sᵢ, which §3.1.2 defines).
 measures the printed formula or claim, and the corrected one (the textbook layer
 :mod:`robokit.textbook.kinematics`, or Pinocchio's manifold operations), against Pinocchio on the same inputs.
 
+A ``reading_*`` function is not a printed formula: it is what a printed identification says when read
+literally (𝕊¹ ≃ ℝ of §3.1.1, Q ≃ ℝ^{Σnᵢ} of §3.2.1: angles and configurations as points of a vector space),
+and its erratum says so.
+
 Robots: ``planar_3r`` (robokit's own, 3 revolute joints about y), ``panda`` (7 revolute joints and 2
 prismatic fingers) and ``talos`` (free-flyer root, nq = 39, nv = 38). Panda and Talos are built from the URDF
 files that ``robokit.load`` uses, kinematics only (no meshes), so that each check runs in milliseconds.
@@ -20,16 +24,17 @@ import numpy as np
 import pinocchio as pin
 
 import robokit
-from robokit.errata import Erratum, max_error
+from robokit.errata import Erratum, max_error, min_error
 from robokit.textbook import kinematics as tbk
 
 __all__ = [
     "ERRATA",
-    "printed_configuration_step",
     "printed_jacobian",
     "printed_revolute_K",
     "printed_revolute_S",
     "printed_revolute_joint_speed",
+    "reading_angle_distance",
+    "reading_configuration_step",
 ]
 
 
@@ -60,8 +65,21 @@ def printed_revolute_S(q: float) -> np.ndarray:
     return np.array([[0.0], [0.0], [0.0], [0.0], [0.0], [1.0]])
 
 
-def printed_configuration_step(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """§3.2.1: "Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σnᵢ}": configurations move by vector addition, q + dq. Returns (nq,)."""
+def reading_angle_distance(theta1: float, theta2: float) -> float:
+    """§3.1.1 "Qᵢ = 𝕊¹ ≃ ℝ" read literally: the distance of two revolute-joint configurations is that of their
+    angles on the line ℝ, |θ₂ − θ₁|, the length of the straight path from θ₁ to θ₂.
+
+    Not printed as a formula: it is what the identification 𝕊¹ ≃ ℝ makes of a distance. θ [rad]; returns [rad].
+    """
+    return abs(theta2 - theta1)
+
+
+def reading_configuration_step(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """§3.2.1 "Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σnᵢ}" read literally: Q a vector space, configurations move by addition q + dq.
+
+    Not printed as a formula: it is what the identification Q ≃ ℝ^{Σnᵢ} makes of a step. q, dq (nq,);
+    returns (nq,).
+    """
     return q + dq
 
 
@@ -128,17 +146,22 @@ def _revolute_joint_model() -> tuple[pin.Model, pin.Data]:
 # ---------------------------------------------------------------------------------------------------------
 
 
+def _circle_distance(theta1: float, theta2: float) -> float:
+    """Geodesic distance on 𝕊¹ = ℝ/2πℤ: |θ₂ − θ₁| brought into [0, π] [rad]."""
+    d = theta2 - theta1
+    return abs(math.atan2(math.sin(d), math.cos(d)))
+
+
 def _check_circle_is_not_line(rng: np.random.Generator) -> tuple[float, float]:
     model = _continuous_joint_model()
+    pairs = np.pi - rng.uniform(0.0, 2 * np.pi, (200, 2))  # angles as a user stores them, in (−π, π]
     printed, corrected = [], []
-    for q in rng.uniform(-np.pi, np.pi, 100):
-        q2 = q + 2 * np.pi
-        if np.linalg.norm(printed_revolute_K(q2) - printed_revolute_K(q)) > 1e-12:
-            continue  # not the same joint placement: not a pair that shows the claim wrong
-        printed.append(abs(q2 - q))  # distance of the two configurations in ℝ
-        on_circle = [np.array([np.cos(x), np.sin(x)]) for x in (q, q2)]
-        corrected.append(float(np.linalg.norm(pin.difference(model, *on_circle))))
-    return (float(min(printed)) if printed else math.nan), max_error(corrected)
+    for t1, t2 in pairs:
+        q1, q2 = (np.array([np.cos(t), np.sin(t)]) for t in (t1, t2))
+        geodesic = abs(float(pin.difference(model, q1, q2)[0]))  # truth: the tangent from q1 to q2 on 𝕊¹
+        printed.append(abs(reading_angle_distance(t1, t2) - geodesic))
+        corrected.append(abs(_circle_distance(t1, t2) - geodesic))
+    return max_error(printed), max_error(corrected)
 
 
 def _check_joint_speed(rng: np.random.Generator) -> tuple[float, float]:
@@ -163,7 +186,7 @@ def _check_configuration_space(rng: np.random.Generator) -> tuple[float, float]:
         q = robot.random_configuration(rng)
         dq = rng.normal(scale=0.1, size=model.nq)
         v = rng.normal(scale=0.1, size=model.nv)
-        printed.append(abs(np.linalg.norm(printed_configuration_step(q, dq)[quat]) - 1.0))
+        printed.append(abs(np.linalg.norm(reading_configuration_step(q, dq)[quat]) - 1.0))
         corrected.append(abs(np.linalg.norm(pin.integrate(model, q, v)[quat]) - 1.0))
     return max_error(printed), max_error(corrected)
 
@@ -187,7 +210,7 @@ def _check_jacobian(rng: np.random.Generator) -> tuple[float, float]:
                 printed[ref].append(np.linalg.norm(J_printed - truth) / scale)
                 corrected.append(np.linalg.norm(tbk.frame_jacobian(robot, q, frame, ref) - truth) / scale)
     # the print does not say in which frame J is expressed: it is given its best reading
-    return min(max_error(errs) for errs in printed.values()), max_error(corrected)
+    return min_error([max_error(errs) for errs in printed.values()]), max_error(corrected)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -198,18 +221,25 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="3.1.1",
         title="the circle 𝕊¹ is not the line ℝ",
-        printed="the configuration space is Qᵢ = 𝕊¹ ≃ ℝ;  Kᵢ : 𝕊¹ ≃ ℝ → SE(3)",
+        printed=(
+            "It is parameterized by the angle θ ∈ ℝ, therefore the configuration space is Qᵢ = 𝕊¹ ≃ ℝ (one "
+            "degree of freedom). ... Kᵢ : 𝕊¹ ≃ ℝ → SE(3)"
+        ),
         corrected=(
-            "Qᵢ = 𝕊¹ ≅ ℝ/2πℤ (a continuous joint; Pinocchio stores (cos q, sin q)); ℝ is only a covering (q "
-            "↦ q + 2π gives the same Kᵢ), or an interval of it for a joint with limits"
+            "Qᵢ = 𝕊¹ ≅ ℝ/2πℤ for a continuous joint (Pinocchio stores (cos θ, sin θ)): two configurations are "
+            "|atan2(sin(θ₂ − θ₁), cos(θ₂ − θ₁))| ≤ π apart (pin.difference), not |θ₂ − θ₁|; ℝ is only a "
+            "covering (Kᵢ(θ + 2π) = Kᵢ(θ)), or an interval of it for a joint with limits"
         ),
         explanation=(
-            "Kᵢ(q + 2π) = Kᵢ(q), so on ℝ one placement of the joint has infinitely many configurations 2π "
-            "apart; on 𝕊¹ they are one point."
+            "Read as ℝ, two placements of the joint on either side of the cut at ±π, with their angles stored "
+            "in (−π, π], are almost 2π apart although a small rotation joins them: a distance, a path or an "
+            "interpolation taken on the line goes the long way round the circle."
         ),
         metric=(
-            "over 100 random q with ‖Kᵢ(q + 2π) − Kᵢ(q)‖_F ≤ 1e-12 (checked): printed: min distance |(q + "
-            "2π) − q| in ℝ; corrected: max geodesic distance on 𝕊¹ by pin.difference on a JointModelRUBZ"
+            "max |d(θ₁, θ₂) − |pin.difference(q₁, q₂)|| [rad] on a JointModelRUBZ (q = (cos θ, sin θ)) over "
+            "200 random pairs (θ₁, θ₂) uniform in (−π, π]² (the error is 2|θ₂ − θ₁| − 2π when the pair is "
+            "more than π apart on the line, 0 otherwise); printed: d = |θ₂ − θ₁|, the straight path in ℝ (the reading of 𝕊¹ ≃ ℝ); corrected: the "
+            "geodesic d = |atan2(sin(θ₂ − θ₁), cos(θ₂ − θ₁))|"
         ),
         check=_check_circle_is_not_line,
         threshold=1.0,
@@ -246,13 +276,15 @@ ERRATA: tuple[Erratum, ...] = (
             "not q + v"
         ),
         explanation=(
-            "A free-flyer or spherical joint stores a unit quaternion (4 numbers, 3 DoF) and a continuous "
-            "joint a unit complex number; adding vectors leaves the unit sphere, i.e. leaves Q."
+            "Read literally, Q ≃ ℝ^{Σnᵢ} makes configurations vectors that move by addition (the notes print "
+            "no step formula: this is the reading). But a free-flyer or spherical joint stores a unit "
+            "quaternion (4 numbers, 3 DoF) and a continuous joint a unit complex number; adding vectors "
+            "leaves the unit sphere, i.e. leaves Q."
         ),
         metric=(
             "max unit-quaternion norm defect |‖q_quat‖ − 1| of the talos free-flyer after one step from 100 "
-            "random configurations: printed q + δ, δ ∈ ℝ^nq; corrected pin.integrate(q, v), v ∈ ℝ^nv; "
-            "every coordinate of δ and v ~ N(0, 0.1²)"
+            "random configurations: printed: the reading q + δ, δ ∈ ℝ^nq; corrected pin.integrate(q, v), "
+            "v ∈ ℝ^nv; every coordinate of δ and v ~ N(0, 0.1²)"
         ),
         check=_check_configuration_space,
         threshold=1e-3,

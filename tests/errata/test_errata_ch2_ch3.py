@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -18,6 +20,9 @@ from robokit.errata import chapter3 as ch3
 from robokit.textbook import kinematics as tbk
 
 SEEDS = (0, 20241119)
+NOTES = Path(
+    os.environ.get("ROBOKIT_NOTES", Path(__file__).resolve().parents[2].parent / "shared" / "course-notes.md")
+)
 
 
 @pytest.fixture(scope="module", params=SEEDS)
@@ -65,6 +70,8 @@ def test_errors_are_measured_not_fixed() -> None:
     a, b = errata.compute(1), errata.compute(2)
     changed = [x.title for x, y in zip(a, b, strict=True) if x.corrected_error != y.corrected_error]
     assert len(changed) >= len(a) // 2  # the inputs, hence the measured errors, depend on the seed
+    changed = [x.title for x, y in zip(a, b, strict=True) if x.printed_error != y.printed_error]
+    assert len(changed) >= len(a) // 2
 
 
 def test_each_check_depends_only_on_its_generator() -> None:
@@ -132,11 +139,34 @@ def test_confirmation_rule(monkeypatch: pytest.MonkeyPatch) -> None:
     assert "NOT CONFIRMED" in errata.format_table(errata.compute(0))
 
 
-def test_max_error() -> None:
+def test_max_and_min_error() -> None:
     assert errata.max_error([1.0, 3.0, 2.0]) == 3.0
+    assert errata.min_error([1.0, 3.0, 2.0]) == 1.0
     assert math.isnan(errata.max_error([1.0, math.nan]))
-    assert errata.max_error([]) == 0.0
+    assert math.isnan(errata.min_error([math.nan, 1.0]))
     assert errata.max_error([math.inf, 1.0]) == math.inf
+    for reduce in (errata.max_error, errata.min_error):
+        with pytest.raises(errata.EmptySample, match="accepted maps"):
+            reduce([], "accepted maps")
+    assert issubclass(errata.EmptySample, RuntimeError)
+
+
+def test_an_empty_sample_is_never_confirmed(monkeypatch: pytest.MonkeyPatch) -> None:
+    # a fake check whose sample is empty: compute raises, naming the erratum, instead of reporting a result
+    def empty_check(_rng: np.random.Generator) -> tuple[float, float]:
+        return errata.max_error([], "no input passed the filter"), 0.0
+
+    fake = errata.Erratum(
+        "2.4", "tests nothing", "p", "c", "e", "m", empty_check, threshold=0.1, tolerance=1e-9
+    )
+    with monkeypatch.context() as m:
+        m.setattr(errata, "ERRATA", (fake,))
+        with pytest.raises(RuntimeError, match=r"§2\.4 “tests nothing”.*no input passed the filter"):
+            errata.compute(0)
+    # a real check whose filter lets nothing through: the printed SO(3) criterion made to reject everything
+    monkeypatch.setattr(ch2, "printed_is_rotation", lambda _R, tol=1e-9: False)
+    with pytest.raises(RuntimeError, match=r"§2\.2\.3 .*printed criterion accepts"):
+        errata.compute(0)
 
 
 def test_every_section_exists_in_the_notes() -> None:
@@ -229,13 +259,33 @@ def test_printed_rigid_motion_criterion_accepts_isometries_only(rng: np.random.G
     assert not ch2.printed_is_rigid_motion(lambda x: 1.1 * R @ x + t, points)
 
 
-def test_printed_direct_product_is_right_when_r1_is_identity(rng: np.random.Generator) -> None:
+def test_direct_product_reading_is_right_when_r1_is_identity(rng: np.random.Generator) -> None:
     t1, t2 = rng.normal(size=(2, 3))
     R2 = pin.exp3(rng.normal(size=3))
-    t, R = ch2.printed_direct_product(t1, np.eye(3), t2, R2)
+    t, R = ch2.reading_direct_product(t1, np.eye(3), t2, R2)
     truth = pin.SE3(np.eye(3), t1) * pin.SE3(R2, t2)
     np.testing.assert_allclose(t, truth.translation, atol=1e-14)
     np.testing.assert_allclose(R, truth.rotation, atol=1e-14)
+
+
+def test_semidirect_erratum_quotes_the_set_equality_and_says_it_holds_as_sets() -> None:
+    (e,) = [e for e in errata.ERRATA if "⋊" in e.title]
+    assert "SE(3) = ℝ³ x × SO(3) = {(t, R) | t ∈ ℝ³, R ∈ SO(3)}" in e.printed  # as printed, stray x included
+    assert "form a subgroup" in e.printed
+    assert "As sets the printed equality holds" in e.explanation and "reading" in e.explanation
+    assert "(t₁ + t₂, R₁R₂)" not in e.printed  # the notes print no group law in §2.6.1
+
+
+@pytest.mark.skipif(not NOTES.exists(), reason=f"course notes not found at {NOTES} (set ROBOKIT_NOTES)")
+def test_semidirect_erratum_quote_is_in_the_notes() -> None:
+    text = NOTES.read_text(encoding="utf-8")
+    section = text[text.index("2.6.1 Definition\n") : text.index("2.6.2 Homogeneous transformations\n")]
+    assert "form a subgroup of the rigid body transformations group. Therefore, we also denote:" in section
+    assert (
+        r"SE(3) = \mathbb{R}^3 x \times SO(3) = \left\{ (t, R) \mid t \in \mathbb{R}^3, R \in SO(3)"
+        in section
+    )
+    assert "t_1 + t_2" not in section
 
 
 def test_printed_se3_inverse_agrees_with_pinocchio() -> None:
@@ -300,11 +350,37 @@ def test_printed_joint_speed_is_right_only_for_unit_speed() -> None:
     assert np.linalg.norm(twist - ch3.printed_revolute_S(0.3) @ [2.0]) == pytest.approx(1.0)
 
 
-def test_printed_configuration_step_is_right_on_a_vector_space(panda, rng: np.random.Generator) -> None:
+def test_configuration_step_reading_is_right_on_a_vector_space(panda, rng: np.random.Generator) -> None:
     q, v = panda.random_configuration(rng), 0.1 * rng.normal(size=panda.nv)
     np.testing.assert_allclose(
-        ch3.printed_configuration_step(q, v), pin.integrate(panda.model, q, v), atol=1e-15
+        ch3.reading_configuration_step(q, v), pin.integrate(panda.model, q, v), atol=1e-15
     )
+
+
+def test_angle_distance_reading_is_right_unless_the_pair_is_more_than_pi_apart(
+    rng: np.random.Generator,
+) -> None:
+    model = ch3._continuous_joint_model()
+    for t1, t2 in np.pi - rng.uniform(0.0, 2 * np.pi, (100, 2)):
+        q1, q2 = (np.array([np.cos(t), np.sin(t)]) for t in (t1, t2))
+        geodesic = pin.distance(model, q1, q2)
+        assert ch3._circle_distance(t1, t2) == pytest.approx(geodesic, abs=1e-12)
+        if abs(t2 - t1) <= np.pi - 1e-9:
+            assert ch3.reading_angle_distance(t1, t2) == pytest.approx(geodesic, abs=1e-12)
+        elif abs(t2 - t1) > np.pi + 1e-9:
+            assert ch3.reading_angle_distance(t1, t2) == pytest.approx(2 * np.pi - geodesic, abs=1e-12)
+    # either side of the cut at ±π: a small rotation on 𝕊¹, almost 2π on the line
+    assert ch3.reading_angle_distance(np.pi - 1e-3, -np.pi + 1e-3) == pytest.approx(2 * np.pi - 2e-3)
+    assert ch3._circle_distance(np.pi - 1e-3, -np.pi + 1e-3) == pytest.approx(2e-3)
+
+
+def test_circle_erratum_is_measured_on_the_random_pairs() -> None:
+    (e,) = [e for e in errata.ERRATA if e.section == "3.1.1"]
+    runs = [e.check(np.random.default_rng(seed)) for seed in range(4)]
+    printed = [p for p, _ in runs]
+    assert len(set(printed)) == len(printed)  # comes out of the data, not fixed by construction
+    assert all(e.threshold < p < 2 * np.pi for p in printed)
+    assert all(c < e.tolerance for _, c in runs)
 
 
 def test_printed_jacobian_is_right_for_one_joint_and_parallel_axes(panda, rng: np.random.Generator) -> None:
