@@ -10,6 +10,12 @@ import tempfile
 from robokit.errors import OutputError
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> pathlib.Path:
     """Write ``text`` to ``path`` through a temporary file in the same folder, renamed into place.
 
@@ -23,6 +29,7 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> pathlib.Path:
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as fh:
                 fh.write(text)
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes the file private (0600); give it the usual mode
             os.replace(tmp, target)
         except BaseException:
             with contextlib.suppress(OSError):
