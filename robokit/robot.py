@@ -182,14 +182,20 @@ class Robot:
 
         (``model.getFrameId`` silently returns ``nframes`` for an unknown name.)
         """
-        fid = self._frame_ids.get(frame) if isinstance(frame, str) else _index(frame, self.model.nframes)
+        try:
+            return self._frame_ids[frame]  # type: ignore[index]  # the hot path: one dict lookup
+        except (KeyError, TypeError):
+            fid = _index(frame, self.model.nframes)
         if fid is None:
             raise FrameNotFound(str(frame), self._frame_ids)
         return fid
 
     def joint_id(self, joint: str | int) -> int:
         """Index of ``joint`` in ``model.joints``; raises :class:`JointNotFound` with the closest names."""
-        jid = self._joint_ids.get(joint) if isinstance(joint, str) else _index(joint, self.model.njoints)
+        try:
+            return self._joint_ids[joint]  # type: ignore[index]
+        except (KeyError, TypeError):
+            jid = _index(joint, self.model.njoints)
         if jid is None:
             raise JointNotFound(str(joint), self._joint_ids)
         return jid

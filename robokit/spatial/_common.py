@@ -78,11 +78,11 @@ def rotation_vector(x: Any, size: int, name: str) -> np.ndarray:
     """``x`` as a finite vector (3,) — or twist (6,), whose last three entries are the rotation — whose angle
     ‖w‖ is at most :data:`MAX_ROTATION_ANGLE`; raises :class:`InvalidConfiguration` beyond."""
     arr = _validate.vector(x, size, name)
-    w = arr[size - 3 :]
-    if float(np.max(np.abs(w))) > MAX_ROTATION_ANGLE:
+    largest = max(map(abs, arr[size - 3 :].tolist()))  # plain floats: a numpy reduction costs µs here
+    if largest > MAX_ROTATION_ANGLE:
         raise InvalidConfiguration(
-            f"{name}: rotation angle too large (max |w_i| = {float(np.max(np.abs(w))):.3g} rad > "
-            f"{MAX_ROTATION_ANGLE:g} rad): reduce it modulo 2π first"
+            f"{name}: rotation angle too large (max |w_i| = {largest:.3g} rad > {MAX_ROTATION_ANGLE:g} rad): "
+            "reduce it modulo 2π first"
         )
     return arr
 
