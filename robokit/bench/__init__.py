@@ -4,7 +4,7 @@
 :class:`Case` objects: one concept (a function of the notes) with its implementations as zero-argument
 callables, the accuracy of each against the fast path measured on a sample of inputs (near-singular ones
 included), and optional speed targets. Times are medians of interleaved rounds (:mod:`robokit.bench.timing`);
-what matters are the ratios, which the JSON records carry next to the medians.
+what matters are the ratios (medians of per-round ratios), which the JSON records carry next to the medians.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robokit._io import write_text_atomic
-from robokit.bench.timing import compare
+from robokit.bench.timing import compare, ratio
 
 #: Implementation names, in display order.
 IMPLS = ("robokit", "pinocchio", "textbook")
@@ -97,20 +97,16 @@ def run(
                     "impl": impl,
                     "median_s": t.median_s,
                     "max_error": case.max_error.get(impl, 0.0 if impl == "robokit" else None),
-                    "ratio_to_robokit": _ratio(t.median_s, timings.get("robokit")),
-                    "ratio_to_pinocchio": _ratio(t.median_s, timings.get("pinocchio")),
+                    "ratio_to_robokit": ratio(t, timings.get("robokit")),
+                    "ratio_to_pinocchio": ratio(t, timings.get("pinocchio")),
                     "rounds": t.rounds,
                     "calls_per_round": t.calls_per_round,
                 }
                 tg = [
-                    {
-                        "baseline": g.baseline,
-                        "factor": g.factor,
-                        "ratio": _ratio(t.median_s, timings[g.baseline]),
-                        "met": t.median_s <= g.factor * timings[g.baseline].median_s,
-                    }
+                    {"baseline": g.baseline, "factor": g.factor, "ratio": r, "met": r <= g.factor}
                     for g in case.targets
                     if g.impl == impl and g.baseline in timings
+                    for r in (ratio(t, timings[g.baseline]) or math.inf,)
                 ]
                 if tg:
                     rec["targets"] = tg
@@ -121,11 +117,6 @@ def run(
     if json_path:
         write_json(json_path, records, quick=quick, seed=seed)
     return records
-
-
-def _ratio(t: float, base: object) -> float | None:
-    median = getattr(base, "median_s", None)
-    return t / median if median else None
 
 
 def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed: int) -> None:
@@ -171,7 +162,11 @@ def format_table(topic: str, records: list[dict[str, object]]) -> str:
         f"{'concept':<24} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
         f"{'textbook µs':>11} {'textbook/robokit':>16} {'textbook err':>12}  target"
     )
-    lines = [f"\n== bench {topic} (medians of interleaved rounds; compare ratios, not absolute times)", head]
+    lines = [
+        f"\n== bench {topic} (medians of interleaved rounds; ratios are medians of per-round ratios; "
+        "compare ratios, not absolute times)",
+        head,
+    ]
     for (name, robot), by in rows.items():
         rk, raw, tb = by.get("robokit", {}), by.get("pinocchio", {}), by.get("textbook", {})
         target = " ".join(

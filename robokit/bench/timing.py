@@ -1,8 +1,10 @@
 """Side-by-side timing: several implementations of one concept measured in the same process, interleaved.
 
 The machine is shared and noisy, so absolute times mean little. Each *round* times a batch of calls of every
-implementation in turn (interleaving spreads the noise over all of them alike); the reported time of an
-implementation is the median over rounds of its per-call time, and ratios are taken between those medians.
+implementation in turn, back to back. The reported time of an implementation is the median over rounds of its
+per-call time; the ratio of two implementations is the median over rounds of the ratio of their per-call
+times in the same round (:func:`ratio`), a paired comparison in which a slow phase of the machine, which hits
+both sides of a round alike, cancels.
 """
 
 from __future__ import annotations
@@ -18,6 +20,14 @@ class Timing:
     median_s: float  #: median over rounds of the per-call time [s]
     rounds: int
     calls_per_round: int
+    samples: tuple[float, ...]  #: per-call time of each round [s]
+
+
+def ratio(a: Timing, b: Timing | None) -> float | None:
+    """Median over rounds of a's per-call time divided by b's in the same round (None without b)."""
+    if b is None:
+        return None
+    return statistics.median(x / y for x, y in zip(a.samples, b.samples, strict=True))
 
 
 def _calls_for(fn: Callable[[], object], target_s: float) -> int:
@@ -47,4 +57,4 @@ def compare(
             for _ in range(n):
                 fn()
             samples[name].append((perf() - t0) / n)
-    return {name: Timing(statistics.median(s), rounds, sizes[name]) for name, s in samples.items()}
+    return {name: Timing(statistics.median(s), rounds, sizes[name], tuple(s)) for name, s in samples.items()}
