@@ -128,16 +128,39 @@ def rotation(
     return arr
 
 
-def se3(M: Any, name: str = "M") -> pin.SE3:
-    """``M`` as a ``pin.SE3``: a ``pin.SE3`` is returned as is, a 4×4 homogeneous matrix is checked."""
-    if isinstance(M, pin.SE3):
-        return M
-    arr = matrix(M, (4, 4), name)
-    if not np.allclose(arr[3], [0.0, 0.0, 0.0, 1.0]):
+def homogeneous_matrix(M: Any, name: str = "M", *, project: bool = False) -> np.ndarray:
+    """``M`` as a 4×4 homogeneous matrix of SE(3) (§2.6.2): last row [0 0 0 1], rotation block in SO(3).
+
+    Anything with a ``homogeneous`` attribute (a ``pin.SE3``) is read through it. With ``project=True`` the
+    rotation block is replaced by the nearest rotation (a new array is returned); otherwise a rotation defect
+    raises :class:`~robokit.errors.NotARotation`.
+    """
+    arr = matrix(getattr(M, "homogeneous", M), (4, 4), name)
+    last = arr[3].tolist()
+    if last != [0.0, 0.0, 0.0, 1.0] and not np.allclose(
+        last, [0.0, 0.0, 0.0, 1.0]
+    ):  # exact test first: cheap
         raise InvalidConfiguration(
             f"{name}: the last row of a homogeneous matrix must be [0 0 0 1], got {arr[3]}"
         )
-    return pin.SE3(rotation(arr[:3, :3], f"{name}[:3, :3]"), arr[:3, 3].copy())
+    R = rotation(arr[:3, :3], f"{name}[:3, :3]", project=project)
+    if project:
+        arr = arr.copy()
+        arr[:3, :3] = R
+    return arr
+
+
+def se3(M: Any, name: str = "M", *, project: bool = False) -> pin.SE3:
+    """``M`` (``pin.SE3`` or 4×4 homogeneous matrix) as a ``pin.SE3`` whose rotation block is in SO(3).
+
+    A ``pin.SE3`` accepts any 3×3 block, so its rotation is checked too (or projected with ``project=True``).
+    """
+    if isinstance(M, pin.SE3):
+        if not project:
+            rotation(M.rotation, f"{name}.rotation")
+            return M
+        return pin.SE3(rotation(M.rotation, project=True), M.translation)
+    return pin.SE3(homogeneous_matrix(M, name, project=project))
 
 
 def _not_a_robot(robot: Any) -> NoReturn:

@@ -110,6 +110,8 @@ def run(
                 ]
                 if tg:
                     rec["targets"] = tg
+                if case.note:
+                    rec["note"] = case.note
                 topic_records.append(rec)
         bar.close()
         echo(format_table(topic, topic_records))

@@ -87,24 +87,8 @@ def rotation_vector(x: Any, size: int, name: str) -> np.ndarray:
     return arr
 
 
-def pose_matrix(M: Any, name: str = "M", *, project: bool = False) -> np.ndarray:
-    """``M`` as a 4×4 homogeneous matrix of SE(3) (§2.6.2): last row [0 0 0 1], rotation block in SO(3).
-
-    Anything with a ``homogeneous`` attribute (a ``pin.SE3``) is read through it. With ``project=True`` the
-    rotation block is replaced by the nearest rotation (a new array is returned); otherwise a rotation defect
-    raises :class:`~robokit.errors.NotARotation`.
-    """
-    arr = _validate.matrix(getattr(M, "homogeneous", M), (4, 4), name)
-    last = arr[3].tolist()
-    if last != [0.0, 0.0, 0.0, 1.0] and not np.allclose(last, [0.0, 0.0, 0.0, 1.0]):
-        raise InvalidConfiguration(
-            f"{name}: the last row of a homogeneous matrix must be [0 0 0 1], got {arr[3]}"
-        )
-    R = _validate.rotation(arr[:3, :3], f"{name}[:3, :3]", project=project)
-    if project:
-        arr = arr.copy()
-        arr[:3, :3] = R
-    return arr
+#: ``M`` as a checked 4×4 homogeneous matrix (the one SE(3) check lives in :mod:`robokit._validate`).
+pose_matrix = _validate.homogeneous_matrix
 
 
 def points(x: Any, name: str = "points") -> np.ndarray:

@@ -17,23 +17,13 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import pose_matrix, rotation_vector
+from robokit.spatial._common import rotation_vector
 
 __all__ = ["exp3", "exp6", "jexp3", "jexp6", "jlog3", "jlog6", "log3", "log6"]
 
 
-def as_se3(M: Any, name: str = "M", *, project: bool = False) -> pin.SE3:
-    """``M`` (``pin.SE3`` or 4×4) as a ``pin.SE3`` whose rotation block is checked (or projected).
-
-    Same checks as ``_validate.se3``, plus ``project``, through ``_common.pose_matrix`` (which tests the last
-    row exactly before falling back to ``np.allclose``: about 3× cheaper on a 4×4 input).
-    """
-    if isinstance(M, pin.SE3):
-        if not project:
-            _validate.rotation(M.rotation, f"{name}.rotation")  # pin.SE3 accepts any 3×3 block
-            return M
-        return pin.SE3(_validate.rotation(M.rotation, project=True), M.translation)
-    return pin.SE3(pose_matrix(M, name, project=project))
+#: ``M`` (``pin.SE3`` or 4×4) as a ``pin.SE3`` whose rotation block is checked (or projected).
+as_se3 = _validate.se3
 
 
 def exp3(w: Any) -> np.ndarray:

@@ -163,12 +163,9 @@ def _color(color: Any) -> int:
 
 def _placement(x: Any, name: str) -> np.ndarray:
     """A world placement as a 4×4 homogeneous matrix, from a ``pin.SE3``, a (4, 4) matrix or a (3,) point."""
-    if isinstance(x, pin.SE3):
-        return np.array(x.homogeneous)
-    shape = np.shape(x)
-    if shape == (3,):
+    if not isinstance(x, pin.SE3) and np.shape(x) == (3,):
         return tf.translation_matrix(_validate.vector(x, 3, name))
-    return np.array(_validate.se3(x, name).homogeneous)
+    return _validate.homogeneous_matrix(x, name)  # a pin.SE3 or 4×4, its rotation block checked
 
 
 class Viewer:
