@@ -70,6 +70,25 @@ def check_finite(x: np.ndarray, name: str) -> None:
         _raise_non_finite(x, name)
 
 
+def scalar(x: Any, name: str = "x", *, positive: bool = False, nonnegative: bool = False) -> float:
+    """A finite real number (int or float, not bool) as a Python float; optionally > 0 or ≥ 0.
+
+    Raises:
+        InvalidArgument: not a real number, or the sign condition fails.
+        NonFiniteInput: NaN or ±inf.
+    """
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise InvalidArgument(f"{name}: expected a real number, received {type(x).__name__}")
+    value = float(x)
+    if not math.isfinite(value):
+        raise NonFiniteInput(f"{name}: expected a finite number, received {value}")
+    if positive and not value > 0.0:
+        raise InvalidArgument(f"{name}: expected a positive number, received {value}")
+    if nonnegative and not value >= 0.0:
+        raise InvalidArgument(f"{name}: expected a number ≥ 0, received {value}")
+    return value
+
+
 def vector(x: Any, size: int, name: str = "x") -> np.ndarray:
     """``x`` as a finite float64 vector of shape ``(size,)``."""
     arr = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else _as_float_array(x, name)

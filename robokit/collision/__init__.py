@@ -1,0 +1,1 @@
+"""Chapter 7 — collision detection (being assembled)."""
