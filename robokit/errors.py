@@ -71,6 +71,12 @@ class JointNotFound(NameNotFound):
     kind = "joint"
 
 
+class GeometryNotFound(NameNotFound):
+    """An unknown geometry, obstacle or link name of a collision model."""
+
+    kind = "geometry"
+
+
 class ModelNotFound(NameNotFound):
     kind = "robot model"
 

@@ -115,6 +115,7 @@ class Robot:
         model, data: ``pin.Model`` and its ``pin.Data``.
         collision_model, collision_data: ``pin.GeometryModel`` / ``pin.GeometryData`` for collisions.
         visual_model, visual_data: the same for display.
+        obstacle_names: geometries of the environment added with ``robokit.collision.obstacles.add_obstacle``.
         q0: reference posture ``(nq,)`` (the SRDF's "default"/"half_sitting"/... or ``pin.neutral``).
         reference_configurations: every named posture of the SRDF.
         urdf_path, srdf_path: the files the robot came from (``None`` when built in code).
@@ -138,6 +139,8 @@ class Robot:
         self.collision_data = self.collision_model.createData()
         self.visual_model = visual_model if visual_model is not None else pin.GeometryModel()
         self.visual_data = self.visual_model.createData()
+        #: names of the environment geometries added by ``robokit.collision.obstacles.add_obstacle`` (§6.2)
+        self.obstacle_names: list[str] = []
         self.urdf_path, self.srdf_path = urdf_path, srdf_path
         self.q_shape: tuple[int] = (model.nq,)
         self.v_shape: tuple[int] = (model.nv,)
@@ -199,6 +202,12 @@ class Robot:
         if jid is None:
             raise JointNotFound(str(joint), self._joint_ids)
         return jid
+
+    def rebuild_geometry_data(self) -> None:
+        """Recreate ``collision_data`` and ``visual_data`` after ``collision_model`` or ``visual_model`` changed
+        (geometries or collision pairs added or removed); the new data has default requests (zero margins)."""
+        self.collision_data = self.collision_model.createData()
+        self.visual_data = self.visual_model.createData()
 
     # -- configurations -----------------------------------------------------------------------------------
     @property

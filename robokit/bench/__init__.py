@@ -44,6 +44,13 @@ class Case:
     max_error: dict[str, float] = field(default_factory=dict)  #: per impl, against the robokit fast path
     targets: tuple[Target, ...] = ()
     note: str = ""
+    #: the impl every ``ratio_to_baseline`` divides by (cases whose impls are not robokit/pinocchio/textbook,
+    #: e.g. the broad-phase methods, are shown in a table of their own, one line per impl)
+    baseline: str = "robokit"
+    #: per impl, further measured quantities shown and recorded beside the time (iterations, pairs, ...)
+    metrics: dict[str, dict[str, float]] = field(default_factory=dict)
+    #: rounds for this case (``None``: the run's default); slow cases (N = 10 000 objects) take fewer
+    rounds: int | None = None
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
@@ -87,7 +94,8 @@ def run(
         topic_records = []
         for case in bar:
             bar.set_postfix_str(f"{case.name} {case.robot}".strip())
-            timings = compare(case.impls, rounds=rounds, batch_s=1e-3 if quick else 4e-3)
+            case_rounds = rounds if case.rounds is None else min(rounds, case.rounds)
+            timings = compare(case.impls, rounds=case_rounds, batch_s=1e-3 if quick else 4e-3)
             for impl, t in timings.items():
                 rec: dict[str, object] = {
                     "topic": case.topic,
@@ -99,6 +107,8 @@ def run(
                     "max_error": case.max_error.get(impl, 0.0 if impl == "robokit" else None),
                     "ratio_to_robokit": ratio(t, timings.get("robokit")),
                     "ratio_to_pinocchio": ratio(t, timings.get("pinocchio")),
+                    "baseline": case.baseline,
+                    "ratio_to_baseline": ratio(t, timings.get(case.baseline)),
                     "rounds": t.rounds,
                     "calls_per_round": t.calls_per_round,
                 }
@@ -112,6 +122,8 @@ def run(
                     rec["targets"] = tg
                 if case.note:
                     rec["note"] = case.note
+                if impl in case.metrics:
+                    rec["metrics"] = dict(case.metrics[impl])
                 topic_records.append(rec)
         bar.close()
         echo(format_table(topic, topic_records))
@@ -156,29 +168,48 @@ def _cell(record: dict[str, object], key: str, spec: str, scale: float = 1.0) ->
 
 
 def format_table(topic: str, records: list[dict[str, object]]) -> str:
-    """One line per (case, robot): medians in µs, ratios to robokit and to raw Pinocchio, textbook accuracy."""
+    """One line per (case, robot): medians in µs, ratios to robokit and to raw Pinocchio, textbook accuracy.
+
+    Cases with other implementations (methods compared with each other) get one line per implementation:
+    median, ratio to the case's baseline, error, and the case's further metrics.
+    """
     rows: dict[tuple[str, str], dict[str, dict[str, object]]] = {}
     for r in records:
         rows.setdefault((str(r["name"]), str(r["robot"])), {})[str(r["impl"])] = r
-    head = (
-        f"{'concept':<24} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
-        f"{'textbook µs':>11} {'textbook/robokit':>16} {'textbook err':>12}  target"
-    )
     lines = [
         f"\n== bench {topic} (medians of interleaved rounds; ratios are medians of per-round ratios; "
-        "compare ratios, not absolute times)",
-        head,
+        "compare ratios, not absolute times)"
     ]
-    for (name, robot), by in rows.items():
-        rk, raw, tb = by.get("robokit", {}), by.get("pinocchio", {}), by.get("textbook", {})
-        target = " ".join(
-            f"{r['impl']}/{g['baseline']} ≤ {g['factor']}×: {'met' if g['met'] else 'MISSED'}"
-            for r in by.values()
-            for g in r.get("targets", [])  # type: ignore[attr-defined]
+    standard = {k: v for k, v in rows.items() if set(v) <= set(IMPLS)}
+    if standard:
+        lines.append(
+            f"{'concept':<24} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
+            f"{'textbook µs':>11} {'textbook/robokit':>16} {'textbook err':>12}  target"
         )
+    for (name, robot), by in standard.items():
+        rk, raw, tb = by.get("robokit", {}), by.get("pinocchio", {}), by.get("textbook", {})
         lines.append(
             f"{name:<24} {robot:<8} {_cell(rk, 'median_s', '10.3f', 1e6)} {_cell(raw, 'median_s', '10.3f', 1e6)} "
             f"{_cell(rk, 'ratio_to_pinocchio', '11.2f')} {_cell(tb, 'median_s', '11.3f', 1e6)} "
-            f"{_cell(tb, 'ratio_to_robokit', '16.1f')} {_cell(tb, 'max_error', '12.1e')}  {target}"
+            f"{_cell(tb, 'ratio_to_robokit', '16.1f')} {_cell(tb, 'max_error', '12.1e')}  {_targets(by)}"
         )
+    for (name, robot), by in rows.items():
+        if (name, robot) in standard:
+            continue
+        base = next(iter(by.values()))["baseline"]
+        lines.append(f"{name} {robot}".strip() + f"   (ratios to {base})")
+        for impl, r in by.items():
+            metrics = "  ".join(f"{k}={v:.4g}" for k, v in r.get("metrics", {}).items())  # type: ignore[attr-defined]
+            lines.append(
+                f"    {impl:<22} {_cell(r, 'median_s', '12.3f', 1e6)} µs {_cell(r, 'ratio_to_baseline', '9.2f')}× "
+                f"err {_cell(r, 'max_error', '9.1e')}  {metrics}  {_targets({impl: r})}".rstrip()
+            )
     return "\n".join(lines)
+
+
+def _targets(by: dict[str, dict[str, object]]) -> str:
+    return " ".join(
+        f"{r['impl']}/{g['baseline']} ≤ {g['factor']}×: {'met' if g['met'] else 'MISSED'}"
+        for r in by.values()
+        for g in r.get("targets", [])  # type: ignore[attr-defined]
+    )

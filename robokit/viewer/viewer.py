@@ -9,8 +9,10 @@ Scene layout (Meshcat paths under ``/meshcat``):
 - ``pinocchio/visuals/<geometry name>``, ``pinocchio/collisions/<geometry name>``: the robot's geometries,
   placed at ``oMg`` (world placement of each geometry, Pinocchio's ``updateGeometryPlacements``);
 - ``pinocchio/frames/<frame name>``: the triads of :meth:`Viewer.show_frames`, placed at ``oMf``;
-- ``robokit/markers/<name>``, ``robokit/triads/<name>``: what :meth:`Viewer.add_marker` and
-  :meth:`Viewer.add_triad` draw, in world coordinates.
+- ``robokit/markers/<name>``, ``robokit/triads/<name>``, ``robokit/shapes/<name>``: what
+  :meth:`Viewer.add_marker`, :meth:`Viewer.add_triad` and :meth:`Viewer.add_shape` draw, in world coordinates;
+- ``robokit/collisions/<k>/...``: the colliding geometries, witness points and normals of
+  :meth:`Viewer.show_collisions`.
 
 Nothing opens a browser unless ``open=True``: the viewer works headless (scripts, CI, static HTML export).
 
@@ -37,6 +39,7 @@ import webbrowser
 from collections.abc import Sequence
 from typing import Any
 
+import coal
 import numpy as np
 import pinocchio as pin
 import zmq
@@ -53,6 +56,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports zmq.eventloop.ioloop, d
     import meshcat.animation
     import meshcat.geometry as mg
     import meshcat.transformations as tf
+    import pinocchio.visualize.meshcat_visualizer as pin_meshcat
     from meshcat.commands import SetAnimation
     from meshcat.visualizer import ViewerWindow
     from pinocchio.visualize import MeshcatVisualizer
@@ -168,6 +172,36 @@ def _placement(x: Any, name: str) -> np.ndarray:
     return _validate.homogeneous_matrix(x, name)  # a pin.SE3 or 4×4, its rotation block checked
 
 
+#: Side [m] and thickness [m] of the square slab that stands for a half-space or a plane on screen.
+UNBOUNDED_SIDE, UNBOUNDED_THICKNESS = 4.0, 0.01
+
+
+def _drawable(shape: Any, M: pin.SE3) -> tuple[Any, pin.SE3]:
+    """A finite stand-in for an unbounded shape, with its placement: a half-space {n·x ≤ d} or a plane
+    {n·x = d} is drawn as a square slab whose top face lies on n·x = d (Pinocchio's visualizer cannot draw
+    a Coal plane with meshcat 0.3.2, and draws half-spaces through the origin whatever d)."""
+    if not isinstance(shape, (coal.Halfspace, coal.Plane)):
+        return shape, M
+    n = np.array(shape.n, dtype=float)
+    depth = UNBOUNDED_THICKNESS / 2 if isinstance(shape, coal.Halfspace) else 0.0
+    R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), n).toRotationMatrix()
+    slab = coal.Box(UNBOUNDED_SIDE, UNBOUNDED_SIDE, UNBOUNDED_THICKNESS)
+    return slab, M * pin.SE3(R, (float(shape.d) - depth) * n)
+
+
+def _displayable(gmodel: pin.GeometryModel) -> pin.GeometryModel:
+    """``gmodel`` itself, or a copy in which half-spaces and planes are replaced by their slabs."""
+    if not any(isinstance(g.geometry, (coal.Halfspace, coal.Plane)) for g in gmodel.geometryObjects):
+        return gmodel
+    shown = pin.GeometryModel()
+    for g in gmodel.geometryObjects:
+        shape, M = _drawable(g.geometry, g.placement)
+        copy = pin.GeometryObject(g.name, g.parentFrame, g.parentJoint, M, shape)
+        copy.meshColor = g.meshColor
+        shown.addGeometryObject(copy)
+    return shown
+
+
 class Viewer:
     """A robot drawn in Meshcat, served on 127.0.0.1 only (see the module docstring).
 
@@ -199,7 +233,7 @@ class Viewer:
         try:
             self._window = _LoopbackWindow(self.server.zmq_url, self.server.web_url)
             self.vis = meshcat.Visualizer(window=self._window)
-            self.viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
+            self.viz = self._visualizer()
             self.viz.initViewer(viewer=self.vis, open=False, loadModel=True)
             if collision:
                 self.viz.displayCollisions(True)
@@ -211,6 +245,10 @@ class Viewer:
         except BaseException:
             self.close()
             raise
+
+    def _visualizer(self) -> MeshcatVisualizer:
+        r = self.robot
+        return MeshcatVisualizer(r.model, _displayable(r.collision_model), _displayable(r.visual_model))
 
     # -- lifetime -----------------------------------------------------------------------------------------
     @property
@@ -385,12 +423,102 @@ class Viewer:
         node.set_object(mg.triad(_positive(scale, "scale")))
         node.set_transform(T)
 
+    def add_shape(
+        self, name: str, shape: Any, placement: Any, *, color: int = 0x4C9BE8, opacity: float = 1.0
+    ) -> None:
+        """Draw a Coal shape (any of :mod:`robokit.collision.shapes`, a mesh included) at a world placement.
+
+        Calling again with the same ``name`` replaces it. Half-spaces and planes are drawn as a large square.
+        """
+        self._check_open()
+        path = f"{ROBOKIT_GROUP}/shapes/{_check_name(name, 'name')}"
+        self._draw_shape(path, shape, _placement(placement, "placement"), color, opacity)
+
+    def _draw_shape(self, path: str, shape: Any, T: np.ndarray, color: int, opacity: float) -> None:
+        if not isinstance(shape, coal.CollisionGeometry):
+            raise InvalidArgument(f"shape: expected a Coal shape, received {type(shape).__name__}")
+        alpha = _positive(opacity, "opacity")
+        if alpha > 1.0:
+            raise InvalidArgument(f"opacity: expected a number in (0, 1], received {opacity!r}")
+        shape, M = _drawable(shape, pin.SE3.Identity())
+        if isinstance(shape, coal.BVHModelBase):
+            geometry = pin_meshcat.loadMesh(shape)
+        else:  # Pinocchio's own tessellation of every Coal primitive
+            geometry = self.viz.loadPrimitive(pin.GeometryObject("shape", 0, pin.SE3.Identity(), shape))
+        material = mg.MeshLambertMaterial(color=_color(color), opacity=alpha, transparent=alpha < 1.0)
+        node = self.vis[path]
+        node.set_object(geometry, material)
+        node.set_transform(T @ M.homogeneous)
+
+    def show_collisions(
+        self,
+        pairs: Sequence[Any],
+        *,
+        color: int = 0xFF2020,
+        normal_length: float = 0.1,
+        point_radius: float = 0.01,
+    ) -> None:
+        """Highlight pairs of :func:`robokit.collision.collisions` / ``distances`` / ``distance_to_collision``.
+
+        For each pair (any object with ``geometry_ids``, ``points`` (2, 3) [m] and ``normal`` (3,), like
+        :class:`robokit.collision.PairResult`), the two collision geometries are drawn over the robot in
+        ``color`` (half transparent) at the configuration shown, the witness points as balls of
+        ``point_radius`` [m], joined by a segment, and the normal (from geometry 1 to geometry 2) as a line of
+        ``normal_length`` [m] from the first witness point. A new call replaces the previous highlight;
+        ``show_collisions([])`` removes it. The highlight does not follow later :meth:`display` calls.
+        """
+        self._check_open()
+        pairs = [pairs] if hasattr(pairs, "geometry_ids") else list(pairs)
+        length, radius = _positive(normal_length, "normal_length"), _positive(point_radius, "point_radius")
+        group = self.vis[f"{ROBOKIT_GROUP}/collisions"]
+        group.delete()
+        cmodel = self.robot.collision_model
+        data, gdata = self.robot.model.createData(), cmodel.createData()
+        pin.updateGeometryPlacements(self.robot.model, data, cmodel, gdata, self.q)
+        point = mg.MeshLambertMaterial(color=_color(color))
+        for k, pair in enumerate(pairs):
+            try:
+                ids = [int(i) for i in pair.geometry_ids]
+                P = _validate.matrix(pair.points, (2, 3), f"pairs[{k}].points")
+                n = _validate.vector(pair.normal, 3, f"pairs[{k}].normal")
+            except AttributeError as exc:
+                raise InvalidArgument(
+                    f"pairs[{k}]: expected a robokit.collision.PairResult, received {type(pair).__name__}"
+                ) from exc
+            if any(not 0 <= i < cmodel.ngeoms for i in ids):
+                raise InvalidArgument(f"pairs[{k}]: geometry ids {ids} not in this robot's collision model")
+            for side, gid in enumerate(ids):
+                g = cmodel.geometryObjects[gid]
+                T = gdata.oMg[gid].homogeneous @ np.diag([*g.meshScale, 1.0])
+                self._draw_shape(
+                    f"{ROBOKIT_GROUP}/collisions/{k}/geometry{side + 1}", g.geometry, T, color, 0.5
+                )
+                node = group[f"{k}/point{side + 1}"]
+                node.set_object(mg.Sphere(radius), point)
+                node.set_transform(tf.translation_matrix(P[side]))
+            segment = np.stack([P[0], P[1], P[0], P[0] + length * n]).T
+            group[f"{k}/witness"].set_object(
+                mg.LineSegments(mg.PointsGeometry(segment), mg.LineBasicMaterial(color=_color(color)))
+            )
+
+    def reload(self) -> None:
+        """Reload the robot's geometry, after :func:`robokit.collision.add_obstacle` or ``remove_obstacle``
+        changed ``robot.visual_model`` / ``robot.collision_model``; the configuration shown stays."""
+        self._check_open()
+        self.vis["pinocchio"].delete()
+        visuals, collisions = self.viz.display_visuals, self.viz.display_collisions
+        self.viz = self._visualizer()
+        self.viz.initViewer(viewer=self.vis, open=False, loadModel=True)
+        self.viz.displayCollisions(collisions)
+        self.viz.displayVisuals(visuals)
+        self.viz.display(self.q)
+
     def remove(self, name: str) -> None:
-        """Delete the marker or triad called ``name`` (nothing happens if there is none)."""
+        """Delete the marker, triad or shape called ``name`` (nothing happens if there is none)."""
         self._check_open()
         name = _check_name(name, "name")
-        self.vis[f"{ROBOKIT_GROUP}/markers/{name}"].delete()
-        self.vis[f"{ROBOKIT_GROUP}/triads/{name}"].delete()
+        for group in ("markers", "triads", "shapes"):
+            self.vis[f"{ROBOKIT_GROUP}/{group}/{name}"].delete()
 
     def set_camera(self, position: Any, target: Any = (0.0, 0.0, 0.0)) -> None:
         """Look from ``position`` (3,) [m] at ``target`` (3,) [m], both in world (z-up) coordinates.
