@@ -33,9 +33,9 @@ class Chapter:
 
 
 def chapters(quick: bool = False) -> list[Chapter]:
-    from robokit.tour import chapter2, chapter3
+    from robokit.tour import chapter2, chapter3, chapter7
 
-    return [chapter2.build(quick), chapter3.build(quick), errata_chapter()]
+    return [chapter2.build(quick), chapter3.build(quick), chapter7.build(quick), errata_chapter()]
 
 
 def errata_chapter() -> Chapter:
@@ -54,7 +54,7 @@ def errata_chapter() -> Chapter:
         "Each printed formula is run as printed and compared with a ground truth (Pinocchio, scipy or finite "
         "differences); `robokit errata` explains each."
     )
-    return Chapter("2–3", "Errata found by computation", lines)
+    return Chapter("—", "Errata found by computation", lines)
 
 
 def run_tour(
