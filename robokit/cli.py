@@ -81,6 +81,8 @@ def _cmd_tour(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from robokit.bench import TOPICS
+
     parser = argparse.ArgumentParser(
         prog="robokit",
         description="The course notes 'Introduction to Robotics' as a toolkit: models, course map, errata, "
@@ -103,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="fast vs textbook vs raw Pinocchio, side by side (medians, ratios)")
     p.add_argument(
-        "topics", nargs="*", metavar="TOPIC", help="topics to run: spatial, kinematics (default: all)"
+        "topics", nargs="*", metavar="TOPIC", help=f"topics to run: {', '.join(TOPICS)} (default: all)"
     )
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records")
     p.add_argument("--quick", action="store_true", help="fewer rounds and inputs (a smoke run, noisier)")

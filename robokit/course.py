@@ -154,6 +154,29 @@ _T_FK = ("tests/kinematics/test_kinematics_forward.py", "tests/kinematics/test_k
 _T_JNT = ("tests/kinematics/test_kinematics_joints.py",)
 _T_JAC = ("tests/kinematics/test_kinematics_jacobian.py",)
 
+_CO, _TC, _EX7 = "robokit.collision.", "robokit.textbook.collision.", "examples/ch7_collision_detection"
+_T_ROBOT = ("tests/collision/test_collision_robot.py", "tests/collision/test_collision_segment.py")
+_T_SHAPES = ("tests/collision/test_collision_shapes.py",)
+_T_BV = ("tests/collision/test_collision_bounding_volumes.py",)
+_T_BROAD = ("tests/collision/test_collision_broad_phase.py",)
+_T_NARROW = (
+    "tests/collision/test_collision_narrow_phase.py",
+    "tests/collision/test_collision_textbook_narrow.py",
+)
+
+
+def _collision(
+    fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
+) -> Coverage:
+    return Coverage(
+        tuple(_CO + n for n in fast),
+        tuple(_TC + n for n in textbook),
+        tests,
+        ("collision",),
+        (f"{_EX7}/{example}",),
+    )
+
+
 _DONE: dict[str, Coverage] = {
     "2.2": _spatial("homogeneous", "act", tests=_T_SE3, example="frames.py"),
     "2.2.1": _spatial("act", tests=_T_SE3, example="frames.py"),
@@ -215,13 +238,83 @@ _DONE: dict[str, Coverage] = {
         "forward_kinematics", "frame_placement", tests=_T_FK, example="forward_kinematics.py"
     ),
     "3.2.2": _kinematics("frame_jacobian", "frame_velocity", tests=_T_JAC, example="forward_kinematics.py"),
+    "6.2": _collision(
+        ("in_collision", "add_obstacle", "self_collision_pairs", "environment_pairs", "filter_pairs"),
+        (),
+        tests=_T_ROBOT,
+        example="robot_collision.py",
+    ),
+    "6.2.1": _collision(
+        (
+            "box",
+            "sphere",
+            "capsule",
+            "cylinder",
+            "halfspace",
+            "convex_hull",
+            "mesh",
+            "load_mesh",
+            "in_collision",
+        ),
+        (),
+        tests=(*_T_SHAPES, *_T_ROBOT),
+        example="robot_collision.py",
+    ),
+    "7": _collision(
+        ("broad_phase", "distance", "in_collision", "distance_to_collision", "segment_in_collision"),
+        ("sweep_and_prune", "gjk", "frank_wolfe"),
+        tests=(*_T_BROAD, *_T_NARROW, *_T_ROBOT),
+        example="robot_collision.py",
+    ),
+    "7.1": _collision(
+        ("broad_phase", "BroadPhase", "world_aabbs"),
+        ("naive_pairs", "sweep_and_prune"),
+        tests=_T_BROAD,
+        example="broad_phase.py",
+    ),
+    "7.1.1": _collision(
+        ("BoundingSphere", "AABB", "OBB", "ConvexHullBV"), (), tests=_T_BV, example="bounding_volumes.py"
+    ),
+    "7.1.2": _collision(
+        ("BoundingSphere", "AABB", "OBB", "ConvexHullBV", "convex_hull_of", "convex_hulls"),
+        (),
+        tests=(*_T_BV, *_T_SHAPES, *_T_ROBOT),
+        example="bounding_volumes.py",
+    ),
+    "7.1.3": _collision(
+        ("broad_phase", "BroadPhase"), ("naive_pairs",), tests=_T_BROAD, example="broad_phase.py"
+    ),
+    "7.1.4": _collision(
+        ("broad_phase", "BroadPhase"), ("sweep_and_prune",), tests=_T_BROAD, example="broad_phase.py"
+    ),
+    "7.2": _collision(
+        ("distance", "collide"), ("gjk", "frank_wolfe"), tests=_T_NARROW, example="narrow_phase.py"
+    ),
+    "7.2.1": _collision(
+        ("distance", "distances", "distance_to_collision"),
+        ("gjk",),
+        tests=(*_T_NARROW, *_T_ROBOT),
+        example="narrow_phase.py",
+    ),
+    "7.2.2": _collision(
+        ("distance",),
+        ("support", "support_world", "minkowski_support"),
+        tests=_T_NARROW,
+        example="narrow_phase.py",
+    ),
+    "7.2.3": _collision(("distance",), ("frank_wolfe",), tests=_T_NARROW, example="narrow_phase.py"),
+    "7.2.4": _collision(
+        ("distance", "collide"),
+        ("gjk", "closest_point_on_simplex"),
+        tests=_T_NARROW,
+        example="narrow_phase.py",
+    ),
 }
 
 _PLANNED: dict[str, str] = {
     "4": "issue 5: robokit.ik (solve, track, task hierarchies) with ProxSuite",
     "5": "issue 4 (§5.1–5.2 rigid-body dynamics) and a later contact issue (§5.3–5.6)",
     "6": "a later issue: robokit.planning (configuration space, PRM, RRT) on robokit.collision",
-    "7": "issue 3: robokit.collision (bounding volumes, broad phase, GJK, Frank-Wolfe) on Coal",
     "8": "a later issue: robokit.control (optimal control)",
 }
 
@@ -249,6 +342,8 @@ def format_map(entries: list[Entry]) -> str:
     for e in entries:
         c = e.coverage
         what = ", ".join(n.rsplit(".", 1)[1] for n in c.fast) if e.status == "done" else c.planned
+        if c.textbook and {n.rsplit(".", 1)[1] for n in c.textbook} != {n.rsplit(".", 1)[1] for n in c.fast}:
+            what += "; textbook: " + ", ".join(n.rsplit(".", 1)[1] for n in c.textbook)
         lines.append(f"{e.section:<8} {e.status:<8} {e.title[:58]:<58} {what}")
     done = sum(e.status == "done" for e in entries)
     lines.append(

@@ -9,6 +9,7 @@ what matters are the ratios (medians of per-round ratios), which the JSON record
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -54,12 +55,21 @@ class Case:
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
-    from robokit.bench import kinematics, spatial
+    from robokit.bench import collision, kinematics, spatial
 
-    return {"spatial": spatial.cases, "kinematics": kinematics.cases}
+    return {"spatial": spatial.cases, "kinematics": kinematics.cases, "collision": collision.cases}
 
 
-TOPICS = ("spatial", "kinematics")
+def _summaries() -> dict[str, Callable[[list[dict[str, object]]], str]]:
+    """Per topic (optional): ``summary(records) -> str``, called on the topic's timed records; it may add
+    derived fields to their ``metrics`` (e.g. fitted scaling exponents) and returns lines echoed after the
+    topic's table ("" for none)."""
+    from robokit.bench import collision
+
+    return {"collision": collision.summary}
+
+
+TOPICS = ("spatial", "kinematics", "collision")
 
 
 def run(
@@ -85,6 +95,7 @@ def run(
         from robokit.errors import InvalidArgument
 
         raise InvalidArgument(f"unknown benchmark topic(s) {unknown}; choose from {sorted(available)}")
+    summaries = _summaries()
     rng = np.random.default_rng(seed)
     rounds = 7 if quick else 41
     records: list[dict[str, object]] = []
@@ -95,7 +106,16 @@ def run(
         for case in bar:
             bar.set_postfix_str(f"{case.name} {case.robot}".strip())
             case_rounds = rounds if case.rounds is None else min(rounds, case.rounds)
-            timings = compare(case.impls, rounds=case_rounds, batch_s=1e-3 if quick else 4e-3)
+            # no garbage-collector pause inside a timed batch (as timeit does): a full collection of a large
+            # heap (the collision topic's scenes of 10 000 objects) takes 0.1 s and would land on one impl
+            gc.collect()
+            gc_was_enabled = gc.isenabled()
+            gc.disable()
+            try:
+                timings = compare(case.impls, rounds=case_rounds, batch_s=1e-3 if quick else 4e-3)
+            finally:
+                if gc_was_enabled:
+                    gc.enable()
             for impl, t in timings.items():
                 rec: dict[str, object] = {
                     "topic": case.topic,
@@ -127,6 +147,10 @@ def run(
                 topic_records.append(rec)
         bar.close()
         echo(format_table(topic, topic_records))
+        summarize = summaries.get(topic)
+        text = summarize(topic_records) if summarize is not None else ""
+        if text:
+            echo(text)
         records.extend(topic_records)
     if json_path:
         write_json(json_path, records, quick=quick, seed=seed)
@@ -181,15 +205,16 @@ def format_table(topic: str, records: list[dict[str, object]]) -> str:
         "compare ratios, not absolute times)"
     ]
     standard = {k: v for k, v in rows.items() if set(v) <= set(IMPLS)}
+    wide = max([24, *(len(name) for name, _ in standard)])  # the concept column fits the longest name
     if standard:
         lines.append(
-            f"{'concept':<24} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
+            f"{'concept':<{wide}} {'robot':<8} {'robokit µs':>10} {'raw pin µs':>10} {'robokit/raw':>11} "
             f"{'textbook µs':>11} {'textbook/robokit':>16} {'textbook err':>12}  target"
         )
     for (name, robot), by in standard.items():
         rk, raw, tb = by.get("robokit", {}), by.get("pinocchio", {}), by.get("textbook", {})
         lines.append(
-            f"{name:<24} {robot:<8} {_cell(rk, 'median_s', '10.3f', 1e6)} {_cell(raw, 'median_s', '10.3f', 1e6)} "
+            f"{name:<{wide}} {robot:<8} {_cell(rk, 'median_s', '10.3f', 1e6)} {_cell(raw, 'median_s', '10.3f', 1e6)} "
             f"{_cell(rk, 'ratio_to_pinocchio', '11.2f')} {_cell(tb, 'median_s', '11.3f', 1e6)} "
             f"{_cell(tb, 'ratio_to_robokit', '16.1f')} {_cell(tb, 'max_error', '12.1e')}  {_targets(by)}"
         )
