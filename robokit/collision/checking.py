@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
+from robokit.collision.narrow_phase import coal_normal
 from robokit.collision.pairs import link_name
 
 if TYPE_CHECKING:
@@ -49,7 +50,8 @@ class PairResult:
         geometries: their names; links: the names of the links (frames) carrying them (``"universe"``: world).
         distance: signed distance [m] between the two geometries, negative when they overlap.
         points: (2, 3) witness points [m], on geometry i then on geometry j (distance = ±‖p_j − p_i‖).
-        normal: (3,) unit vector from geometry i towards geometry j (Coal's convention).
+        normal: (3,) unit vector from geometry i towards geometry j (Coal's convention); NaN when it has no
+            direction (two mesh surfaces crossing at distance 0).
         in_collision: :func:`collisions`: Coal's verdict with the margin; :func:`distances`: distance ≤ 0.
     """
 
@@ -188,7 +190,7 @@ def _result(entry: tuple[Any, ...], k: int, dres: Any, in_collision: bool) -> Pa
         links,
         float(dres.min_distance),
         _frozen(points),
-        _frozen(np.array(dres.normal, dtype=float)),
+        _frozen(coal_normal(dres, points)),
         in_collision,
     )
 

@@ -307,6 +307,21 @@ def distance(
     raise InvalidArgument(f"method: expected one of {', '.join(map(repr, METHODS))}, received {method!r}")
 
 
+def coal_normal(res: coal.DistanceResult, points: np.ndarray) -> np.ndarray:
+    """The unit normal (3,) from shape 1 to shape 2 of a Coal distance result whose witness points are
+    ``points`` (2, 3). Coal 3.0.3 leaves ``normal`` unset (denormal garbage) for mesh–mesh pairs; there it is
+    rebuilt from the witness points, n = (p₂ − p₁)/d, and is NaN when they coincide (no direction)."""
+    n = np.array(res.normal, dtype=float)
+    if abs(float(n @ n) - 1.0) < 1e-9:
+        return n
+    d = float(res.min_distance)
+    gap = points[1] - points[0]
+    length = float(np.linalg.norm(gap))
+    if length == 0.0 or d == 0.0:
+        return np.full(3, np.nan)
+    return gap / (length if d > 0 else -length)
+
+
 def _coal_distance(
     shape1: coal.CollisionGeometry,
     M1: pin.SE3,
@@ -326,7 +341,7 @@ def _coal_distance(
         converged = False
     points = np.array((res.getNearestPoint1(), res.getNearestPoint2()))
     return DistanceResult(
-        float(d), _frozen(points), _frozen(np.array(res.normal)), iterations, d <= 0.0, converged, "coal"
+        float(d), _frozen(points), _frozen(coal_normal(res, points)), iterations, d <= 0.0, converged, "coal"
     )
 
 

@@ -36,7 +36,7 @@ import os
 import pathlib
 import warnings
 import webbrowser
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import coal
@@ -183,21 +183,20 @@ def _drawable(shape: Any, M: pin.SE3) -> tuple[Any, pin.SE3]:
     if not isinstance(shape, (coal.Halfspace, coal.Plane)):
         return shape, M
     n = np.array(shape.n, dtype=float)
-    depth = UNBOUNDED_THICKNESS / 2 if isinstance(shape, coal.Halfspace) else 0.0
     R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), n).toRotationMatrix()
     slab = coal.Box(UNBOUNDED_SIDE, UNBOUNDED_SIDE, UNBOUNDED_THICKNESS)
-    return slab, M * pin.SE3(R, (float(shape.d) - depth) * n)
+    return slab, M * pin.SE3(R, (float(shape.d) - UNBOUNDED_THICKNESS / 2) * n)
 
 
 def _displayable(gmodel: pin.GeometryModel) -> pin.GeometryModel:
-    """``gmodel`` itself, or a copy in which half-spaces and planes are replaced by their slabs."""
+    """``gmodel`` itself, or a copy in which half-spaces and planes are replaced by their slabs (every other
+    field of each geometry object, its parent joint and frame, mesh file, scale and colour, is kept)."""
     if not any(isinstance(g.geometry, (coal.Halfspace, coal.Plane)) for g in gmodel.geometryObjects):
         return gmodel
     shown = pin.GeometryModel()
     for g in gmodel.geometryObjects:
-        shape, M = _drawable(g.geometry, g.placement)
-        copy = pin.GeometryObject(g.name, g.parentFrame, g.parentJoint, M, shape)
-        copy.meshColor = g.meshColor
+        copy = g.copy()
+        copy.geometry, copy.placement = _drawable(g.geometry, g.placement)
         shown.addGeometryObject(copy)
     return shown
 
@@ -229,6 +228,8 @@ class Viewer:
         self.robot = robot
         self.server: MeshcatServer | None = None
         self._window: _LoopbackWindow | None = None
+        # (frame ids, axis length) of the last show_frames, for reload
+        self._frames: tuple[list[int], float] | None = None
         self.server = MeshcatServer.start()
         try:
             self._window = _LoopbackWindow(self.server.zmq_url, self.server.web_url)
@@ -317,8 +318,10 @@ class Viewer:
         length = _positive(axis_length, "axis_length")
         if not ids:
             self.viz.displayFrames(False)
+            self._frames = None
             return
         self.viz.displayFrames(True, frame_ids=ids, axis_length=length)
+        self._frames = (ids, length)
         self.viz.display(self.q)
 
     def play(self, qs: Any, dt: float) -> None:
@@ -468,37 +471,50 @@ class Viewer:
         ``show_collisions([])`` removes it. The highlight does not follow later :meth:`display` calls.
         """
         self._check_open()
-        pairs = [pairs] if hasattr(pairs, "geometry_ids") else list(pairs)
+        if hasattr(pairs, "geometry_ids"):
+            pairs = [pairs]
+        elif isinstance(pairs, (str, bytes)) or not isinstance(pairs, Iterable):
+            raise InvalidArgument(
+                f"pairs: expected a sequence of robokit.collision.PairResult, received {type(pairs).__name__}"
+            )
         length, radius = _positive(normal_length, "normal_length"), _positive(point_radius, "point_radius")
-        group = self.vis[f"{ROBOKIT_GROUP}/collisions"]
-        group.delete()
+        rgb = _color(color)
         cmodel = self.robot.collision_model
-        data, gdata = self.robot.model.createData(), cmodel.createData()
-        pin.updateGeometryPlacements(self.robot.model, data, cmodel, gdata, self.q)
-        point = mg.MeshLambertMaterial(color=_color(color))
+        checked = []  # everything is validated before the previous highlight goes
         for k, pair in enumerate(pairs):
             try:
-                ids = [int(i) for i in pair.geometry_ids]
-                P = _validate.matrix(pair.points, (2, 3), f"pairs[{k}].points")
-                n = _validate.vector(pair.normal, 3, f"pairs[{k}].normal")
-            except AttributeError as exc:
+                ids = tuple(int(i) for i in pair.geometry_ids)
+                points, normal = pair.points, pair.normal
+            except (AttributeError, TypeError, ValueError) as exc:
                 raise InvalidArgument(
                     f"pairs[{k}]: expected a robokit.collision.PairResult, received {type(pair).__name__}"
                 ) from exc
-            if any(not 0 <= i < cmodel.ngeoms for i in ids):
-                raise InvalidArgument(f"pairs[{k}]: geometry ids {ids} not in this robot's collision model")
+            if len(ids) != 2 or any(not 0 <= i < cmodel.ngeoms for i in ids):
+                raise InvalidArgument(
+                    f"pairs[{k}]: geometry ids {list(ids)} are not two geometries of this robot's collision "
+                    f"model (0 … {cmodel.ngeoms - 1})"
+                )
+            P = _validate.matrix(points, (2, 3), f"pairs[{k}].points")
+            n = _validate.vector(normal, 3, f"pairs[{k}].normal")
+            checked.append((ids, P, n))
+        group = self.vis[f"{ROBOKIT_GROUP}/collisions"]
+        group.delete()
+        data, gdata = self.robot.model.createData(), cmodel.createData()
+        pin.updateGeometryPlacements(self.robot.model, data, cmodel, gdata, self.q)
+        point = mg.MeshLambertMaterial(color=rgb)
+        for k, (ids, P, n) in enumerate(checked):
             for side, gid in enumerate(ids):
                 g = cmodel.geometryObjects[gid]
                 T = gdata.oMg[gid].homogeneous @ np.diag([*g.meshScale, 1.0])
                 self._draw_shape(
-                    f"{ROBOKIT_GROUP}/collisions/{k}/geometry{side + 1}", g.geometry, T, color, 0.5
+                    f"{ROBOKIT_GROUP}/collisions/{k}/geometry{side + 1}", g.geometry, T, rgb, 0.5
                 )
                 node = group[f"{k}/point{side + 1}"]
                 node.set_object(mg.Sphere(radius), point)
                 node.set_transform(tf.translation_matrix(P[side]))
             segment = np.stack([P[0], P[1], P[0], P[0] + length * n]).T
             group[f"{k}/witness"].set_object(
-                mg.LineSegments(mg.PointsGeometry(segment), mg.LineBasicMaterial(color=_color(color)))
+                mg.LineSegments(mg.PointsGeometry(segment), mg.LineBasicMaterial(color=rgb))
             )
 
     def reload(self) -> None:
@@ -511,6 +527,9 @@ class Viewer:
         self.viz.initViewer(viewer=self.vis, open=False, loadModel=True)
         self.viz.displayCollisions(collisions)
         self.viz.displayVisuals(visuals)
+        if self._frames is not None:
+            ids, length = self._frames
+            self.viz.displayFrames(True, frame_ids=ids, axis_length=length)
         self.viz.display(self.q)
 
     def remove(self, name: str) -> None:
@@ -523,8 +542,11 @@ class Viewer:
     def set_camera(self, position: Any, target: Any = (0.0, 0.0, 0.0)) -> None:
         """Look from ``position`` (3,) [m] at ``target`` (3,) [m], both in world (z-up) coordinates.
 
-        Meshcat's camera sits at an offset from the pivot ``/Cameras/default``; that offset is expressed in
-        three.js's y-up axes, so the world offset (x, y, z) is sent as (x, z, −y).
+        Meshcat 0.3.2's orbit controls always aim at the origin of the page, whatever the camera's pivot, so
+        the drawing (robot, markers, shapes, grid and axes) is shifted on the page by −target and the camera
+        placed at position − target from the origin: on screen the target is in the middle. Coordinates
+        given to the viewer's methods stay world coordinates. The camera's offset is expressed in three.js's
+        y-up axes, so the world offset (x, y, z) is sent as (x, z, −y).
         """
         self._check_open()
         p = _validate.vector(position, 3, "position")
@@ -532,7 +554,10 @@ class Viewer:
         d = p - t
         if not np.linalg.norm(d) > 1e-9:
             raise InvalidArgument("set_camera: position and target coincide")
-        self.vis["/Cameras/default"].set_transform(tf.translation_matrix(t))
+        shift = tf.translation_matrix(-t)
+        for path in ("/meshcat", "/Grid", "/Axes"):
+            self.vis[path].set_transform(shift)
+        self.vis["/Cameras/default"].set_transform(np.eye(4))
         self.vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
 
     # -- export -------------------------------------------------------------------------------------------

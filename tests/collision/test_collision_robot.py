@@ -447,3 +447,15 @@ def test_convex_hulls_keep_obstacles(panda: robokit.Robot) -> None:
     obstacles.add_obstacle(hulls, "only_in_hulls", coal.Sphere(0.1), translation(0, -1, 0))
     assert not robot.collision_model.existGeometryName("only_in_hulls")
     assert not robot.visual_model.existGeometryName("only_in_hulls")
+
+
+def test_distances_normals_are_unit_and_join_the_witness_points(rng) -> None:
+    """p₂ − p₁ = d·n for every pair apart, mesh–mesh pairs included (Coal 3.0.3 leaves their normal unset)."""
+    panda = cached_robot("panda")
+    for _ in range(5):
+        for pair in checking.distances(panda, panda.random_configuration(rng)):
+            if pair.distance > 1e-9:
+                np.testing.assert_allclose(np.linalg.norm(pair.normal), 1.0, atol=1e-12)
+                np.testing.assert_allclose(
+                    pair.points[1] - pair.points[0], pair.distance * pair.normal, atol=1e-9
+                )

@@ -107,11 +107,13 @@ def test_markers_and_triads_sit_at_their_world_placements(viewer, rng):
     assert "/meshcat/robokit/markers/pose" in paths
 
 
-def test_set_camera_sends_target_and_y_up_offset(viewer):
+def test_set_camera_centres_the_target_and_sends_a_y_up_offset(viewer):
     viewer.set_camera(position=(1.5, 0.8, 1.1), target=(0.1, 0.0, 0.4))
     commands = scene(viewer.static_html())
-    pivot = last_transforms(commands)["/Cameras/default"]
-    np.testing.assert_allclose(pivot[:3, 3], [0.1, 0.0, 0.4])
+    transforms = last_transforms(commands)
+    np.testing.assert_array_equal(transforms["/Cameras/default"], np.eye(4))
+    for path in ("/meshcat", "/Grid", "/Axes"):  # the orbit controls aim at the origin: the drawing moves
+        np.testing.assert_allclose(transforms[path][:3, 3], [-0.1, 0.0, -0.4])
     offset = [
         c
         for c in commands
