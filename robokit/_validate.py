@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
@@ -180,6 +181,30 @@ def se3(M: Any, name: str = "M", *, project: bool = False) -> pin.SE3:
             return M
         return pin.SE3(rotation(M.rotation, project=True), M.translation)
     return pin.SE3(homogeneous_matrix(M, name, project=project))
+
+
+def se3_arrays(placements: Sequence[Any], name: str = "M") -> tuple[np.ndarray, np.ndarray]:
+    """Rotations (k, 3, 3) and translations (k, 3) of k placements (``pin.SE3`` or 4×4 matrices), every
+    rotation checked in SO(3) as :func:`se3` does, in one vectorised pass (for scenes of many objects).
+
+    Raises the error :func:`se3` raises for the first bad placement (its name ``name[i]``).
+    """
+    k = len(placements)
+    R, t = np.empty((k, 3, 3)), np.empty((k, 3))
+    for i, M in enumerate(placements):
+        if not isinstance(M, pin.SE3):
+            M = se3(M, f"{name}[{i}]")
+        R[i], t[i] = M.rotation, M.translation
+    gram = np.einsum("kji,kjl->kil", R, R) - np.eye(3)
+    defect = np.sqrt(np.einsum("kij,kij->k", gram, gram))
+    det = np.linalg.det(R) if k else np.empty(0)
+    bad = np.flatnonzero(~((defect <= ROTATION_TOLERANCE) & (np.abs(det - 1.0) <= ROTATION_TOLERANCE)))
+    bad_t = np.flatnonzero(~np.isfinite(t).all(axis=1))
+    if bad.size or bad_t.size:
+        i = int(min(bad.min(initial=k), bad_t.min(initial=k)))
+        rotation(R[i], f"{name}[{i}].rotation")
+        vector(t[i], 3, f"{name}[{i}].translation")
+    return R, t
 
 
 def _not_a_robot(robot: Any) -> NoReturn:

@@ -57,7 +57,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import se3
+from robokit._validate import se3_arrays
 from robokit.errors import DimensionError, InvalidArgument
 from robokit.textbook.collision import naive_pairs, sweep_and_prune
 
@@ -87,13 +87,14 @@ def _validate_method(method: Any) -> str:
     return method
 
 
-def _validate_objects(objects: Any) -> tuple[list[coal.CollisionGeometry], list[pin.SE3]]:
+def _validate_objects(objects: Any) -> tuple[list[coal.CollisionGeometry], np.ndarray, np.ndarray]:
+    """The shapes and the placements' rotations (N, 3, 3) and translations (N, 3) of ``objects``."""
     if isinstance(objects, (str, bytes, Mapping)) or not isinstance(objects, Iterable):
         raise InvalidArgument(
             f"objects: expected a sequence of pairs (coal shape, pin.SE3), received {type(objects).__name__}"
         )
     shapes: list[coal.CollisionGeometry] = []
-    placements: list[pin.SE3] = []
+    placements: list[Any] = []
     for i, item in enumerate(objects):
         try:
             shape, M = item
@@ -107,8 +108,9 @@ def _validate_objects(objects: Any) -> tuple[list[coal.CollisionGeometry], list[
                 f"coal.Convex, coal.BVHModelOBBRSS, ...), received {type(shape).__name__}"
             )
         shapes.append(shape)
-        placements.append(se3(M, f"objects[{i}][1]").copy())  # a copy: the caller may mutate theirs
-    return shapes, placements
+        placements.append(M)
+    R, t = se3_arrays(placements, "objects[:][1]")  # copies: the caller may mutate theirs
+    return shapes, R, t
 
 
 def _unbounded_aabb(shape: coal.Halfspace | coal.Plane, M: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
@@ -132,45 +134,43 @@ def _unbounded_aabb(shape: coal.Halfspace | coal.Plane, M: pin.SE3) -> tuple[np.
 
 
 class _Scene:
-    """The objects and their world AABBs (lower, upper), (N, 3) each, recomputed for the moved objects."""
+    """The objects: shapes, placements (rotations R (N, 3, 3), translations t (N, 3)) and world AABBs (lower,
+    upper), (N, 3) each, recomputed for the moved objects."""
 
-    def __init__(self, shapes: list[coal.CollisionGeometry], placements: list[pin.SE3]) -> None:
-        self.shapes, self.placements = shapes, placements
+    def __init__(self, shapes: list[coal.CollisionGeometry], R: np.ndarray, t: np.ndarray) -> None:
+        self.shapes, self.R, self.t = shapes, R, t
         n = len(shapes)
-        self.lower, self.upper = np.empty((n, 3)), np.empty((n, 3))
-        self.objects = [
-            None if isinstance(s, (coal.Halfspace, coal.Plane)) else coal.CollisionObject(s, M)
-            for s, M in zip(shapes, placements, strict=True)
-        ]
-        self.compute(range(n))
-
-    def compute(self, indices: Iterable[int]) -> None:
-        """Recompute the AABBs of the objects ``indices`` from their current placements."""
-        rows, lowers, uppers = [], [], []
-        for i in indices:
-            shape, M, obj = self.shapes[i], self.placements[i], self.objects[i]
-            if obj is None:
-                lower, upper = _unbounded_aabb(shape, M)
-            else:
-                obj.setTransform(M)
-                obj.computeAABB()
-                box = obj.getAABB()
-                lower, upper = box.min_, box.max_
-            rows.append(i)
-            lowers.append(lower)
-            uppers.append(upper)
-        if not rows:
-            return
-        lower, upper = np.array(lowers), np.array(uppers)
-        bad = np.flatnonzero(~np.all(np.isfinite(lower) & np.isfinite(upper), axis=1))
+        self.unbounded = [k for k, s in enumerate(shapes) if isinstance(s, (coal.Halfspace, coal.Plane))]
+        self.local_lower, self.local_upper = np.zeros((n, 3)), np.zeros((n, 3))
+        for k, shape in enumerate(shapes):
+            if k not in self.unbounded:
+                shape.computeLocalAABB()
+                self.local_lower[k], self.local_upper[k] = shape.aabb_local.min_, shape.aabb_local.max_
+        bad = np.flatnonzero(~np.isfinite(self.local_lower + self.local_upper).all(axis=1))
         if bad.size:  # never seen for a bounded shape; a clear error rather than a wrong answer
-            k = rows[bad[0]]
+            k = int(bad[0])
             raise InvalidArgument(
-                f"objects[{k}]: Coal returned a non-finite AABB for this {type(self.shapes[k]).__name__}: "
-                f"{lower[bad[0]].tolist()}, {upper[bad[0]].tolist()}"
+                f"objects[{k}]: Coal returned a non-finite local AABB for this {type(shapes[k]).__name__}: "
+                f"{self.local_lower[k].tolist()}, {self.local_upper[k].tolist()}"
             )
-        self.lower[rows] = np.clip(lower, -BOUND, BOUND)
-        self.upper[rows] = np.clip(upper, -BOUND, BOUND)
+        self.lower, self.upper = np.empty((n, 3)), np.empty((n, 3))
+        self.compute(np.arange(n))
+
+    def placement(self, k: int) -> pin.SE3:
+        return pin.SE3(self.R[k], self.t[k])
+
+    def compute(self, rows: np.ndarray) -> None:
+        """Recompute the AABBs of the objects ``rows`` from their current placements: the box of the rotated
+        local AABB, t + Σⱼ min(R_kj lo_j, R_kj hi_j) ≤ x_k ≤ t + Σⱼ max(...) — the formula of Coal's
+        ``CollisionObject.computeAABB`` (Arvo's), vectorised over the objects."""
+        R, lo, hi = self.R[rows], self.local_lower[rows][:, None, :], self.local_upper[rows][:, None, :]
+        a, b = R * lo, R * hi
+        t = self.t[rows]
+        self.lower[rows] = np.clip(t + np.minimum(a, b).sum(axis=2), -BOUND, BOUND)
+        self.upper[rows] = np.clip(t + np.maximum(a, b).sum(axis=2), -BOUND, BOUND)
+        if self.unbounded:
+            for k in set(self.unbounded).intersection(rows.tolist()):
+                self.lower[k], self.upper[k] = _unbounded_aabb(self.shapes[k], self.placement(k))
 
 
 def _object_vector(objects: Iterable[coal.CollisionObject]) -> Any:
@@ -254,11 +254,12 @@ class BroadPhase:
 
     def __init__(self, objects: Any, method: str = "dynamic_tree") -> None:
         self._method = _validate_method(method)
-        shapes, placements = _validate_objects(objects)
-        self._scene = _Scene(shapes, placements)
+        self._scene = _Scene(*_validate_objects(objects))
         self._order: np.ndarray | None = None  # "sap": the sort order of the previous sweep
         self._coal: _CoalPairs | None = None
-        if self._method in _COAL_MANAGERS and len(shapes) > 1:  # < 2 objects: no pairs, and no crash
+        if (
+            self._method in _COAL_MANAGERS and len(self._scene.shapes) > 1
+        ):  # < 2 objects: no pairs, and no crash
             self._coal = _CoalPairs(*_COAL_MANAGERS[self._method], self._scene)
         self._pairs: set[tuple[int, int]] | None = None
 
@@ -277,7 +278,7 @@ class BroadPhase:
     @property
     def placements(self) -> tuple[pin.SE3, ...]:
         """The current placements (copies)."""
-        return tuple(M.copy() for M in self._scene.placements)
+        return tuple(self._scene.placement(k) for k in range(len(self)))
 
     def __len__(self) -> int:
         return len(self._scene.shapes)
@@ -308,15 +309,17 @@ class BroadPhase:
         """
         n = len(self)
         if isinstance(placements, Mapping):
-            items = []
-            for k, M in placements.items():
+            indices = []
+            for k in placements:
                 if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
                     raise InvalidArgument(
                         f"placements: unknown object index {k!r}; the scene has objects 0 … {n - 1}"
                         if n
                         else f"placements: unknown object index {k!r}; the scene is empty"
                     )
-                items.append((int(k), se3(M, f"placements[{k}]")))
+                indices.append(int(k))
+            rows = np.array(indices, dtype=np.intp)
+            R, t = se3_arrays(list(placements.values()), "placements")
         elif isinstance(placements, (pin.SE3, np.ndarray, str, bytes)) or not isinstance(
             placements, Iterable
         ):
@@ -328,16 +331,17 @@ class BroadPhase:
             placements = list(placements)
             if len(placements) != n:
                 raise DimensionError("placements", (n,), (len(placements),))
-            items = [(k, se3(M, f"placements[{k}]")) for k, M in enumerate(placements)]
-        current = self._scene.placements
-        moved = sorted({k for k, M in items if current[k] != M})
-        if not moved:
+            rows = np.arange(n)
+            R, t = se3_arrays(placements, "placements")
+        scene = self._scene
+        changed = (scene.R[rows] != R).any(axis=(1, 2)) | (t != scene.t[rows]).any(axis=1)
+        moved = np.unique(rows[changed])
+        if not moved.size:
             return
-        for k, M in items:
-            current[k] = M.copy()
-        self._scene.compute(moved)
+        scene.R[rows[changed]], scene.t[rows[changed]] = R[changed], t[changed]
+        scene.compute(moved)
         if self._coal is not None:
-            self._coal.update(moved)
+            self._coal.update(moved.tolist())
         self._pairs = None
 
 
@@ -350,6 +354,5 @@ def broad_phase(objects: Any, method: str = "dynamic_tree") -> set[tuple[int, in
 def world_aabbs(objects: Any) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper), each (N, 3) [m]: the world AABBs of ``objects`` as every method of this module uses
     them (Coal's ``computeAABB``; exact for half-spaces and planes; clipped to ±:data:`BOUND`)."""
-    shapes, placements = _validate_objects(objects)
-    scene = _Scene(shapes, placements)
+    scene = _Scene(*_validate_objects(objects))
     return scene.lower, scene.upper
