@@ -109,3 +109,21 @@ def test_a_pinocchio_model_is_not_a_robot() -> None:
         _validate.configuration(panda.model, panda.q0)
     with pytest.raises(InvalidArgument, match=r"robokit\.Robot"):
         _validate.tangent(None, np.zeros(9))
+
+
+def test_se3_arrays_checks_every_placement_and_names_the_first_bad_one() -> None:
+    Ms = [pin.SE3(pin.exp3(w), w) for w in np.random.default_rng(3).normal(size=(5, 3))]
+    R, t = _validate.se3_arrays([*Ms[:4], Ms[4].homogeneous], "objects")
+    for k, M in enumerate(Ms):
+        np.testing.assert_array_equal(R[k], M.rotation)
+        np.testing.assert_array_equal(t[k], M.translation)
+    R[0, 0, 0] = 7.0  # the arrays are copies
+    assert Ms[0].rotation[0, 0] != 7.0
+    bad = pin.SE3(Ms[2].rotation * 1.01, Ms[2].translation)  # a pin.SE3 holds any 3×3 block
+    with pytest.raises(NotARotation, match=r"objects\[2\]\.rotation"):
+        _validate.se3_arrays([Ms[0], Ms[1], bad, bad], "objects")
+    nan = pin.SE3(Ms[1].rotation, np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(NonFiniteInput, match=r"objects\[1\]\.translation"):
+        _validate.se3_arrays([Ms[0], nan], "objects")
+    R0, t0 = _validate.se3_arrays([], "objects")
+    assert R0.shape == (0, 3, 3) and t0.shape == (0, 3)
