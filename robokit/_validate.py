@@ -90,6 +90,19 @@ def scalar(x: Any, name: str = "x", *, positive: bool = False, nonnegative: bool
     return value
 
 
+def integer(x: Any, name: str = "n", *, minimum: int | None = None) -> int:
+    """An integer (int or numpy integer, not bool) as a Python int, optionally ≥ ``minimum``.
+
+    Raises:
+        InvalidArgument: not an integer, or below ``minimum``.
+    """
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
+        raise InvalidArgument(f"{name}: expected an integer, received {x!r}")
+    if minimum is not None and x < minimum:
+        raise InvalidArgument(f"{name}: expected an integer ≥ {minimum}, received {x!r}")
+    return int(x)
+
+
 def vector(x: Any, size: int, name: str = "x") -> np.ndarray:
     """``x`` as a finite float64 vector of shape ``(size,)``."""
     arr = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else _as_float_array(x, name)

@@ -15,7 +15,7 @@ import pytest
 
 from robokit import bench
 from robokit.bench.collision import N_CONFIGURATIONS, summary
-from robokit.collision.broad_phase import METHODS
+from robokit.collision.managers import METHODS
 
 BROAD_IMPLS = {*METHODS, "update_only"}
 NARROW_IMPLS = {"coal_raw", "coal_default", "coal_polyak", "coal_nesterov", "gjk", "frank_wolfe"}

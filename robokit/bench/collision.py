@@ -7,7 +7,7 @@ A scene of N boxes, spheres and capsules at constant density (the cube holding t
 along a precomputed, seeded, periodic trajectory of :data:`STEPS` steps: each object oscillates about its
 own rest pose (a few cm, a few tenths of a radian per step), so the trajectory can be replayed in a loop
 without a jump. One timed call is one step of a simulator: the objects move, ``BroadPhase.update`` (all N
-placements) and ``BroadPhase.pairs()``. Implementations: every :data:`robokit.collision.broad_phase.METHODS`
+placements) and ``BroadPhase.pairs()``. Implementations: every :data:`robokit.collision.managers.METHODS`
 (``naive`` O(N²) test of every pair, the baseline; ``sap`` the textbook Sweep and Prune warm-started from the
 previous order; the Coal managers) and ``update_only``, the part of a step that every method shares (the
 validation of the N placements and the N AABBs recomputed by Coal's ``computeAABB``), timed without
@@ -51,9 +51,9 @@ import pinocchio as pin
 from robokit import load
 from robokit.bench import Case, Target
 from robokit.collision import shapes
-from robokit.collision.broad_phase import METHODS, BroadPhase
 from robokit.collision.checking import distance_to_collision, in_collision
 from robokit.collision.convex import convex_hulls
+from robokit.collision.managers import METHODS, BroadPhase
 from robokit.collision.narrow_phase import distance
 from robokit.collision.obstacles import add_obstacle
 from robokit.robot import Robot

@@ -1,7 +1,7 @@
 """Side-by-side timing: several implementations of one concept measured in the same process, interleaved.
 
 The machine is shared and noisy, so absolute times mean little. Each *round* times a batch of calls of every
-implementation in turn, back to back. The reported time of an implementation is the median over rounds of its
+implementation in turn, back to back, in an order shuffled from round to round. The reported time of an implementation is the median over rounds of its
 per-call time; the ratio of two implementations is the median over rounds of the ratio of their per-call
 times in the same round (:func:`ratio`), a paired comparison in which a slow phase of the machine, which hits
 both sides of a round alike, cancels.
@@ -9,6 +9,7 @@ both sides of a round alike, cancels.
 
 from __future__ import annotations
 
+import random
 import statistics
 import time
 from collections.abc import Callable, Mapping
@@ -50,8 +51,12 @@ def compare(
     sizes = {name: _calls_for(fn, batch_s) for name, fn in impls.items()}
     samples: dict[str, list[float]] = {name: [] for name in impls}
     perf = time.perf_counter
+    names, shuffle = list(impls), random.Random(0)
     for _ in range(rounds):
-        for name, fn in impls.items():
+        # a fresh order each round (seeded): no implementation always runs after the same neighbour (a slow one
+        # leaves caches, branch predictors and the allocator in a state that its successor pays for)
+        for name in shuffle.sample(names, len(names)):
+            fn = impls[name]
             n = sizes[name]
             t0 = perf()
             for _ in range(n):

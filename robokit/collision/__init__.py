@@ -12,7 +12,7 @@ algorithms (support functions, Frank-Wolfe, GJK, naive and sweep-and-prune broad
 - :mod:`.shapes`            validated constructors: ``box``, ``sphere``, ``capsule``, ``cylinder``, ``cone``,
   ``ellipsoid``, ``halfspace``, ``plane``, ``convex_hull``, ``mesh``, ``load_mesh``, ``convex_hull_of``
 - :mod:`.bounding_volumes`  §7.1.1–7.1.2: ``BoundingSphere``, ``AABB``, ``OBB`` (PCA), ``ConvexHullBV``
-- :mod:`.broad_phase`       §7.1.3–7.1.4: ``broad_phase(objects, method)``, incremental ``BroadPhase``
+- :mod:`.managers`          §7.1.3–7.1.4: ``broad_phase(objects, method)``, incremental ``BroadPhase``
 - :mod:`.narrow_phase`      §7.2: ``distance(shape1, M1, shape2, M2, method)``, ``collide``
 - :mod:`.pairs`             §6.2: self-collision and environment pairs, filters by link name
 - :mod:`.obstacles`         ``add_obstacle`` (fixed to the world or to a link), ``remove_obstacle``
@@ -37,8 +37,6 @@ Example::
 from __future__ import annotations
 
 from robokit.collision.bounding_volumes import AABB, OBB, BoundingSphere, ConvexHullBV
-from robokit.collision.broad_phase import METHODS as BROAD_PHASE_METHODS
-from robokit.collision.broad_phase import BroadPhase, broad_phase, world_aabbs
 from robokit.collision.checking import (
     NO_PAIR,
     PairResult,
@@ -48,6 +46,8 @@ from robokit.collision.checking import (
     in_collision,
 )
 from robokit.collision.convex import convex_hulls
+from robokit.collision.managers import METHODS as BROAD_PHASE_METHODS
+from robokit.collision.managers import BroadPhase, broad_phase, world_aabbs
 from robokit.collision.narrow_phase import (
     GJK_VARIANTS,
     CollisionResult,

@@ -37,13 +37,12 @@ import numpy as np
 import scipy.spatial
 
 from robokit import _validate
+from robokit.collision import shapes
 from robokit.errors import DimensionError, InvalidArgument
 from robokit.textbook.collision import local_support_function
 
 __all__ = ["AABB", "OBB", "BoundingSphere", "ConvexHullBV"]
 
-#: Relative scale below which a principal extent counts as zero (a flat point set has no hull volume).
-_FLATNESS = 1e-9
 #: Number of support directions of the outer polytope that stands for the hull of a round primitive.
 _HULL_DIRECTIONS = 200
 #: Index maps of the cross product: (u × v)ₖ = u_{k+1} v_{k+2} − u_{k+2} v_{k+1}.
@@ -80,7 +79,12 @@ def _placement(M: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def _points_of(points: Any) -> tuple[np.ndarray, bool]:
     """Points as an (N, 3) array (a single (3,) point becomes (1, 3)); second value: was it a single point."""
-    P = np.asarray(points, dtype=float)
+    try:
+        P = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgument(
+            f"points: expected (N, 3) or (3,) numbers [m], received {type(points).__name__}"
+        ) from None
     single = P.shape == (3,)
     P = P.reshape(1, 3) if single else P
     if P.ndim != 2 or P.shape[1] != 3:
@@ -108,15 +112,10 @@ def _check_bounded(shape: Any) -> None:
 
 def _vertices(shape: Any) -> np.ndarray | None:
     """The (N, 3) local vertices whose convex hull is conv(shape), or None for shapes with curved boundaries."""
-    if isinstance(shape, coal.Box):
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        V = signs * np.asarray(shape.halfSide)
-    elif isinstance(shape, coal.ConvexBase):
-        V = np.array(shape.points(), dtype=float).reshape(-1, 3)
+    if isinstance(shape, (coal.Box, coal.ConvexBase, coal.BVHModelBase)):
+        V = shapes.vertices(shape).reshape(-1, 3)
     elif isinstance(shape, coal.TriangleP):
         V = np.array([shape.a, shape.b, shape.c], dtype=float)
-    elif isinstance(shape, coal.BVHModelBase):
-        V = np.array(shape.vertices(), dtype=float).reshape(-1, 3)
     else:
         return None
     r = shape.getSweptSphereRadius() if isinstance(shape, coal.ShapeBase) else 0.0
@@ -191,13 +190,6 @@ def _outer_polytope(shape: Any) -> np.ndarray:
     ).intersections
 
 
-def _is_flat(P: np.ndarray) -> bool:
-    if len(P) < 4:
-        return True
-    sv = np.linalg.svd(P - P.mean(axis=0), compute_uv=False)
-    return not sv[-1] > _FLATNESS * max(sv[0], 1e-300)
-
-
 def _enclosing_ball(P: np.ndarray, iterations: int = 128) -> tuple[np.ndarray, float]:
     """A small ball containing the points P (N, 3).
 
@@ -207,7 +199,7 @@ def _enclosing_ball(P: np.ndarray, iterations: int = 128) -> tuple[np.ndarray, f
     radius is always the exact max distance from the returned centre, so the ball contains P whatever the
     iteration did; the AABB centre is kept if it happens to be better.
     """
-    P = P[scipy.spatial.ConvexHull(P).vertices] if len(P) > 64 and not _is_flat(P) else P
+    P = P[scipy.spatial.ConvexHull(P).vertices] if len(P) > 64 and shapes.spans_volume(P) else P
 
     def radius2(c: np.ndarray) -> np.ndarray:
         D = P - c
@@ -454,8 +446,7 @@ class OBB:
 
     def corners(self) -> np.ndarray:
         """The 8 corners (8, 3) [m]."""
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        return self.center + (signs * self.half_extents) @ self.axes.T
+        return self.center + (shapes.BOX_CORNERS * self.half_extents) @ self.axes.T
 
     def contains(self, points: Any, tol: float = 1e-9) -> np.ndarray | bool:
         """|Aᵀ(x − c)| ≤ h + tol for each point (N, 3) → (N,) bool, or one (3,) point → bool."""
@@ -472,7 +463,7 @@ class ConvexHullBV:
 
     def __post_init__(self) -> None:
         P = _frozen(self.points, None, "points")
-        if _is_flat(P):
+        if not shapes.spans_volume(P):
             raise InvalidArgument(
                 f"ConvexHullBV: the {len(P)} points lie on a plane or a line (or are fewer than 4): their hull "
                 "has no volume"
@@ -496,7 +487,7 @@ class ConvexHullBV:
         V = _vertices(shape)
         if V is None:
             V = _outer_polytope(shape)
-        if _is_flat(V):
+        if not shapes.spans_volume(V):
             raise InvalidArgument(
                 f"shape: the {type(shape).__name__} is flat (its vertices lie on a plane): its hull has no volume"
             )
@@ -509,10 +500,7 @@ class ConvexHullBV:
 
     @functools.cached_property
     def _coal_convex(self) -> coal.ConvexBase:
-        cloud = coal.StdVec_Vec3s()
-        for p in self.points[self._hull.vertices]:
-            cloud.append(p)
-        return coal.ConvexBase.convexHull(cloud, True, "Qt")
+        return shapes.convex_hull(self.points[self._hull.vertices])
 
     def transform(self, M: Any) -> ConvexHullBV:
         """The hull moved by M = (R, p) (exact): every vertex v ↦ R v + p."""

@@ -155,12 +155,6 @@ def _check_shape(shape: Any, name: str) -> None:
         )
 
 
-def _positive_int(x: Any, name: str) -> int:
-    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)) or x < 1:
-        raise InvalidArgument(f"{name}: expected a positive integer, received {x!r}")
-    return int(x)
-
-
 @functools.lru_cache(maxsize=64)
 def _distance_request(
     variant: coal.GJKVariant, tolerance: float, max_iterations: int
@@ -286,7 +280,9 @@ def distance(
     M1 = _validate.se3(M1, "M1")
     M2 = _validate.se3(M2, "M2")
     tol = None if tolerance is None else _validate.scalar(tolerance, "tolerance [m]", positive=True)
-    max_it = None if max_iterations is None else _positive_int(max_iterations, "max_iterations")
+    max_it = (
+        None if max_iterations is None else _validate.integer(max_iterations, "max_iterations", minimum=1)
+    )
     if method == "coal":
         variant = GJK_VARIANTS.get(gjk_variant) if isinstance(gjk_variant, str) else None
         if variant is None:
@@ -419,7 +415,7 @@ def collide(
     M1 = _validate.se3(M1, "M1")
     M2 = _validate.se3(M2, "M2")
     req = _collision_request(
-        _validate.scalar(margin, "margin [m]"), _positive_int(max_contacts, "max_contacts")
+        _validate.scalar(margin, "margin [m]"), _validate.integer(max_contacts, "max_contacts", minimum=1)
     )
     res = coal.CollisionResult()
     n = coal.collide(shape1, M1, shape2, M2, req, res)

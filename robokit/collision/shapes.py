@@ -11,7 +11,7 @@ and cones have their axis along the local z and are centred on the origin (the c
 - :func:`halfspace` (the solid side is n·x ≤ d), :func:`plane` (the surface n·x = d)   unbounded shapes
 - :func:`convex_hull`  convex polytope of a point cloud (qhull); :func:`convex_hull_of` that of a shape or mesh
 - :func:`mesh`, :func:`load_mesh`  triangle meshes (``coal.BVHModelOBBRSS``), in code or from a file
-- :func:`vertices`  the vertices of a polytope or mesh; :func:`is_convex`, :func:`is_bounded`
+- :func:`vertices`  the vertices of a polytope or mesh; :func:`is_convex`, :func:`is_bounded`, :func:`spans_volume`
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from robokit import _validate
 from robokit.errors import InvalidArgument, ModelFileNotFound, ModelLoadError
 
 __all__ = [
+    "BOX_CORNERS",
     "CONVEX_TYPES",
     "box",
     "capsule",
@@ -41,6 +42,7 @@ __all__ = [
     "load_mesh",
     "mesh",
     "plane",
+    "spans_volume",
     "sphere",
     "vertices",
 ]
@@ -56,6 +58,10 @@ CONVEX_TYPES: tuple[type, ...] = (
     coal.ConvexBase,
     coal.Halfspace,
 )
+
+#: The 8 corners of the cube [−1, 1]³ (x slowest): a box's corners are BOX_CORNERS · halfSide.
+BOX_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+BOX_CORNERS.setflags(write=False)
 
 #: A point set whose smallest principal extent is below this fraction of its largest is flat (no volume).
 _FLATNESS = 1e-9
@@ -121,29 +127,40 @@ def plane(normal: Any, offset: float) -> coal.Plane:
 
 
 def _points(points: Any, name: str) -> np.ndarray:
-    P = np.asarray(points, dtype=float) if not isinstance(points, np.ndarray) else points.astype(float)
+    try:
+        P = np.array(points, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgument(
+            f"{name}: expected an (N, 3) array of points [m], received {type(points).__name__}"
+        ) from None
     if P.ndim != 2 or P.shape[1] != 3:
         raise InvalidArgument(f"{name}: expected an (N, 3) array of points [m], got shape {P.shape}")
     _validate.check_finite(P, name)
     return P
 
 
+def spans_volume(points: np.ndarray) -> bool:
+    """Whether 4 or more points (N, 3) span a solid: their smallest principal extent is not negligible
+    (below 1e-9 of the largest) next to their largest — qhull needs it."""
+    if len(points) < 4:
+        return False
+    extents = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    return bool(extents[-1] > _FLATNESS * max(extents[0], 1e-300))
+
+
 def _check_volume(P: np.ndarray, name: str) -> None:
-    """Raise unless the points span a solid: 4 or more points not all on one plane (qhull needs it)."""
-    if len(P) < 4:
+    if not spans_volume(P):
         raise InvalidArgument(
-            f"{name}: a convex polytope needs at least 4 points not on one plane, got {len(P)}"
-        )
-    extents = np.linalg.svd(P - P.mean(axis=0), compute_uv=False)
-    if not extents[-1] > _FLATNESS * max(extents[0], 1e-300):
-        raise InvalidArgument(
-            f"{name}: the points lie on a plane or a line (principal extents {extents.tolist()}): "
-            "their convex hull has no volume"
+            f"{name}: the {len(P)} points are fewer than 4, or lie on a plane or a line: their convex hull "
+            "has no volume"
         )
 
 
 def convex_hull(points: Any) -> coal.ConvexBase:
-    """Convex polytope: the convex hull of ``points`` (N, 3) [m], computed by qhull.
+    """Convex polytope: the convex hull of ``points`` (N, 3) [m], computed by qhull (through scipy).
+
+    The ``coal.Convex`` is built from scipy's hull (its vertices and outward-oriented triangles), never by
+    Coal's own qhull call, which crashes the interpreter on flat and nearly flat point sets.
 
     Raises:
         InvalidArgument: fewer than 4 points, or points on one plane or line (no volume).
@@ -153,12 +170,19 @@ def convex_hull(points: Any) -> coal.ConvexBase:
     _check_volume(P, "points")
     try:
         hull = scipy.spatial.ConvexHull(P)
-    except scipy.spatial.QhullError as exc:  # pragma: no cover - ruled out by _check_volume
-        raise InvalidArgument(f"points: qhull failed: {exc}") from exc
-    cloud = coal.StdVec_Vec3s()
-    for p in P[hull.vertices]:
+    except scipy.spatial.QhullError as exc:
+        raise InvalidArgument(f"points: qhull finds no solid hull: {str(exc).splitlines()[0]}") from exc
+    local = {int(v): i for i, v in enumerate(hull.vertices)}
+    V = P[hull.vertices]
+    cloud, triangles = coal.StdVec_Vec3s(), coal.StdVec_Triangle()
+    for p in V:
         cloud.append(p)
-    return coal.ConvexBase.convexHull(cloud, True, "Qt")
+    for simplex, plane in zip(hull.simplices, hull.equations, strict=True):
+        a, b, c = (local[int(i)] for i in simplex)
+        if np.cross(V[b] - V[a], V[c] - V[a]) @ plane[:3] < 0:  # orient every face outwards
+            b, c = c, b
+        triangles.append(coal.Triangle(a, b, c))
+    return coal.Convex(cloud, triangles)
 
 
 def mesh(vertices: Any, triangles: Any) -> coal.BVHModelOBBRSS:
@@ -212,8 +236,7 @@ def vertices(shape: coal.CollisionGeometry) -> np.ndarray:
         InvalidArgument: for shapes with curved boundaries or unbounded ones (they have no vertices).
     """
     if isinstance(shape, coal.Box):
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        return signs * np.asarray(shape.halfSide)
+        return BOX_CORNERS * np.asarray(shape.halfSide)
     if isinstance(shape, coal.ConvexBase):
         return np.array(shape.points(), dtype=float)
     if isinstance(shape, coal.BVHModelBase):

@@ -297,20 +297,6 @@ class NarrowPhaseResult(NamedTuple):
     converged: bool
 
 
-def _check_tolerance(tolerance: Any) -> float:
-    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float, np.floating)):
-        raise InvalidArgument(f"tolerance: expected a positive number [m], received {tolerance!r}")
-    if not (math.isfinite(tolerance) and tolerance > 0.0):
-        raise InvalidArgument(f"tolerance: expected a finite positive number [m], received {tolerance!r}")
-    return float(tolerance)
-
-
-def _check_budget(budget: Any, name: str) -> int:
-    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-        raise InvalidArgument(f"{name}: expected an integer ≥ 1, received {budget!r}")
-    return int(budget)
-
-
 def _separated(p1: np.ndarray, p2: np.ndarray, iterations: int, converged: bool) -> NarrowPhaseResult:
     x = p1 - p2  # the point of D found, x* ≈ argmin ‖x‖
     dist = float(np.linalg.norm(x))
@@ -396,8 +382,14 @@ def frank_wolfe(
     and points [p₁; p₂] from the current combination (‖p₁ − p₂‖ = ‖x_k‖, at most τ when converged). Frank-Wolfe
     converges like O(1/k) when the closest point of D lies inside a face of a polytope (it zig-zags between
     vertices) and when the origin is barely inside D; linearly on strictly convex D (spheres, ellipsoids).
+    So on polytopes apart by a few millimetres it often spends its whole budget: ``converged=False``, and the
+    distance it returns is an upper bound that may still be ~1e-3 m too large — read ``converged`` before
+    trusting the digits. That slowness, against GJK's few iterations, is what §7.2.4's "acceleration" buys.
     """
-    tol, budget = _check_tolerance(tolerance), _check_budget(max_iterations, "max_iterations")
+    tol, budget = (
+        _validate.scalar(tolerance, "tolerance [m]", positive=True),
+        _validate.integer(max_iterations, "max_iterations", minimum=1),
+    )
     D = _MinkowskiDifference(shape1, se3(M1, "M1"), shape2, se3(M2, "M2"))
 
     x, s1, s2 = D.support(D.initial_direction())
@@ -510,8 +502,11 @@ def gjk(
 
     ``tolerance`` τ [m] serves GJK and EPA; ``iterations`` counts GJK plus EPA support-point evaluations.
     """
-    tol, budget = _check_tolerance(tolerance), _check_budget(max_iterations, "max_iterations")
-    epa_budget = _check_budget(epa_max_iterations, "epa_max_iterations")
+    tol, budget = (
+        _validate.scalar(tolerance, "tolerance [m]", positive=True),
+        _validate.integer(max_iterations, "max_iterations", minimum=1),
+    )
+    epa_budget = _validate.integer(epa_max_iterations, "epa_max_iterations", minimum=1)
     D = _MinkowskiDifference(shape1, se3(M1, "M1"), shape2, se3(M2, "M2"))
 
     s, s1, s2 = D.support(D.initial_direction())

@@ -504,10 +504,13 @@ class Viewer:
         point = mg.MeshLambertMaterial(color=rgb)
         for k, (ids, P, n) in enumerate(checked):
             for side, gid in enumerate(ids):
-                g = cmodel.geometryObjects[gid]
-                T = gdata.oMg[gid].homogeneous @ np.diag([*g.meshScale, 1.0])
+                # drawn from Coal's data, whose vertices already carry the mesh scale (no meshScale again)
                 self._draw_shape(
-                    f"{ROBOKIT_GROUP}/collisions/{k}/geometry{side + 1}", g.geometry, T, rgb, 0.5
+                    f"{ROBOKIT_GROUP}/collisions/{k}/geometry{side + 1}",
+                    cmodel.geometryObjects[gid].geometry,
+                    gdata.oMg[gid].homogeneous,
+                    rgb,
+                    0.5,
                 )
                 node = group[f"{k}/point{side + 1}"]
                 node.set_object(mg.Sphere(radius), point)

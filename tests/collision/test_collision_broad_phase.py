@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robokit.collision.broad_phase import BOUND, METHODS, BroadPhase, broad_phase, world_aabbs
+from robokit.collision.managers import BOUND, METHODS, BroadPhase, broad_phase, world_aabbs
 from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, NotARotation
 from robokit.textbook.collision import naive_pairs, sweep_and_prune
 
@@ -212,6 +212,11 @@ def test_every_method_returns_the_naive_pairs(kind: str, n: int) -> None:
 def test_incremental_updates_stay_exact(method: str) -> None:
     rng = np.random.default_rng(11)
     objects = scene(rng, 200, "clustered") + scene(rng, 50, "touching")
+    # identical boxes: tilted half-spaces (all [−BOUND, BOUND]³) and big obstacles at one place, which
+    # Coal's array tree loses track of after updates
+    objects += [(coal.Halfspace(random_rotation(rng)[:, 0], 0.1), pin.SE3(random_rotation(rng), np.zeros(3)))]
+    objects += [(coal.Halfspace(random_rotation(rng)[:, 0], 0.0), pin.SE3.Identity()) for _ in range(6)]
+    objects += [(coal.Box(100.0, 100.0, 100.0), pin.SE3.Identity()) for _ in range(6)]
     shapes = [s for s, _ in objects]
     placements = [M for _, M in objects]
     n = len(objects)

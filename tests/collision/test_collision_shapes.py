@@ -185,3 +185,19 @@ def test_an_unreadable_mesh_file_raises_model_load_error(tmp_path) -> None:
     bad.write_text("not a mesh")
     with pytest.raises(ModelLoadError, match=r"garbage\.stl"):
         load_mesh(bad)
+
+
+def test_a_nearly_flat_cloud_gets_a_hull_without_crashing(rng) -> None:
+    """Coal's own qhull call segfaults on such clouds (z spread 1e-8 of x, y); robokit builds from scipy's."""
+    P = rng.normal(size=(50, 3)) * [1.0, 1.0, 1e-8]
+    hull = convex_hull(P)
+    assert hull.num_points == len(scipy.spatial.ConvexHull(P).vertices)
+    d = coal.distance(
+        hull,
+        pin.SE3.Identity(),
+        sphere(0.1),
+        pin.SE3(np.eye(3), np.array([0, 0, 1.0])),
+        coal.DistanceRequest(),
+        coal.DistanceResult(),
+    )
+    assert d == pytest.approx(0.9, abs=1e-6)

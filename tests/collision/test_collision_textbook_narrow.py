@@ -611,8 +611,9 @@ def test_bad_placements(placement: Any, error: type[Exception]) -> None:
 )
 def test_bad_options(options: dict[str, Any]) -> None:
     box = coal.Box(0.1, 0.1, 0.1)
+    error = NonFiniteInput if options.get("tolerance") is np.nan else InvalidArgument
     for algorithm in (tc.gjk, tc.frank_wolfe):
-        with pytest.raises(InvalidArgument):
+        with pytest.raises(error):
             algorithm(box, I, box, I, **options)
     with pytest.raises(InvalidArgument, match="epa_max_iterations"):
         tc.gjk(box, I, box, I, epa_max_iterations=0)

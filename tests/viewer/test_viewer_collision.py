@@ -115,7 +115,7 @@ BOUNDED = {
 
 
 def test_every_shape_constructor_is_covered() -> None:
-    helpers = {"CONVEX_TYPES", "vertices", "is_convex", "is_bounded"}
+    helpers = {"BOX_CORNERS", "CONVEX_TYPES", "vertices", "is_convex", "is_bounded", "spans_volume"}
     assert set(shapes.__all__) - helpers == {"halfspace", "plane", *BOUNDED}
 
 
@@ -275,8 +275,10 @@ def check_highlight(
     for side, gid in enumerate(pair.geometry_ids):
         g = cmodel.geometryObjects[gid]
         obj = objs[f"{base}/geometry{side + 1}"]
-        expected = gdata.oMg[gid].homogeneous @ np.diag([*g.meshScale, 1.0])
-        np.testing.assert_allclose(transforms[f"{base}/geometry{side + 1}"], expected, atol=1e-12)
+        # Coal's vertices already carry meshScale (Talos' right side: (1, −1, 1)): placed at oMg, not scaled again
+        np.testing.assert_allclose(
+            transforms[f"{base}/geometry{side + 1}"], gdata.oMg[gid].homogeneous, atol=1e-12
+        )
         [material] = obj["materials"]
         assert material["color"] == color and material["opacity"] == 0.5
         if isinstance(g.geometry, coal.BVHModelBase):
@@ -310,6 +312,15 @@ def test_show_collisions_draws_each_colliding_pair(ball_viewer, ball_robot) -> N
         for part in ("geometry1", "geometry2", "point1", "point2", "witness")
     }
     assert collision_paths(commands) == expected
+
+
+def test_show_collisions_does_not_mirror_mirrored_meshes_again(talos) -> None:
+    """Talos' right-side meshes have meshScale (1, −1, 1), already applied to Coal's vertices."""
+    mirrored = [k for k, g in enumerate(talos.collision_model.geometryObjects) if np.prod(g.meshScale) < 0]
+    pair = next(p for p in collision.distances(talos, talos.q0) if set(p.geometry_ids) & set(mirrored))
+    with Viewer(talos) as viewer:
+        viewer.show_collisions(pair)
+        check_highlight(scene(viewer.static_html()), 0, pair, talos, talos.q0, 0xFF2020, 0.1, 0.01)
 
 
 def test_show_collisions_of_separated_pairs_at_another_configuration(ball_viewer, ball_robot, rng) -> None:

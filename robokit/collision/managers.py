@@ -12,7 +12,6 @@ Methods, all returning exactly the same set of pairs (i, j), i < j:
 - ``"sap"``: the textbook Sweep and Prune of §7.1.4 (:func:`~robokit.textbook.collision.sweep_and_prune`),
   warm-started from the previous sort order by :meth:`BroadPhase.update`.
 - ``"dynamic_tree"``: the dynamic AABB tree of §7.1.3, ``coal.DynamicAABBTreeCollisionManager``.
-- ``"dynamic_tree_array"``: the same tree stored in an array, ``coal.DynamicAABBTreeArrayCollisionManager``.
 - ``"coal_sap"``: Coal's Sweep and Prune, ``coal.SaPCollisionManager``.
 - ``"ssap"``: Coal's simple SaP (sorted along the axis of largest variance), ``coal.SSaPCollisionManager``.
 - ``"interval_tree"``: ``coal.IntervalTreeCollisionManager``.
@@ -35,10 +34,10 @@ objects. Measured on Coal 3.0.3, and handled here:
 - ``IntervalTreeCollisionManager.update(objects)`` (the moved objects only) misses pairs, is slow (0.8 s for
   1 500 of 3 000 objects) and crashes when all objects move: ``"interval_tree"`` calls ``update()``, which
   checks every object (15-30 ms for N = 3 000) and is exact;
-- ``DynamicAABBTreeArrayCollisionManager`` crashes (segmentation fault) on boxes larger than about 1e154 m,
-  and when the only object of a one-object scene is updated: no manager is built for fewer than 2 objects;
-  after ``update(objects)`` it also hands over a few pairs whose boxes no longer overlap (the exact filter
-  removes them).
+- ``DynamicAABBTreeArrayCollisionManager`` is not offered: it crashes (segmentation fault) on boxes larger
+  than about 1e154 m and when the only object of a one-object scene is updated, and after updates it misses
+  pairs between objects whose boxes are identical (tilted half-spaces, big obstacles at one place). (No
+  manager is built for fewer than 2 objects: there are no pairs.)
 
 Unbounded shapes (``coal.Halfspace``, ``coal.Plane``, whose local AABB is ±1.8e308 and whose rotated AABB
 comes out of Coal as ±inf and meaningless values such as 1.1e308) get their exact world AABB: bounded on one
@@ -70,7 +69,6 @@ BOUND = 1e50
 # moved proxies), "all" = manager.update() (checks every object), "rebuild" = clear and register all again).
 _COAL_MANAGERS: dict[str, tuple[type, str]] = {
     "dynamic_tree": (coal.DynamicAABBTreeCollisionManager, "moved"),
-    "dynamic_tree_array": (coal.DynamicAABBTreeArrayCollisionManager, "moved"),
     "coal_sap": (coal.SaPCollisionManager, "rebuild"),
     "ssap": (coal.SSaPCollisionManager, "moved"),
     "interval_tree": (coal.IntervalTreeCollisionManager, "all"),
