@@ -393,3 +393,23 @@ def test_touching_counts_and_a_one_ulp_gap_does_not() -> None:
         assert bp.pairs() == set(), method
         bp.update({1: objects[1][1]})
         assert bp.pairs() == {(0, 1)}, method
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_updates_stay_exact_with_many_identical_boxes(method: str) -> None:
+    """Tilted half-spaces all have the box [−BOUND, BOUND]³: 15 identical boxes among 25 moving cubes (Coal's
+    array tree, not offered, misses pairs here after a few updates)."""
+    rng = np.random.default_rng(2)
+
+    def placement() -> pin.SE3:
+        return pin.SE3(random_rotation(rng), rng.uniform(-3.0, 3.0, 3))
+
+    for _ in range(8):
+        objects = [(coal.Box(0.5, 0.5, 0.5), placement()) for _ in range(25)]
+        objects += [(coal.Halfspace(random_rotation(rng)[:, 0], 0.0), placement()) for _ in range(15)]
+        bp = BroadPhase(objects, method=method)
+        for _ in range(9):
+            moved = {int(k): placement() for k in rng.choice(len(objects), 13, replace=False)}
+            bp.update(moved)
+            objects = [(s, moved.get(k, M)) for k, (s, M) in enumerate(objects)]
+            assert bp.pairs() == naive_pairs(*world_aabbs(objects))
