@@ -452,7 +452,12 @@ def closest_point_on_simplex(P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     rounding can cost optimality but never feasibility; affinely dependent subsets (flat tetrahedron, collinear
     triangle, repeated points) are skipped, their closest point being attained on a smaller subset. A
     tetrahedron that contains the origin returns v ≈ 0 with its 4 vertices.
+
+    Raises:
+        DimensionError: P is not (m, 3) with 1 ≤ m ≤ 4. NonFiniteInput: NaN or infinity in P.
     """
+    m = len(P) if np.ndim(P) == 2 else 0
+    P = _validate.matrix(P, (m if 1 <= m <= 4 else -1, 3), "P (a simplex: 1 to 4 points)")
     i = int(np.argmin(np.einsum("ij,ij->i", P, P)))  # the nearest vertex: always a candidate
     best = (float(P[i] @ P[i]), P[i], np.ones(1), np.array([i]))
     for size in range(2, len(P) + 1):

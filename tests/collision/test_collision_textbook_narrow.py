@@ -617,3 +617,11 @@ def test_bad_options(options: dict[str, Any]) -> None:
             algorithm(box, I, box, I, **options)
     with pytest.raises(InvalidArgument, match="epa_max_iterations"):
         tc.gjk(box, I, box, I, epa_max_iterations=0)
+
+
+@pytest.mark.parametrize("P", [np.zeros((5, 3)), np.zeros((3, 2)), np.zeros(3), np.zeros((0, 3))])
+def test_closest_point_on_simplex_refuses_what_is_not_a_simplex(P: np.ndarray) -> None:
+    with pytest.raises(DimensionError):
+        tc.closest_point_on_simplex(P)
+    with pytest.raises(NonFiniteInput):
+        tc.closest_point_on_simplex(np.array([[np.nan, 0.0, 0.0]]))
