@@ -116,6 +116,7 @@ class Robot:
         collision_model, collision_data: ``pin.GeometryModel`` / ``pin.GeometryData`` for collisions.
         visual_model, visual_data: the same for display.
         obstacle_names: geometries of the environment added with ``robokit.collision.obstacles.add_obstacle``.
+        obstacles_with_obstacles: the obstacles among them that are also paired with other obstacles.
         q0: reference posture ``(nq,)`` (the SRDF's "default"/"half_sitting"/... or ``pin.neutral``).
         reference_configurations: every named posture of the SRDF.
         urdf_path, srdf_path: the files the robot came from (``None`` when built in code).
@@ -141,6 +142,8 @@ class Robot:
         self.visual_data = self.visual_model.createData()
         #: names of the environment geometries added by ``robokit.collision.obstacles.add_obstacle`` (§6.2)
         self.obstacle_names: list[str] = []
+        #: the obstacles added with ``with_obstacles=True``: they are also paired with the other obstacles
+        self.obstacles_with_obstacles: set[str] = set()
         self.urdf_path, self.srdf_path = urdf_path, srdf_path
         self.q_shape: tuple[int] = (model.nq,)
         self.v_shape: tuple[int] = (model.nv,)

@@ -6,8 +6,9 @@ kinematics (oMg = oMi · iMg) and Coal runs the broad and narrow phases of §7 o
 
 - :func:`in_collision`  the membership test q ∈ C_obs, a thin wrapper of ``pin.computeCollisions`` (hot path
   of every planner: validation of q, then the raw call);
-- :func:`collisions`  the colliding pairs with names, penetration, witness points and normal;
-- :func:`distances`  every pair's signed distance (§7.2.1: min ‖x₁ − x₂‖, negative = penetration depth);
+- :func:`collisions`  the colliding pairs with names, signed distance, witness points and normal;
+- :func:`distances`  every pair's signed distance (§7.2.1: min ‖x₁ − x₂‖ when apart, negative when they
+  overlap; see below for what the negative values measure);
 - :func:`distance_to_collision`  the closest pair: the clearance of q.
 
 Margin: with ``margin = ε > 0`` a pair counts as colliding when its distance is below ε, i.e. q is tested
@@ -15,9 +16,15 @@ against the obstacles grown by ε (a safety distance). It is Coal's per-pair ``s
 negative margins on meshes, so ε ≥ 0. These functions own the margins of ``robot.collision_data``: they are
 written only when the requested margin differs from the one last written.
 
-Distances are signed for convex pairs (EPA gives the penetration depth). A triangle mesh is a surface for
-Coal: penetration is measured between triangles, and a body wholly inside a closed mesh touches no triangle,
-so it is not reported (use :func:`robokit.collision.convex.convex_hulls` to check solids).
+Negative distances. For a pair of convex geometries (primitives, polytopes such as the hulls of
+:func:`robokit.collision.convex.convex_hulls`) a negative distance is minus the penetration depth (EPA,
+§7.2.4, or Coal's closed forms for primitive pairs such as a polytope and a half-space). For a pair involving a triangle mesh (``coal.BVHModel``) it is not: Coal treats the mesh as
+a surface and its traversal of the triangles stops at the first penetrating triangle, so a negative distance
+flags a collision but its magnitude is the penetration of that triangle, not the penetration depth, and it
+may even decrease as the mesh sinks deeper (a Talos foot mesh sunk 1, 2, 5 cm into a half-space reports
+−0.8, −0.41, −3.4 cm; its hull gives −1.05, −2.05, −5.05 cm). A body wholly inside a closed mesh touches no
+triangle, so it is not reported at all. For penetration depths, and to check solids, use the convex hulls:
+``convex_hulls(robot)``.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ import pinocchio as pin
 from robokit import _validate
 from robokit.collision.narrow_phase import coal_normal
 from robokit.collision.pairs import link_name
+from robokit.errors import InvalidArgument
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -48,7 +56,9 @@ class PairResult:
         pair: index in ``collision_model.collisionPairs`` (−1 for :data:`NO_PAIR`).
         geometry_ids: (i, j) indices in ``collision_model.geometryObjects``.
         geometries: their names; links: the names of the links (frames) carrying them (``"universe"``: world).
-        distance: signed distance [m] between the two geometries, negative when they overlap.
+        distance: signed distance [m] between the two geometries, negative when they overlap. For a convex
+            pair −distance is the penetration depth; for a pair involving a triangle mesh a negative value
+            only flags the overlap, its magnitude is not the depth (module docstring).
         points: (2, 3) witness points [m], on geometry i then on geometry j (distance = ±‖p_j − p_i‖).
         normal: (3,) unit vector from geometry i towards geometry j (Coal's convention); NaN when it has no
             direction (two mesh surfaces crossing at distance 0).
@@ -66,7 +76,8 @@ class PairResult:
 
     @property
     def penetration(self) -> float:
-        """Penetration depth [m]: max(0, −distance)."""
+        """max(0, −distance) [m]: the penetration depth of a convex pair; for a pair involving a triangle
+        mesh only a positive number when they overlap, not the depth (use ``convex_hulls`` for depths)."""
         return max(0.0, -self.distance)
 
 
@@ -140,6 +151,13 @@ def _use_margin(cdata: Any, margin: Any) -> None:
         _MARGINS.set(cdata, m)
 
 
+def _flag(x: Any, name: str) -> bool:
+    """``x`` as a bool; only ``bool`` and ``numpy.bool_`` are accepted (``"no"`` is not ``True``)."""
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    raise InvalidArgument(f"{name}: expected a bool, received {x!r} ({type(x).__name__})")
+
+
 def in_collision(robot: Robot, q: Any, *, margin: float = 0.0, stop_at_first: bool = True) -> bool:
     """Whether q ∈ C_obs (§6.2): some collision pair overlaps (or is closer than ``margin`` [m]).
 
@@ -148,22 +166,23 @@ def in_collision(robot: Robot, q: Any, *, margin: float = 0.0, stop_at_first: bo
         q: configuration (nq,).
         margin: safety distance ε ≥ 0 [m]: pairs closer than ε count as colliding.
         stop_at_first: stop at the first colliding pair (fastest); ``False`` fills every pair's result in
-            ``robot.collision_data.collisionResults``.
+            ``robot.collision_data.collisionResults``. A ``bool`` (or ``numpy.bool_``).
 
     Same answer as ``pin.computeCollisions(model, data, collision_model, collision_data, q, stop_at_first)``,
     which it calls after validating q (and writing the margin into the requests when it changed).
     A robot without collision pairs is never in collision.
 
     Raises:
-        DimensionError, NonFiniteInput, InvalidConfiguration: a bad q. InvalidArgument: a bad margin.
+        DimensionError, NonFiniteInput, InvalidConfiguration: a bad q. InvalidArgument: a bad margin, a
+        ``stop_at_first`` that is not a bool.
     """
     q = _validate.configuration(robot, q)
+    if type(stop_at_first) is not bool:  # the hot path pays one type test
+        stop_at_first = _flag(stop_at_first, "stop_at_first")
     cdata = robot.collision_data
     if type(margin) is not float or margin != _MARGINS.get(cdata, 0.0):  # validate and write on change only
         _use_margin(cdata, margin)
-    return pin.computeCollisions(
-        robot.model, robot.data, robot.collision_model, cdata, q, bool(stop_at_first)
-    )
+    return pin.computeCollisions(robot.model, robot.data, robot.collision_model, cdata, q, stop_at_first)
 
 
 def _table(robot: Robot, cdata: Any) -> list[tuple[tuple[int, int], tuple[str, str], tuple[str, str]]]:
@@ -199,9 +218,10 @@ def collisions(robot: Robot, q: Any, *, margin: float = 0.0) -> list[PairResult]
     """Every colliding pair at q (distance below ``margin`` [m]), in the order of ``collisionPairs``.
 
     Coal decides which pairs collide (``pin.computeCollisions`` on all pairs); for those pairs the signed
-    distance, the witness points and the normal come from ``pin.computeDistance``, so ``penetration`` is the
-    penetration depth and ``points`` the deepest points (for a pair closer than the margin: the distance and
-    the closest points).
+    distance, the witness points and the normal come from ``pin.computeDistance``. For a convex pair
+    ``penetration`` is the penetration depth and ``points`` the deepest points (for a pair closer than the
+    margin: the distance and the closest points); for a pair involving a triangle mesh they describe one
+    penetrating triangle, not the deepest penetration (module docstring; use ``convex_hulls`` for depths).
     """
     in_collision(robot, q, margin=margin, stop_at_first=False)
     cdata, cmodel = robot.collision_data, robot.collision_model
@@ -218,7 +238,9 @@ def distances(robot: Robot, q: Any) -> list[PairResult]:
     """Signed distance, witness points and normal of every (active) collision pair at q (§7.2.1).
 
     ``pin.computeDistances`` after validating q; ``in_collision`` is ``distance ≤ 0`` (K_i ∩ K_j ≠ ∅ for
-    closed sets). No margin here: the distances are those of the geometries themselves.
+    closed sets). No margin here: the distances are those of the geometries themselves. A negative distance
+    is minus the penetration depth for a convex pair only; for a pair involving a triangle mesh it flags the
+    overlap and its magnitude is not the depth (module docstring; use ``convex_hulls`` for depths).
     """
     q = _validate.configuration(robot, q)
     cdata = robot.collision_data
@@ -236,7 +258,10 @@ def distance_to_collision(robot: Robot, q: Any) -> PairResult:
     """The closest collision pair at q: its distance is the clearance min_(i,j) d_ij(q) [m] (< 0: collision).
 
     Equals the minimum of :func:`distances` (the pair ``pin.computeDistances`` returns). A robot without
-    collision pairs (or none active) gets :data:`NO_PAIR`: distance +inf, no geometries.
+    collision pairs (or none active) gets :data:`NO_PAIR`: distance +inf, no geometries. When some pair
+    involving a triangle mesh overlaps, a negative result only says that q is in collision: its magnitude is
+    not a penetration depth and the pair returned need not be the deepest one (module docstring); the convex
+    hulls (``convex_hulls``) give depths.
     """
     q = _validate.configuration(robot, q)
     cdata = robot.collision_data

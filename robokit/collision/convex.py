@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 
 import coal
+import numpy as np
 
 from robokit.collision.shapes import convex_hull_of
 from robokit.errors import InvalidArgument
@@ -36,8 +37,13 @@ def convex_hulls(robot: Robot, *, obstacles: bool = False) -> Robot:
     The new robot shares ``robot.model`` (kinematics are not copied; give it no new joints or frames) and has
     its own collision model (same geometry names, order, placements and collision pairs: pair k is the same
     pair in both), its own visual model (a copy: obstacles added later to one robot do not appear in the
-    other), the same obstacles, ``q0`` and reference postures. Primitives (boxes, spheres, ...) are kept, and
-    so are flat meshes (all vertices on a plane: their hull has no volume).
+    other), the same obstacles (and ``obstacles_with_obstacles``), ``q0`` and reference postures. Primitives
+    (boxes, spheres, ...) are kept, and so are flat meshes (all vertices on a plane: their hull has no volume).
+
+    A hull is built from the mesh's vertices as Coal holds them, with the file's ``meshScale`` already applied
+    (Talos' right limbs: scale (1, −1, 1), a mirror); its geometry object therefore gets ``meshScale`` = (1, 1,
+    1) and an empty ``meshPath``, so the viewer draws the hull where the collision checker sees it instead of
+    scaling (mirroring) it a second time or loading the mesh file.
     """
     cmodel = robot.collision_model.copy()  # new GeometryObjects, shapes shared until replaced below
     skip = set() if obstacles else set(robot.obstacle_names)
@@ -45,6 +51,8 @@ def convex_hulls(robot: Robot, *, obstacles: bool = False) -> Robot:
         if isinstance(go.geometry, coal.BVHModelBase) and go.name not in skip:
             with contextlib.suppress(InvalidArgument):  # a flat mesh has no solid hull: it stays a mesh
                 go.geometry = convex_hull_of(go.geometry)
+                go.meshScale = np.ones(3)
+                go.meshPath = ""
     hull_robot = Robot(
         robot.model,
         cmodel,
@@ -55,5 +63,6 @@ def convex_hulls(robot: Robot, *, obstacles: bool = False) -> Robot:
         srdf_path=robot.srdf_path,
     )
     hull_robot.obstacle_names = list(robot.obstacle_names)
+    hull_robot.obstacles_with_obstacles = set(robot.obstacles_with_obstacles)
     hull_robot.reference_configurations = dict(robot.reference_configurations)
     return hull_robot

@@ -5,7 +5,9 @@ to the world (``link=None``: joint 0, its placement is the world placement oM_ob
 any frame of the robot (a tool, a held object: its placement is given relative to that frame, fMobstacle).
 It goes into ``robot.collision_model`` (with the environment collision pairs of §6.2, see
 :func:`robokit.collision.pairs.environment_pairs`) and into ``robot.visual_model`` under the same name, so
-the viewer draws it. ``robot.obstacle_names`` lists the obstacles in the order they were added.
+the viewer draws it. ``robot.obstacle_names`` lists the obstacles in the order they were added, and
+``robot.obstacles_with_obstacles`` those added with ``with_obstacles=True``, which are also paired with the
+other obstacles on other joints (the pairing rule does not depend on the order of the additions).
 
 Adding or removing an obstacle rebuilds ``robot.collision_data`` and ``robot.visual_data`` (fresh requests);
 moving one (:func:`set_obstacle_placement`) does not need to.
@@ -20,7 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.collision.pairs import _obstacle_ids, _pairs_of
+from robokit.collision.checking import _flag
+from robokit.collision.pairs import _obstacle_ids, _pairs_of, _with_obstacles_ids
 from robokit.errors import GeometryNotFound, InvalidArgument
 
 if TYPE_CHECKING:
@@ -67,14 +70,19 @@ def add_obstacle(
             or relative to the frame ``link``.
         link: ``None`` for the world, else a frame name or index of the robot (its parent joint carries it).
         color: viewer colour (r, g, b, a) in [0, 1].
-        with_obstacles: also pair it with the other obstacles on other joints (default: only robot geometries).
+        with_obstacles: also pair it with every other obstacle on another joint, those added before and those
+            added after (default: pair it only with the robot's geometries and with the obstacles that asked
+            for it); a ``bool``.
 
-    The new collision pairs join the obstacle to every geometry on another joint (§6.2, environment
+    The new collision pairs join the obstacle to every robot geometry on another joint (§6.2, environment
     collision): a world obstacle is not tested against the robot's world-fixed base, nor an obstacle on the
-    hand against the hand itself.
+    hand against the hand itself. Two obstacles on different joints are paired when either of them was added
+    with ``with_obstacles=True``; two world obstacles never are. The pairs are those of
+    :func:`robokit.collision.pairs.environment_pairs`, whatever the order of the additions.
 
     Raises:
-        InvalidArgument: empty or duplicate ``name``, ``shape`` not a Coal geometry, a bad ``color``.
+        InvalidArgument: empty or duplicate ``name``, ``shape`` not a Coal geometry, a bad ``color``,
+            ``with_obstacles`` not a bool.
         FrameNotFound: unknown ``link``. NotARotation, DimensionError: a bad ``placement``.
         Nothing is changed when an error is raised.
     """
@@ -92,8 +100,7 @@ def add_obstacle(
         )
     M = _validate.se3(placement, "placement")
     rgba = _color(color)
-    if not isinstance(with_obstacles, bool):
-        raise InvalidArgument(f"with_obstacles: expected a bool, received {type(with_obstacles).__name__}")
+    with_obstacles = _flag(with_obstacles, "with_obstacles")
     joint, frame, M_joint = _attachment(robot, link, M)
 
     def make() -> pin.GeometryObject:
@@ -104,14 +111,18 @@ def add_obstacle(
     gid = -1
     try:
         gid = cmodel.addGeometryObject(make())
-        obstacles = _obstacle_ids(robot)
-        for i, j in _pairs_of(robot, gid, with_obstacles=with_obstacles, obstacles=obstacles):
+        obstacles = _obstacle_ids(robot) | {gid}
+        others = _with_obstacles_ids(robot) | ({gid} if with_obstacles else set())
+        for i, j in _pairs_of(robot, gid, obstacles=obstacles, with_obstacles=others):
             cmodel.addCollisionPair(pin.CollisionPair(i, j))
         vmodel.addGeometryObject(make())
         robot.obstacle_names.append(name)
+        if with_obstacles:
+            robot.obstacles_with_obstacles.add(name)
     except BaseException:  # leave nothing half-added
         if name in robot.obstacle_names:
             robot.obstacle_names.remove(name)
+        robot.obstacles_with_obstacles.discard(name)
         if gid >= 0 and cmodel.existGeometryName(name):
             cmodel.removeGeometryObject(name)
         if vmodel.existGeometryName(name):
@@ -138,6 +149,7 @@ def remove_obstacle(robot: Robot, name: str) -> None:
     if robot.visual_model.existGeometryName(name):
         robot.visual_model.removeGeometryObject(name)
     robot.obstacle_names.remove(name)
+    robot.obstacles_with_obstacles.discard(name)
     robot.rebuild_geometry_data()
 
 

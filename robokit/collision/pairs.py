@@ -11,7 +11,8 @@ Pinocchio stores the pairs (i, j) to test in ``collision_model.collisionPairs``;
 - :func:`self_collision_pairs`  the auto-collision pairs: every pair of robot geometries, minus the pairs on the
   same joint (rigidly attached: their distance never changes), minus the pairs on adjacent joints (parent and
   child, which touch at the joint by construction), minus the pairs an SRDF disables;
-- :func:`environment_pairs`  the environment pairs: each obstacle with every robot geometry on another joint;
+- :func:`environment_pairs`  the environment pairs: each obstacle with every robot geometry on another joint
+  (and with the obstacles on other joints when one of the two asked for it);
 - :func:`filter_pairs`  keep or drop pairs by link or geometry names; :func:`set_collision_pairs` installs pairs.
 
 A pair is a tuple ``(i, j)`` of geometry indices in ``collision_model.geometryObjects`` with i < j.
@@ -139,31 +140,50 @@ def self_collision_pairs(
     return sorted((p.first, p.second) for p in scratch.collisionPairs)
 
 
-def _pairs_of(robot: Robot, geometry: int, *, with_obstacles: bool, obstacles: set[int]) -> list[Pair]:
-    """Pairs between ``geometry`` and every robot geometry on another joint (and other obstacles if asked)."""
+def _pairs_of(robot: Robot, geometry: int, *, obstacles: set[int], with_obstacles: set[int]) -> list[Pair]:
+    """Environment pairs of the obstacle ``geometry`` (the rule of :func:`environment_pairs`).
+
+    ``obstacles``: indices of all obstacles; ``with_obstacles``: those paired with other obstacles.
+    """
     cmodel = robot.collision_model
     joint = cmodel.geometryObjects[geometry].parentJoint
+    mine = geometry in with_obstacles
     out = []
     for k, go in enumerate(cmodel.geometryObjects):
-        if k == geometry or go.parentJoint == joint or (k in obstacles and not with_obstacles):
+        if k == geometry or go.parentJoint == joint or (k in obstacles and not (mine or k in with_obstacles)):
             continue
         out.append((min(k, geometry), max(k, geometry)))
     return out
 
 
-def environment_pairs(robot: Robot, *, with_obstacles: bool = False) -> list[Pair]:
-    """Environment pairs of §6.2: each obstacle with every robot geometry not on the obstacle's joint.
+def _with_obstacles_ids(robot: Robot) -> set[int]:
+    """Indices of the obstacles added with ``with_obstacles=True``."""
+    cmodel = robot.collision_model
+    return {
+        cmodel.getGeometryId(name) for name in robot.obstacle_names if name in robot.obstacles_with_obstacles
+    }
 
-    A world obstacle (joint 0) is therefore not paired with the geometries fixed to the world (a robot's base
-    link), and an obstacle fixed to a link is not paired with that link's own geometries. With
-    ``with_obstacles=True`` obstacles on different joints are paired too (an object held by the hand and a
-    table); two world obstacles never are. These are the pairs :func:`~robokit.collision.obstacles.add_obstacle`
-    creates.
+
+def environment_pairs(robot: Robot) -> list[Pair]:
+    """Environment pairs of §6.2: the pairs :func:`~robokit.collision.obstacles.add_obstacle` installed.
+
+    (Exactly those, as long as the pairs were not edited since, e.g. by :func:`set_collision_pairs`.) The rule, which does not depend on the order in which the obstacles were added:
+
+    - each obstacle is paired with every robot geometry not on the obstacle's joint: a world obstacle
+      (joint 0) is not paired with the geometries fixed to the world (a robot's base link), an obstacle fixed
+      to a link is not paired with that link's own geometries;
+    - two obstacles are paired when they are on different joints and at least one of them was added with
+      ``with_obstacles=True`` (listed in ``robot.obstacles_with_obstacles``): an object held by the hand and
+      a table. Two world obstacles (both on joint 0) never are.
+
+    Returns:
+        Sorted pairs (i, j), i < j.
     """
     obstacles = _obstacle_ids(robot)
+    with_obstacles = _with_obstacles_ids(robot)
     pairs: set[Pair] = set()
     for g in obstacles:
-        pairs.update(_pairs_of(robot, g, with_obstacles=with_obstacles, obstacles=obstacles))
+        pairs.update(_pairs_of(robot, g, obstacles=obstacles, with_obstacles=with_obstacles))
     return sorted(pairs)
 
 

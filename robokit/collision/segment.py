@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.collision.checking import PairResult, _result, _table, _use_margin
+from robokit.collision.checking import PairResult, _flag, _result, _table, _use_margin
 from robokit.errors import InvalidArgument
 
 if TYPE_CHECKING:
@@ -166,14 +166,17 @@ def check_segment(
             ([rad] for revolute joints, [m] for prismatic ones and free-flyer translations); > 0.
         margin: safety distance ε ≥ 0 [m] of :func:`~robokit.collision.checking.in_collision`.
         earliest: after the first hit, also check the unchecked samples before it, so that ``t`` is the
-            smallest colliding sample (what a planner extending from q₁ needs); otherwise stop at once.
+            smallest colliding sample (what a planner extending from q₁ needs); otherwise stop at once. A
+            ``bool`` (or ``numpy.bool_``).
 
     Raises:
         DimensionError, NonFiniteInput, InvalidConfiguration: a bad q1 or q2.
         InvalidArgument: resolution ≤ 0 or not a number, resolution so small that the check would exceed
-            :data:`MAX_CHECKS` samples, a bad margin. NonFiniteInput: NaN or infinite resolution.
+            :data:`MAX_CHECKS` samples, a bad margin, ``earliest`` not a bool. NonFiniteInput: NaN or
+            infinite resolution.
     """
-    hit, q_hit, fresh, checks, n, length = _scan(robot, q1, q2, resolution, margin, bool(earliest))
+    earliest = _flag(earliest, "earliest")
+    hit, q_hit, fresh, checks, n, length = _scan(robot, q1, q2, resolution, margin, earliest)
     step = length / n if n else 0.0
     if q_hit is None:
         return SegmentResult(False, None, None, None, checks, n, length, step)

@@ -6,6 +6,8 @@ leak into the reference), on seeded random Panda configurations.
 
 from __future__ import annotations
 
+import itertools
+
 import coal
 import numpy as np
 import pinocchio as pin
@@ -13,7 +15,7 @@ import pytest
 from conftest import cached_robot
 
 import robokit
-from robokit.collision import checking, convex, obstacles, pairs
+from robokit.collision import checking, convex, obstacles, pairs, shapes
 from robokit.errors import (
     DimensionError,
     FrameNotFound,
@@ -40,6 +42,7 @@ def fresh(robot: robokit.Robot) -> robokit.Robot:
         srdf_path=robot.srdf_path,
     )
     out.obstacle_names = list(robot.obstacle_names)
+    out.obstacles_with_obstacles = set(robot.obstacles_with_obstacles)
     return out
 
 
@@ -355,6 +358,7 @@ def test_obstacle_errors_change_nothing(panda: robokit.Robot) -> None:
         (InvalidArgument, dict(color=(1, 0, 0, 2))),
         (DimensionError, dict(color=(1, 0, 0))),
         (InvalidArgument, dict(with_obstacles=1)),
+        (InvalidArgument, dict(with_obstacles="no")),
     ]
     for error, change in cases:
         kwargs = dict(name="new", shape=sphere, placement=translation(0, 1, 0)) | change
@@ -369,6 +373,85 @@ def test_obstacle_errors_change_nothing(panda: robokit.Robot) -> None:
     with pytest.raises(GeometryNotFound):
         obstacles.set_obstacle_placement(robot, "nope", translation(0, 0, 0))
     assert state() == before
+
+
+#: Five obstacles for the pairing rule: (shape, placement, keywords of add_obstacle).
+PAIRING_SCENE = {
+    "a": (coal.Sphere(0.1), translation(0.5, 0, 0.5), {}),  # world
+    "b": (coal.Sphere(0.1), translation(-0.5, 0, 0.5), {}),  # world
+    "tool": (
+        coal.Box(0.05, 0.05, 0.1),
+        translation(0, 0, 0.1),
+        {"link": "panda_hand", "with_obstacles": True},
+    ),
+    "held": (coal.Sphere(0.03), translation(0, 0.1, 0), {"link": "panda_link3"}),  # joint 3, not asking
+    "fixture": (coal.Sphere(0.05), translation(0.3, 0.3, 0), {"link": "panda_link0", "with_obstacles": True}),
+}
+#: The obstacle–obstacle pairs of that scene: an obstacle asking for them meets every obstacle on another
+#: joint; "fixture" is on the base (joint 0, like the world obstacles a and b), so it does not meet them.
+PAIRING_EXPECTED = {
+    frozenset(p)
+    for p in [("tool", "a"), ("tool", "b"), ("tool", "held"), ("tool", "fixture"), ("fixture", "held")]
+}
+
+
+def installed(robot: robokit.Robot) -> list[tuple[int, int]]:
+    return sorted((p.first, p.second) for p in robot.collision_model.collisionPairs)
+
+
+@pytest.mark.parametrize(
+    "order",
+    [o for k, o in enumerate(itertools.permutations(PAIRING_SCENE)) if k % 7 == 0],  # 18 of the 120 orders
+)
+def test_obstacle_pairing_does_not_depend_on_the_order(panda: robokit.Robot, order: tuple[str, ...]) -> None:
+    robot = fresh(panda)
+    for name in order:
+        shape, placement, keywords = PAIRING_SCENE[name]
+        obstacles.add_obstacle(robot, name, shape, placement, **keywords)
+    assert robot.obstacles_with_obstacles == {"tool", "fixture"}
+    names = {frozenset(p) for p in pairs.pair_names(robot)}
+    between = {p for p in names if p <= set(PAIRING_SCENE)}
+    assert between == PAIRING_EXPECTED
+    # each obstacle meets every robot geometry on another joint: 16 for world/base ones, 15 for tool (joint 7
+    # carries link7 and the hand), 16 for held (link3 is alone on joint 3)
+    robot_names = {go.name for go in panda.collision_model.geometryObjects}
+    for name, count in {"a": 16, "b": 16, "fixture": 16, "tool": 15, "held": 16}.items():
+        assert sum(name in p and len(p & robot_names) == 1 for p in names) == count
+    # environment_pairs reproduces what add_obstacle installed, and the self pairs are untouched
+    self_pairs = pairs.self_collision_pairs(robot)
+    assert sorted(set(self_pairs) | set(pairs.environment_pairs(robot))) == installed(robot)
+    assert not set(self_pairs) & set(pairs.environment_pairs(robot))
+    assert pairs.pair_names(robot, self_pairs) == pairs.pair_names(panda)
+    # removing one keeps the rule for the others (indices are renumbered)
+    obstacles.remove_obstacle(robot, "tool")
+    assert robot.obstacles_with_obstacles == {"fixture"}
+    assert sorted(set(pairs.self_collision_pairs(robot)) | set(pairs.environment_pairs(robot))) == installed(
+        robot
+    )
+    assert {p for p in map(frozenset, pairs.pair_names(robot)) if p <= set(PAIRING_SCENE)} == {
+        frozenset(("fixture", "held"))
+    }
+
+
+def test_obstacle_pairing_reviewer_case(panda: robokit.Robot) -> None:
+    """A tool on the hand asking for obstacles meets the world obstacles added before and after it."""
+    robot = fresh(panda)
+    obstacles.add_obstacle(robot, "a", coal.Sphere(0.1), translation(0.5, 0, 0.5))
+    obstacles.add_obstacle(
+        robot, "tool", coal.Box(0.05, 0.05, 0.1), pin.SE3.Identity(), link="panda_hand", with_obstacles=True
+    )
+    obstacles.add_obstacle(robot, "b", coal.Sphere(0.1), translation(-0.5, 0, 0.5))
+    names = {frozenset(p) for p in pairs.pair_names(robot)}
+    assert {frozenset(("tool", "a")), frozenset(("tool", "b"))} <= names and frozenset(
+        ("a", "b")
+    ) not in names
+    environment = pairs.environment_pairs(robot)
+    assert sorted(set(pairs.self_collision_pairs(robot)) | set(environment)) == installed(robot)
+    assert len(environment) == 16 + 16 + 15 + 2
+    # a world obstacle asking for obstacles still never meets another world obstacle
+    obstacles.add_obstacle(robot, "c", coal.Sphere(0.1), translation(0, 0.5, 0.5), with_obstacles=True)
+    names = {frozenset(p) for p in pairs.pair_names(robot)}
+    assert frozenset(("c", "tool")) in names and not {frozenset(("c", "a")), frozenset(("c", "b"))} & names
 
 
 def test_checking_input_errors(panda: robokit.Robot) -> None:
@@ -397,6 +480,12 @@ def test_checking_input_errors(panda: robokit.Robot) -> None:
             checking.in_collision(panda, q, margin=bad)
         with pytest.raises(error):
             checking.collisions(panda, q, margin=bad)
+    for bad in ("no", "", 0, 1, None, np.array([True])):  # not coerced with bool(): "no" is not True
+        with pytest.raises(InvalidArgument, match="stop_at_first"):
+            checking.in_collision(panda, Q_SELF, stop_at_first=bad)
+    for flag in (np.bool_(True), np.bool_(False), True, False):  # numpy booleans are booleans
+        assert checking.in_collision(panda, Q_SELF, stop_at_first=flag)
+        assert not checking.in_collision(panda, q, stop_at_first=flag)
     cube = cached_robot("free_cube")
     with pytest.raises(InvalidConfiguration, match="normalised"):
         checking.in_collision(cube, np.array([0, 0, 0, 0, 0, 0, 2.0]))
@@ -438,9 +527,15 @@ def test_convex_hulls_keep_obstacles(panda: robokit.Robot) -> None:
     link4 = panda.collision_model.geometryObjects[panda.collision_model.getGeometryId("panda_link4_0")]
     obstacles.add_obstacle(robot, "mesh_obstacle", link4.geometry, translation(1, 0, 0))
     obstacles.add_obstacle(robot, "ball", coal.Sphere(0.1), translation(0, 1, 0))
+    obstacles.add_obstacle(
+        robot, "tool", coal.Sphere(0.02), translation(0, 0, 0.1), link="panda_hand", with_obstacles=True
+    )
     hulls = convex.convex_hulls(robot)
     cm = hulls.collision_model
-    assert hulls.obstacle_names == ["mesh_obstacle", "ball"]
+    assert hulls.obstacle_names == ["mesh_obstacle", "ball", "tool"]
+    assert hulls.obstacles_with_obstacles == {"tool"}
+    assert pairs.pair_names(hulls) == pairs.pair_names(robot)
+    assert pairs.environment_pairs(hulls) == pairs.environment_pairs(robot)
     assert isinstance(cm.geometryObjects[cm.getGeometryId("mesh_obstacle")].geometry, coal.BVHModelBase)
     both = convex.convex_hulls(robot, obstacles=True).collision_model
     assert isinstance(both.geometryObjects[both.getGeometryId("mesh_obstacle")].geometry, coal.ConvexBase)
@@ -459,3 +554,88 @@ def test_distances_normals_are_unit_and_join_the_witness_points(rng) -> None:
                 np.testing.assert_allclose(
                     pair.points[1] - pair.points[0], pair.distance * pair.normal, atol=1e-9
                 )
+
+
+# -- penetration depths: meshes flag collisions, hulls measure them --------------------------------------
+
+FLOOR_NORMAL, FLOOR_OFFSET = np.array([0.0, 0.0, 1.0]), 0.0  # the half-space n·x ≤ d
+
+
+@pytest.fixture(scope="module")
+def talos_on_floor(talos: robokit.Robot) -> tuple[robokit.Robot, robokit.Robot]:
+    """Talos with a floor half-space z ≤ 0 (meshes), and its convex-hull robot."""
+    robot = fresh(talos)
+    obstacles.add_obstacle(robot, "floor", coal.Halfspace(FLOOR_NORMAL, FLOOR_OFFSET), pin.SE3.Identity())
+    return robot, convex.convex_hulls(robot)
+
+
+def geometry_placement(robot: robokit.Robot, gid: int, q: np.ndarray) -> pin.SE3:
+    cdata = robot.collision_model.createData()
+    pin.updateGeometryPlacements(robot.model, robot.model.createData(), robot.collision_model, cdata, q)
+    return cdata.oMg[gid]
+
+
+def floor_pair(results: list[checking.PairResult], geometry: str) -> checking.PairResult:
+    (found,) = [r for r in results if set(r.geometries) == {geometry, "floor"}]
+    return found
+
+
+@pytest.mark.parametrize("sink", [0.01, 0.05])
+def test_hull_depths_are_exact_mesh_distances_only_flag(
+    talos_on_floor: tuple[robokit.Robot, robokit.Robot], sink: float
+) -> None:
+    """The documented behaviour of checking.py: a sunk foot's hull depth against a half-space is exact,
+    min over the hull vertices of n·x − d; the mesh pair is flagged (negative) but is no depth measure."""
+    robot, hulls = talos_on_floor
+    foot = "leg_left_6_link_0"
+    gid = robot.collision_model.getGeometryId(foot)
+    mesh = robot.collision_model.geometryObjects[gid].geometry
+    hull = hulls.collision_model.geometryObjects[gid].geometry
+    assert isinstance(mesh, coal.BVHModelBase) and isinstance(hull, coal.ConvexBase)
+    q = robot.q0.copy()
+    q[2] -= sink  # the free-flyer base goes down: both feet sink
+    M = geometry_placement(hulls, gid, q)
+    exact = float(np.min(shapes.vertices(hull) @ M.rotation.T @ FLOOR_NORMAL + M.translation @ FLOOR_NORMAL))
+    exact -= FLOOR_OFFSET
+    # the solid's depth into a half-space is reached at a vertex, and the hull keeps the extreme vertices
+    solid = np.min(shapes.vertices(mesh) @ M.rotation.T @ FLOOR_NORMAL + M.translation @ FLOOR_NORMAL)
+    assert exact == pytest.approx(solid - FLOOR_OFFSET, abs=1e-12) and exact < -sink + 0.001
+    hull_pair = floor_pair(checking.distances(hulls, q), foot)
+    assert hull_pair.distance == pytest.approx(exact, abs=1e-6)
+    assert hull_pair.penetration == pytest.approx(-exact, abs=1e-6) and hull_pair.in_collision
+    assert floor_pair(checking.collisions(hulls, q), foot).penetration == pytest.approx(-exact, abs=1e-6)
+    # the mesh pair: a negative distance (the collision is flagged), but only the penetration of one
+    # triangle, so no deeper than the solid (Coal 3: -0.008 m at 1 cm, -0.034 m at 5 cm)
+    mesh_pair = floor_pair(checking.distances(robot, q), foot)
+    assert mesh_pair.in_collision and exact - 1e-9 <= mesh_pair.distance < 0.0
+    assert checking.in_collision(robot, q) and checking.in_collision(hulls, q)
+
+
+@pytest.mark.parametrize("link", ["leg_right_3_link_0", "arm_right_1_link_0"])
+def test_convex_hulls_are_not_mirrored(
+    talos_on_floor: tuple[robokit.Robot, robokit.Robot], link: str
+) -> None:
+    """Talos' right-side meshes have meshScale (1, −1, 1), already applied to the BVH vertices: the hull
+    objects get scale 1 and no mesh file, so what the viewer draws (placement · diag(scale) · v) lies where
+    the mesh is in its parent joint's frame."""
+    robot, hulls = talos_on_floor
+    gid = robot.collision_model.getGeometryId(link)
+    mesh_go, hull_go = robot.collision_model.geometryObjects[gid], hulls.collision_model.geometryObjects[gid]
+    assert np.allclose(mesh_go.meshScale, [1.0, -1.0, 1.0])  # the file's mirror, already in Coal's vertices:
+    in_file = shapes.vertices(shapes.load_mesh(mesh_go.meshPath))
+    assert np.array_equal(in_file * mesh_go.meshScale, shapes.vertices(mesh_go.geometry))
+    assert np.array_equal(hull_go.meshScale, np.ones(3)) and hull_go.meshPath == ""
+    assert hull_go.parentJoint == mesh_go.parentJoint and hull_go.parentFrame == mesh_go.parentFrame
+    assert np.allclose(hull_go.placement.homogeneous, mesh_go.placement.homogeneous)
+
+    def drawn(go: pin.GeometryObject, scale: np.ndarray) -> np.ndarray:  # vertices in the joint frame
+        return (shapes.vertices(go.geometry) * scale) @ go.placement.rotation.T + go.placement.translation
+
+    checked = drawn(mesh_go, np.ones(3))  # the mesh as Coal checks it
+    lo, hi = checked.min(axis=0), checked.max(axis=0)
+    shown = drawn(hull_go, hull_go.meshScale)
+    assert np.all(shown >= lo - 1e-12) and np.all(shown <= hi + 1e-12)
+    # the hull keeps the mesh's extreme vertices: same bounds
+    assert np.allclose(shown.min(axis=0), lo) and np.allclose(shown.max(axis=0), hi)
+    mirrored = drawn(hull_go, mesh_go.meshScale)  # what keeping the mesh's scale would have drawn
+    assert not (np.all(mirrored >= lo - 1e-3) and np.all(mirrored <= hi + 1e-3))

@@ -26,6 +26,7 @@ def fresh(robot: robokit.Robot) -> robokit.Robot:
         robot.model, robot.collision_model.copy(), robot.visual_model.copy(), name=robot.name, q0=robot.q0
     )
     out.obstacle_names = list(robot.obstacle_names)
+    out.obstacles_with_obstacles = set(robot.obstacles_with_obstacles)
     return out
 
 
@@ -205,3 +206,10 @@ def test_segment_input_errors(arm_and_box) -> None:
         segment.check_segment(robot, q1, q2, 0.1, margin=-0.01)
     with pytest.raises(InvalidArgument):
         segment.check_order(-1)
+    for bad in ("no", "", 0, 1, None, np.array([True])):  # not coerced with bool(): "no" is not True
+        with pytest.raises(InvalidArgument, match="earliest"):
+            segment.check_segment(robot, q1, q2, 0.1, earliest=bad)
+    for flag in (False, True):  # numpy booleans are booleans
+        expected = segment.check_segment(robot, q1, q2, 0.01, earliest=flag)
+        got = segment.check_segment(robot, q1, q2, 0.01, earliest=np.bool_(flag))
+        assert got.in_collision and got.t == expected.t and got.checks == expected.checks
