@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import scipy.spatial
+from conftest import random_convex_shape
 from scipy.optimize import linprog, minimize
 
 from robokit.collision import shapes
@@ -183,25 +184,11 @@ def test_sphere_of_point_clouds_is_nearly_the_smallest(rng: np.random.Generator)
 # -- overlap tests ----------------------------------------------------------------------------------------
 
 
-def random_convex(rng: np.random.Generator) -> coal.CollisionGeometry:
-    a, b, c = rng.uniform(0.03, 0.3, 3)
-    kind = rng.integers(6)
-    if kind == 5:
-        return shapes.convex_hull(rng.normal(size=(25, 3)) * [a, b, c])
-    return [
-        shapes.box(a, b, c),
-        shapes.ellipsoid(a, b, c),
-        shapes.cylinder(a, b),
-        shapes.cone(a, b),
-        shapes.capsule(a, b),
-    ][kind]
-
-
 def test_overlaps_never_miss_a_collision() -> None:
     rng = np.random.default_rng(11)
     colliding = 0
     for _ in range(120):
-        s1, s2 = random_convex(rng), random_convex(rng)
+        s1, s2 = random_convex_shape(rng), random_convex_shape(rng)
         M1, M2 = placement(rng, 0.25), placement(rng, 0.25)
         hit = coal.collide(s1, M1, s2, M2, coal.CollisionRequest(), coal.CollisionResult()) > 0
         verdicts = {t.__name__: t.of(s1, M1).overlaps(t.of(s2, M2)) for t in BV_TYPES}

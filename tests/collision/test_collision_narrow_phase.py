@@ -10,6 +10,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import random_convex_shape
 
 from robokit.collision import shapes
 from robokit.collision.narrow_phase import GJK_VARIANTS, collide, distance
@@ -23,25 +24,10 @@ def placement(rng: np.random.Generator, spread: float = 0.3) -> pin.SE3:
     return pin.SE3(pin.exp3(rng.normal(size=3)), rng.uniform(-spread, spread, 3))
 
 
-def random_convex(rng: np.random.Generator) -> coal.CollisionGeometry:
-    a, b, c = rng.uniform(0.05, 0.3, 3)
-    kind = rng.integers(7)
-    if kind == 6:
-        return shapes.convex_hull(rng.normal(size=(30, 3)) * [a, b, c])
-    return [
-        shapes.box(a, b, c),
-        shapes.ellipsoid(a, b, c),
-        shapes.cylinder(a, b),
-        shapes.cone(a, b),
-        shapes.capsule(a, b),
-        shapes.sphere(a),
-    ][kind]
-
-
 def random_pairs(seed: int, n: int, spread: float = 0.3) -> list[tuple]:
     rng = np.random.default_rng(seed)
     return [
-        (random_convex(rng), placement(rng, spread), random_convex(rng), placement(rng, spread))
+        (random_convex_shape(rng), placement(rng, spread), random_convex_shape(rng), placement(rng, spread))
         for _ in range(n)
     ]
 
