@@ -26,8 +26,13 @@ class Scene:
 
 @dataclass(frozen=True)
 class Chapter:
-    number: str
+    number: str  #: "" for a part that is not a chapter of the notes (the errata)
     title: str
+
+    @property
+    def heading(self) -> str:
+        return f"Chapter {self.number} — {self.title}" if self.number else self.title
+
     lines: list[str] = field(default_factory=list)
     scenes: list[Scene] = field(default_factory=list)
 
@@ -46,15 +51,16 @@ def errata_chapter() -> Chapter:
     lines = [
         f"{sum(r.confirmed for r in results)} of {len(results)} errata confirmed by computation in this run:"
     ]
+    width = max(len(r.title) for r in results)
     lines += [
-        f"  §{r.section:<6} {r.title:<56} printed {r.printed_error:9.2e}   corrected {r.corrected_error:9.2e}"
+        f"  §{r.section:<6} {r.title:<{width}}  printed {r.printed_error:9.2e}   corrected {r.corrected_error:9.2e}"
         for r in results
     ]
     lines.append(
-        "Each printed formula is run as printed and compared with a ground truth (Pinocchio, scipy or finite "
-        "differences); `robokit errata` explains each."
+        "Each printed formula is run as printed and compared with a ground truth (Pinocchio, Coal, scipy or "
+        "finite differences); `robokit errata` explains each."
     )
-    return Chapter("—", "Errata found by computation", lines)
+    return Chapter("", "Errata found by computation", lines)
 
 
 def run_tour(
@@ -67,7 +73,7 @@ def run_tour(
     t0 = time.perf_counter()
     built = chapters(quick)
     for ch in built:
-        echo(f"\n=== Chapter {ch.number} — {ch.title}")
+        echo(f"\n=== {ch.heading}")
         for line in ch.lines:
             echo(f"  {line}")
     if serve:
@@ -104,7 +110,7 @@ def _serve(built: list[Chapter], echo: Callable[[str], None]) -> int:
                 viewer = Viewer(scene.robot)
                 viewers.append(viewer)
                 scene.build(viewer)
-                echo(f"Chapter {ch.number} — {scene.title}: {viewer.url}")
+                echo(f"{ch.heading}: {scene.title}: {viewer.url}")
         echo("Live viewers are open (127.0.0.1 only). Press Ctrl-C to end them.")
         while True:
             time.sleep(3600)

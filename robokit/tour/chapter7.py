@@ -72,7 +72,8 @@ def build(quick: bool = False) -> Chapter:
     pin.updateGeometryPlacements(robot.model, robot.model.createData(), cmodel, cdata, q_contact)
     i, j = contact.geometry_ids
     shapes = [cmodel.geometryObjects[k].geometry for k in (i, j)]
-    hulls = [collision.convex_hull_of(s) if not collision.shapes.is_convex(s) else s for s in shapes]
+    meshes = [not collision.shapes.is_convex(s) for s in shapes]
+    hulls = [collision.convex_hull_of(s) if mesh else s for s, mesh in zip(shapes, meshes, strict=True)]
     M1, M2 = cdata.oMg[i], cdata.oMg[j]
     coal_d = collision.distance(hulls[0], M1, hulls[1], M2)
     gjk_d = textbook.gjk(hulls[0], M1, hulls[1], M2)
@@ -86,11 +87,13 @@ def build(quick: bool = False) -> Chapter:
         f"overlapping boxes (naive and sweep-and-prune agree: {agree}); narrow phase (§7.2): "
         f"{len(colliding)} of them collide.",
         f"Segment q0 → q (resolution 0.01 in C): {segment.intervals + 1} samples; the first contact is at "
-        f"t = {t_stop:.3f} ({segment.checks} checks): {contact.links[0]} ({contact.geometries[0]}) hits "
-        f"{contact.geometries[1]}, penetration {contact.penetration * 1000:.1f} mm.",
-        f"Narrow phase on that pair (convex hulls): Coal GJK+EPA signed distance {coal_d.distance * 1000:.2f} mm "
-        f"in {coal_d.iterations} GJK iterations; textbook GJK+EPA {gjk_d.distance * 1000:.2f} mm in "
-        f"{gjk_d.iterations}; Frank-Wolfe (no EPA: 0 under penetration) {fw_d.distance * 1000:.2f} mm in "
+        f"t = {t_stop:.3f} ({segment.checks} checks): {contact.links[0]} ({contact.geometries[0]}) "
+        f"hits {contact.geometries[1]}.",
+        f"Narrow phase on that pair{' (meshes as their convex hulls)' if any(meshes) else ''}: Coal GJK+EPA "
+        "signed distance "
+        f"{coal_d.distance * 1000:.2f} mm "
+        f"in {coal_d.iterations} GJK iterations (its EPA steps are not exposed); textbook GJK+EPA "
+        f"{gjk_d.distance * 1000:.2f} mm in {gjk_d.iterations} GJK and EPA iterations; Frank-Wolfe (no EPA: 0 under penetration) {fw_d.distance * 1000:.2f} mm in "
         f"{fw_d.iterations} iterations.",
     ]
     steps = 25 if quick else 80

@@ -28,7 +28,7 @@ def write_index(out_dir: str, chapters: list[Chapter], pages: dict[str, str]) ->
         "Meshcat page: drag to orbit, and use the <em>Animations</em> menu to replay.</p>",
     ]
     for ch in chapters:
-        parts.append(f"<h2>Chapter {html.escape(ch.number)} — {html.escape(ch.title)}</h2>")
+        parts.append(f"<h2>{html.escape(ch.heading)}</h2>")
         parts.append("<pre>" + html.escape("\n".join(ch.lines)) + "</pre>")
         for scene in ch.scenes:
             page = pages.get(scene.name)
