@@ -196,17 +196,20 @@ def se3(M: Any, name: str = "M", *, project: bool = False) -> pin.SE3:
     return pin.SE3(homogeneous_matrix(M, name, project=project))
 
 
-def se3_arrays(placements: Sequence[Any], name: str = "M") -> tuple[np.ndarray, np.ndarray]:
+def se3_arrays(
+    placements: Sequence[Any], name: str = "M", *, labels: Sequence[str] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Rotations (k, 3, 3) and translations (k, 3) of k placements (``pin.SE3`` or 4×4 matrices), every
     rotation checked in SO(3) as :func:`se3` does, in one vectorised pass (for scenes of many objects).
 
-    Raises the error :func:`se3` raises for the first bad placement (its name ``name[i]``).
+    Raises the error :func:`se3` raises for a bad placement, named ``labels[i]`` (default ``name[i]``): 4×4
+    matrices are checked as they come, the rotations of ``pin.SE3`` together at the end (the first bad one).
     """
     k = len(placements)
     R, t = np.empty((k, 3, 3)), np.empty((k, 3))
     for i, M in enumerate(placements):
         if not isinstance(M, pin.SE3):
-            M = se3(M, f"{name}[{i}]")
+            M = se3(M, labels[i] if labels is not None else f"{name}[{i}]")
         R[i], t[i] = M.rotation, M.translation
     gram = np.einsum("kji,kjl->kil", R, R) - np.eye(3)
     defect = np.sqrt(np.einsum("kij,kij->k", gram, gram))
@@ -215,8 +218,9 @@ def se3_arrays(placements: Sequence[Any], name: str = "M") -> tuple[np.ndarray, 
     bad_t = np.flatnonzero(~np.isfinite(t).all(axis=1))
     if bad.size or bad_t.size:
         i = int(min(bad.min(initial=k), bad_t.min(initial=k)))
-        rotation(R[i], f"{name}[{i}].rotation")
-        vector(t[i], 3, f"{name}[{i}].translation")
+        label = labels[i] if labels is not None else f"{name}[{i}]"
+        rotation(R[i], f"{label}.rotation")
+        vector(t[i], 3, f"{label}.translation")
     return R, t
 
 

@@ -2,7 +2,7 @@
 
 What you will see: N seeded random objects (boxes, spheres, capsules) flying and tumbling in a cube. At every
 time step each method of robokit.collision.BROAD_PHASE_METHODS (all pairs, the textbook Sweep and Prune, and
-Coal's dynamic trees, SaP, SSaP and interval tree) returns the pairs whose world AABBs overlap: the same set
+Coal's dynamic AABB tree, SaP, SSaP and interval tree) returns the pairs whose world AABBs overlap: the same set
 for all of them (their count is printed), with the time each method takes per step, for two scene sizes (the
 timings are rough: time.perf_counter over a few steps, Python overhead included). Then the remark of §7.1.4
 as a measurement: boxes lined up in a row across the sweep axis all overlap on that axis, the sweep tests
@@ -108,7 +108,7 @@ def main() -> None:
         if not scene_shapes:  # the viewer draws the smaller scene
             scene_shapes, scene_steps, scene_pairs = shapes, steps, reference[-1]
     print(
-        "  update: the N world AABBs (Coal's computeAABB, object by object from Python) and the method's"
+        "  update: the N world AABBs (Coal's computeAABB formula, vectorised in numpy) and the method's"
         "\n  own structure; pairs: the search itself, all N(N − 1)/2 pairs for naive (numpy, O(N²))."
     )
 

@@ -5,7 +5,7 @@ What you will see: a table, a ball and a post added to the Panda's collision mod
 posture q0 the arm is free: in_collision is False (True with a safety margin of 15 cm, more than the
 clearance) and distance_to_collision gives the clearance, the closest pair of geometries with its witness
 points. Bending the shoulder and elbow down drives the fingers into the table: in_collision is True, and
-collisions lists the pairs with their penetration depths. The straight segment q0 → q in C is then checked
+collisions lists the pairs (with the penetration depth of the convex ones). The straight segment q0 → q in C is then checked
 at samples at most 0.01 apart (check_segment: the first contact, after how many checks). Last, the same
 checks on the convex hulls of the link meshes (convex_hulls: conservative, never a missed collision) are
 timed against the meshes on seeded random configurations (roughly, with time.perf_counter). With a viewer: the arm moving from q0 to the first contact, where the colliding pairs
@@ -28,6 +28,7 @@ from _common import parse_args, show
 
 import robokit
 from robokit import collision
+from robokit.collision.shapes import is_convex
 
 FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
@@ -75,9 +76,10 @@ def main() -> None:
     q_hit = q0 + np.array([0.0, 1.0, 0.0, 0.3, 0.0, 0.0, 0.0])  # shoulder and elbow bent down to the table
     print(f"\nq = q0 + (0, 1.0, 0, 0.3, 0, 0, 0): in_collision: {collision.in_collision(robot, q_hit)}")
     for pair in collision.collisions(robot, q_hit):
-        print(
-            f"  {describe(pair)} (penetration {pair.penetration * 1e3:.1f} mm, links {' – '.join(pair.links)})"
-        )
+        convex = all(is_convex(robot.collision_model.geometryObjects[i].geometry) for i in pair.geometry_ids)
+        # a mesh's negative distance only flags the overlap (robokit.collision.checking): no depth for it
+        depth = f"penetration {pair.penetration * 1e3:.1f} mm" if convex else "a mesh: overlap, depth unknown"
+        print(f"  {describe(pair)} ({depth}, links {' – '.join(pair.links)})")
     print(f"  distance_to_collision: {describe(collision.distance_to_collision(robot, q_hit))}")
 
     resolution = 0.01

@@ -10,7 +10,7 @@ without a jump. One timed call is one step of a simulator: the objects move, ``B
 placements) and ``BroadPhase.pairs()``. Implementations: every :data:`robokit.collision.managers.METHODS`
 (``naive`` O(N²) test of every pair, the baseline; ``sap`` the textbook Sweep and Prune warm-started from the
 previous order; the Coal managers) and ``update_only``, the part of a step that every method shares (the
-validation of the N placements and the N AABBs recomputed by Coal's ``computeAABB``), timed without
+validation of the N placements and the N AABBs recomputed, vectorised, by Coal's ``computeAABB`` formula), timed without
 ``pairs()``. Before timing, all methods are run side by side on the first steps of the trajectory and their
 pair sets compared with ``naive``'s: ``max_error`` is the total number of pairs in the symmetric differences
 (0: all methods agree), metric ``pairs`` the mean number of overlapping pairs per step. :func:`summary` fits

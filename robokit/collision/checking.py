@@ -23,8 +23,14 @@ a surface and its traversal of the triangles stops at the first penetrating tria
 flags a collision but its magnitude is the penetration of that triangle, not the penetration depth, and it
 may even decrease as the mesh sinks deeper (a Talos foot mesh sunk 1, 2, 5 cm into a half-space reports
 −0.8, −0.41, −3.4 cm; its hull gives −1.05, −2.05, −5.05 cm). A body wholly inside a closed mesh touches no
-triangle, so it is not reported at all. For penetration depths, and to check solids, use the convex hulls:
-``convex_hulls(robot)``.
+triangle, so it is not reported at all. Two crossing meshes get distance 0 (not negative) and a NaN normal.
+For penetration depths, and to check solids, use the convex hulls: ``convex_hulls(robot)``.
+
+A triangle mesh against a ``coal.Plane`` (an infinitely thin sheet): Coal 3.0.3's *distance* for that pair
+is wrong — positive, by up to centimetres, for a mesh that crosses the plane — while its collision test is
+right. So :func:`in_collision` and :func:`collisions` are right for such pairs, and :func:`distances` /
+:func:`distance_to_collision` are not (a test pins the bug). A floor is a ``coal.Halfspace`` (the solid
+below it), which has none of this; a thin sheet can be a flat ``coal.Box``.
 """
 
 from __future__ import annotations
@@ -57,8 +63,8 @@ class PairResult:
         geometry_ids: (i, j) indices in ``collision_model.geometryObjects``.
         geometries: their names; links: the names of the links (frames) carrying them (``"universe"``: world).
         distance: signed distance [m] between the two geometries, negative when they overlap. For a convex
-            pair −distance is the penetration depth; for a pair involving a triangle mesh a negative value
-            only flags the overlap, its magnitude is not the depth (module docstring).
+            pair −distance is the penetration depth; for a pair involving a triangle mesh a value ≤ 0 only
+            flags the overlap (0 for two crossing meshes), its magnitude is not the depth (module docstring).
         points: (2, 3) witness points [m], on geometry i then on geometry j (distance = ±‖p_j − p_i‖).
         normal: (3,) unit vector from geometry i towards geometry j (Coal's convention); NaN when it has no
             direction (two mesh surfaces crossing at distance 0).

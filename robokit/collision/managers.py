@@ -1,8 +1,10 @@
 """The broad phase (§7.1): which pairs of objects of a scene have overlapping world AABBs.
 
 An object is a pair (coal shape, placement ``pin.SE3`` of the shape in the world). Its bounding volume is the
-world axis-aligned bounding box that Coal computes (``coal.CollisionObject.computeAABB``: the AABB of the
-shape's local AABB once rotated, so a rotated sphere gets the AABB of its rotated cube). Two boxes overlap
+world axis-aligned bounding box of the shape's local AABB once rotated (so a rotated sphere gets the AABB of
+its rotated cube), by the formula of Coal's ``coal.CollisionObject.computeAABB``, vectorised over the
+objects. (Coal skips the rotation when it is within 1e-12 of the identity; the box here is then larger by
+~1e-12 m: conservative.) Two boxes overlap
 when their closed intervals overlap on the three axes: touching boxes count. The narrow phase (§7.2) then
 runs only on the pairs returned here.
 
@@ -107,7 +109,7 @@ def _validate_objects(objects: Any) -> tuple[list[coal.CollisionGeometry], np.nd
             )
         shapes.append(shape)
         placements.append(M)
-    R, t = se3_arrays(placements, "objects[:][1]")  # copies: the caller may mutate theirs
+    R, t = se3_arrays(placements, labels=[f"objects[{i}][1]" for i in range(len(placements))])  # copies
     return shapes, R, t
 
 
@@ -121,7 +123,7 @@ def _unbounded_aabb(shape: coal.Halfspace | coal.Plane, M: pin.SE3) -> tuple[np.
     nonzero = np.flatnonzero(n)
     if nonzero.size == 1:
         k = int(nonzero[0])
-        bound = d / n[k]
+        bound = min(max(d / n[k], -BOUND), BOUND)
         if isinstance(shape, coal.Plane):
             lower[k] = upper[k] = bound
         elif n[k] > 0:
@@ -317,7 +319,7 @@ class BroadPhase:
                     )
                 indices.append(int(k))
             rows = np.array(indices, dtype=np.intp)
-            R, t = se3_arrays(list(placements.values()), "placements")
+            R, t = se3_arrays(list(placements.values()), labels=[f"placements[{k}]" for k in indices])
         elif isinstance(placements, (pin.SE3, np.ndarray, str, bytes)) or not isinstance(
             placements, Iterable
         ):
@@ -351,6 +353,6 @@ def broad_phase(objects: Any, method: str = "dynamic_tree") -> set[tuple[int, in
 
 def world_aabbs(objects: Any) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper), each (N, 3) [m]: the world AABBs of ``objects`` as every method of this module uses
-    them (Coal's ``computeAABB``; exact for half-spaces and planes; clipped to ±:data:`BOUND`)."""
+    them (the formula of Coal's ``computeAABB``; exact for half-spaces and planes; clipped to ±:data:`BOUND`)."""
     scene = _Scene(*_validate_objects(objects))
     return scene.lower, scene.upper

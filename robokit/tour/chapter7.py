@@ -48,6 +48,10 @@ def _colliding_configuration(robot: Robot, rng: np.random.Generator) -> np.ndarr
     raise RuntimeError("no configuration touching an obstacle found in 10 000 samples")
 
 
+def _as_hulls(meshes: int) -> str:
+    return ["", " (the mesh taken as its convex hull)", " (the meshes taken as their convex hulls)"][meshes]
+
+
 def build(quick: bool = False) -> Chapter:
     robot = cluttered_panda()
     rng = np.random.default_rng(7)
@@ -89,7 +93,7 @@ def build(quick: bool = False) -> Chapter:
         f"Segment q0 → q (resolution 0.01 in C): {segment.intervals + 1} samples; the first contact is at "
         f"t = {t_stop:.3f} ({segment.checks} checks): {contact.links[0]} ({contact.geometries[0]}) "
         f"hits {contact.geometries[1]}.",
-        f"Narrow phase on that pair{' (meshes as their convex hulls)' if any(meshes) else ''}: Coal GJK+EPA "
+        f"Narrow phase on that pair{_as_hulls(sum(meshes))}: Coal GJK+EPA "
         "signed distance "
         f"{coal_d.distance * 1000:.2f} mm "
         f"in {coal_d.iterations} GJK iterations (its EPA steps are not exposed); textbook GJK+EPA "

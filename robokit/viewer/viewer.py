@@ -299,8 +299,20 @@ class Viewer:
         """
         self._check_open()
         q = _validate.configuration(self.robot, q)
+        self._follow_placements()
         self.viz.display(q)
         self.q = np.array(q, dtype=float)
+
+    def _follow_placements(self) -> None:
+        """The copies of :func:`_displayable` (models with half-spaces or planes) keep the placements they were
+        made with: give them the robot's current ones (``set_obstacle_placement`` moves obstacles)."""
+        shown_models = (self.viz.visual_model, self.viz.collision_model)
+        for shown, source in zip(
+            shown_models, (self.robot.visual_model, self.robot.collision_model), strict=True
+        ):
+            if shown is not source:
+                for copy, g in zip(shown.geometryObjects, source.geometryObjects, strict=False):
+                    copy.placement = _drawable(g.geometry, g.placement)[1]
 
     def show_frames(self, frame_names: Sequence[str | int], axis_length: float = 0.1) -> None:
         """Draw a triad (x red, y green, z blue) of ``axis_length`` [m] at each frame; ``[]`` hides them all.
@@ -363,6 +375,7 @@ class Viewer:
         if viz.display_collisions:
             groups.append((viz.collision_model, viz.collision_data, pin.GeometryType.COLLISION))
         frame_ids = list(viz.frame_ids) if getattr(viz, "display_frames", False) else []
+        self._follow_placements()
         anim = meshcat.animation.Animation(default_framerate=fps)
         for k, q in enumerate(traj):
             pin.forwardKinematics(model, data, q)
@@ -467,7 +480,8 @@ class Viewer:
         :class:`robokit.collision.PairResult`), the two collision geometries are drawn over the robot in
         ``color`` (half transparent) at the configuration shown, the witness points as balls of
         ``point_radius`` [m], joined by a segment, and the normal (from geometry 1 to geometry 2) as a line of
-        ``normal_length`` [m] from the first witness point. A new call replaces the previous highlight;
+        ``normal_length`` [m] from the first witness point (none when the normal is NaN: two mesh surfaces
+        crossing have no direction). A new call replaces the previous highlight;
         ``show_collisions([])`` removes it. The highlight does not follow later :meth:`display` calls.
         """
         self._check_open()
@@ -480,7 +494,7 @@ class Viewer:
         length, radius = _positive(normal_length, "normal_length"), _positive(point_radius, "point_radius")
         rgb = _color(color)
         cmodel = self.robot.collision_model
-        checked = []  # everything is validated before the previous highlight goes
+        checked: list[tuple[tuple[int, ...], np.ndarray, np.ndarray | None]] = []  # all validated first
         for k, pair in enumerate(pairs):
             try:
                 ids = tuple(int(i) for i in pair.geometry_ids)
@@ -495,14 +509,22 @@ class Viewer:
                     f"model (0 … {cmodel.ngeoms - 1})"
                 )
             P = _validate.matrix(points, (2, 3), f"pairs[{k}].points")
-            n = _validate.vector(normal, 3, f"pairs[{k}].normal")
-            checked.append((ids, P, n))
+            n = _validate._as_float_array(normal, f"pairs[{k}].normal")
+            if n.shape != (3,):
+                raise DimensionError(f"pairs[{k}].normal", (3,), n.shape)
+            if np.isnan(
+                n
+            ).all():  # no direction (two mesh surfaces crossing, PairResult.normal): no normal line
+                checked.append((ids, P, None))
+            else:
+                _validate.check_finite(n, f"pairs[{k}].normal")
+                checked.append((ids, P, n))
         group = self.vis[f"{ROBOKIT_GROUP}/collisions"]
         group.delete()
         data, gdata = self.robot.model.createData(), cmodel.createData()
         pin.updateGeometryPlacements(self.robot.model, data, cmodel, gdata, self.q)
         point = mg.MeshLambertMaterial(color=rgb)
-        for k, (ids, P, n) in enumerate(checked):
+        for k, (ids, P, direction) in enumerate(checked):
             for side, gid in enumerate(ids):
                 # drawn from Coal's data, whose vertices already carry the mesh scale (no meshScale again)
                 self._draw_shape(
@@ -515,7 +537,8 @@ class Viewer:
                 node = group[f"{k}/point{side + 1}"]
                 node.set_object(mg.Sphere(radius), point)
                 node.set_transform(tf.translation_matrix(P[side]))
-            segment = np.stack([P[0], P[1], P[0], P[0] + length * n]).T
+            ends = [P[0], P[1]] if direction is None else [P[0], P[1], P[0], P[0] + length * direction]
+            segment = np.stack(ends).T
             group[f"{k}/witness"].set_object(
                 mg.LineSegments(mg.PointsGeometry(segment), mg.LineBasicMaterial(color=rgb))
             )

@@ -413,3 +413,26 @@ def test_updates_stay_exact_with_many_identical_boxes(method: str) -> None:
             bp.update(moved)
             objects = [(s, moved.get(k, M)) for k, (s, M) in enumerate(objects)]
             assert bp.pairs() == naive_pairs(*world_aabbs(objects))
+
+
+def test_half_spaces_beyond_the_bound_are_clipped_and_all_methods_agree() -> None:
+    """A floor at z ≤ −1e60 m: its box is clipped to ±BOUND like every other, and every method agrees."""
+    deep = (coal.Halfspace(np.array([0.0, 0.0, 1.0]), -1e60), pin.SE3.Identity())
+    ball = (coal.Sphere(1.0), pin.SE3.Identity())
+    lower, upper = world_aabbs([deep, ball])
+    assert np.all(lower >= -BOUND) and np.all(upper <= BOUND) and np.all(lower <= upper)
+    for method in METHODS:
+        assert broad_phase([deep, ball], method=method) == naive_pairs(lower, upper), method
+
+
+def test_errors_name_the_bad_placement() -> None:
+    ok = (coal.Sphere(1.0), pin.SE3.Identity())
+    reflection = np.diag([1.0, 1.0, -1.0, 1.0])
+    with pytest.raises(NotARotation, match=r"objects\[1\]\[1\]"):
+        BroadPhase([ok, (coal.Sphere(1.0), reflection)])
+    bp = BroadPhase([ok, ok, ok])
+    with pytest.raises(NotARotation, match=r"placements\[2\]"):
+        bp.update({2: reflection})
+    squashed = pin.SE3(np.diag([1.0, 2.0, 1.0]), np.zeros(3))  # a pin.SE3 holds any 3×3 block
+    with pytest.raises(NotARotation, match=r"placements\[1\]\.rotation"):
+        bp.update({1: squashed})

@@ -639,3 +639,35 @@ def test_convex_hulls_are_not_mirrored(
     assert np.allclose(shown.min(axis=0), lo) and np.allclose(shown.max(axis=0), hi)
     mirrored = drawn(hull_go, mesh_go.meshScale)  # what keeping the mesh's scale would have drawn
     assert not (np.all(mirrored >= lo - 1e-3) and np.all(mirrored <= hi + 1e-3))
+
+
+@pytest.mark.xfail(strict=True, reason="Coal 3.0.3: the distance of a triangle mesh to a coal.Plane is wrong")
+def test_mesh_plane_distances_agree_with_the_collision_test() -> None:
+    """Pins the Coal bug documented in robokit.collision.checking: for a link mesh that crosses a plane,
+    computeCollisions says collision while the distance is positive."""
+    robot = robokit.load("panda")
+    plane_id = obstacles.add_obstacle(
+        robot, "sheet", coal.Plane(np.array([0.0, 0.0, 1.0]), 0.3), pin.SE3.Identity()
+    )
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        q = robot.random_configuration(rng)
+        for pair in checking.collisions(robot, q):
+            if plane_id in pair.geometry_ids:
+                other = next(i for i in pair.geometry_ids if i != plane_id)
+                if isinstance(robot.collision_model.geometryObjects[other].geometry, coal.BVHModelBase):
+                    distance = checking.distances(robot, q)[pair.pair].distance
+                    assert distance <= 0.0, (pair.geometries, distance)
+
+
+def test_crossing_meshes_have_distance_zero_and_no_normal(rng: np.random.Generator) -> None:
+    """As documented: two crossing mesh surfaces get distance 0 and a NaN normal (not a negative depth)."""
+    panda = cached_robot("panda")
+    seen = 0
+    for _ in range(300):
+        for pair in checking.collisions(panda, panda.random_configuration(rng)):
+            shapes_ = [panda.collision_model.geometryObjects[i].geometry for i in pair.geometry_ids]
+            if all(isinstance(s, coal.BVHModelBase) for s in shapes_):
+                assert pair.distance == 0.0 and np.isnan(pair.normal).all() and pair.penetration == 0.0
+                seen += 1
+    assert seen > 0

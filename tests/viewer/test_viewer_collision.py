@@ -551,3 +551,34 @@ def test_exported_highlight_is_red_where_the_pair_is(tmp_path) -> None:
     assert inside.mean() > 0.95, f"{inside.mean():.1%} of the red pixels on the pair"
     for u, v in np.round(project(hit.points, camera)).astype(int):
         assert red[v - 3 : v + 4, u - 3 : u + 4].any(), f"no red at the witness point's pixel ({u}, {v})"
+
+
+def test_show_collisions_accepts_crossing_meshes_without_a_normal(panda, rng) -> None:
+    """Two crossing mesh surfaces: distance 0 and a NaN normal (PairResult); the highlight has no normal line."""
+    for _ in range(500):
+        q = panda.random_configuration(rng)
+        pairs = [p for p in collision.collisions(panda, q) if np.isnan(p.normal).all()]
+        if pairs:
+            break
+    else:
+        pytest.skip("no crossing mesh pair in 500 seeded configurations")
+    with Viewer(panda) as viewer:
+        viewer.display(q)
+        viewer.show_collisions(pairs[:1])
+        line = objects(scene(viewer.static_html()))["/meshcat/robokit/collisions/0/witness"]
+    np.testing.assert_allclose(positions(line), pairs[0].points, atol=1e-6)  # p₁ → p₂ only
+
+
+def test_moved_obstacles_are_followed_with_a_half_space_in_the_scene() -> None:
+    """With a half-space the viewer draws a copy of the models (slabs): it still follows set_obstacle_placement."""
+    robot = robokit.load("panda")
+    collision.add_obstacle(robot, "floor", collision.halfspace([0, 0, 1], -0.01), pin.SE3.Identity())
+    collision.add_obstacle(
+        robot, "ball", collision.sphere(0.1), pin.SE3(np.eye(3), np.array([0.5, 0.0, 0.4]))
+    )
+    with Viewer(robot) as viewer:
+        moved = pin.SE3(np.eye(3), np.array([0.1, 0.2, 0.9]))
+        collision.set_obstacle_placement(robot, "ball", moved)
+        viewer.display(robot.q0)
+        transforms = last_transforms(scene(viewer.static_html()))
+    np.testing.assert_allclose(transforms["/meshcat/pinocchio/visuals/ball"][:3, 3], moved.translation)
