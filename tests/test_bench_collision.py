@@ -18,7 +18,15 @@ from robokit.bench.collision import N_CONFIGURATIONS, summary
 from robokit.collision.managers import METHODS
 
 BROAD_IMPLS = {*METHODS, "update_only"}
-NARROW_IMPLS = {"coal_raw", "coal_default", "coal_polyak", "coal_nesterov", "gjk", "frank_wolfe"}
+NARROW_IMPLS = {
+    "coal_raw",
+    "coal_default",
+    "coal_polyak",
+    "coal_nesterov",
+    "gjk",
+    "frank_wolfe",
+    "frank_wolfe_away",
+}
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,8 @@ call runs the whole sample. Implementations: ``coal_raw`` (``coal.distance`` wit
 the reference), ``coal_default``, ``coal_polyak``, ``coal_nesterov`` (:func:`robokit.collision.narrow_phase.
 distance` with each ``gjk_variant``: the gap to ``coal_raw`` is the wrapper, which validates the inputs and
 re-runs Coal's GJK on the side to read its iteration counter), ``gjk`` (textbook GJK + EPA, §7.2.4) and
-``frank_wolfe`` (textbook, §7.2.3, with a budget of :data:`FRANK_WOLFE_BUDGET` iterations). Baseline
+``frank_wolfe`` (textbook, §7.2.3, with a budget of :data:`FRANK_WOLFE_BUDGET` iterations), and
+``frank_wolfe_away`` (the same with Wolfe's away steps, which stop its zig-zag on polytopes). Baseline
 ``coal_default``. Metrics: mean ``iterations`` per pair (Coal's GJK counter; the textbook GJK also counts its
 EPA support points), ``unconverged`` and ``wrong_verdict`` (in_collision differs from Coal's) counts.
 ``max_error`` is max |d − d_coal_raw| [m]; Frank-Wolfe has no EPA (it reports d = 0 on contact), so on
@@ -235,11 +236,14 @@ def _narrow_impls(sample: list[_NarrowPair]) -> dict[str, Callable[[], list[Any]
     def gjk() -> list[Any]:
         return [textbook.gjk(s1, M1, s2, M2) for s1, M1, s2, M2 in sample]
 
-    def frank_wolfe() -> list[Any]:
-        return [
-            textbook.frank_wolfe(s1, M1, s2, M2, max_iterations=FRANK_WOLFE_BUDGET)
-            for s1, M1, s2, M2 in sample
-        ]
+    def frank_wolfe(away_steps: bool) -> Callable[[], list[Any]]:
+        def run() -> list[Any]:
+            return [
+                textbook.frank_wolfe(s1, M1, s2, M2, max_iterations=FRANK_WOLFE_BUDGET, away_steps=away_steps)
+                for s1, M1, s2, M2 in sample
+            ]
+
+        return run
 
     return {
         "coal_default": robokit("default"),
@@ -247,7 +251,8 @@ def _narrow_impls(sample: list[_NarrowPair]) -> dict[str, Callable[[], list[Any]
         "coal_polyak": robokit("polyak"),
         "coal_nesterov": robokit("nesterov"),
         "gjk": gjk,
-        "frank_wolfe": frank_wolfe,
+        "frank_wolfe": frank_wolfe(False),
+        "frank_wolfe_away": frank_wolfe(True),
     }
 
 
@@ -297,7 +302,7 @@ def _narrow_phase_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]
             for name, res in results.items():
                 if name == "coal_raw":
                     continue
-                target = [max(d, 0.0) for d in reference] if name == "frank_wolfe" else reference
+                target = [max(d, 0.0) for d in reference] if name.startswith("frank_wolfe") else reference
                 max_error[name] = max(abs(float(r.distance) - d) for r, d in zip(res, target, strict=True))
                 metrics[name] = {
                     "iterations": float(np.mean([r.iterations for r in res])),
@@ -320,7 +325,7 @@ def _narrow_phase_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]
                 rounds=None if quick else 15,
                 note=(
                     f"{what}; one call = the {n_pairs} {regime} pairs; max_error = max |d − d_coal_raw| [m] "
-                    "(frank_wolfe: against max(d_coal_raw, 0), it has no EPA); frank_wolfe budget "
+                    "(frank_wolfe, frank_wolfe_away: against max(d_coal_raw, 0), no EPA); Frank-Wolfe budget "
                     f"{FRANK_WOLFE_BUDGET} iterations; textbook gjk iterations include its EPA support points"
                 ),
             )

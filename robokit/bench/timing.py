@@ -32,7 +32,13 @@ def ratio(a: Timing, b: Timing | None) -> float | None:
 
 
 def _calls_for(fn: Callable[[], object], target_s: float) -> int:
-    """Number of calls so that one batch of ``fn`` lasts about ``target_s``."""
+    """Number of calls so that one batch of ``fn`` lasts about ``target_s``.
+
+    ``fn`` runs once untimed first: a cold first call (caches, lazily built requests) would otherwise make
+    the batch one call long, and a one-call batch pays alone for the caches its predecessor in the round
+    left cold (measured: 2× on a 60 µs call after a 40 ms one).
+    """
+    fn()
     n = 1
     while True:
         t0 = time.perf_counter()

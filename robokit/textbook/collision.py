@@ -336,6 +336,20 @@ class _Atoms:
         i = self._atom(s1, s2)  # may grow self.lam: look it up after
         self.lam[i] += gamma
 
+    def away(self, x: np.ndarray) -> tuple[int, np.ndarray]:
+        """The active atom v_a = s₁ₐ − s₂ₐ (λₐ > 0) most in the direction of ∇f(x) = x: the one to move away from."""
+        n = len(self.row)
+        V = self.S1[:n] - self.S2[:n]
+        scores = np.where(self.lam[:n] > 0.0, V @ x, -math.inf)
+        a = int(np.argmax(scores))
+        return a, V[a]
+
+    def away_step(self, gamma: float, a: int) -> None:
+        """x ← x + γ (x − v_a): λ ← (1 + γ) λ, then γ less on atom a (γ = λₐ/(1 − λₐ) drops it)."""
+        n = len(self.row)
+        self.lam[:n] *= 1.0 + gamma
+        self.lam[a] = max(0.0, self.lam[a] - gamma)
+
     def witnesses(self) -> tuple[np.ndarray, np.ndarray]:
         """p₁ = Σ λᵢ s₁ᵢ ∈ A₁ and p₂ = Σ λᵢ s₂ᵢ ∈ A₂ over the active atoms (λᵢ > 0; γ_k = 1 wipes the others)."""
         n = len(self.row)
@@ -352,6 +366,7 @@ def frank_wolfe(
     *,
     tolerance: float = 1e-6,
     max_iterations: int = 10_000,
+    away_steps: bool = False,
 ) -> NarrowPhaseResult:
     """Distance between two convex shapes by the Frank-Wolfe algorithm of §7.2.3 on min_{x ∈ D} f(x) = ½‖x‖².
 
@@ -385,11 +400,19 @@ def frank_wolfe(
     So on polytopes apart by a few millimetres it often spends its whole budget: ``converged=False``, and the
     distance it returns is an upper bound that may still be ~1e-3 m too large — read ``converged`` before
     trusting the digits. That slowness, against GJK's few iterations, is what §7.2.4's "acceleration" buys.
+
+    ``away_steps=True`` (not in the notes: Wolfe's away-step variant) cures the zig-zag: when moving *away*
+    from the active atom v_a most aligned with ∇f, d = x_k − v_a, descends faster than the Frank-Wolfe
+    direction (⟨x_k, v_a⟩ − ‖x_k‖² > g_k), the step goes that way, γ ≤ λₐ/(1 − λₐ) so the weights stay ≥ 0
+    (γ at its bound drops the atom). On polytopes it converges linearly; GJK goes further and re-solves the
+    whole active simplex exactly at every iteration.
     """
     tol, budget = (
         _validate.scalar(tolerance, "tolerance [m]", positive=True),
         _validate.integer(max_iterations, "max_iterations", minimum=1),
     )
+    if type(away_steps) is not bool:
+        raise InvalidArgument(f"away_steps: expected True or False, received {away_steps!r}")
     D = _MinkowskiDifference(shape1, se3(M1, "M1"), shape2, se3(M2, "M2"))
 
     x, s1, s2 = D.support(D.initial_direction())
@@ -406,6 +429,15 @@ def frank_wolfe(
         if gap <= tol * norm_x:
             iterations, status = k + 1, "separated"
             break
+        if away_steps:
+            a, v = atoms.away(x)
+            away_gap = x @ v - x @ x  # descent of f along x_k − v_a
+            if away_gap > gap and atoms.lam[a] < 1.0:
+                d = x - v
+                gamma = min(away_gap / (d @ d), atoms.lam[a] / (1.0 - atoms.lam[a]))
+                x = x + gamma * d
+                atoms.away_step(gamma, a)
+                continue
         step = s - x
         gamma = min(1.0, max(0.0, gap / (step @ step)))  # exact line search on ½‖x_k + γ (s_k − x_k)‖²
         x = x + gamma * step

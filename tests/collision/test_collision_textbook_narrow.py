@@ -41,6 +41,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from robokit.collision import shapes
 from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, NotARotation
 from robokit.textbook import collision as tc
 
@@ -625,3 +626,29 @@ def test_closest_point_on_simplex_refuses_what_is_not_a_simplex(P: np.ndarray) -
         tc.closest_point_on_simplex(P)
     with pytest.raises(NonFiniteInput):
         tc.closest_point_on_simplex(np.array([[np.nan, 0.0, 0.0]]))
+
+
+def test_away_steps_reach_1e_4_where_plain_frank_wolfe_zig_zags() -> None:
+    """Random separated polytope pairs: plain Frank-Wolfe often spends its budget zig-zagging (O(1/k)), the
+    away-step variant converges (linearly on polytopes); both are upper bounds and agree with Coal."""
+    rng = np.random.default_rng(3)
+    hull = shapes.convex_hull(rng.normal(size=(30, 3)) * 0.2)
+    polytopes = [coal.Box(0.4, 0.2, 0.6), hull, coal.Box(0.1, 0.3, 0.2)]
+    unconverged = {False: 0, True: 0}
+    pairs = 0
+    while pairs < 12:
+        a, b = polytopes[rng.integers(3)], polytopes[rng.integers(3)]
+        M1, M2 = (pin.SE3(pin.exp3(rng.normal(size=3) * 2), rng.normal(size=3) * 0.3) for _ in range(2))
+        ref = coal_distance(a, M1, b, M2).distance
+        if ref <= 1e-3:
+            continue
+        pairs += 1
+        for away in (False, True):
+            fw = tc.frank_wolfe(a, M1, b, M2, max_iterations=2000, away_steps=away)
+            assert not fw.in_collision and fw.distance >= ref - 1e-9
+            if away:
+                assert fw.converged and fw.distance - ref < 1e-4
+            unconverged[away] += not fw.converged
+    assert unconverged[True] == 0 < unconverged[False]
+    with pytest.raises(InvalidArgument, match="away_steps"):
+        tc.frank_wolfe(a, M1, b, M2, away_steps="yes")
