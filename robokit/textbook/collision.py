@@ -489,7 +489,13 @@ def closest_point_on_simplex(P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
         DimensionError: P is not (m, 3) with 1 ≤ m ≤ 4. NonFiniteInput: NaN or infinity in P.
     """
     m = len(P) if np.ndim(P) == 2 else 0
-    P = _validate.matrix(P, (m if 1 <= m <= 4 else -1, 3), "P (a simplex: 1 to 4 points)")
+    return _closest_point_on_simplex(
+        _validate.matrix(P, (m if 1 <= m <= 4 else -1, 3), "P (a simplex: 1 to 4 points)")
+    )
+
+
+def _closest_point_on_simplex(P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`closest_point_on_simplex` without the input checks (GJK's inner loop)."""
     i = int(np.argmin(np.einsum("ij,ij->i", P, P)))  # the nearest vertex: always a candidate
     best = (float(P[i] @ P[i]), P[i], np.ones(1), np.array([i]))
     for size in range(2, len(P) + 1):
@@ -568,7 +574,7 @@ def gjk(
                 lam @ W1, lam @ W2, k + 1, bool(gap <= 1e3 * np.finfo(float).eps * scale * scale)
             )
         W, W1, W2 = np.vstack([W, s]), np.vstack([W1, s1]), np.vstack([W2, s2])
-        x, lam, idx = closest_point_on_simplex(W)
+        x, lam, idx = _closest_point_on_simplex(W)
         W, W1, W2 = W[idx], W1[idx], W2[idx]
         if len(idx) == 4:  # a tetrahedron containing the origin: 0 ∈ D
             return _epa(D, W, W1, W2, lam, tol, epa_budget, k + 1)
