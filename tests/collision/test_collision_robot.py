@@ -671,3 +671,18 @@ def test_crossing_meshes_have_distance_zero_and_no_normal(rng: np.random.Generat
                 assert pair.distance == 0.0 and np.isnan(pair.normal).all() and pair.penetration == 0.0
                 seen += 1
     assert seen > 0
+
+
+@pytest.mark.parametrize("name", ["ur5", "talos", "solo12"])
+def test_convex_hulls_are_conservative_on_other_robots(name: str) -> None:
+    """Hull-free ⇒ mesh-free on other robots too (Talos' right side has mirrored meshes)."""
+    robot = cached_robot(name)
+    hulls = convex.convex_hulls(robot)
+    rng = np.random.default_rng(17)
+    mesh_hits = 0
+    for _ in range(60):
+        q = robot.random_configuration(rng)
+        mesh = checking.in_collision(robot, q)
+        assert checking.in_collision(hulls, q) or not mesh
+        mesh_hits += mesh
+    assert mesh_hits > 0  # the sample does test the implication
