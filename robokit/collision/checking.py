@@ -44,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.collision.narrow_phase import coal_normal
+from robokit.collision.narrow_phase import _frozen, coal_normal
 from robokit.collision.pairs import link_name
 from robokit.errors import InvalidArgument
 
@@ -85,11 +85,6 @@ class PairResult:
         """max(0, −distance) [m]: the penetration depth of a convex pair; for a pair involving a triangle
         mesh only a positive number when they overlap, not the depth (use ``convex_hulls`` for depths)."""
         return max(0.0, -self.distance)
-
-
-def _frozen(x: np.ndarray) -> np.ndarray:
-    x.setflags(write=False)
-    return x
 
 
 #: What :func:`distance_to_collision` returns for a robot without collision pairs: the minimum over an empty
