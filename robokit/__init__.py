@@ -7,6 +7,8 @@ Subpackages (import them explicitly, e.g. ``from robokit import spatial``):
 
 - ``robokit.spatial``     Chapter 2 — rotations, quaternions, Euler angles, exp/log on SO(3) and SE(3).
 - ``robokit.kinematics``  Chapter 3 — forward kinematics, joint models Kᵢ and Sᵢ, frame Jacobians.
+- ``robokit.dynamics``    Chapter 5 — RNEA, CRBA, ABA, energies, derivatives, simulation on the manifold.
+- ``robokit.collision``   Chapter 7 (with §6.2) — shapes, obstacles, bounding volumes, broad and narrow phase.
 - ``robokit.textbook``    the notes' formulas in numpy, same names as the fast path, one module per chapter.
 - ``robokit.errata``      the notes' printed formulas evaluated against Pinocchio: what is wrong, measured.
 - ``robokit.course``      the course map: section → functions, tests, benchmark, example.
@@ -14,7 +16,7 @@ Subpackages (import them explicitly, e.g. ``from robokit import spatial``):
 - ``robokit.bench``       benchmarks: fast vs textbook vs raw Pinocchio, medians and ratios, JSON out.
 - ``robokit.tour``        the guided tour of the chapters (``make tour``).
 
-The top level holds the robots (:func:`load`, :class:`Robot`, :func:`available_models`) and the errors.
+The top level holds the robots (:func:`load`, :class:`Robot`, :func:`available_models`, :func:`serial_chain`) and the errors.
 """
 
 from robokit.errors import (
@@ -33,7 +35,7 @@ from robokit.errors import (
     RobokitError,
     ViewerError,
 )
-from robokit.robot import ModelInfo, Robot, available_models, load
+from robokit.robot import ModelInfo, Robot, available_models, load, serial_chain
 
 __version__ = "0.1.0"
 
@@ -57,4 +59,5 @@ __all__ = [
     "__version__",
     "available_models",
     "load",
+    "serial_chain",
 ]

@@ -480,3 +480,46 @@ def load(
         name = os.path.splitext(os.path.basename(urdf))[0]
     model, cmodel, vmodel, q0 = _lock(model, cmodel, vmodel, q0, locked_joints)
     return Robot(model, cmodel, vmodel, name=name, q0=q0, urdf_path=urdf, srdf_path=srdf_path)
+
+
+def serial_chain(
+    n: int, *, link_length: float = 0.2, rng: np.random.Generator | int | None = 0, name: str | None = None
+) -> Robot:
+    """A serial chain of ``n`` revolute links built in code (the O(n) vs O(n³) examples of §5.2).
+
+    Joint i turns about x, y or z (drawn at random, so the chain is not planar), sits ``link_length`` [m]
+    along the z axis of joint i − 1, with limits ±π and a random rigid body: mass 0.5–2 kg, centre of mass
+    halfway along the link, the inertia of a solid box of that mass whose sides are 10–50 % of the link. The
+    frame ``"tip"`` is at the end of the last link. With a fixed seed the chain is the same on every run.
+
+    Raises:
+        InvalidArgument: ``n`` is not an integer ≥ 1, or ``link_length`` not > 0.
+    """
+    n = _validate.integer(n, "n", minimum=1)
+    length = _validate.scalar(link_length, "link_length", positive=True)
+    gen = np.random.default_rng(rng)
+    model = pin.Model()
+    model.name = name or f"serial_chain_{n}"
+    joint_types = (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ)
+    parent, placement = 0, pin.SE3.Identity()
+    for i in range(1, n + 1):
+        joint = joint_types[int(gen.integers(3))]()
+        jid = model.addJoint(
+            parent,
+            joint,
+            placement,
+            f"joint{i}",
+            max_effort=np.array([100.0]),
+            max_velocity=np.array([10.0]),
+            min_config=np.array([-np.pi]),
+            max_config=np.array([np.pi]),
+        )
+        mass = float(gen.uniform(0.5, 2.0))
+        sides = gen.uniform(0.1, 0.5, 3) * length
+        inertia = pin.Inertia.FromBox(mass, *sides)
+        inertia.lever = np.array([0.0, 0.0, length / 2])
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+        model.addBodyFrame(f"link{i}", jid, pin.SE3.Identity(), model.addJointFrame(jid))
+        parent, placement = jid, pin.SE3(np.eye(3), np.array([0.0, 0.0, length]))
+    model.addFrame(pin.Frame("tip", parent, model.getFrameId(f"link{n}"), placement, pin.FrameType.OP_FRAME))
+    return Robot(model, name=model.name)

@@ -1,0 +1,77 @@
+"""Analytical derivatives of inverse and direct dynamics (Pinocchio's recursive algorithms, O(n²)).
+
+Derivatives with respect to q are taken along the tangent space, as everywhere in robokit:
+∂f/∂q · δq = d/dε f(q ⊕ ε δq) at ε = 0 (so they are ``(nv, nv)`` even when nq > nv). With external forces
+(only ``reference="local"``), the forces are held fixed in their frames: a world-fixed force changes its
+local expression with q, a term these derivatives do not contain.
+
+- :func:`inverse_dynamics_derivatives`   (∂τ/∂q, ∂τ/∂q̇, ∂τ/∂q̈ = M(q)).
+- :func:`forward_dynamics_derivatives`   (∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M(q)⁻¹).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from robokit._validate import configuration, tangent
+from robokit.dynamics.forces import Forces, joint_forces
+from robokit.errors import InvalidArgument
+from robokit.kinematics.jacobian import reference_frame
+
+if TYPE_CHECKING:
+    from robokit.robot import Robot
+
+
+def _local_forces(robot: Robot, q: np.ndarray, forces: Forces, reference: Any) -> list[pin.Force]:
+    if reference_frame(reference) != pin.ReferenceFrame.LOCAL:
+        raise InvalidArgument(
+            f"reference: the derivatives take forces fixed in their frames only (reference='local'), "
+            f"received {reference!r}: the local expression of a world-fixed force depends on q, which "
+            "Pinocchio's derivatives do not differentiate"
+        )
+    return joint_forces(robot, q, forces, "local")
+
+
+def inverse_dynamics_derivatives(
+    robot: Robot, q: Any, v: Any, a: Any, *, forces: Forces | None = None, reference: Any = "local"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(∂τ/∂q, ∂τ/∂q̇, ∂τ/∂q̈) of τ = RNEA(q, q̇, q̈, f), each ``(nv, nv)`` (new arrays); ∂τ/∂q̈ = M(q).
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad inputs. InvalidArgument: ``reference``
+        other than ``"local"`` when forces are given.
+    """
+    q = configuration(robot, q)
+    v = tangent(robot, v, "v")
+    a = tangent(robot, a, "a")
+    model, data = robot.model, robot.data
+    if forces is None:
+        out = pin.computeRNEADerivatives(model, data, q, v, a)
+    else:
+        out = pin.computeRNEADerivatives(model, data, q, v, a, _local_forces(robot, q, forces, reference))
+    return out[0].copy(), out[1].copy(), out[2].copy()  # the tuple aliases data.dtau_dq, data.dtau_dv, data.M
+
+
+def forward_dynamics_derivatives(
+    robot: Robot, q: Any, v: Any, tau: Any, *, forces: Forces | None = None, reference: Any = "local"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ) of q̈ = ABA(q, q̇, τ, f), each ``(nv, nv)`` (new arrays); ∂q̈/∂τ = M(q)⁻¹.
+
+    Always called with the state (``computeABADerivatives(model, data)`` alone gives wrong results).
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad inputs. InvalidArgument: ``reference``
+        other than ``"local"`` when forces are given.
+    """
+    q = configuration(robot, q)
+    v = tangent(robot, v, "v")
+    tau = tangent(robot, tau, "tau")
+    model, data = robot.model, robot.data
+    if forces is None:
+        out = pin.computeABADerivatives(model, data, q, v, tau)
+    else:
+        out = pin.computeABADerivatives(model, data, q, v, tau, _local_forces(robot, q, forces, reference))
+    return out[0].copy(), out[1].copy(), out[2].copy()  # the tuple aliases data.ddq_dq, ddq_dv, Minv

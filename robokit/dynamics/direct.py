@@ -1,0 +1,53 @@
+"""Direct (forward) dynamics (§5.2): q̈ = ForwardDynamics(q, q̇, τ, f), the articulated-body algorithm.
+
+    q̈ = M(q)⁻¹ (τ + Σ_k J_kᵀ(q) f_k − C(q, q̇) q̇ − G(q))
+
+ABA never forms M: three passes over the tree (velocities; articulated-body inertias and bias forces from the
+leaves; accelerations from the root), O(n) — against O(n³) for the naive route of forming M and solving,
+:func:`robokit.textbook.dynamics.forward_dynamics`. Without contacts; contact models plug in through
+``simulate(..., acceleration=...)``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from robokit._validate import configuration, tangent
+from robokit.dynamics.forces import Forces, joint_forces
+
+if TYPE_CHECKING:
+    from robokit.robot import Robot
+
+_aba = pin.aba
+
+
+def forward_dynamics(
+    robot: Robot, q: Any, v: Any, tau: Any, *, forces: Forces | None = None, reference: Any = "local"
+) -> np.ndarray:
+    """q̈ = M⁻¹(τ + Σ Jᵀ f − C q̇ − G): the acceleration that the torques ``tau`` and forces produce (ABA).
+
+    Args:
+        robot: the robot.
+        q: configuration ``(nq,)``.
+        v: velocity q̇ ``(nv,)``.
+        tau: joint torques τ ``(nv,)`` [N·m or N] (a free-flyer's first six are usually 0: it is unactuated).
+        forces: external forces on links, ``{frame: pin.Force or (6,) [f; τ]}`` (see
+            :mod:`robokit.dynamics.forces`); ``None`` for none.
+        reference: frame the forces are expressed in: ``"local"``, ``"world"``, ``"local_world_aligned"``.
+
+    Returns:
+        q̈ ``(nv,)`` (for a free-flyer, the derivative of its body twist coordinates).
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad q, v, τ or force. FrameNotFound: a force on
+        an unknown frame. InvalidArgument: bad ``forces`` or ``reference``.
+    """
+    q = configuration(robot, q)
+    v = tangent(robot, v, "v")
+    tau = tangent(robot, tau, "tau")
+    if forces is None:
+        return _aba(robot.model, robot.data, q, v, tau)
+    return _aba(robot.model, robot.data, q, v, tau, joint_forces(robot, q, forces, reference))

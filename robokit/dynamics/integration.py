@@ -1,0 +1,265 @@
+"""Integrating the equation of motion on the configuration manifold (§5.2, direct dynamics in time).
+
+The state is (q, q̇) with q on the configuration manifold 𝒬 (quaternions, unit complex numbers) and q̇ in its
+tangent space; a step moves q with ``pin.integrate`` (q ⊕ δ, the exponential map of each joint), never by
+adding vectors to quaternions. Within a step the torque τ is held (zero-order hold, as a digital controller
+does), and q̈ = f(t, q, q̇, τ) is by default the articulated-body algorithm (:mod:`robokit.dynamics.direct`).
+
+- :func:`semi_implicit_euler`  q̇' = q̇ + Δt f(q, q̇),  q' = q ⊕ Δt q̇'  (first order, symplectic-Euler-like:
+  the energy error stays bounded instead of drifting).
+- :func:`rk4`  the classical fourth-order Runge–Kutta scheme carried onto the manifold (Munthe-Kaas): every
+  stage is q₀ ⊕ Θ, and the stage velocities are pulled back to the tangent space at q₀ by the Jacobian of
+  the difference, Θ̇ = ∂(q₁ ⊖ q₀)/∂q₁ · q̇ (``pin.dDifference``, the inverse of the right Jacobian of exp), so
+  the order stays 4 for free-flyers and spherical joints too. For models whose joints are all vector spaces
+  or S¹ this Jacobian is the identity and is skipped.
+- :func:`simulate`  the loop without contacts: a controller τ = u(t, q, q̇), fixed steps Δt, a
+  :class:`Trajectory` that ``Viewer.animate(traj.q, dt=traj.dt)`` plays.
+
+Contact models plug in through ``simulate(..., acceleration=f)``: any ``f(t, q, q̇, τ) -> q̈`` replaces ABA.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from robokit._validate import configuration, scalar, tangent
+from robokit.dynamics.forces import Forces, joint_forces
+from robokit.errors import InvalidArgument
+from robokit.kinematics.jacobian import reference_frame
+
+if TYPE_CHECKING:
+    from robokit.robot import Robot
+
+#: u(t, q, q̇) -> τ ``(nv,)``.
+Controller = Callable[[float, np.ndarray, np.ndarray], Any]
+#: f(t, q, q̇, τ) -> q̈ ``(nv,)``.
+Acceleration = Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+#: The integrators of :func:`simulate`.
+INTEGRATORS = ("rk4", "semi_implicit_euler")
+
+_ARG1 = pin.ArgumentPosition.ARG1
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A simulated motion sampled every ``dt``: ``t[k] = k·dt``, state (``q[k]``, ``v[k]``), torque ``tau[k]``
+    applied on [t[k], t[k+1]) (the last row is the controller's output at the final state).
+
+    Arrays are read-only. ``success`` is False when the simulation stopped early (``reason`` says why: the
+    state became non-finite); the arrays then end at the last finite state.
+    """
+
+    t: np.ndarray  #: (T,) [s]
+    q: np.ndarray  #: (T, nq)
+    v: np.ndarray  #: (T, nv)
+    tau: np.ndarray  #: (T, nv)
+    dt: float
+    integrator: str
+    success: bool
+    reason: str
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def duration(self) -> float:
+        """t[-1] − t[0] [s]."""
+        return float(self.t[-1] - self.t[0])
+
+
+def _flat(model: pin.Model) -> bool:
+    """True when every joint's configuration space is a vector space or S¹ (then ∂(q₁ ⊖ q₀)/∂q₁ = I)."""
+    return all(j.nq == j.nv or (j.nq == 2 and j.nv == 1) for j in model.joints[1:])
+
+
+def _default_acceleration(
+    robot: Robot, forces: Forces | Callable[..., Any] | None, reference: Any
+) -> Acceleration:
+    """ABA with the external forces: fixed in their frames (converted once), world-referenced (converted at
+    each stage, as their local expression moves with q), or a callable ``forces(t, q, v) -> mapping``."""
+    model, data = robot.model, robot.data
+    aba = pin.aba
+    if forces is None:
+        return lambda t, q, v, tau: aba(model, data, q, v, tau)
+    rf = reference_frame(reference)
+    if callable(forces):
+        force_fn = forces
+
+        def with_forces(t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+            current = force_fn(t, q, v)
+            if current is None:
+                return aba(model, data, q, v, tau)
+            return aba(model, data, q, v, tau, joint_forces(robot, q, current, rf))
+
+        return with_forces
+    if rf == pin.ReferenceFrame.LOCAL:
+        fext = joint_forces(robot, robot.neutral(), forces, rf)
+        return lambda t, q, v, tau: aba(model, data, q, v, tau, fext)
+    return lambda t, q, v, tau: aba(model, data, q, v, tau, joint_forces(robot, q, forces, rf))
+
+
+def _euler_step(
+    model: pin.Model, f: Acceleration, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    v_next = v + dt * f(t, q, v, tau)
+    return pin.integrate(model, q, dt * v_next), v_next
+
+
+def _rk4_step(
+    model: pin.Model,
+    f: Acceleration,
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+    flat: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    integrate = pin.integrate
+    h = 0.5 * dt
+    a1 = f(t, q, v, tau)
+    k1 = v
+    q2, v2 = integrate(model, q, h * k1), v + h * a1
+    a2 = f(t + h, q2, v2, tau)
+    k2 = v2 if flat else pin.dDifference(model, q, q2, _ARG1) @ v2
+    q3, v3 = integrate(model, q, h * k2), v + h * a2
+    a3 = f(t + h, q3, v3, tau)
+    k3 = v3 if flat else pin.dDifference(model, q, q3, _ARG1) @ v3
+    q4, v4 = integrate(model, q, dt * k3), v + dt * a3
+    a4 = f(t + dt, q4, v4, tau)
+    k4 = v4 if flat else pin.dDifference(model, q, q4, _ARG1) @ v4
+    sixth = dt / 6.0
+    return integrate(model, q, sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)), v + sixth * (
+        a1 + 2.0 * a2 + 2.0 * a3 + a4
+    )
+
+
+def _step_inputs(
+    robot: Robot, q: Any, v: Any, tau: Any, dt: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    return (
+        configuration(robot, q),
+        tangent(robot, v, "v"),
+        tangent(robot, tau, "tau"),
+        scalar(dt, "dt", positive=True),
+    )
+
+
+def semi_implicit_euler(
+    robot: Robot, q: Any, v: Any, tau: Any, dt: Any, *, forces: Forces | None = None, reference: Any = "local"
+) -> tuple[np.ndarray, np.ndarray]:
+    """One step q̇' = q̇ + Δt·ABA(q, q̇, τ), q' = q ⊕ Δt·q̇' (``dt`` [s] > 0); returns (q', q̇')."""
+    q, v, tau, h = _step_inputs(robot, q, v, tau, dt)
+    f = _default_acceleration(robot, forces, reference)
+    return _euler_step(robot.model, f, 0.0, q, v, tau, h)
+
+
+def rk4(
+    robot: Robot, q: Any, v: Any, tau: Any, dt: Any, *, forces: Forces | None = None, reference: Any = "local"
+) -> tuple[np.ndarray, np.ndarray]:
+    """One fourth-order Runge–Kutta step on the manifold with τ held (``dt`` [s] > 0); returns (q', q̇')."""
+    q, v, tau, h = _step_inputs(robot, q, v, tau, dt)
+    f = _default_acceleration(robot, forces, reference)
+    return _rk4_step(robot.model, f, 0.0, q, v, tau, h, _flat(robot.model))
+
+
+def _controller(robot: Robot, controller: Controller | Any | None) -> Controller:
+    if controller is None:
+        zero = np.zeros(robot.nv)
+        return lambda t, q, v: zero
+    if callable(controller):
+        return controller
+    tau = tangent(robot, controller, "controller (a constant torque)")
+    return lambda t, q, v: tau
+
+
+def simulate(
+    robot: Robot,
+    q0: Any,
+    v0: Any,
+    controller: Controller | Any | None = None,
+    dt: float = 1e-3,
+    duration: float = 1.0,
+    *,
+    integrator: str = "rk4",
+    forces: Forces | Callable[..., Any] | None = None,
+    reference: Any = "local",
+    acceleration: Acceleration | None = None,
+) -> Trajectory:
+    """Simulate the robot without contacts from (q0, v0) for ``duration`` [s] with fixed steps ``dt`` [s].
+
+    Args:
+        robot: the robot.
+        q0: initial configuration ``(nq,)``; v0: initial velocity ``(nv,)``.
+        controller: ``u(t, q, v) -> τ (nv,)`` called once per step (τ held over the step), a constant
+            ``(nv,)`` torque, or ``None`` for zero torque (the passive motion).
+        dt: step [s] > 0. duration: [s] > 0; the trajectory has ⌈duration/dt⌉ + 1 samples.
+        integrator: ``"rk4"`` (default) or ``"semi_implicit_euler"``.
+        forces: external forces ``{frame: force}`` held during the simulation (see
+            :mod:`robokit.dynamics.forces`), or ``forces(t, q, v) -> mapping | None`` for time-varying ones.
+        reference: frame of the forces: ``"local"``, ``"world"``, ``"local_world_aligned"``.
+        acceleration: ``f(t, q, v, τ) -> q̈`` replacing ABA (where contact models plug in); ``forces`` must
+            then be ``None``.
+
+    Returns:
+        the :class:`Trajectory`. If the state becomes non-finite (a stiff system with too large a step), the
+        simulation stops there with ``success=False``.
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad q0, v0, or a controller output of the wrong
+        size. InvalidArgument: bad dt, duration, integrator, or both ``forces`` and ``acceleration``.
+    """
+    q = configuration(robot, q0, "q0").copy()
+    v = tangent(robot, v0, "v0").copy()
+    h = scalar(dt, "dt", positive=True)
+    span = scalar(duration, "duration", positive=True)
+    if integrator not in INTEGRATORS:
+        raise InvalidArgument(f"integrator: expected one of {INTEGRATORS}, received {integrator!r}")
+    if acceleration is not None and forces is not None:
+        raise InvalidArgument("give external forces either as `forces` or inside `acceleration`, not both")
+    if acceleration is not None and not callable(acceleration):
+        raise InvalidArgument(f"acceleration: expected f(t, q, v, tau) -> q̈, received {acceleration!r}")
+    if forces is not None and not (callable(forces) or isinstance(forces, Mapping)):
+        raise InvalidArgument(f"forces: expected a mapping or a callable, received {type(forces).__name__}")
+    f = acceleration if acceleration is not None else _default_acceleration(robot, forces, reference)
+    u = _controller(robot, controller)
+    model = robot.model
+    flat = _flat(model)
+    normalize = robot.has_normalized_joints
+    n_steps = max(1, math.ceil(span / h - 1e-9))
+    qs, vs, taus = [q], [v], []
+    success, reason = True, f"{n_steps} steps of {h:g} s"
+    for k in range(n_steps + 1):
+        t = k * h
+        tau = tangent(robot, u(t, q, v), f"controller output at t = {t:.6g} s")
+        taus.append(tau.copy())
+        if k == n_steps:
+            break
+        if integrator == "rk4":
+            q, v = _rk4_step(model, f, t, q, v, tau, h, flat)
+        else:
+            q, v = _euler_step(model, f, t, q, v, tau, h)
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            success, reason = (
+                False,
+                f"the state became non-finite at t = {(k + 1) * h:.6g} s (step too large?)",
+            )
+            break
+        if normalize:
+            q = pin.normalize(model, q)
+        qs.append(q)
+        vs.append(v)
+    T = len(qs)
+    t_arr, q_arr, v_arr, tau_arr = np.arange(T) * h, np.array(qs), np.array(vs), np.array(taus[:T])
+    for arr in (t_arr, q_arr, v_arr, tau_arr):
+        arr.flags.writeable = False
+    return Trajectory(
+        t_arr, q_arr, v_arr, tau_arr, dt=h, integrator=integrator, success=success, reason=reason
+    )
