@@ -28,6 +28,7 @@ from robokit import _validate
 from robokit.errors import (
     DimensionError,
     FrameNotFound,
+    InvalidArgument,
     InvalidConfiguration,
     JointNotFound,
     ModelFileNotFound,
@@ -483,27 +484,39 @@ def load(
 
 
 def serial_chain(
-    n: int, *, link_length: float = 0.2, rng: np.random.Generator | int | None = 0, name: str | None = None
+    n: int,
+    *,
+    link_length: float = 0.2,
+    axes: str = "xyz",
+    rng: np.random.Generator | int | None = 0,
+    name: str | None = None,
 ) -> Robot:
     """A serial chain of ``n`` revolute links built in code (the O(n) vs O(n³) examples of §5.2).
 
-    Joint i turns about x, y or z (drawn at random, so the chain is not planar), sits ``link_length`` [m]
-    along the z axis of joint i − 1, with limits ±π and a random rigid body: mass 0.5–2 kg, centre of mass
-    halfway along the link, the inertia of a solid box of that mass whose sides are 10–50 % of the link. The
-    frame ``"tip"`` is at the end of the last link. With a fixed seed the chain is the same on every run.
+    Joint i turns about x, y or z drawn at random (``axes="xyz"``, Pinocchio's aligned joints, as in most
+    URDFs) or about a random unit axis (``axes="random"``: then every entry of M(q) is non-zero). It sits
+    ``link_length`` [m] along the z axis of joint i − 1, with limits ±π and a random rigid body: mass 0.5–2
+    kg, centre of mass halfway along the link, the inertia of a solid box of that mass whose sides are 10–50 %
+    of the link. The frame ``"tip"`` is at the end of the last link. A fixed seed gives the same chain.
 
     Raises:
-        InvalidArgument: ``n`` is not an integer ≥ 1, or ``link_length`` not > 0.
+        InvalidArgument: ``n`` is not an integer ≥ 1, ``link_length`` not > 0, or ``axes`` unknown.
     """
     n = _validate.integer(n, "n", minimum=1)
     length = _validate.scalar(link_length, "link_length", positive=True)
+    if axes not in ("xyz", "random"):
+        raise InvalidArgument(f"axes: expected 'xyz' or 'random', received {axes!r}")
     gen = np.random.default_rng(rng)
     model = pin.Model()
     model.name = name or f"serial_chain_{n}"
     joint_types = (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ)
     parent, placement = 0, pin.SE3.Identity()
     for i in range(1, n + 1):
-        joint = joint_types[int(gen.integers(3))]()
+        if axes == "xyz":
+            joint = joint_types[int(gen.integers(3))]()
+        else:
+            axis = gen.normal(size=3)
+            joint = pin.JointModelRevoluteUnaligned(axis / np.linalg.norm(axis))
         jid = model.addJoint(
             parent,
             joint,

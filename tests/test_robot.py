@@ -14,6 +14,7 @@ import robokit
 from robokit.errors import (
     DimensionError,
     FrameNotFound,
+    InvalidArgument,
     InvalidConfiguration,
     JointNotFound,
     ModelFileNotFound,
@@ -194,3 +195,37 @@ def test_unresolved_mesh_paths_hint_at_package_dirs(tmp_path: Path) -> None:
     )
     with pytest.raises(ModelLoadError, match="package_dirs"):
         robokit.load(urdf)
+
+
+def test_serial_chain_is_a_seeded_chain_of_revolute_links() -> None:
+    chain = robokit.serial_chain(12, link_length=0.3, rng=4)
+    model = chain.model
+    assert (chain.nq, chain.nv, model.njoints) == (12, 12, 13)
+    assert list(model.parents)[1:] == list(range(12))
+    assert all(j.shortname() in ("JointModelRX", "JointModelRY", "JointModelRZ") for j in model.joints[1:])
+    assert np.array_equal(model.lowerPositionLimit, -np.pi * np.ones(12))
+    # the same seed gives the same chain; the tip is 12 links of 0.3 m away at the neutral configuration
+    other = robokit.serial_chain(12, link_length=0.3, rng=4)
+    assert [j.shortname() for j in other.model.joints] == [j.shortname() for j in model.joints]
+    assert all(a == b for a, b in zip(other.model.inertias, model.inertias, strict=True))
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    assert np.allclose(data.oMf[chain.frame_id("tip")].translation, [0.0, 0.0, 12 * 0.3])
+    for i in range(1, 13):
+        inertia = model.inertias[i]
+        assert 0.5 <= inertia.mass <= 2.0 and np.allclose(inertia.lever, [0.0, 0.0, 0.15])
+        assert np.all(np.linalg.eigvalsh(inertia.inertia) > 0)
+    # the mass matrix of the chain is dense at a random configuration (the point of §5.2's O(n) claim)
+    M = pin.crba(model, data, chain.random_configuration(0))
+    assert np.all(np.linalg.eigvalsh(M) > 0)
+
+
+@pytest.mark.parametrize("bad", [0, -3, 2.5, "7", True])
+def test_serial_chain_rejects_bad_sizes(bad: object) -> None:
+    with pytest.raises(InvalidArgument):
+        robokit.serial_chain(bad)  # type: ignore[arg-type]
+
+
+def test_serial_chain_rejects_bad_link_length() -> None:
+    with pytest.raises(InvalidArgument):
+        robokit.serial_chain(3, link_length=0.0)

@@ -49,6 +49,7 @@ def inverse_dynamics_derivatives(
     a = tangent(robot, a, "a")
     model, data = robot.model, robot.data
     if forces is None:
+        reference_frame(reference)  # a bad reference is an error even without forces
         out = pin.computeRNEADerivatives(model, data, q, v, a)
     else:
         out = pin.computeRNEADerivatives(model, data, q, v, a, _local_forces(robot, q, forces, reference))
@@ -71,6 +72,7 @@ def forward_dynamics_derivatives(
     tau = tangent(robot, tau, "tau")
     model, data = robot.model, robot.data
     if forces is None:
+        reference_frame(reference)  # a bad reference is an error even without forces
         out = pin.computeABADerivatives(model, data, q, v, tau)
     else:
         out = pin.computeABADerivatives(model, data, q, v, tau, _local_forces(robot, q, forces, reference))

@@ -4,10 +4,15 @@
 
 with c_k the centre of mass of body k and g the model's gravity (Pinocchio's default (0, 0, −9.81) m/s², so
 V = Σ m_k 9.81 z_k). Without torques, friction or contacts, E = T + V is constant along the motion.
+
+T includes the rotor inertias (``model.armature``, ½ Σ a_j q̇_j²), as M(q) and ABA do. Pinocchio 4.1's
+``computeKineticEnergy`` leaves the armature of unaligned revolute and helical joints out (it keeps that of
+the aligned ones); :func:`kinetic_energy` adds it back, so that T = ½ q̇ᵀ M q̇ holds for every joint type.
 """
 
 from __future__ import annotations
 
+import weakref
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -19,11 +24,29 @@ if TYPE_CHECKING:
     from robokit.robot import Robot
 
 
+#: Joints whose armature Pinocchio 4.1's computeKineticEnergy omits (checked by the tests).
+_ARMATURE_OMITTED = ("JointModelRevoluteUnaligned", "JointModelHelicalUnaligned")
+_omitted_indices: weakref.WeakKeyDictionary[pin.Model, np.ndarray] = weakref.WeakKeyDictionary()
+
+
+def _kinetic_energy(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) -> float:
+    T = pin.computeKineticEnergy(model, data, q, v)
+    idx = _omitted_indices.get(model)
+    if idx is None:
+        idx = np.array(
+            [j.idx_v for j in model.joints[1:] if j.shortname() in _ARMATURE_OMITTED], dtype=np.intp
+        )
+        _omitted_indices[model] = idx
+    if idx.size:
+        T += 0.5 * float(model.armature[idx] @ (v[idx] * v[idx]))
+    return float(T)
+
+
 def kinetic_energy(robot: Robot, q: Any, v: Any) -> float:
-    """T = ½ q̇ᵀ M(q) q̇ [J]."""
+    """T = ½ q̇ᵀ M(q) q̇ [J] (rotor inertias included)."""
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
-    return float(pin.computeKineticEnergy(robot.model, robot.data, q, v))
+    return _kinetic_energy(robot.model, robot.data, q, v)
 
 
 def potential_energy(robot: Robot, q: Any) -> float:
@@ -37,7 +60,7 @@ def mechanical_energy(robot: Robot, q: Any, v: Any) -> float:
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
     model, data = robot.model, robot.data
-    return float(pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q))
+    return _kinetic_energy(model, data, q, v) + float(pin.computePotentialEnergy(model, data, q))
 
 
 def center_of_mass(robot: Robot, q: Any) -> np.ndarray:

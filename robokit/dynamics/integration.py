@@ -5,8 +5,9 @@ tangent space; a step moves q with ``pin.integrate`` (q ⊕ δ, the exponential 
 adding vectors to quaternions. Within a step the torque τ is held (zero-order hold, as a digital controller
 does), and q̈ = f(t, q, q̇, τ) is by default the articulated-body algorithm (:mod:`robokit.dynamics.direct`).
 
-- :func:`semi_implicit_euler`  q̇' = q̇ + Δt f(q, q̇),  q' = q ⊕ Δt q̇'  (first order, symplectic-Euler-like:
-  the energy error stays bounded instead of drifting).
+- :func:`semi_implicit_euler`  q̇' = q̇ + Δt f(q, q̇),  q' = q ⊕ Δt q̇'  (first order). With a constant M
+  (a single pendulum) it is symplectic Euler and the energy error stays bounded; with M(q) (the double
+  pendulum) this velocity form is not symplectic and the energy drifts slowly, at a rate ∝ Δt.
 - :func:`rk4`  the classical fourth-order Runge–Kutta scheme carried onto the manifold (Munthe-Kaas): every
   stage is q₀ ⊕ Θ, and the stage velocities are pulled back to the tangent space at q₀ by the Jacobian of
   the difference, Θ̇ = ∂(q₁ ⊖ q₀)/∂q₁ · q̇ (``pin.dDifference``, the inverse of the right Jacobian of exp), so
@@ -30,7 +31,7 @@ import pinocchio as pin
 
 from robokit._validate import configuration, scalar, tangent
 from robokit.dynamics.forces import Forces, joint_forces
-from robokit.errors import InvalidArgument
+from robokit.errors import DimensionError, InvalidArgument
 from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
@@ -86,9 +87,9 @@ def _default_acceleration(
     each stage, as their local expression moves with q), or a callable ``forces(t, q, v) -> mapping``."""
     model, data = robot.model, robot.data
     aba = pin.aba
+    rf = reference_frame(reference)  # checked even without forces: a bad reference is an error
     if forces is None:
         return lambda t, q, v, tau: aba(model, data, q, v, tau)
-    rf = reference_frame(reference)
     if callable(forces):
         force_fn = forces
 
@@ -170,6 +171,20 @@ def rk4(
     return _rk4_step(robot.model, f, 0.0, q, v, tau, h, _flat(robot.model))
 
 
+def _checked(robot: Robot, acceleration: Acceleration) -> Acceleration:
+    """The user's ``f(t, q, v, τ)`` with its output checked for shape (not finiteness: a diverging model
+    ends the simulation with ``success=False`` instead)."""
+    shape = robot.v_shape
+
+    def f(t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        a = np.asarray(acceleration(t, q, v, tau), dtype=float)
+        if a.shape != shape:
+            raise DimensionError(f"acceleration output at t = {t:.6g} s", shape, a.shape)
+        return a
+
+    return f
+
+
 def _controller(robot: Robot, controller: Controller | Any | None) -> Controller:
     if controller is None:
         zero = np.zeros(robot.nv)
@@ -228,7 +243,11 @@ def simulate(
         raise InvalidArgument(f"acceleration: expected f(t, q, v, tau) -> q̈, received {acceleration!r}")
     if forces is not None and not (callable(forces) or isinstance(forces, Mapping)):
         raise InvalidArgument(f"forces: expected a mapping or a callable, received {type(forces).__name__}")
-    f = acceleration if acceleration is not None else _default_acceleration(robot, forces, reference)
+    f = (
+        _checked(robot, acceleration)
+        if acceleration is not None
+        else _default_acceleration(robot, forces, reference)
+    )
     u = _controller(robot, controller)
     model = robot.model
     flat = _flat(model)

@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from robokit._validate import configuration, tangent
 from robokit.dynamics.forces import Forces, joint_forces
+from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -49,5 +50,7 @@ def inverse_dynamics(
     v = tangent(robot, v, "v")
     a = tangent(robot, a, "a")
     if forces is None:
+        if reference != "local":
+            reference_frame(reference)  # a bad reference is an error even without forces
         return _rnea(robot.model, robot.data, q, v, a)
     return _rnea(robot.model, robot.data, q, v, a, joint_forces(robot, q, forces, reference))

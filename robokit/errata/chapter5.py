@@ -1,0 +1,781 @@
+"""Errata of Chapter 5, §5 (introduction), §5.1 (physical equations) and §5.2 (contact forces), found by
+computation.
+
+The ``printed_*`` functions transcribe what §5–5.2 print, in plain numpy on Pinocchio's kinematics; the
+``corrected_*`` functions are the corrections. Each erratum of :data:`ERRATA` measures both against a ground
+truth on the same random inputs: Pinocchio's dynamics (``pin.aba``, ``pin.rnea``, ``pin.crba``,
+``pin.computeCoriolisMatrix``, ``pin.computeGeneralizedGravity``) or a closed form (the harmonic oscillator).
+The textbook layer enters once: §5.2's check runs :func:`robokit.textbook.dynamics.articulated_body`, which
+keeps the corrected statement (an O(n) recursion that never forms M).
+
+Robots: a free rigid body (a free-flyer joint with one random inertia, built here), the
+``planar_double_pendulum`` of robokit, ``panda`` (kinematics and inertias from example-robot-data's URDF, no
+meshes) and random serial chains of revolute joints about random axes (``robokit.serial_chain(n,
+axes="random")``, whose M(q) has no zero entry).
+
+Checked and correct as printed (no erratum), by the tests of ``tests/errata/test_errata_ch5.py``:
+
+- §5.1 Euler's equation I_k ω̇_k + ω_k × I_k ω_k = τ_k in the body frame at the centre of mass
+  (:func:`euler_equation` against ``pin.aba`` on a free body, and against a world-frame integration of the
+  angular momentum by ``scipy``).
+- §5.2 M(q) q̈ + C(q, q̇) + G(q) = τ + J_cᵀ(q) λ_c, with C(q, q̇) the vector of Coriolis and centrifugal
+  effects C(q, q̇) q̇ (against ``pin.crba``, ``pin.computeCoriolisMatrix``, ``pin.computeGeneralizedGravity``
+  and the joint Jacobian, with λ_c an external force of ``pin.aba`` / ``pin.rnea``), and q̈ =
+  ForwardDynamics(q, q̇, τ, λ_c) by the ABA.
+- §5.2 the ABA costs O(n) (the fitted exponent of ``robokit bench dynamics`` on serial chains of 2 to 200
+  links measures it; no timing here), and a contact Jacobian J_c is sparse (on Talos, only the joints that support the foot have
+  non-zero columns). The naive direct dynamics (form M, then a dense Cholesky solve of n³/3 flops) is O(n³):
+  right, not measured.
+
+One candidate was folded into another erratum rather than recorded alone: §5.2's "[inverse dynamics] can also
+be solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)". The RNEA
+integrates nothing (one pass over the bodies from the root for velocities and accelerations, one back for the
+forces, at one instant); no computation measures a wording fairly on its own, so the §5 erratum on inverse
+dynamics, whose check evaluates the RNEA from one instant's (q, q̇, q̈) only, carries the correction.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+import robokit
+from robokit.errata import Erratum, max_error, min_error
+from robokit.errors import InvalidArgument
+from robokit.textbook import dynamics as textbook
+
+__all__ = [
+    "ERRATA",
+    "body_accelerations",
+    "corrected_equation_of_motion_residual",
+    "corrected_gauss_acceleration",
+    "corrected_newton_body",
+    "euler_equation",
+    "free_accelerations",
+    "free_body_model",
+    "gauss_deviation",
+    "kinetic_distance",
+    "mass_matrix_density",
+    "oscillator_action",
+    "oscillator_path",
+    "printed_equation_of_motion_residual",
+    "printed_gauss_minimiser",
+    "printed_newton_body",
+    "self_motion",
+]
+
+_I3 = np.eye(3)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Small helpers
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """A uniform random rotation (3, 3): QR of a Gaussian matrix with the sign fixed."""
+    Q, R = np.linalg.qr(rng.normal(size=(3, 3)))
+    Q = Q * np.sign(np.diag(R))
+    return Q if np.linalg.det(Q) > 0 else -Q
+
+
+def _random_inertia(rng: np.random.Generator, com_scale: float = 0.1) -> pin.Inertia:
+    """A physically valid random inertia: mass in [0.5, 2] kg, centre of mass ~ N(0, com_scale²) [m] in the
+    joint frame, rotational inertia at the centre of mass of a solid box of random sides [0.05, 0.5] m turned
+    by a random rotation (so the triangle inequalities of the principal moments hold)."""
+    mass = rng.uniform(0.5, 2.0)
+    a, b, c = rng.uniform(0.05, 0.5, 3)
+    principal = mass / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+    R = _random_rotation(rng)
+    return pin.Inertia(mass, rng.normal(scale=com_scale, size=3), R @ np.diag(principal) @ R.T)
+
+
+@functools.cache
+def _panda() -> robokit.Robot:
+    """Panda's kinematics and inertias (example-robot-data's URDF, no meshes), shared with the Chapter 3
+    errata (parsed once)."""
+    from robokit.errata.chapter3 import _robot
+
+    return _robot("panda")
+
+
+@functools.cache
+def _double_pendulum() -> robokit.Robot:
+    return robokit.load("planar_double_pendulum")
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.1 Newton-Euler equations of one rigid body
+# ---------------------------------------------------------------------------------------------------------
+
+
+def free_body_model(inertia: pin.Inertia) -> pin.Model:
+    """A single rigid body on a free-flyer joint, with no gravity, its frame at the centre of mass.
+
+    Args:
+        inertia: its spatial inertia; its centre of mass is moved to the joint origin (the lever is dropped),
+            so that the joint frame is the body frame of §5.1 "whose origin coincides with the body's centre of
+            mass".
+
+    Returns:
+        the model (nq = 7, nv = 6). Pinocchio's free-flyer velocity is the body twist [v; ω] in the body frame,
+        and ``pin.aba`` returns its time derivative [v̇; ω̇] (of those body-frame coordinates).
+    """
+    model = pin.Model()
+    jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "body")
+    model.appendBodyToJoint(jid, pin.Inertia(inertia.mass, np.zeros(3), inertia.inertia), pin.SE3.Identity())
+    model.gravity = pin.Motion.Zero()
+    return model
+
+
+def printed_newton_body(mass: float, force: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """§5.1 Newton's equation m_k ẍ_k = f_k "written in the body frame": ẍ_k = f_k / m_k.
+
+    Read in body coordinates (the reading the sentence gives both equations): ẍ_k is the time derivative v̇ of
+    the body-frame velocity v of the centre of mass, as ω̇_k in Euler's equation is that of the body-frame ω.
+
+    Args:
+        mass: m [kg]; force: f (3,) [N] in the body frame; v, omega: the body's velocity (3,) [m/s] and angular
+            velocity (3,) [rad/s] in the body frame (unused by the print; same signature as the correction).
+
+    Returns:
+        v̇ (3,) [m/s²].
+    """
+    del v, omega
+    return np.asarray(force, dtype=float) / mass
+
+
+def corrected_newton_body(mass: float, force: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Newton's equation in body coordinates: m (v̇ + ω × v) = f, so v̇ = f/m − ω × v.
+
+    (m Rᵀp̈ = f for the world acceleration p̈ of the centre of mass: Rᵀp̈ = v̇ + ω × v.) Same arguments as
+    :func:`printed_newton_body`; returns v̇ (3,) [m/s²].
+    """
+    return np.asarray(force, dtype=float) / mass - np.cross(omega, v)
+
+
+def euler_equation(inertia: np.ndarray, omega: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """§5.1 Euler's equation I ω̇ + ω × I ω = τ (right as printed), solved for ω̇ = I⁻¹(τ − ω × I ω).
+
+    inertia (3, 3) [kg·m²] about the centre of mass, omega (3,) [rad/s], torque (3,) [N·m], all in the body
+    frame. Returns ω̇ (3,) [rad/s²].
+    """
+    inertia = np.asarray(inertia, dtype=float)
+    return np.linalg.solve(inertia, np.asarray(torque) - np.cross(omega, inertia @ np.asarray(omega)))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.1 least action: the harmonic oscillator
+# ---------------------------------------------------------------------------------------------------------
+
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(48)
+
+#: A path t ↦ (x(t), ẋ(t)) on arrays of times.
+PathFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def oscillator_path(mass: float, stiffness: float, duration: float, x0: float, x1: float) -> PathFn:
+    """The true motion of the oscillator m ẍ = −k x from x(0) = x0 to x(T) = x1 (closed form).
+
+    x(t) = x0 cos ω₀t + (x1 − x0 cos ω₀T) / sin ω₀T · sin ω₀t, ω₀ = √(k/m) (T must not be a multiple of π/ω₀,
+    where the boundary-value problem is singular). Returns t ↦ (x(t), ẋ(t)) on arrays of times [s] → [m],
+    [m/s].
+    """
+    w = math.sqrt(stiffness / mass)
+    b = (x1 - x0 * math.cos(w * duration)) / math.sin(w * duration)
+
+    def path(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        return x0 * np.cos(w * t) + b * np.sin(w * t), w * (-x0 * np.sin(w * t) + b * np.cos(w * t))
+
+    return path
+
+
+def oscillator_action(mass: float, stiffness: float, duration: float, path: PathFn) -> float:
+    """The action S = ∫₀ᵀ (T − V) dt = ∫₀ᵀ (½ m ẋ² − ½ k x²) dt of a path t ↦ (x, ẋ) [J·s].
+
+    48-point Gauss–Legendre quadrature: exact to rounding for the trigonometric paths used here.
+    """
+    t = 0.5 * duration * (_NODES + 1.0)
+    x, xd = path(t)
+    return float(0.5 * duration * np.sum(_WEIGHTS * (0.5 * mass * xd**2 - 0.5 * stiffness * x**2)))
+
+
+def _sine_perturbation(duration: float, coefficients: np.ndarray) -> PathFn:
+    """η(t) = Σⱼ cⱼ sin(jπt/T), j = 1 … len(c): a perturbation that keeps both end points."""
+    j = np.arange(1, len(coefficients) + 1)
+    k = j * np.pi / duration
+
+    def eta(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)[..., None]
+        return np.sum(coefficients * np.sin(k * t), axis=-1), np.sum(
+            coefficients * k * np.cos(k * t), axis=-1
+        )
+
+    return eta
+
+
+def _shifted(path: PathFn, eta: PathFn, eps: float) -> PathFn:
+    def out(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        (x, xd), (e, ed) = path(t), eta(t)
+        return x + eps * e, xd + eps * ed
+
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.1 (5.1.1)-(5.1.2): Gauss's principle of least constraint
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _bodies(model: pin.Model) -> list[int]:
+    return [j for j in range(1, model.njoints) if model.inertias[j].mass > 0.0]
+
+
+def body_accelerations(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """ẍ_k and ω̇_k of every body k (a joint with a mass) for the motion (q, q̇, q̈), in world axes.
+
+    ẍ_k is the classical acceleration of body k's centre of mass [m/s²], ω̇_k its angular acceleration
+    [rad/s²]; both (n_bodies, 3), bodies in joint order. By Pinocchio's forward kinematics: with (v, ω) and
+    (a, α) the body's spatial velocity and acceleration in its joint frame and c its centre of mass there,
+    ẍ = R (a + α × c + ω × (v + ω × c)), ω̇ = R α.
+    """
+    pin.forwardKinematics(model, data, q, v, a)
+    xdd, wd = [], []
+    for j in _bodies(model):
+        R, c = data.oMi[j].rotation, model.inertias[j].lever
+        vj, aj = data.v[j], data.a[j]
+        w = vj.angular
+        xdd.append(R @ (aj.linear + np.cross(aj.angular, c) + np.cross(w, vj.linear + np.cross(w, c))))
+        wd.append(R @ aj.angular)
+    return np.array(xdd), np.array(wd)
+
+
+def _world_inertias(model: pin.Model, data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
+    """Masses (n_bodies,) [kg] and rotational inertias about the centres of mass in world axes (n_bodies, 3,
+    3) [kg·m²], at the placements of ``data.oMi``."""
+    bodies = _bodies(model)
+    masses = np.array([model.inertias[j].mass for j in bodies])
+    inertias = np.array(
+        [data.oMi[j].rotation @ model.inertias[j].inertia @ data.oMi[j].rotation.T for j in bodies]
+    )
+    return masses, inertias
+
+
+def free_accelerations(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The accelerations each body would have if it were free (no joint) under gravity alone, world axes.
+
+    ẍ_k = g (``model.gravity``), ω̇_k = −I_k⁻¹(ω_k × I_k ω_k) (Euler's equation with τ = 0). Returns
+    (n_bodies, 3) [m/s²] and (n_bodies, 3) [rad/s²].
+    """
+    pin.forwardKinematics(model, data, q, v)
+    _, inertias = _world_inertias(model, data)
+    g = np.asarray(model.gravity.linear, dtype=float)
+    xdd, wd = [], []
+    for j, Iw in zip(_bodies(model), inertias, strict=True):
+        w = data.oMi[j].rotation @ data.v[j].angular
+        xdd.append(g)
+        wd.append(-np.linalg.solve(Iw, np.cross(w, Iw @ w)))
+    return np.array(xdd), np.array(wd)
+
+
+def gauss_deviation(
+    masses: np.ndarray,
+    inertias: np.ndarray,
+    xdd: np.ndarray,
+    wd: np.ndarray,
+    xdd_ref: np.ndarray,
+    wd_ref: np.ndarray,
+) -> float:
+    """(5.1.1): 𝒟 = Σₖ ½ (ẍₖ − ẍ̲ₖ)ᵀ mₖ (ẍₖ − ẍ̲ₖ) + ½ (ω̇ₖ − ω̲̇ₖ)ᵀ Iₖ (ω̇ₖ − ω̲̇ₖ) [kg·m²/s⁴].
+
+    masses (n,), inertias (n, 3, 3) in the axes of the accelerations (n, 3) each; ``*_ref`` are the
+    underlined ones.
+    """
+    dx, dw = np.asarray(xdd) - xdd_ref, np.asarray(wd) - wd_ref
+    return float(
+        0.5 * np.sum(masses * np.sum(dx * dx, axis=1)) + 0.5 * np.einsum("ki,kij,kj->", dw, inertias, dw)
+    )
+
+
+def kinetic_distance(
+    masses: np.ndarray,
+    inertias: np.ndarray,
+    xdd: np.ndarray,
+    wd: np.ndarray,
+    xdd_ref: np.ndarray,
+    wd_ref: np.ndarray,
+) -> float:
+    """√(2𝒟): the distance of two sets of body accelerations in the kinetic metric of (5.1.1) [kg^½·m/s²]."""
+    return math.sqrt(gauss_deviation(masses, inertias, xdd, wd, xdd_ref, wd_ref)) * math.sqrt(2.0)
+
+
+def printed_gauss_minimiser(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, reading: str = "free"
+) -> tuple[np.ndarray, np.ndarray]:
+    """(5.1.2) as printed: min over ẍ_k, ω̇_k of 𝒟, with no constraint: the minimiser is ẍ_k = ẍ̲_k, ω̇_k = ω̲̇_k.
+
+    The notes call the underlined accelerations "the desired motion" without defining them; ``reading``:
+    ``"free"`` (Gauss's free accelerations, :func:`free_accelerations`: the only reading in which 𝒟 is the
+    constraint of Gauss's principle) or ``"rest"`` (a desired motion at rest: zero accelerations). Returns
+    the minimiser's (ẍ_k, ω̇_k), (n_bodies, 3) each, world axes.
+
+    Raises:
+        InvalidArgument: ``reading`` is neither ``"free"`` nor ``"rest"``.
+    """
+    xdd, wd = free_accelerations(model, data, q, v)
+    if reading == "free":
+        return xdd, wd
+    if reading == "rest":
+        return np.zeros_like(xdd), np.zeros_like(wd)
+    raise InvalidArgument(f"reading must be 'free' or 'rest', got {reading!r}")
+
+
+def corrected_gauss_acceleration(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+) -> np.ndarray:
+    """Gauss's principle of least constraint: q̈ = argmin over q̈ of 𝒟(q̈) − τᵀq̈.
+
+    The bodies' accelerations are those the joints allow, ẍ_k = J_k q̈ + J̇_k q̇ and ω̇_k = J_ω,k q̈ + J̇_ω,k q̇
+    (affine in q̈: built here from nv + 1 forward-kinematics passes), the underlined ones are the free
+    accelerations (:func:`free_accelerations`) and the joint torques τ (nv,) [N·m] add the work term −τᵀq̈.
+    𝒟 − τᵀq̈ = ½ q̈ᵀ H q̈ + hᵀ q̈ + const with H = Σ J_kᵀ m_k J_k + J_ω,kᵀ I_k J_ω,k = M(q); its minimiser
+    −H⁻¹h solves M q̈ + C(q, q̇) q̇ + G(q) = τ. Returns q̈ (nv,).
+    """
+    nv = model.nv
+    x0, w0 = body_accelerations(model, data, q, v, np.zeros(nv))
+    A = np.empty((nv, *x0.shape))
+    B = np.empty((nv, *w0.shape))
+    for i in range(nv):
+        xi, wi = body_accelerations(model, data, q, v, np.eye(nv)[i])
+        A[i], B[i] = xi - x0, wi - w0  # column i of J_k, J_ω,k for every body
+    masses, inertias = _world_inertias(model, data)
+    xf, wf = free_accelerations(model, data, q, v)
+    H = np.einsum("k,ikc,jkc->ij", masses, A, A) + np.einsum("ikc,kcd,jkd->ij", B, inertias, B)
+    h = np.einsum("k,ikc,kc->i", masses, A, x0 - xf) + np.einsum("ikc,kcd,kd->i", B, inertias, w0 - wf)
+    return np.linalg.solve(H, np.asarray(tau, dtype=float) - h)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.1 (5.1.3): the equation of motion in joint space
+# ---------------------------------------------------------------------------------------------------------
+
+
+def printed_equation_of_motion_residual(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, F: np.ndarray
+) -> np.ndarray:
+    """(5.1.3) as printed, M(q) q̈ + C(q, q̇) − F = 0, with C(q, q̇) "the Coriolis matrix".
+
+    A matrix (nv, nv) cannot be added to the vectors M q̈ and F: the only defined reading applies it to q̇,
+    C(q, q̇) q̇ (``pin.computeCoriolisMatrix``). F (nv,) [N·m] are "the forces applied to the joints". Returns
+    the residual M q̈ + C q̇ − F (nv,).
+    """
+    M = pin.crba(model, data, q)
+    C = pin.computeCoriolisMatrix(model, data, q, v)
+    return M @ a + C @ v - np.asarray(F, dtype=float)
+
+
+def corrected_equation_of_motion_residual(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: np.ndarray
+) -> np.ndarray:
+    """M(q) q̈ + C(q, q̇) q̇ + G(q) − τ (nv,): zero on every true motion (§5.2 with no contact)."""
+    M = pin.crba(model, data, q)
+    C = pin.computeCoriolisMatrix(model, data, q, v)
+    G = pin.computeGeneralizedGravity(model, data, q)
+    return M @ a + C @ v + G - np.asarray(tau, dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5: inverse dynamics
+# ---------------------------------------------------------------------------------------------------------
+
+
+def self_motion(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    frame: int,
+    joints: slice,
+    speed: float,
+    acceleration: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """A joint motion (q̇, q̈) at q that leaves the frame's pose, twist and acceleration those of rest.
+
+    q̇ = speed · n with n a unit vector of the kernel of the frame Jacobian restricted to ``joints`` (the other
+    joints do not move); q̈ = −J⁺ (J̇ q̇) + acceleration · n, so that the frame's spatial acceleration J q̈ + J̇ q̇
+    is zero. Needs the restricted Jacobian (6, m) of rank 6 with m = 7 (a one-dimensional kernel), e.g.
+    panda's arm. speed [rad/s], acceleration [rad/s²]; returns (q̇, q̈) (nv,) each.
+    """
+    nv = model.nv
+    J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL)[:, joints]
+    _, _, Vt = np.linalg.svd(J)
+    n = np.zeros(nv)
+    n[joints] = Vt[-1]
+    qd = speed * n
+    pin.forwardKinematics(model, data, q, qd, np.zeros(nv))
+    drift = pin.getFrameAcceleration(model, data, frame, pin.LOCAL).vector  # J̇ q̇ (LOCAL spatial)
+    qdd = acceleration * n
+    qdd[joints] -= np.linalg.pinv(J) @ drift
+    return qd, qdd
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.2: the articulated-body algorithm on a dense mass matrix
+# ---------------------------------------------------------------------------------------------------------
+
+
+def mass_matrix_density(M: np.ndarray, rtol: float = 1e-12) -> float:
+    """The fraction of entries of M with |Mᵢⱼ| > rtol · max|M| (1: full; a sparse matrix: ≪ 1)."""
+    M = np.asarray(M, dtype=float)
+    return float(np.mean(np.abs(M) > rtol * np.abs(M).max()))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Checks: each returns (printed_error, corrected_error)
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _check_newton_body_frame(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for _ in range(40):
+        inertia = _random_inertia(rng)
+        model = free_body_model(inertia)
+        data = model.createData()
+        m = inertia.mass
+        quat = rng.normal(size=4)
+        q = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat)])
+        v, omega = rng.normal(size=3), rng.normal(scale=2.0, size=3)
+        f, torque = rng.normal(scale=m, size=3), rng.normal(scale=0.1, size=3)
+        fext = [pin.Force.Zero(), pin.Force(f, torque)]
+        a = pin.aba(model, data, q, np.concatenate([v, omega]), np.zeros(6), fext)
+        scale = np.linalg.norm(f) / m + np.linalg.norm(omega) * np.linalg.norm(v)
+        printed.append(np.linalg.norm(printed_newton_body(m, f, v, omega) - a[:3]) / scale)
+        corrected.append(np.linalg.norm(corrected_newton_body(m, f, v, omega) - a[:3]) / scale)
+    return max_error(printed), max_error(corrected)
+
+
+def _check_least_action(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for _ in range(40):
+        m, k = rng.uniform(0.5, 2.0), rng.uniform(1.0, 10.0)
+        w = math.sqrt(k / m)
+        T = rng.uniform(1.1, 1.9) * math.pi / w  # longer than half a period, between two conjugate points
+        x0, x1 = rng.uniform(-1.0, 1.0, 2)
+        path = oscillator_path(m, k, T, x0, x1)
+        s_true = oscillator_action(m, k, T, path)
+        t = 0.5 * T * (_NODES + 1.0)  # the quadrature nodes on [0, T]
+        eps = rng.uniform(0.05, 0.5)
+        # printed: x* minimises S. The half-sine η = sin(πt/T) lowers it; the drop is measured against the
+        # kinetic part ½m∫(εη̇)²dt of the perturbation's own action
+        eta = _sine_perturbation(T, np.array([1.0]))
+        drop = s_true - oscillator_action(m, k, T, _shifted(path, eta, eps))
+        kinetic = 0.5 * T * float(np.sum(_WEIGHTS * 0.5 * m * (eps * eta(t)[1]) ** 2))
+        printed.append(drop / kinetic)
+        # corrected: x* makes S stationary, dS/dε = 0 along any η (central difference: exact up to rounding,
+        # S being quadratic in ε), measured against ∫(|∂L/∂ẋ η̇| + |∂L/∂x η|)dt
+        eta = _sine_perturbation(T, rng.normal(size=4))
+        s_plus = oscillator_action(m, k, T, _shifted(path, eta, eps))
+        s_minus = oscillator_action(m, k, T, _shifted(path, eta, -eps))
+        (x, xd), (e, ed) = path(t), eta(t)
+        size = 0.5 * T * float(np.sum(_WEIGHTS * (np.abs(m * xd * ed) + np.abs(k * x * e))))
+        corrected.append(abs(s_plus - s_minus) / (2 * eps) / size)
+    # every sample violates minimality: the smallest violation is the measure
+    return min_error(printed), max_error(corrected)
+
+
+def _check_gauss(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for robot, samples in ((_double_pendulum(), 10), (_panda(), 10)):
+        model = robot.model
+        data = model.createData()
+        for _ in range(samples):
+            q = robot.random_configuration(rng)
+            v = rng.normal(size=model.nv)
+            tau = rng.normal(scale=5.0, size=model.nv)
+            xt, wt = body_accelerations(model, data, q, v, pin.aba(model, data, q, v, tau))  # the truth
+            masses, inertias = _world_inertias(model, data)
+            size = kinetic_distance(masses, inertias, xt, wt, np.zeros_like(xt), np.zeros_like(wt))
+            xp, wp = printed_gauss_minimiser(model, data, q, v, "free")
+            printed.append(kinetic_distance(masses, inertias, xp, wp, xt, wt) / size)
+            xc, wc = body_accelerations(
+                model, data, q, v, corrected_gauss_acceleration(model, data, q, v, tau)
+            )
+            corrected.append(kinetic_distance(masses, inertias, xc, wc, xt, wt) / size)
+    return max_error(printed), max_error(corrected)
+
+
+def _check_equation_of_motion(rng: np.random.Generator) -> tuple[float, float]:
+    fixed_tau: list[float] = []
+    fixed_q: list[float] = []
+    corrected = []
+    for robot in (_double_pendulum(), _panda()):
+        model = robot.model
+        data = model.createData()
+        for _ in range(8):
+            q = robot.random_configuration(rng)
+            required, scales = [], []
+            for _ in range(4):  # four motions through the same q
+                v = rng.normal(size=model.nv)
+                tau = rng.normal(scale=10.0, size=model.nv)
+                a = pin.aba(model, data, q, v, tau)
+                M = pin.crba(model, data, q)
+                Cv = pin.computeCoriolisMatrix(model, data, q, v) @ v
+                G = pin.computeGeneralizedGravity(model, data, q)
+                scale = sum(float(np.linalg.norm(x)) for x in (M @ a, Cv, G, tau))
+                scales.append(scale)
+                # reading 1: F = τ, the forces applied to the joints
+                fixed_tau.append(
+                    np.linalg.norm(printed_equation_of_motion_residual(model, data, q, v, a, tau)) / scale
+                )
+                required.append(printed_equation_of_motion_residual(model, data, q, v, a, np.zeros(model.nv)))
+                corrected.append(
+                    np.linalg.norm(corrected_equation_of_motion_residual(model, data, q, v, a, tau)) / scale
+                )
+            # reading 2: F = F(q), a function of q alone: the best one fits the four motions in least squares
+            F = np.mean(required, axis=0)
+            fixed_q += [np.linalg.norm(r - F) / s for r, s in zip(required, scales, strict=True)]
+    return min_error([max_error(fixed_tau), max_error(fixed_q)]), max_error(corrected)
+
+
+def _check_inverse_dynamics(rng: np.random.Generator) -> tuple[float, float]:
+    robot = _panda()
+    model = robot.model
+    data = model.createData()
+    frame = robot.frame_id("panda_hand")
+    joint = model.frames[frame].parentJoint
+    arm = slice(0, 7)
+    printed, corrected = [], []
+    for _ in range(20):
+        q = robot.random_configuration(rng)
+        # printed: "minimise the gap between the end effector's position and speed and the desired
+        # trajectory" (here: stay where it is). Rest and a self-motion of the arm both leave the hand's
+        # pose, twist and acceleration exactly those of the desired trajectory, with different torques
+        speed = rng.choice([-1.0, 1.0]) * rng.uniform(1.0, 2.0)
+        acceleration = rng.choice([-1.0, 1.0]) * rng.uniform(5.0, 10.0)
+        qd, qdd = self_motion(model, data, q, frame, arm, speed, acceleration)
+        tau_rest = pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv))
+        tau_self = pin.rnea(model, data, q, qd, qdd)
+        printed.append(np.linalg.norm(tau_self - tau_rest) / np.linalg.norm(tau_rest))
+        # corrected: τ = InverseDynamics(q, q̇, q̈, λ_c) from the instant's (q, q̇, q̈) and contact force alone
+        # (RNEA) returns the torque that produced the motion (q̈ = ABA(q, q̇, τ, λ_c))
+        v = rng.normal(size=model.nv)
+        tau = rng.normal(scale=10.0, size=model.nv)
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        fext[joint] = pin.Force(rng.normal(scale=10.0, size=3), rng.normal(scale=1.0, size=3))
+        a = pin.aba(model, data, q, v, tau, fext)
+        corrected.append(np.linalg.norm(pin.rnea(model, data, q, v, a, fext) - tau) / np.linalg.norm(tau))
+    return max_error(printed), max_error(corrected)
+
+
+def _check_aba_sparsity(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for n in (6, 12, 24):
+        chain = robokit.serial_chain(n, axes="random", rng=rng)
+        model, data = chain.model, chain.data
+        q = rng.uniform(-np.pi, np.pi, n)
+        v = rng.normal(size=n)
+        tau = rng.normal(scale=5.0, size=n)
+        M = pin.crba(model, data, q)
+        printed.append(mass_matrix_density(M))
+        dense = np.linalg.solve(M, tau - pin.nonLinearEffects(model, data, q, v))  # the naive O(n³) solve
+        qdd = textbook.articulated_body(chain, q, v, tau)
+        scale = np.linalg.norm(dense)
+        corrected.append(
+            max(np.linalg.norm(qdd - dense), np.linalg.norm(qdd - pin.aba(model, data, q, v, tau))) / scale
+        )
+    return min_error(printed), max_error(corrected)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The errata
+# ---------------------------------------------------------------------------------------------------------
+
+ERRATA: tuple[Erratum, ...] = (
+    Erratum(
+        section="5",
+        title="inverse dynamics maps a motion to torques, it tracks no end effector",
+        printed=(
+            "Conversely, the goal of inverse dynamics is to minimize the gap between the position and speed "
+            "of the end-effector and the desired trajectory, while taking into account the dynamics of the "
+            "robot."
+        ),
+        corrected=(
+            "Conversely, inverse dynamics finds the forces that produce a given motion: τ = "
+            "InverseDynamics(q, q̇, q̈, λ_c) = M(q)q̈ + C(q, q̇)q̇ + G(q) − J_cᵀλ_c (§5.2), evaluated at one "
+            "instant by the RNEA (one pass over the bodies for velocities and accelerations, one back for "
+            "the forces; it integrates nothing over time, contrary to §5.2's “solved by integrating the "
+            "equations of motion over time”). Minimising the end effector's gap to a desired trajectory "
+            "under the dynamics is task-space inverse dynamics (§5.6), a controller built on it"
+        ),
+        explanation=(
+            "The converse of direct dynamics is a function of the motion, with no end effector in it; the "
+            "printed problem does not even determine τ: for a redundant arm, rest and a self-motion give the "
+            "hand exactly the same position, speed and acceleration with different torques."
+        ),
+        metric=(
+            "panda, hand frame 'panda_hand', 20 random q; printed: max ‖τ_self − τ_rest‖/‖τ_rest‖ for two "
+            "torques that both zero the gap to a hand at rest, τ_rest = pin.rnea(q, 0, 0) = G(q) and τ_self "
+            "= pin.rnea of an arm self-motion (|q̇| ∈ [1, 2] rad/s, null-space acceleration ∈ [5, 10] "
+            "rad/s², hand twist and acceleration zero); corrected: max ‖RNEA(q, q̇, q̈, f) − τ‖/‖τ‖ with q̈ "
+            "= pin.aba(q, q̇, τ, f), random q̇, τ and a random external force f on the hand's joint"
+        ),
+        check=_check_inverse_dynamics,
+        threshold=0.01,
+        tolerance=1e-09,
+    ),
+    Erratum(
+        section="5.1",
+        title="Newton's equation in the body frame misses ω × m v",
+        printed=(
+            "m_k ẍ_k = f_k (Newton's equation) … The equations are written in the body frame of the body k, "
+            "whose origin coincides with the body's center of mass."
+        ),
+        corrected=(
+            "In the body frame, with v_k and ω_k the body-frame velocity of the centre of mass and angular "
+            "velocity (the coordinates Euler's equation and a simulation use): m_k (v̇_k + ω_k × v_k) = f_k. "
+            "m_k ẍ_k = f_k holds for the world acceleration ẍ_k of the centre of mass, which the body frame "
+            "can only re-express: Rᵀẍ_k = v̇_k + ω_k × v_k"
+        ),
+        explanation=(
+            "The body frame rotates, so the derivative of body-frame coordinates misses the transport term ω "
+            "× v (in its own frame the centre of mass does not move at all: x_k ≡ 0). Euler's equation, "
+            "printed in the same frame, is right: its ω × Iω is that term."
+        ),
+        metric=(
+            "40 random free bodies (free-flyer, no gravity: mass, inertia, pose, v ~ N(0, 1), ω ~ N(0, 2²), "
+            "body-frame force f and torque): max ‖v̇ − v̇_aba‖/(‖f‖/m + ‖ω‖‖v‖), v̇_aba the linear part of "
+            "pin.aba (the derivative of the body-frame velocity); printed v̇ = f/m, corrected v̇ = f/m − ω × "
+            "v"
+        ),
+        check=_check_newton_body_frame,
+        threshold=0.1,
+        tolerance=1e-12,
+    ),
+    Erratum(
+        section="5.1",
+        title="the action is stationary, not minimal",
+        printed=(
+            "the actual motion of a system is the one that minimizes a certain quantity, called the action. "
+            "In mechanics, it corresponds to the minimization of the integral of the kinetic-potential "
+            "energies over time."
+        ),
+        corrected=(
+            "Hamilton's principle: the actual motion makes the action S = ∫(T − V)dt stationary, δS = 0 for "
+            "every variation that keeps the end points; it is a minimum only over short enough durations "
+            "(before the first conjugate point: T < π/ω₀ for an oscillator of pulsation ω₀)"
+        ),
+        explanation=(
+            "For a harmonic oscillator over more than half a period, the variation ε sin(πt/T) lowers the "
+            "action of the true motion by ε²T(k − mπ²/T²)/4: the true motion is a saddle point of S, where "
+            "only the first variation vanishes."
+        ),
+        metric=(
+            "40 random oscillators m ẍ = −k x over T ∈ [1.1, 1.9]·π/ω₀ with random end points, actions by "
+            "48-point Gauss–Legendre quadrature of the closed-form motion x*; printed: min over the samples "
+            "of (S[x*] − S[x* + εη])/(½m∫(εη̇)²dt), η = sin(πt/T) (> 0: x* is not the minimiser; exactly "
+            "(ω₀T/π)² − 1); corrected: max of the first variation |dS/dε| along a random η = Σⱼ≤₄ cⱼ "
+            "sin(jπt/T) (central difference) over ∫(|m ẋ* η̇| + |k x* η|)dt"
+        ),
+        check=_check_least_action,
+        threshold=0.1,
+        tolerance=1e-09,
+    ),
+    Erratum(
+        section="5.1",
+        title="Gauss's principle: 𝒟 is minimised over q̈, against the free motion",
+        printed=(
+            "𝒟 := Σₖ ½(ẍₖ − ẍ̲ₖ)ᵀ mₖ (ẍₖ − ẍ̲ₖ) + ½(ω̇ₖ − ω̲̇ₖ)ᵀ Iₖ (ω̇ₖ − ω̲̇ₖ) (5.1.1), a kinetic metric "
+            "of least deviation between the actual motion of the robot and the desired motion … the "
+            "least-action principle states that the actual motion of the robot is the one that minimizes 𝒟 … "
+            "min_{ẍₖ, ω̇ₖ} 𝒟 (5.1.2)"
+        ),
+        corrected=(
+            "Gauss's principle of least constraint (not the least-action principle): q̈ = argmin_q̈ 𝒟 − "
+            "τᵀq̈, the bodies' accelerations being those the joints allow, ẍₖ = Jₖq̈ + J̇ₖq̇ and ω̇ₖ = "
+            "J_ω,ₖq̈ + J̇_ω,ₖq̇, and the underlined ones those body k would have if it were free, ẍ̲ₖ = g "
+            "and ω̲̇ₖ = −Iₖ⁻¹(ωₖ × Iₖωₖ) (not a desired motion); the minimiser solves M q̈ + C(q, q̇)q̇ + "
+            "G(q) = τ"
+        ),
+        explanation=(
+            "Minimised over the body accelerations with nothing tying them to the joints, 𝒟 ≥ 0 is 0 at ẍₖ = "
+            "ẍ̲ₖ, ω̇ₖ = ω̲̇ₖ: the print returns its own underlined accelerations (free fall, with Gauss's), "
+            "not the robot's motion, and the motor torques appear nowhere."
+        ),
+        metric=(
+            "kinetic-metric distance √(2𝒟) between the minimiser's body accelerations (ẍₖ, ω̇ₖ, world axes) "
+            "and those of the true motion q̈ = pin.aba(q, q̇, τ), over that of the true ones from 0, max "
+            "over 10 random (q, q̇, τ) on planar_double_pendulum and 10 on panda; printed: the minimiser of "
+            "(5.1.2) as printed, the underlined accelerations read as the free ones; corrected: the "
+            "minimiser over q̈ (solved as the quadratic in q̈ it is)"
+        ),
+        check=_check_gauss,
+        threshold=0.1,
+        tolerance=1e-09,
+    ),
+    Erratum(
+        section="5.1",
+        title="(5.1.3): C(q, q̇) q̇, with gravity, and forces that are not F(q)",
+        printed=(
+            "M(q)q̈ + C(q, q̇) − F(q) = 0 (5.1.3) where M(q) is the mass matrix, C(q, q̇) is the Coriolis "
+            "matrix, and F(q) is the vector of forces applied to the joints."
+        ),
+        corrected=(
+            "M(q)q̈ + C(q, q̇)q̇ + G(q) = τ (+ J_cᵀλ_c with contacts, §5.2): the Coriolis matrix multiplies "
+            "q̇, gravity G(q) is a term of its own, and the applied joint forces τ are inputs, not a "
+            "function of q (F = τ − G(q) depends on τ)"
+        ),
+        explanation=(
+            "A matrix (nv × nv) cannot be added to the vectors M q̈ and F; read as C(q, q̇)q̇, the equation "
+            "misses gravity when F is the forces applied to the joints (τ), and no F(q) of the configuration "
+            "alone fits two motions through the same q with different torques."
+        ),
+        metric=(
+            "relative residual ‖M q̈ + C q̇ − F‖/(‖M q̈‖ + ‖C q̇‖ + ‖G‖ + ‖τ‖) on true motions q̈ = "
+            "pin.aba(q, q̇, τ) (M = pin.crba, C = pin.computeCoriolisMatrix, G = "
+            "pin.computeGeneralizedGravity), 8 random q × 4 random (q̇, τ) on planar_double_pendulum and on "
+            "panda; printed: the better of the readings F = τ and F = F(q) (per q, the least-squares F of "
+            "its 4 motions), max over the samples; corrected: M q̈ + C q̇ + G − τ"
+        ),
+        check=_check_equation_of_motion,
+        threshold=0.1,
+        tolerance=1e-09,
+    ),
+    Erratum(
+        section="5.2",
+        title="the ABA is O(n) by recursion on the tree, not by a sparse M",
+        printed=(
+            "the articulated body algorithm has a complexity of O(n) … Such improvements come from the "
+            "structure of the mass matrix, which is often sparse since parts of the robots are not "
+            "connected."
+        ),
+        corrected=(
+            "The ABA is O(n) because it never forms M: it propagates articulated-body inertias from the "
+            "leaves to the root and accelerations back, a fixed amount of work per joint on any tree. M is "
+            "full on a serial chain (every joint moves every body after it: n² non-zeros, so any method that "
+            "reads M is Ω(n²)); the branch-induced sparsity of M (separate limbs) is what sparse "
+            "factorisations of M exploit, not the ABA"
+        ),
+        explanation=(
+            "On a serial chain of revolute joints M(q) has no zero entry, yet the ABA solves M q̈ = τ − C q̇ "
+            "− G exactly in a fixed amount of work per joint: the O(n) owes nothing to a sparse M (its "
+            "measured exponent is in `robokit bench dynamics`)."
+        ),
+        metric=(
+            "random serial chains of n = 6, 12, 24 revolute joints (robokit.serial_chain, random axes); "
+            "printed: the smallest density of M = pin.crba (fraction of entries above 1e-12·max|M|; a sparse "
+            "matrix has density ≪ 1); corrected: max relative error of robokit.textbook.dynamics."
+            "articulated_body (numpy, M never formed) against the dense solve M⁻¹(τ − nle) and pin.aba"
+        ),
+        check=_check_aba_sparsity,
+        threshold=0.5,
+        tolerance=1e-09,
+    ),
+)

@@ -1,0 +1,508 @@
+"""§5.1–5.2 in numpy (robokit.textbook.dynamics) against Pinocchio, finite differences and closed forms.
+
+Tolerances are relative to max(1, ‖reference‖∞) and were measured on these seeds: the recursive algorithms
+agree with Pinocchio to ≤ 2e-15 (robots and random trees below), so ``EXACT`` = 1e-13 leaves a margin of
+~50; the round trips through M⁻¹ and the finite-difference checks state their own (measured, margin ≥ 5).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import cached_robot
+
+import robokit
+from robokit.errors import DimensionError, InvalidArgument, NonFiniteInput, UnsupportedJoint
+from robokit.textbook import dynamics as td
+
+#: robot → number of seeded samples (Talos costs ~15 ms per sample for all the algorithms)
+SAMPLES = {
+    "panda": 3,
+    "ur5": 3,
+    "talos": 2,
+    "solo12": 3,
+    "planar_2r": 4,
+    "planar_3r": 4,
+    "planar_double_pendulum": 4,
+    "free_cube": 4,
+}
+PLANAR = ["planar_2r", "planar_3r", "planar_double_pendulum"]
+EXACT = 1e-13
+#: τ → q̈ → τ and M q̈ + bias = τ pass through M⁻¹ (cond(M) ≈ 8e4 on Talos): measured ≤ 4e-14
+ROUND_TRIP = 1e-12
+AXIS = np.array([2.0, 3.0, -6.0]) / 7.0
+
+
+def rel_err(x: Any, ref: Any) -> float:
+    ref = np.asarray(ref, dtype=float)
+    return float(np.max(np.abs(np.asarray(x) - ref)) / max(1.0, float(np.max(np.abs(ref)))))
+
+
+def forces(robot: robokit.Robot, rng: np.random.Generator) -> tuple[list[np.ndarray], list[pin.Force]]:
+    """Random external forces, one per joint (LOCAL frames), as arrays and as pin.Force."""
+    f = [rng.normal(size=6) * 5 for _ in range(robot.model.njoints)]
+    return f, [pin.Force(x) for x in f]
+
+
+def samples(name: str, rng: np.random.Generator) -> list[tuple[np.ndarray, ...]]:
+    """(q, v, a, τ) tuples: the robot's reference posture first, then random ones."""
+    robot = cached_robot(name)
+    nv = robot.model.nv
+    out = []
+    for k in range(SAMPLES[name]):
+        q = robot.q0.copy() if k == 0 else robot.random_configuration(rng)
+        out.append((q, rng.normal(size=nv), rng.normal(size=nv), rng.normal(size=nv) * 3))
+    return out
+
+
+def build_tree(kinds: list[pin.JointModel], seed: int = 7) -> robokit.Robot:
+    """A random tree over ``kinds`` numbered depth-first (each joint hangs on the previous one or on one of
+    its ancestors — Pinocchio's algorithms assume this numbering), random placements, inertias, armature."""
+    gen = np.random.default_rng(seed)
+    model = pin.Model()
+    branch = [0]
+    for i, jm in enumerate(kinds, start=1):
+        parent = branch[-1] if gen.uniform() < 0.6 else int(gen.choice(branch))
+        branch = branch[: branch.index(parent) + 1]
+        placement = pin.SE3(pin.exp3(gen.normal(size=3)), gen.normal(size=3) * 0.3)
+        jid = model.addJoint(parent, jm, placement, f"j{i}")
+        branch.append(jid)
+        A = gen.normal(size=(3, 3))
+        inertia = pin.Inertia(
+            gen.uniform(0.5, 2.0), gen.normal(size=3) * 0.2, 0.1 * A @ A.T + 0.01 * np.eye(3)
+        )
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+    model.armature = gen.uniform(0.0, 0.1, model.nv)
+    return robokit.Robot(model, name="random_tree")
+
+
+CONSTANT_S_KINDS = [
+    pin.JointModelFreeFlyer(),
+    pin.JointModelRX(),
+    pin.JointModelRY(),
+    pin.JointModelRZ(),
+    pin.JointModelRevoluteUnaligned(AXIS),
+    pin.JointModelRUBX(),
+    pin.JointModelRUBY(),
+    pin.JointModelRUBZ(),
+    pin.JointModelPX(),
+    pin.JointModelPY(),
+    pin.JointModelPZ(),
+    pin.JointModelPrismaticUnaligned(AXIS),
+    pin.JointModelHX(0.2),
+    pin.JointModelHY(0.1),
+    pin.JointModelHZ(-0.3),
+    pin.JointModelHelicalUnaligned(AXIS, 0.5),
+    pin.JointModelSpherical(),
+    pin.JointModelPlanar(),
+    pin.JointModelTranslation(),
+]
+VECTOR_SPACE_KINDS = [
+    pin.JointModelRX(),
+    pin.JointModelRevoluteUnaligned(AXIS),
+    pin.JointModelRUBY(),
+    pin.JointModelPrismaticUnaligned(AXIS),
+    pin.JointModelHelicalUnaligned(AXIS, 0.5),
+    pin.JointModelTranslation(),
+    pin.JointModelSphericalZYX(),
+    pin.JointModelUniversal(np.array([0.0, 0.0, 1.0]), AXIS),
+    pin.JointModelEllipsoid(0.2, 0.1, 0.3),
+]
+
+
+def check_against_pinocchio(robot: robokit.Robot, cases: list[tuple[np.ndarray, ...]], rng: Any) -> None:
+    model, data = robot.model, robot.model.createData()
+    for q, v, a, tau in cases:
+        f, F = forces(robot, rng)
+        assert rel_err(td.inverse_dynamics(robot, q, v, a), pin.rnea(model, data, q, v, a)) < EXACT
+        assert rel_err(td.inverse_dynamics(robot, q, v, a, fext=f), pin.rnea(model, data, q, v, a, F)) < EXACT
+        assert rel_err(td.inverse_dynamics(robot, q, v, a, fext=F), pin.rnea(model, data, q, v, a, F)) < EXACT
+        assert rel_err(td.mass_matrix(robot, q), pin.crba(model, data, q)) < EXACT
+        assert rel_err(td.nonlinear_effects(robot, q, v), pin.nonLinearEffects(model, data, q, v)) < EXACT
+        assert rel_err(td.gravity(robot, q), pin.computeGeneralizedGravity(model, data, q)) < EXACT
+        assert rel_err(td.coriolis_matrix(robot, q, v), pin.computeCoriolisMatrix(model, data, q, v)) < EXACT
+        ddq = pin.aba(model, data, q, v, tau, F)
+        assert rel_err(td.articulated_body(robot, q, v, tau, fext=f), ddq) < EXACT
+        assert rel_err(td.forward_dynamics(robot, q, v, tau, fext=f), ddq) < EXACT
+        ddq0 = pin.aba(model, data, q, v, tau)
+        assert rel_err(td.articulated_body(robot, q, v, tau), ddq0) < EXACT
+        assert rel_err(td.forward_dynamics(robot, q, v, tau), ddq0) < EXACT
+        assert rel_err(td.potential_energy(robot, q), pin.computePotentialEnergy(model, data, q)) < EXACT
+        assert rel_err(td.center_of_mass(robot, q), pin.centerOfMass(model, data, q)) < EXACT
+        # ½ q̇ᵀ M q̇ rather than pin.computeKineticEnergy: see test_kinetic_energy_armature_quirk
+        T_ref = 0.5 * v @ pin.crba(model, data, q) @ v
+        assert rel_err(td.kinetic_energy(robot, q, v), T_ref) < EXACT
+        assert (
+            rel_err(td.mechanical_energy(robot, q, v), T_ref + pin.computePotentialEnergy(model, data, q))
+            < EXACT
+        )
+
+
+@pytest.mark.parametrize("name", list(SAMPLES))
+def test_matches_pinocchio(name: str, rng: np.random.Generator) -> None:
+    robot = cached_robot(name)
+    model, data = robot.model, robot.model.createData()
+    cases = samples(name, rng)
+    check_against_pinocchio(robot, cases, rng)
+    for q, v, _, _ in cases:  # no unaligned joint with armature on these robots: Pinocchio's T is exact
+        assert rel_err(td.kinetic_energy(robot, q, v), pin.computeKineticEnergy(model, data, q, v)) < EXACT
+    pin.computeTotalMass(model, data)
+    assert abs(td.total_mass(robot) - data.mass[0]) < 1e-12
+
+
+def test_every_constant_subspace_joint(rng: np.random.Generator) -> None:
+    """A depth-first random tree with all 19 supported joint types, random inertias and armatures."""
+    robot = build_tree(CONSTANT_S_KINDS)
+    built = {j.shortname() for j in robot.model.joints[1:]}
+    assert built == td.CONSTANT_SUBSPACE_JOINTS - {"JointModelRevoluteUnboundedUnaligned"}  # see below
+    nv = robot.model.nv
+    cases = [
+        (robot.random_configuration(rng), rng.normal(size=nv), rng.normal(size=nv), rng.normal(size=nv))
+        for _ in range(3)
+    ]
+    check_against_pinocchio(robot, cases, rng)
+
+
+#: a continuous revolute joint about an unaligned axis can only be built from a model file
+URDF_UNBOUNDED_UNALIGNED = """<robot name="unbounded_unaligned">
+  <link name="base"/>
+  <link name="a"><inertial><origin xyz="0.1 -0.2 0.3" rpy="0.3 0.2 0.1"/><mass value="1.3"/>
+    <inertia ixx="0.02" ixy="0.001" ixz="-0.002" iyy="0.03" iyz="0.003" izz="0.04"/></inertial></link>
+  <link name="b"><inertial><origin xyz="0.0 0.1 -0.4" rpy="0 0 0"/><mass value="0.7"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.015"/></inertial></link>
+  <joint name="j1" type="continuous"><parent link="base"/><child link="a"/>
+    <origin xyz="0.1 0.2 0.3" rpy="0.1 0.2 0.3"/><axis xyz="0 0.6 0.8"/></joint>
+  <joint name="j2" type="continuous"><parent link="a"/><child link="b"/>
+    <origin xyz="0.3 0 -0.2" rpy="-0.4 0.1 0.5"/><axis xyz="0.48 0.6 0.64"/></joint>
+</robot>"""
+
+
+def test_unbounded_unaligned_joint(rng: np.random.Generator) -> None:
+    robot = robokit.Robot(pin.buildModelFromXML(URDF_UNBOUNDED_UNALIGNED))
+    assert {j.shortname() for j in robot.model.joints[1:]} == {"JointModelRevoluteUnboundedUnaligned"}
+    cases = [(robot.random_configuration(rng), *rng.normal(size=(3, 2))) for _ in range(3)]
+    check_against_pinocchio(robot, cases, rng)
+    data = robot.model.createData()
+    for q, v, a, _ in cases:  # a circle joint: Lagrange applies too
+        assert rel_err(td.lagrange_equations(robot, q, v, a), pin.rnea(robot.model, data, q, v, a)) < 5e-10
+
+
+def test_kinetic_energy_armature_quirk(rng: np.random.Generator) -> None:
+    """pin.computeKineticEnergy (4.1) leaves the armature of RevoluteUnaligned and HelicalUnaligned joints
+    out of T, while crba/rnea/aba include it; the textbook T is ½ q̇ᵀ M q̇ with M = pin.crba."""
+    robot = build_tree(CONSTANT_S_KINDS)
+    model, data = robot.model, robot.model.createData()
+    q, v = robot.random_configuration(rng), rng.normal(size=model.nv)
+    T = td.kinetic_energy(robot, q, v)
+    missing = sum(
+        0.5 * model.armature[j.idx_v] * v[j.idx_v] ** 2
+        for j in model.joints[1:]
+        if j.shortname() in ("JointModelRevoluteUnaligned", "JointModelHelicalUnaligned")
+    )
+    assert missing > 1e-4
+    assert abs(T - missing - pin.computeKineticEnergy(model, data, q, v)) < 1e-12 * T
+
+
+@pytest.mark.parametrize("name", list(SAMPLES))
+def test_mass_matrix_symmetric_positive_definite(name: str, rng: np.random.Generator) -> None:
+    robot = cached_robot(name)
+    for q, *_ in samples(name, rng):
+        M = td.mass_matrix(robot, q)
+        np.testing.assert_array_equal(M, M.T)  # built symmetric block by block
+        assert np.linalg.eigvalsh(M).min() > 1e-6
+
+
+@pytest.mark.parametrize("name", list(SAMPLES))
+def test_mdot_minus_2c_skew(name: str, rng: np.random.Generator) -> None:
+    """Ṁ − 2C skew-symmetric, with Ṁ = (M(q ⊕ h q̇) − M(q ⊖ h q̇)) / 2h, h = 1e-5 (central differences:
+    O(h²) truncation, measured ≤ 4e-10 relative to ‖M‖)."""
+    robot = cached_robot(name)
+    h = 1e-5
+    for q, v, _, _ in samples(name, rng):
+        Mdot = (
+            td.mass_matrix(robot, pin.integrate(robot.model, q, h * v))
+            - td.mass_matrix(robot, pin.integrate(robot.model, q, -h * v))
+        ) / (2 * h)
+        N = Mdot - 2 * td.coriolis_matrix(robot, q, v)
+        assert np.abs(N + N.T).max() < 2e-9 * max(1.0, np.abs(td.mass_matrix(robot, q)).max())
+
+
+@pytest.mark.parametrize("name", ["planar_3r", "panda", "ur5"])
+def test_coriolis_is_christoffel(name: str, rng: np.random.Generator) -> None:
+    """On vector-space robots C_kj = Σᵢ Γᵢⱼₖ q̇ᵢ, Γᵢⱼₖ = ½(∂ᵢM_kj + ∂ⱼM_ki − ∂ₖM_ij), ∂M central differences
+    (h = 1e-5, measured ≤ 1.2e-10)."""
+    robot = cached_robot(name)
+    nv, h = robot.model.nv, 1e-5
+    q, v = robot.random_configuration(rng), rng.normal(size=nv)
+    dM = np.array(
+        [(td.mass_matrix(robot, q + h * e) - td.mass_matrix(robot, q - h * e)) / (2 * h) for e in np.eye(nv)]
+    )
+    gamma = 0.5 * (dM.transpose(1, 2, 0) + dM.transpose(1, 0, 2) - dM)  # [k, j, i] = Γᵢⱼₖ
+    assert rel_err(td.coriolis_matrix(robot, q, v), gamma @ v) < 1e-9
+
+
+@pytest.mark.parametrize("name", list(SAMPLES))
+def test_coriolis_and_gravity_decompose_nle(name: str, rng: np.random.Generator) -> None:
+    robot = cached_robot(name)
+    for q, v, _, _ in samples(name, rng):
+        nle = td.nonlinear_effects(robot, q, v)
+        assert rel_err(td.coriolis_matrix(robot, q, v) @ v + td.gravity(robot, q), nle) < EXACT
+        zero = np.zeros(robot.model.nv)
+        assert rel_err(td.inverse_dynamics(robot, q, v, zero), nle) < EXACT
+
+
+@pytest.mark.parametrize("name", list(SAMPLES))
+def test_gravity_is_gradient_of_potential(name: str, rng: np.random.Generator) -> None:
+    """G(q) = ∂V/∂q (tangent increments), central differences h = 1e-5 (measured ≤ 7e-11 relative)."""
+    robot = cached_robot(name)
+    h = 1e-5
+    q = robot.random_configuration(rng)
+    dV = [
+        (
+            td.potential_energy(robot, pin.integrate(robot.model, q, h * e))
+            - td.potential_energy(robot, pin.integrate(robot.model, q, -h * e))
+        )
+        / (2 * h)
+        for e in np.eye(robot.model.nv)
+    ]
+    assert rel_err(dV, td.gravity(robot, q)) < 5e-10
+
+
+@pytest.mark.parametrize("name", list(SAMPLES))
+def test_aba_inverts_rnea(name: str, rng: np.random.Generator) -> None:
+    robot = cached_robot(name)
+    for q, v, _, tau in samples(name, rng):
+        f, _ = forces(robot, rng)
+        ddq = td.articulated_body(robot, q, v, tau, fext=f)
+        assert rel_err(td.inverse_dynamics(robot, q, v, ddq, fext=f), tau) < ROUND_TRIP
+        assert rel_err(td.forward_dynamics(robot, q, v, tau, fext=f), ddq) < EXACT
+        M = td.mass_matrix(robot, q)
+        bias = td.inverse_dynamics(robot, q, v, np.zeros(robot.model.nv), fext=f)
+        assert rel_err(M @ ddq + bias, tau) < ROUND_TRIP
+
+
+def test_fext_is_minus_jacobian_transpose_force(rng: np.random.Generator) -> None:
+    """A force fᵢ in joint i's LOCAL frame enters τ as −Jᵢᵀ fᵢ (Jᵢ the LOCAL joint Jacobian)."""
+    robot = cached_robot("talos")
+    model, data = robot.model, robot.model.createData()
+    q, v, a = robot.random_configuration(rng), rng.normal(size=model.nv), rng.normal(size=model.nv)
+    f, _ = forces(robot, rng)
+    pin.computeJointJacobians(model, data, q)
+    expected = td.inverse_dynamics(robot, q, v, a) - sum(
+        pin.getJointJacobian(model, data, i, pin.LOCAL).T @ f[i] for i in range(1, model.njoints)
+    )
+    assert rel_err(td.inverse_dynamics(robot, q, v, a, fext=f), expected) < EXACT
+    f_universe = [x.copy() for x in f]
+    f_universe[0] = rng.normal(size=6) * 100  # the universe's entry is ignored
+    np.testing.assert_array_equal(
+        td.inverse_dynamics(robot, q, v, a, fext=f_universe), td.inverse_dynamics(robot, q, v, a, fext=f)
+    )
+    np.testing.assert_array_equal(
+        td.inverse_dynamics(robot, q, v, a, fext=np.array(f)), td.inverse_dynamics(robot, q, v, a, fext=f)
+    )
+
+
+def test_potential_energy_sign() -> None:
+    """V = Σ mᵢ 9.81 zᵢ: the straight-down double pendulum sits at V = −9.81 (0.5 + 1.5) = −19.62 J."""
+    robot = cached_robot("planar_double_pendulum")
+    down = td.double_pendulum_configuration(np.zeros(2))
+    np.testing.assert_array_equal(down, pin.neutral(robot.model))
+    assert abs(td.potential_energy(robot, down) + 19.62) < 1e-12
+    up = td.double_pendulum_configuration(np.array([np.pi, 0.0]))
+    assert abs(td.potential_energy(robot, up) - 19.62) < 1e-12
+    np.testing.assert_allclose(td.center_of_mass(robot, up), [0.0, 0.0, 1.0], atol=1e-15)
+
+
+@pytest.mark.parametrize("name", PLANAR)
+def test_lagrange_equals_rnea(name: str, rng: np.random.Generator) -> None:
+    """Euler–Lagrange from T and V (∂M/∂q, ∂V/∂q central differences, h = 1e-5): measured ≤ 4e-11."""
+    robot = cached_robot(name)
+    model, data = robot.model, robot.model.createData()
+    for q, v, a, _ in samples(name, rng):
+        tau = pin.rnea(model, data, q, 2 * v, a)
+        assert rel_err(td.lagrange_equations(robot, q, 2 * v, a), tau) < 5e-10
+
+
+def test_lagrange_other_vector_space_joints(rng: np.random.Generator) -> None:
+    """Spherical ZYX, universal, ellipsoid, helical, translation... (v = q̇): Lagrange still equals RNEA,
+    although the recursive textbook algorithms refuse these joints (measured ≤ 1.1e-10)."""
+    robot = build_tree(VECTOR_SPACE_KINDS)
+    model, data = robot.model, robot.model.createData()
+    for _ in range(2):
+        q, v, a = robot.random_configuration(rng), rng.normal(size=model.nv), rng.normal(size=model.nv)
+        assert rel_err(td.lagrange_equations(robot, q, v, a), pin.rnea(model, data, q, v, a)) < 5e-10
+    assert rel_err(td.potential_energy(robot, q), pin.computePotentialEnergy(model, data, q)) < EXACT
+    assert rel_err(td.center_of_mass(robot, q), pin.centerOfMass(model, data, q)) < EXACT
+
+
+def test_double_pendulum_closed_form(rng: np.random.Generator) -> None:
+    robot = cached_robot("planar_double_pendulum")
+    model, data = robot.model, robot.model.createData()
+    params = td.double_pendulum_parameters(robot)
+    assert params == td.DoublePendulum(m1=1.0, m2=1.0, l1=1.0, l2=1.0, I1=0.0834333, I2=0.0834333, g=9.81)
+    for k in range(6):
+        q = robot.random_configuration(rng) if k else pin.neutral(model)
+        v, a = rng.normal(size=2) * 3, rng.normal(size=2)
+        theta = td.double_pendulum_angles(robot, q)
+        np.testing.assert_allclose(td.double_pendulum_configuration(theta), q, atol=1e-15)
+        tau = td.double_pendulum_closed_form(theta, v, a, **params._asdict())
+        assert rel_err(tau, pin.rnea(model, data, q, v, a)) < EXACT
+        assert rel_err(tau, td.inverse_dynamics(robot, q, v, a)) < EXACT
+    # near-singular: stretched upside down, where the gravity torques vanish and change sign
+    q_up = td.double_pendulum_configuration(np.array([np.pi - 1e-9, 0.0]))
+    tau_up = td.double_pendulum_closed_form(
+        td.double_pendulum_angles(robot, q_up), [0, 0], [0, 0], **params._asdict()
+    )
+    assert rel_err(tau_up, td.gravity(robot, q_up)) < EXACT
+    assert np.all(np.abs(tau_up) < 1e-7)
+
+
+def test_double_pendulum_angles_on_bounded_revolute() -> None:
+    robot = cached_robot("planar_2r")
+    np.testing.assert_array_equal(td.double_pendulum_angles(robot, [0.3, -1.2]), [0.3, -1.2])
+
+
+# -- joints and bad inputs -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "joint",
+    [
+        pin.JointModelSphericalZYX(),
+        pin.JointModelUniversal(np.array([1.0, 0.0, 0.0]), AXIS),
+        pin.JointModelEllipsoid(0.1, 0.2, 0.3),
+    ],
+    ids=lambda j: j.shortname(),
+)
+def test_q_dependent_subspace_unsupported(joint: pin.JointModel) -> None:
+    model = pin.Model()
+    jid = model.addJoint(0, pin.JointModelRX(), pin.SE3.Identity(), "first")
+    jid = model.addJoint(jid, joint, pin.SE3.Identity(), "bad")
+    model.appendBodyToJoint(jid, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3.Identity())
+    robot = robokit.Robot(model)
+    q, v = pin.neutral(model), np.zeros(model.nv)
+    calls: list[Callable[[], object]] = [
+        lambda: td.inverse_dynamics(robot, q, v, v),
+        lambda: td.mass_matrix(robot, q),
+        lambda: td.nonlinear_effects(robot, q, v),
+        lambda: td.gravity(robot, q),
+        lambda: td.coriolis_matrix(robot, q, v),
+        lambda: td.forward_dynamics(robot, q, v, v),
+        lambda: td.articulated_body(robot, q, v, v),
+        lambda: td.kinetic_energy(robot, q, v),
+    ]
+    for call in calls:
+        with pytest.raises(UnsupportedJoint, match=rf"'bad' is a {joint.shortname()}"):
+            call()
+    assert np.isfinite(td.potential_energy(robot, q))  # placements only: every joint type
+
+
+@pytest.mark.parametrize("name", ["free_cube", "talos", "solo12"])
+def test_lagrange_refuses_quasi_velocities(name: str) -> None:
+    robot = cached_robot(name)
+    zero = np.zeros(robot.model.nv)
+    with pytest.raises(UnsupportedJoint, match="JointModelFreeFlyer"):
+        td.lagrange_equations(robot, robot.q0, zero, zero)
+
+
+def _all_calls(robot: robokit.Robot) -> dict[str, Callable[..., object]]:
+    return {
+        "inverse_dynamics": lambda q, v, a: td.inverse_dynamics(robot, q, v, a),
+        "nonlinear_effects": lambda q, v, a: td.nonlinear_effects(robot, q, v),
+        "coriolis_matrix": lambda q, v, a: td.coriolis_matrix(robot, q, v),
+        "forward_dynamics": lambda q, v, a: td.forward_dynamics(robot, q, v, a),
+        "articulated_body": lambda q, v, a: td.articulated_body(robot, q, v, a),
+        "kinetic_energy": lambda q, v, a: td.kinetic_energy(robot, q, v),
+        "mass_matrix": lambda q, v, a: td.mass_matrix(robot, q),
+        "gravity": lambda q, v, a: td.gravity(robot, q),
+        "potential_energy": lambda q, v, a: td.potential_energy(robot, q),
+        "center_of_mass": lambda q, v, a: td.center_of_mass(robot, q),
+    }
+
+
+@pytest.mark.parametrize("name", ["panda", "planar_double_pendulum", "talos"])
+def test_bad_sizes_and_non_finite(name: str) -> None:
+    robot = cached_robot(name)
+    nq, nv = robot.model.nq, robot.model.nv
+    q, v = robot.q0.copy(), np.zeros(nv)
+    takes_v = {
+        "inverse_dynamics",
+        "nonlinear_effects",
+        "coriolis_matrix",
+        "forward_dynamics",
+        "articulated_body",
+        "kinetic_energy",
+    }
+    takes_a = {"inverse_dynamics", "forward_dynamics", "articulated_body"}
+    for fname, call in _all_calls(robot).items():
+        with pytest.raises(DimensionError) as err:
+            call(np.zeros(nq + 1), v, v)
+        assert (err.value.expected, err.value.received) == ((nq,), (nq + 1,))
+        bad_q = q.copy()
+        bad_q[-1] = np.nan
+        with pytest.raises(NonFiniteInput, match=rf"indices \[{nq - 1}\]"):
+            call(bad_q, v, v)
+        if fname in takes_v:
+            with pytest.raises(DimensionError):
+                call(q, np.zeros(nv - 1), v)
+            with pytest.raises(NonFiniteInput):
+                call(q, np.full(nv, np.inf), v)
+        if fname in takes_a:
+            with pytest.raises(DimensionError):
+                call(q, v, np.zeros((nv, 1)))
+            with pytest.raises(NonFiniteInput):
+                call(q, v, np.full(nv, np.nan))
+    if name in PLANAR:
+        with pytest.raises(DimensionError):
+            td.lagrange_equations(robot, q, v, np.zeros(nv + 2))
+
+
+@pytest.mark.parametrize(
+    "fn", [td.inverse_dynamics, td.forward_dynamics, td.articulated_body], ids=lambda f: f.__name__
+)
+def test_bad_fext(fn: Callable[..., np.ndarray]) -> None:
+    robot = cached_robot("panda")
+    q, v, nj = robot.q0, np.zeros(robot.model.nv), robot.model.njoints
+    good = [np.zeros(6) for _ in range(nj)]
+    with pytest.raises(DimensionError) as err:
+        fn(robot, q, v, v, fext=good[:-1])  # the universe's entry forgotten
+    assert (err.value.expected, err.value.received) == ((nj,), (nj - 1,))
+    with pytest.raises(DimensionError, match=r"fext\[3\]"):
+        fn(robot, q, v, v, fext=[*good[:3], np.zeros(3), *good[4:]])
+    with pytest.raises(DimensionError):
+        fn(robot, q, v, v, fext=np.zeros((nj, 7)))
+    bad = [x.copy() for x in good]
+    bad[2][4] = np.nan
+    with pytest.raises(NonFiniteInput, match=r"fext\[2\]"):
+        fn(robot, q, v, v, fext=bad)
+    with pytest.raises(InvalidArgument, match="one per joint"):
+        fn(robot, q, v, v, fext=3.0)
+
+
+def test_bad_closed_form_and_parameters() -> None:
+    params = td.double_pendulum_parameters(cached_robot("planar_double_pendulum"))._asdict()
+    with pytest.raises(DimensionError):
+        td.double_pendulum_closed_form(np.zeros(3), np.zeros(2), np.zeros(2), **params)
+    with pytest.raises(NonFiniteInput):
+        td.double_pendulum_closed_form(np.zeros(2), [np.nan, 0.0], np.zeros(2), **params)
+    with pytest.raises(InvalidArgument, match="m1"):
+        td.double_pendulum_closed_form(np.zeros(2), np.zeros(2), np.zeros(2), **{**params, "m1": -1.0})
+    with pytest.raises(InvalidArgument, match="2"):
+        td.double_pendulum_parameters(cached_robot("planar_3r"))
+    with pytest.raises(UnsupportedJoint):
+        td.double_pendulum_angles(cached_robot("free_cube"), cached_robot("free_cube").q0)
+    with pytest.raises(DimensionError):
+        td.double_pendulum_configuration(np.zeros(3))
+
+
+def test_massless_center_of_mass() -> None:
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j")
+    robot = robokit.Robot(model)
+    with pytest.raises(InvalidArgument, match="no mass"):
+        td.center_of_mass(robot, np.zeros(1))
+    assert td.total_mass(robot) == 0.0
