@@ -14,7 +14,7 @@ does), and q̈ = f(t, q, q̇, τ) is by default the articulated-body algorithm (
   the order stays 4 for free-flyers and spherical joints too. For models whose joints are all vector spaces
   or S¹ this Jacobian is the identity and is skipped.
 - :func:`simulate`  the loop without contacts: a controller τ = u(t, q, q̇), fixed steps Δt, a
-  :class:`Trajectory` that ``Viewer.animate(traj.q, dt=traj.dt)`` plays.
+  :class:`Trajectory` that ``Viewer.animate(traj)`` plays.
 
 Contact models plug in through ``simulate(..., acceleration=f)``: any ``f(t, q, q̇, τ) -> q̈`` replaces ABA.
 """

@@ -1,8 +1,9 @@
 """The guided tour (``make tour`` / ``robokit tour``): the chapters that exist, computed and animated.
 
-Each chapter module builds a :class:`Chapter`: lines of text whose every number is computed in this run, and
-Meshcat scenes. :func:`run_tour` prints the text, exports each scene as a self-contained HTML page and writes
-``tour/index.html`` that embeds them; ``--serve`` keeps live viewers open instead.
+Each chapter module builds a :class:`Chapter`: lines of text whose every number is computed in this run,
+Meshcat scenes and PNG images (plots). :func:`run_tour` prints the text, exports each scene as a
+self-contained HTML page, writes each image, and writes ``tour/index.html`` that embeds them; ``--serve``
+keeps live viewers open instead (the images are still written).
 """
 
 from __future__ import annotations
@@ -25,6 +26,13 @@ class Scene:
 
 
 @dataclass(frozen=True)
+class Image:
+    name: str  #: file stem of the written PNG
+    title: str
+    png: bytes  #: the encoded PNG file
+
+
+@dataclass(frozen=True)
 class Chapter:
     number: str  #: "" for a part that is not a chapter of the notes (the errata)
     title: str
@@ -35,12 +43,19 @@ class Chapter:
 
     lines: list[str] = field(default_factory=list)
     scenes: list[Scene] = field(default_factory=list)
+    images: list[Image] = field(default_factory=list)
 
 
 def chapters(quick: bool = False) -> list[Chapter]:
-    from robokit.tour import chapter2, chapter3, chapter7
+    from robokit.tour import chapter2, chapter3, chapter5, chapter7
 
-    return [chapter2.build(quick), chapter3.build(quick), chapter7.build(quick), errata_chapter()]
+    return [
+        chapter2.build(quick),
+        chapter3.build(quick),
+        chapter5.build(quick),
+        chapter7.build(quick),
+        errata_chapter(),
+    ]
 
 
 def errata_chapter() -> Chapter:
@@ -77,6 +92,8 @@ def run_tour(
         for line in ch.lines:
             echo(f"  {line}")
     if serve:
+        for path in write_images(out_dir, built).values():
+            echo(f"image written: {os.path.join(out_dir, path)}")
         return _serve(built, echo)
     os.makedirs(out_dir, exist_ok=True)
     pages: dict[str, str] = {}
@@ -87,12 +104,26 @@ def run_tour(
                 path = os.path.join(out_dir, f"{scene.name}.html")
                 viewer.save_html(path)
             pages[scene.name] = os.path.basename(path)
-    index = write_index(out_dir, built, pages)
+    images = write_images(out_dir, built)
+    index = write_index(out_dir, built, pages, images)
     echo(
-        f"\nTour written to {index} ({sum(len(c.scenes) for c in built)} animated scenes, "
-        f"{time.perf_counter() - t0:.1f} s). Open it in a browser; `robokit tour --serve` shows live viewers."
+        f"\nTour written to {index} ({sum(len(c.scenes) for c in built)} animated scenes, {len(images)} "
+        f"images, {time.perf_counter() - t0:.1f} s). Open it in a browser; `robokit tour --serve` shows live "
+        "viewers."
     )
     return 0
+
+
+def write_images(out_dir: str, built: list[Chapter]) -> dict[str, str]:
+    """Write every chapter's images as ``out_dir/<name>.png`` (atomically); returns name → file name."""
+    from robokit._io import write_bytes_atomic
+
+    written: dict[str, str] = {}
+    for ch in built:
+        for image in ch.images:
+            path = write_bytes_atomic(os.path.join(out_dir, f"{image.name}.png"), image.png)
+            written[image.name] = path.name
+    return written
 
 
 def _stop(signum: int, frame: object) -> None:

@@ -46,6 +46,7 @@ import zmq
 
 from robokit import _validate
 from robokit._io import write_text_atomic
+from robokit.dynamics.integration import Trajectory
 from robokit.errors import DimensionError, InvalidArgument, ViewerError
 from robokit.robot import Robot
 from robokit.viewer.server import MeshcatServer
@@ -157,6 +158,18 @@ def _positive(x: Any, name: str) -> float:
     if not (math.isfinite(value) and value > 0.0):
         raise InvalidArgument(f"{name}: expected a positive finite number, received {x!r}")
     return value
+
+
+def _unpack(qs: Any, dt: Any) -> tuple[Any, Any]:
+    """(configurations, step) from a :class:`~robokit.dynamics.Trajectory` (its ``q`` and, unless ``dt`` is
+    given, its ``dt``) or from a plain sequence, whose ``dt`` is then required."""
+    if isinstance(qs, Trajectory):
+        return qs.q, qs.dt if dt is None else dt
+    if dt is None:
+        raise InvalidArgument(
+            "dt: expected the time step [s] between configurations (only a Trajectory carries its own)"
+        )
+    return qs, dt
 
 
 def _color(color: Any) -> int:
@@ -336,21 +349,27 @@ class Viewer:
         self._frames = (ids, length)
         self.viz.display(self.q)
 
-    def play(self, qs: Any, dt: float) -> None:
+    def play(self, qs: Any, dt: float | None = None) -> None:
         """Show the configurations ``qs`` ``(T, nq)`` one after the other, ``dt`` [s] apart, in the live page.
 
-        Blocks for about ``T·dt`` seconds. The exported page does not keep this motion: use :meth:`animate`.
+        ``qs`` may be a :class:`robokit.dynamics.Trajectory`: its ``q`` is played every ``traj.dt`` unless
+        ``dt`` is given. Blocks for about ``T·dt`` seconds. The exported page does not keep this motion: use
+        :meth:`animate`.
         """
         self._check_open()
+        qs, dt = _unpack(qs, dt)
         traj = self._trajectory(qs)
         step = _positive(dt, "dt")
         self.viz.play(traj, step)
         self.q = traj[-1].copy()
 
     def animate(
-        self, qs: Any, dt: float, *, repetitions: int = 1, play: bool = True
+        self, qs: Any, dt: float | None = None, *, repetitions: int = 1, play: bool = True
     ) -> meshcat.animation.Animation:
         """Send the configurations ``qs`` ``(T, nq)``, ``dt`` [s] apart, as a Meshcat animation.
+
+        ``qs`` may be a :class:`robokit.dynamics.Trajectory` (``viewer.animate(simulate(...))``): its ``q``,
+        keyed every ``traj.dt``; an explicit ``dt`` wins (e.g. with ``traj.q[::k]``, pass ``k·traj.dt``).
 
         Unlike :meth:`play`, the motion is part of the scene: the live page and the page of :meth:`save_html`
         both play it (``repetitions`` times; the page's "Animations" panel replays and scrubs it). Frame ``k``
@@ -363,6 +382,7 @@ class Viewer:
             the ``meshcat.animation.Animation`` that was sent.
         """
         window = self._check_open()
+        qs, dt = _unpack(qs, dt)
         traj = self._trajectory(qs)
         fps = 1.0 / _positive(dt, "dt")
         if isinstance(repetitions, bool) or not isinstance(repetitions, (int, np.integer)) or repetitions < 1:
