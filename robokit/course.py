@@ -177,6 +177,27 @@ def _collision(
     )
 
 
+_DY, _TD, _EX5 = "robokit.dynamics.", "robokit.textbook.dynamics.", "examples/ch5_dynamics"
+_T_DYN = (
+    "tests/dynamics/test_dynamics_identities.py",
+    "tests/dynamics/test_dynamics_textbook.py",
+    "tests/dynamics/test_dynamics_forces.py",
+)
+_T_SIM = ("tests/dynamics/test_dynamics_integration.py", "tests/dynamics/test_dynamics_textbook.py")
+
+
+def _dynamics(
+    fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
+) -> Coverage:
+    return Coverage(
+        tuple(_DY + n for n in fast),
+        tuple(_TD + n for n in textbook),
+        tests,
+        ("dynamics",),
+        (f"{_EX5}/{example}",),
+    )
+
+
 _DONE: dict[str, Coverage] = {
     "2.2": _spatial("homogeneous", "act", tests=_T_SE3, example="frames.py"),
     "2.2.1": _spatial("act", tests=_T_SE3, example="frames.py"),
@@ -260,6 +281,52 @@ _DONE: dict[str, Coverage] = {
         tests=(*_T_SHAPES, *_T_ROBOT),
         example="robot_collision.py",
     ),
+    "5": _dynamics(
+        ("inverse_dynamics", "forward_dynamics", "simulate", "rk4", "semi_implicit_euler"),
+        ("inverse_dynamics", "forward_dynamics", "articulated_body"),
+        tests=(*_T_DYN, *_T_SIM),
+        example="simulation.py",
+    ),
+    "5.1": _dynamics(
+        (
+            "inverse_dynamics",
+            "mass_matrix",
+            "coriolis_matrix",
+            "gravity",
+            "nonlinear_effects",
+            "kinetic_energy",
+            "potential_energy",
+            "mechanical_energy",
+            "center_of_mass",
+        ),
+        (
+            "inverse_dynamics",
+            "mass_matrix",
+            "coriolis_matrix",
+            "gravity",
+            "nonlinear_effects",
+            "kinetic_energy",
+            "potential_energy",
+            "center_of_mass",
+            "lagrange_equations",
+            "double_pendulum_closed_form",
+        ),
+        tests=(*_T_DYN, "tests/dynamics/test_dynamics_armature.py"),
+        example="inverse_dynamics.py",
+    ),
+    "5.2": _dynamics(
+        (
+            "inverse_dynamics",
+            "forward_dynamics",
+            "mass_matrix_inverse",
+            "joint_forces",
+            "inverse_dynamics_derivatives",
+            "forward_dynamics_derivatives",
+        ),
+        ("inverse_dynamics", "forward_dynamics", "articulated_body"),
+        tests=(*_T_DYN, "tests/dynamics/test_dynamics_derivatives.py"),
+        example="forward_dynamics.py",
+    ),
     "7": _collision(
         ("broad_phase", "distance", "in_collision", "distance_to_collision", "segment_in_collision"),
         ("sweep_and_prune", "gjk", "frank_wolfe"),
@@ -313,7 +380,7 @@ _DONE: dict[str, Coverage] = {
 
 _PLANNED: dict[str, str] = {
     "4": "issue 5: robokit.ik (solve, track, task hierarchies) with ProxSuite",
-    "5": "issue 4 (§5.1–5.2 rigid-body dynamics) and a later contact issue (§5.3–5.6)",
+    "5": "a later issue: contact models (§5.3–5.5) and task-space inverse dynamics (§5.6)",
     "6": "a later issue: robokit.planning (configuration space, PRM, RRT) on robokit.collision",
     "8": "a later issue: robokit.control (optimal control)",
 }

@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from robokit._io import write_text_atomic
 from robokit.bench.timing import compare, ratio
@@ -55,21 +56,28 @@ class Case:
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
-    from robokit.bench import collision, kinematics, spatial
+    from robokit.bench import collision, dynamics, kinematics, spatial
 
-    return {"spatial": spatial.cases, "kinematics": kinematics.cases, "collision": collision.cases}
+    return {
+        "spatial": spatial.cases,
+        "kinematics": kinematics.cases,
+        "dynamics": dynamics.cases,
+        "collision": collision.cases,
+    }
 
 
-def _summaries() -> dict[str, Callable[[list[dict[str, object]]], str]]:
+def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[str, object]]], str]]:
     """Per topic (optional): ``summary(records) -> str``, called on the topic's timed records; it may add
     derived fields to their ``metrics`` (e.g. fitted scaling exponents) and returns lines echoed after the
-    topic's table ("" for none)."""
-    from robokit.bench import collision
+    topic's table ("" for none). ``json_path``: the run's JSON file, beside which plots go."""
+    from functools import partial
 
-    return {"collision": collision.summary}
+    from robokit.bench import collision, dynamics
+
+    return {"collision": collision.summary, "dynamics": partial(dynamics.summary, json_path=json_path)}
 
 
-TOPICS = ("spatial", "kinematics", "collision")
+TOPICS = ("spatial", "kinematics", "dynamics", "collision")
 
 
 def run(
@@ -87,16 +95,35 @@ def run(
     ratio_to_pinocchio, rounds, calls_per_round}``; each :class:`Target` adds a record field
     ``targets`` on the impl it concerns: ``[{baseline, factor, ratio, met}]``.
     """
-    from tqdm import tqdm
-
     available = _topics()
     unknown = [t for t in topics if t not in available]
     if unknown:
         from robokit.errors import InvalidArgument
 
         raise InvalidArgument(f"unknown benchmark topic(s) {unknown}; choose from {sorted(available)}")
-    summaries = _summaries()
+    summaries = _summaries(json_path)
     rng = np.random.default_rng(seed)
+    # one BLAS thread, like Pinocchio: dense linear algebra timed on a shared machine is otherwise dominated by
+    # thread contention (a 100 × 100 inverse measured 300× slower with two threads on a loaded 2-core VM)
+    with threadpool_limits(limits=1):
+        records = _run_topics(topics, available, summaries, rng, quick=quick, progress=progress, echo=echo)
+    if json_path:
+        write_json(json_path, records, quick=quick, seed=seed)
+    return records
+
+
+def _run_topics(
+    topics: Iterable[str],
+    available: dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]],
+    summaries: dict[str, Callable[[list[dict[str, object]]], str]],
+    rng: np.random.Generator,
+    *,
+    quick: bool,
+    progress: bool,
+    echo: Callable[[str], None],
+) -> list[dict[str, object]]:
+    from tqdm import tqdm
+
     rounds = 7 if quick else 41
     records: list[dict[str, object]] = []
     for topic in topics:
@@ -152,8 +179,6 @@ def run(
         if text:
             echo(text)
         records.extend(topic_records)
-    if json_path:
-        write_json(json_path, records, quick=quick, seed=seed)
     return records
 
 
@@ -177,6 +202,7 @@ def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed
             "cpus": os.cpu_count(),
             "pinocchio": pinocchio.__version__,
             "numpy": np.__version__,
+            "blas_threads": 1,
         },
         "quick": quick,
         "seed": seed,

@@ -1,0 +1,624 @@
+"""Benchmark topic ``dynamics`` (§5.2): inverse and direct dynamics, robokit vs raw Pinocchio vs textbook vs peers.
+
+    M(q) q̈ + C(q, q̇) q̇ + G(q) = τ        (§5.2, without contact forces)
+
+Three groups of cases, every number measured in the run that prints it:
+
+**Robots** (panda, talos). Each concept of :mod:`robokit.dynamics` — ``inverse_dynamics`` (``pin.rnea``),
+``forward_dynamics`` (``pin.aba``), ``mass_matrix`` (``pin.crba``), ``nonlinear_effects``
+(``pin.nonLinearEffects``) and the two analytical derivatives (``pin.computeRNEADerivatives``,
+``pin.computeABADerivatives``) — against the raw Pinocchio call it wraps, on its own ``Data``; robokit's
+timings are the public functions with their input validation. Targets (issue 4): robokit within
+:data:`TARGETS` × raw for RNEA and ABA (2.5× on the Panda, 1.5× on Talos). The textbook path
+(:mod:`robokit.textbook.dynamics`, numpy) is timed beside them where it has the concept:
+``forward_dynamics`` against the textbook ABA (``articulated_body``, the same O(n) algorithm), and a second
+line ``forward_dynamics[naive dense]`` against the textbook naive route (CRBA, bias, dense Cholesky solve).
+Its ``max_error`` is max |textbook − fast| over a seeded sample of states whose first configuration is the
+neutral one (the Panda stretched up, the axes of joints 1, 3 and 5 on one line; Talos with straight knees:
+kinematic singularities; M(q) stays positive definite there, metric ``cond_M_max`` says how well
+conditioned).
+
+**Peers** on the Panda, when importable (``pip install robokit[peers]``; each missing one is skipped with a
+line saying why): MuJoCo's ``mj_inverse`` and ``mj_forward`` on the example-robot-data Panda URDF with the
+meshes stripped (MuJoCo's compiler reads URDF: same masses and inertias; joint damping set to 0 — Pinocchio's
+RNEA and ABA have none —, armature and gravity Pinocchio's, constraints disabled because MuJoCo turns the
+fingers' ``<mimic>`` into an equality constraint that Pinocchio ignores), and roboticstoolbox-python's
+``Robot.rne`` (pure Python) on the same URDF without the two finger joints: on the full Panda, rtb 1.5's
+``rne`` mis-handles the fingers hung off the fixed hand link, so it is timed where it is right, against
+``pin.rnea`` on the same 7-joint model, and its error on the full Panda is recorded (metric
+``error_on_full_panda``). ``max_error`` is max |peer − Pinocchio| over a seeded sample of states. Baseline
+``pinocchio``.
+
+**Scaling** (§5.2: ABA is O(n), the naive route O(n³)) on :func:`robokit.serial_chain` chains of n revolute
+links, n in :data:`SIZES` (``--quick``: :data:`QUICK_SIZES`): ``aba`` (``pin.aba``, the baseline),
+``crba`` (M alone), ``crba_cholesky`` (M by CRBA, nle, then ``cho_factor``/``cho_solve`` of τ − nle),
+``crba_inverse`` (the naive dense inverse, ``inv(M) @ (τ − nle)``) and the O(n³) parts on their own —
+``cholesky_factor`` (``cho_factor(M)``) and ``inverse`` (``inv(M)``) of a fixed M —, then the textbook
+``articulated_body`` and naive ``forward_dynamics`` (numpy, n ≤ :data:`TEXTBOOK_MAX_N`). ``max_error`` is
+max |q̈ − q̈_aba| on the state timed. The BLAS runs on one thread (:func:`robokit.bench.run` sets it for every
+topic, as Pinocchio is single-threaded): on a loaded two-core machine its threads made a 100 × 100 inverse
+300× slower.
+:func:`summary` fits k in t ∝ n^k by least squares on log t vs log n (all n: metric ``scaling_exponent``;
+n ≥ :data:`TAIL_MIN_N`, where the per-call overhead no longer dominates: ``tail_exponent``), prints them and
+writes a log-log plot to :func:`scaling_plot_path`.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import pathlib
+import xml.etree.ElementTree as ET
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from robokit import dynamics as fast
+from robokit import load, serial_chain
+from robokit.bench import Case, Target
+from robokit.bench.collision import _fit_exponent
+from robokit.robot import Robot
+
+__all__ = [
+    "QUICK_SIZES",
+    "SCALING_IMPLS",
+    "SIZES",
+    "TAIL_MIN_N",
+    "TARGETS",
+    "TEXTBOOK_MAX_N",
+    "cases",
+    "scaling_plot_path",
+    "summary",
+]
+
+TOPIC = "dynamics"
+#: robot → speed target of robokit vs raw Pinocchio for inverse_dynamics (RNEA) and forward_dynamics (ABA)
+TARGETS: dict[str, float] = {"panda": 2.5, "talos": 1.5}
+#: Chain lengths n of the scaling cases, full run and ``--quick``. Up to n = 200 LAPACK's O(n³) factorisations
+#: are still far from their cube (their fitted exponents come out near 2). Longer chains are out of reach here:
+#: Pinocchio 4.1's ``Data`` of an n-joint chain takes about 32 n³ bytes (258 MB at n = 200, 852 MB at 300).
+SIZES = (2, 5, 10, 20, 50, 100, 200)
+QUICK_SIZES = (2, 10, 50, 200)
+#: Largest n for the (pure numpy) textbook implementations in the scaling cases.
+TEXTBOOK_MAX_N = 50
+#: Smallest n of the ``tail_exponent`` fit.
+TAIL_MIN_N = 20
+#: Implementations of a scaling case, in display order (the textbook ones only for n ≤ TEXTBOOK_MAX_N).
+SCALING_IMPLS = (
+    "aba",
+    "crba",
+    "crba_cholesky",
+    "crba_inverse",
+    "cholesky_factor",
+    "inverse",
+    "textbook_aba",
+    "textbook_naive",
+)
+
+_SCALING_NAME = "forward_dynamics scaling"
+_PEER_PREFIX = "vs peers"
+_FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
+
+#: The peers this run's :func:`cases` skipped, with why: :func:`summary` reports them.
+_run_state: dict[str, list[str]] = {"skipped": []}
+
+
+def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
+    _run_state["skipped"] = []
+    yield from _robot_cases(quick, rng)
+    yield from _peer_cases(quick, rng)
+    yield from _scaling_cases(quick, rng)
+
+
+# -- states and errors -------------------------------------------------------------------------------------------
+
+
+def _states(robot: Robot, count: int, rng: np.random.Generator) -> list[tuple[np.ndarray, ...]]:
+    """``count`` seeded states (q, q̇, q̈, τ = RNEA(q, q̇, q̈)), q̇ and q̈ ~ N(0, 1); the first q is the neutral
+    configuration, the others uniform within the joint limits."""
+    model, data = robot.model, robot.model.createData()
+    out: list[tuple[np.ndarray, ...]] = []
+    for k in range(count):
+        q = pin.neutral(model) if k == 0 else robot.random_configuration(rng)
+        v, a = rng.normal(size=model.nv), rng.normal(size=model.nv)
+        out.append((q, v, a, pin.rnea(model, data, q, v, a)))
+    return out
+
+
+def _max_error(f: Callable[..., Any], g: Callable[..., Any], inputs: Sequence[tuple[Any, ...]]) -> float:
+    """max over the inputs of max |f(x) − g(x)| (entrywise, over arrays or tuples of arrays)."""
+
+    def flat(y: Any) -> np.ndarray:
+        return np.concatenate([np.ravel(z) for z in y]) if isinstance(y, tuple) else np.ravel(y)
+
+    return max(float(np.max(np.abs(flat(f(*x)) - flat(g(*x))))) for x in inputs)
+
+
+# -- robots: robokit vs raw Pinocchio vs textbook ------------------------------------------------------------------
+
+
+def _robot_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
+    from robokit.textbook import dynamics as textbook
+
+    n_acc = 3 if quick else 10
+    for name, factor in TARGETS.items():
+        robot = load(name)
+        model, data = robot.model, robot.model.createData()
+        states = _states(robot, n_acc, rng)
+        q, v, a, tau = states[-1]  # the timed state: a random one
+        qva = [(robot, x[0], x[1], x[2]) for x in states]
+        qvt = [(robot, x[0], x[1], x[3]) for x in states]
+        cond = max(float(np.linalg.cond(fast.mass_matrix(robot, x[0]))) for x in states)
+        sample = (
+            f"textbook error = max |textbook − robokit| over {n_acc} seeded states (the first at the neutral "
+            f"configuration, max cond M = {cond:.1e})"
+        )
+        target = (Target("robokit", "pinocchio", factor),)
+        # (concept, fast, raw on its own Data, textbook or None, inputs, targets, note)
+        rows: list[
+            tuple[str, Callable[..., Any], Callable[[], Any], Callable[..., Any] | None, list[Any], Any, str]
+        ]
+        rows = [
+            (
+                "inverse_dynamics",
+                fast.inverse_dynamics,
+                functools.partial(pin.rnea, model, data, q, v, a),
+                textbook.inverse_dynamics,
+                qva,
+                target,
+                "RNEA; textbook: the two passes in numpy",
+            ),
+            (
+                "forward_dynamics",
+                fast.forward_dynamics,
+                functools.partial(pin.aba, model, data, q, v, tau),
+                textbook.articulated_body,
+                qvt,
+                target,
+                "ABA; textbook: articulated_body, the same O(n) algorithm in numpy",
+            ),
+            (
+                "forward_dynamics[naive dense]",
+                fast.forward_dynamics,
+                functools.partial(pin.aba, model, data, q, v, tau),
+                textbook.forward_dynamics,
+                qvt,
+                (),
+                "ABA; textbook: the naive route, CRBA + bias + dense Cholesky solve of M q̈ = τ − nle",
+            ),
+            (
+                "mass_matrix",
+                fast.mass_matrix,
+                functools.partial(pin.crba, model, data, q),
+                textbook.mass_matrix,
+                [x[:2] for x in qva],
+                (),
+                "CRBA, full symmetric M",
+            ),
+            (
+                "nonlinear_effects",
+                fast.nonlinear_effects,
+                functools.partial(pin.nonLinearEffects, model, data, q, v),
+                textbook.nonlinear_effects,
+                [x[:3] for x in qva],
+                (),
+                "C(q, q̇) q̇ + G(q) = RNEA(q, q̇, 0)",
+            ),
+            (
+                "inverse_dynamics_derivatives",
+                fast.inverse_dynamics_derivatives,
+                functools.partial(pin.computeRNEADerivatives, model, data, q, v, a),
+                None,
+                qva,
+                (),
+                "∂τ/∂(q, q̇, q̈); robokit copies the three matrices out of Data, the raw call returns views",
+            ),
+            (
+                "forward_dynamics_derivatives",
+                fast.forward_dynamics_derivatives,
+                functools.partial(pin.computeABADerivatives, model, data, q, v, tau),
+                None,
+                qvt,
+                (),
+                "∂q̈/∂(q, q̇, τ); robokit copies the three matrices out of Data, the raw call returns views",
+            ),
+        ]
+        for concept, f, raw, tb, inputs, targets, what in rows:
+            timed_args = inputs[-1]
+            impls: dict[str, Callable[[], object]] = {
+                "robokit": functools.partial(f, *timed_args),
+                "pinocchio": raw,
+            }
+            max_error: dict[str, float] = {}
+            metrics: dict[str, dict[str, float]] = {}
+            if tb is not None:
+                impls["textbook"] = functools.partial(tb, *timed_args)
+                max_error["textbook"] = _max_error(tb, f, inputs)
+                if concept.startswith("forward_dynamics"):
+                    metrics["textbook"] = {"cond_M_max": cond}
+            yield Case(
+                TOPIC,
+                concept,
+                "5.2",
+                name,
+                impls,
+                max_error,
+                targets,
+                note=f"{what}; robokit with its input validation, raw on its own Data; {sample}",
+                metrics=metrics,
+            )
+
+
+# -- peers: MuJoCo, roboticstoolbox-python ----------------------------------------------------------------------
+
+
+def _urdf_without_meshes(path: str) -> ET.Element:
+    """The URDF's tree with every ``<visual>`` and ``<collision>`` removed (the inertias stay)."""
+    root = ET.parse(path).getroot()
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for element in link.findall(tag):
+                link.remove(element)
+    return root
+
+
+def _without_joints(root: ET.Element, joints: Sequence[str]) -> ET.Element:
+    """A copy of the URDF tree without the named joints and their child links (leaves of the tree)."""
+    copy = ET.fromstring(ET.tostring(root))
+    for joint in [j for j in copy.findall("joint") if j.get("name") in joints]:
+        child = joint.find("child")
+        copy.remove(joint)
+        for link in [
+            x for x in copy.findall("link") if child is not None and x.get("name") == child.get("link")
+        ]:
+            copy.remove(link)
+    return copy
+
+
+def _mujoco_panda(xml: str, robot: Robot) -> tuple[Any, Any, Any]:
+    """(mujoco, MjModel, MjData) of the URDF ``xml``, set up to compute what Pinocchio computes for ``robot``."""
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_string(xml)
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+    if names != list(robot.model.names)[1:] or m.nv != robot.nv:
+        raise RuntimeError(f"MuJoCo's joints {names} are not Pinocchio's")
+    m.dof_damping[:] = 0.0  # the URDF's <dynamics damping>: a passive force Pinocchio's RNEA/ABA do not have
+    m.dof_frictionloss[:] = 0.0
+    m.dof_armature[:] = robot.model.armature  # 0 on the Panda
+    m.opt.gravity[:] = robot.model.gravity.linear  # both (0, 0, −9.81)
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT  # finger <mimic> → an equality constraint
+    return mujoco, m, mujoco.MjData(m)
+
+
+def _rtb_robot(root: ET.Element) -> Any:
+    """roboticstoolbox-python's ``Robot`` read from the URDF tree (through a temporary file)."""
+    import tempfile
+
+    import roboticstoolbox as rtb
+    from roboticstoolbox.models.URDF.URDFRobot import URDF_read
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "robot.urdf")
+        ET.ElementTree(root).write(path)
+        elinks, name, _ = URDF_read(path)
+    return rtb.Robot(elinks, name=name)
+
+
+def _skip(peer: str, exc: BaseException) -> None:
+    reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
+    hint = "; pip install robokit[peers] to compare" if isinstance(exc, ImportError) else ""
+    _run_state["skipped"].append(f"peer {peer} skipped ({reason}){hint}")
+
+
+def _peer_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
+    robot = load("panda")
+    model, data = robot.model, robot.model.createData()
+    root = _urdf_without_meshes(str(robot.urdf_path))  # example-robot-data's panda.urdf
+    states = _states(robot, 3 if quick else 10, rng)
+    q, v, a, tau = states[-1]
+    try:
+        mujoco, m, d = _mujoco_panda(ET.tostring(root, encoding="unicode"), robot)
+    except Exception as exc:
+        _skip("mujoco", exc)
+    else:
+
+        def mj_inverse(q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+            d.qpos[:], d.qvel[:], d.qacc[:] = q, v, a
+            mujoco.mj_inverse(m, d)
+            return d.qfrc_inverse
+
+        def mj_forward(q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+            d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, tau
+            mujoco.mj_forward(m, d)
+            return d.qacc
+
+        note = (
+            f"the Panda (nv = {model.nv}); max_error = max |peer − Pinocchio| over {len(states)} seeded states; "
+            "mujoco: the example-robot-data URDF without meshes, damping 0, constraints off (finger mimic); "
+        )
+        yield Case(
+            TOPIC,
+            f"inverse_dynamics {_PEER_PREFIX}",
+            "5.2",
+            "panda",
+            {
+                "pinocchio": functools.partial(pin.rnea, model, data, q, v, a),
+                "robokit": functools.partial(fast.inverse_dynamics, robot, q, v, a),
+                "mujoco": functools.partial(mj_inverse, q, v, a),
+            },
+            {
+                "mujoco": _max_error(
+                    mj_inverse, functools.partial(pin.rnea, model, data), [x[:3] for x in states]
+                )
+            },
+            baseline="pinocchio",
+            note=note + "mujoco = mj_inverse (its position stage also runs CRBA and factorises M)",
+        )
+        yield Case(
+            TOPIC,
+            f"forward_dynamics {_PEER_PREFIX}",
+            "5.2",
+            "panda",
+            {
+                "pinocchio": functools.partial(pin.aba, model, data, q, v, tau),
+                "robokit": functools.partial(fast.forward_dynamics, robot, q, v, tau),
+                "mujoco": functools.partial(mj_forward, q, v, tau),
+            },
+            {
+                "mujoco": _max_error(
+                    mj_forward, functools.partial(pin.aba, model, data), [(x[0], x[1], x[3]) for x in states]
+                )
+            },
+            baseline="pinocchio",
+            note=note + "mujoco = mj_forward with qfrc_applied = τ (CRBA + sparse LDLᵀ solve, not ABA)",
+        )
+    yield from _rtb_case(robot, root, states)
+
+
+def _rtb_case(robot: Robot, root: ET.Element, states: list[tuple[np.ndarray, ...]]) -> Iterator[Case]:
+    model, data = robot.model, robot.model.createData()
+    arm_root = _without_joints(root, _FINGER_JOINTS)
+    try:
+        full, arm = _rtb_robot(root), _rtb_robot(arm_root)
+        arm_model = pin.buildModelFromXML(ET.tostring(arm_root, encoding="unicode"))
+        if list(arm_model.names) != list(model.names)[: arm_model.njoints] or full.n != model.nv:
+            raise RuntimeError("the joints read from the URDF are not the Panda's")
+    except Exception as exc:
+        _skip("roboticstoolbox-python", exc)
+        return
+    arm_data = arm_model.createData()
+    full_error = _max_error(full.rne, functools.partial(pin.rnea, model, data), [x[:3] for x in states])
+    nv = arm_model.nv
+    arm_states = [(x[0][:nv], x[1][:nv], x[2][:nv]) for x in states]  # the same states, fingers dropped
+    q, v, a = arm_states[-1]
+    error = _max_error(arm.rne, functools.partial(pin.rnea, arm_model, arm_data), arm_states)
+    yield Case(
+        TOPIC,
+        f"inverse_dynamics {_PEER_PREFIX} (arm)",
+        "5.2",
+        "panda",
+        {
+            "pinocchio": functools.partial(pin.rnea, arm_model, arm_data, q, v, a),
+            "rtb": functools.partial(arm.rne, q, v, a),
+        },
+        {"rtb": error},
+        baseline="pinocchio",
+        metrics={"rtb": {"error_on_full_panda": full_error}},
+        note=(
+            f"the Panda URDF without its two finger joints (nv = {arm_model.nv}: arm + hand, same inertias), "
+            "pinocchio = pin.rnea on that model, rtb = roboticstoolbox-python's Robot.rne (pure Python); "
+            f"max_error over {len(arm_states)} seeded states; on the full Panda "
+            + (
+                f"rtb's rne is wrong by max |Δτ| = {full_error:.2g} N·m (rtb 1.5 mis-handles the finger joints "
+                "behind the fixed hand link, and the sign of the second finger's flipped axis)"
+                if full_error > 1e-9
+                else f"rtb's rne agrees too (max |Δτ| = {full_error:.1e} N·m)"
+            )
+        ),
+    )
+
+
+# -- scaling on serial chains -----------------------------------------------------------------------------------
+
+
+def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
+    from scipy.linalg import cho_factor, cho_solve
+
+    from robokit.textbook import dynamics as textbook
+
+    for n in QUICK_SIZES if quick else SIZES:
+        robot = serial_chain(n, rng=rng)
+        model, data = robot.model, robot.data  # one Data per chain: it takes ~32 n³ bytes
+        q = robot.random_configuration(rng)
+        v, tau = rng.normal(size=n), rng.normal(size=n)  # [rad/s], [N·m]
+        M = pin.crba(model, data, q)
+
+        def crba_cholesky(
+            model: pin.Model = model,
+            data: pin.Data = data,
+            q: np.ndarray = q,
+            v: np.ndarray = v,
+            tau: np.ndarray = tau,
+        ) -> np.ndarray:
+            M = pin.crba(model, data, q)
+            b = tau - pin.nonLinearEffects(model, data, q, v)
+            return np.asarray(cho_solve(cho_factor(M, check_finite=False), b, check_finite=False))
+
+        def crba_inverse(
+            model: pin.Model = model,
+            data: pin.Data = data,
+            q: np.ndarray = q,
+            v: np.ndarray = v,
+            tau: np.ndarray = tau,
+        ) -> np.ndarray:
+            M = pin.crba(model, data, q)
+            return np.asarray(np.linalg.inv(M) @ (tau - pin.nonLinearEffects(model, data, q, v)))
+
+        impls: dict[str, Callable[[], object]] = {
+            "aba": functools.partial(pin.aba, model, data, q, v, tau),
+            "crba": functools.partial(pin.crba, model, data, q),
+            "crba_cholesky": crba_cholesky,
+            "crba_inverse": crba_inverse,
+            "cholesky_factor": functools.partial(cho_factor, M, check_finite=False),
+            "inverse": functools.partial(np.linalg.inv, M),
+        }
+        if n <= TEXTBOOK_MAX_N:
+            impls["textbook_aba"] = functools.partial(textbook.articulated_body, robot, q, v, tau)
+            impls["textbook_naive"] = functools.partial(textbook.forward_dynamics, robot, q, v, tau)
+        reference = pin.aba(model, data, q, v, tau)
+        max_error: dict[str, float] = {
+            impl: float(np.max(np.abs(np.asarray(impls[impl]()) - reference)))
+            for impl in ("crba_cholesky", "crba_inverse", "textbook_aba", "textbook_naive")
+            if impl in impls
+        }
+        max_error["aba"] = 0.0
+        metrics = {impl: {"n": float(n)} for impl in impls}
+        metrics["crba"]["cond_M"] = float(np.linalg.cond(M))
+        yield Case(
+            TOPIC,
+            f"{_SCALING_NAME}[n={n}]",
+            "5.2",
+            "serial_chain",
+            impls,
+            max_error,
+            baseline="aba",
+            metrics=metrics,
+            note=(
+                f"q̈ of a seeded serial chain of {n} revolute links; aba = pin.aba; crba = M alone; "
+                "crba_cholesky / crba_inverse = M (CRBA), nle, then cho_solve / inv(M) @ (τ − nle); "
+                "cholesky_factor / inverse = cho_factor(M) / inv(M) alone (the O(n³) part); textbook = numpy "
+                f"(n ≤ {TEXTBOOK_MAX_N}); max_error = max |q̈ − q̈_aba|; BLAS on one thread"
+            ),
+        )
+
+
+# -- summary and plot ---------------------------------------------------------------------------------------------
+
+
+def scaling_plot_path(json_path: str | os.PathLike[str] | None) -> pathlib.Path:
+    """Where the scaling plot goes: ``<json stem>_dynamics_scaling.png`` beside the JSON file, or
+    ``bench-results/dynamics_scaling.png`` (relative to the working folder) without one."""
+    if json_path is None:
+        return pathlib.Path("bench-results") / "dynamics_scaling.png"
+    p = pathlib.Path(json_path)
+    return p.with_name(f"{p.stem}_dynamics_scaling.png")
+
+
+def _scaling_times(records: list[dict[str, object]]) -> dict[str, dict[int, float]]:
+    """impl → {n: median time [s]} of the scaling records."""
+    times: dict[str, dict[int, float]] = {}
+    for r in records:
+        metrics, t = r.get("metrics"), r.get("median_s")
+        if str(r["name"]).startswith(_SCALING_NAME) and isinstance(metrics, dict) and isinstance(t, float):
+            times.setdefault(str(r["impl"]), {})[int(metrics["n"])] = t
+    return {impl: times[impl] for impl in SCALING_IMPLS if impl in times}
+
+
+def _exponents(times: dict[str, dict[int, float]]) -> dict[str, tuple[float | None, float | None]]:
+    """impl → (k fitted over all n, k fitted over n ≥ TAIL_MIN_N)."""
+    return {
+        impl: (
+            _fit_exponent([(float(n), t) for n, t in by_n.items()]),
+            _fit_exponent([(float(n), t) for n, t in by_n.items() if n >= TAIL_MIN_N]),
+        )
+        for impl, by_n in times.items()
+    }
+
+
+def scaling_plot(
+    times: dict[str, dict[int, float]], exponents: dict[str, tuple[float | None, float | None]]
+) -> bytes:
+    """A PNG: log-log median time vs n per implementation (its exponents in the legend, the fitted line
+    dotted), and grey reference slopes n¹, n², n³ over the last decade, through ABA's time at the largest n."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # the Agg backend, no pyplot, no display
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 6.0), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    for (impl, by_n), color in zip(times.items(), [f"C{i}" for i in range(10)], strict=False):
+        n = np.array(sorted(by_n), dtype=float)
+        t = np.array([by_n[int(x)] for x in n]) * 1e6
+        whole, tail = exponents[impl]
+        label = impl
+        if whole is not None:
+            label += f" (k = {whole:.2f}" + (f", n ≥ {TAIL_MIN_N}: {tail:.2f})" if tail is not None else ")")
+        style = "s--" if impl in ("cholesky_factor", "inverse") else "o-"  # the O(n³) parts alone
+        ax.loglog(n, t, style, color=color, label=label, markersize=4)
+        if whole is not None:
+            c = np.mean(np.log(t) - whole * np.log(n))
+            ax.loglog(n, np.exp(c) * n**whole, ":", color=color, linewidth=1)
+    if "aba" in times:
+        n_max = max(times["aba"])
+        n = np.array([max(min(times["aba"]), n_max / 10), n_max], dtype=float)  # one decade
+        for k, power in ((1, ""), (2, "²"), (3, "³")):
+            t = times["aba"][n_max] * 1e6 * (n / n_max) ** k
+            ax.loglog(n, t, "-", color="0.6", linewidth=0.8)
+            ax.annotate(f"∝ n{power}", (n[0], t[0]), color="0.4", fontsize=8, ha="right", va="center")
+    ax.set_xlabel("n (revolute links of the serial chain)")
+    ax.set_ylabel("median time per call [µs]")
+    ax.set_title("Forward dynamics on serial chains (§5.2): measured t ∝ n^k, ABA against the dense routes")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="upper left", fontsize=8)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    return buffer.getvalue()
+
+
+def summary(records: list[dict[str, object]], *, json_path: str | os.PathLike[str] | None = None) -> str:
+    """Lines printed after the topic's table: the scaling exponents (also written into the scaling records as
+    metrics ``scaling_exponent`` and ``tail_exponent``), the path of the scaling plot (written here; raises
+    :class:`~robokit.errors.OutputError` when it cannot be), the peers' speed and accuracy against Pinocchio,
+    and the peers skipped."""
+    from robokit._io import write_bytes_atomic
+
+    lines: list[str] = []
+    times = _scaling_times(records)
+    if times:
+        exponents = _exponents(times)
+        for r in records:
+            impl = str(r["impl"])
+            if str(r["name"]).startswith(_SCALING_NAME) and impl in exponents:
+                whole, tail = exponents[impl]
+                for key, k in (("scaling_exponent", whole), ("tail_exponent", tail)):
+                    if k is not None:
+                        r["metrics"][key] = k  # type: ignore[index]
+        sizes = sorted({n for by_n in times.values() for n in by_n})
+        lines.append(
+            f"forward dynamics on serial chains: fitted exponent k of t ∝ n^k (least squares on log t vs log n, "
+            f"n = {', '.join(map(str, sizes))}; in brackets over n ≥ {TAIL_MIN_N}):"
+        )
+        lines.append(
+            "    "
+            + ", ".join(
+                f"{impl} {whole:.2f}" + (f" [{tail:.2f}]" if tail is not None else "")
+                for impl, (whole, tail) in exponents.items()
+                if whole is not None
+            )
+        )
+        path = write_bytes_atomic(scaling_plot_path(json_path), scaling_plot(times, exponents))
+        lines.append(f"scaling plot: {path}")
+    peers = []
+    for r in records:
+        ratio, err = r.get("ratio_to_baseline"), r.get("max_error")
+        if (
+            _PEER_PREFIX in str(r["name"])
+            and r["impl"] not in ("pinocchio", "robokit")
+            and isinstance(ratio, float)
+        ):
+            what = str(r["name"]).replace(f" {_PEER_PREFIX}", "")
+            error = f", max |Δ| {err:.1e}" if isinstance(err, float) else ""
+            metrics = r.get("metrics")
+            if isinstance(metrics, dict) and "error_on_full_panda" in metrics:
+                error += f" (on the full Panda: {metrics['error_on_full_panda']:.1e})"
+            peers.append(f"{r['impl']} {what} {ratio:.1f}× Pinocchio{error}")
+    if peers:
+        lines.append("peers on the Panda: " + "; ".join(peers))
+    if records:
+        lines.extend(_run_state["skipped"])
+    return "\n".join(lines)
