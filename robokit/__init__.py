@@ -33,6 +33,7 @@ from robokit.errors import (
     NonFiniteInput,
     NotARotation,
     RobokitError,
+    SingularMassMatrix,
     ViewerError,
 )
 from robokit.robot import ModelInfo, Robot, available_models, load, serial_chain
@@ -55,6 +56,7 @@ __all__ = [
     "NotARotation",
     "RobokitError",
     "Robot",
+    "SingularMassMatrix",
     "ViewerError",
     "__version__",
     "available_models",

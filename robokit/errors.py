@@ -38,6 +38,15 @@ class UnsupportedJoint(RobokitError, NotImplementedError):
     """A joint type that this code path does not implement (the message names the type and the joint)."""
 
 
+class SingularMassMatrix(RobokitError, ValueError):
+    """M(q) is singular, so q̈ is undefined: some degree of freedom moves no mass and has no rotor inertia
+    (``joints`` names the joints whose columns of M are zero)."""
+
+    def __init__(self, message: str, joints: Iterable[str] = ()) -> None:
+        self.joints = list(joints)
+        super().__init__(message)
+
+
 class NonFiniteInput(InvalidConfiguration):
     """An input holds NaN or infinity (``indices`` says where)."""
 

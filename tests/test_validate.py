@@ -127,3 +127,19 @@ def test_se3_arrays_checks_every_placement_and_names_the_first_bad_one() -> None
         _validate.se3_arrays([Ms[0], nan], "objects")
     R0, t0 = _validate.se3_arrays([], "objects")
     assert R0.shape == (0, 3, 3) and t0.shape == (0, 3)
+
+
+def test_all_finite_matches_numpy_on_every_kind_of_value() -> None:
+    from robokit._validate import all_finite
+
+    rng = np.random.default_rng(8)
+    samples = [rng.normal(size=n) * 10.0 ** rng.integers(-300, 300, n) for n in (1, 5, 40)]
+    samples += [
+        np.array([1.0, np.nan]),
+        np.array([-np.inf]),
+        np.array([np.inf, 0.0]),
+        np.array([1e308, -1e308]),
+    ]
+    samples += [np.zeros(0), np.array([-0.0, 5e-324]), np.array([2.0**1010, -(2.0**1015)])]
+    for x in samples:
+        assert all_finite(x) == bool(np.isfinite(x).all()), x

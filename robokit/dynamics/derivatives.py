@@ -16,7 +16,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import configuration, tangent
+from robokit._validate import all_finite, configuration, tangent
+from robokit.dynamics.equations_of_motion import raise_singular
 from robokit.dynamics.forces import Forces, joint_forces
 from robokit.errors import InvalidArgument
 from robokit.kinematics.jacobian import reference_frame
@@ -65,7 +66,7 @@ def forward_dynamics_derivatives(
 
     Raises:
         DimensionError, NonFiniteInput, InvalidConfiguration: bad inputs. InvalidArgument: ``reference``
-        other than ``"local"`` when forces are given.
+        other than ``"local"`` when forces are given. SingularMassMatrix: M(q) is singular.
     """
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
@@ -76,4 +77,6 @@ def forward_dynamics_derivatives(
         out = pin.computeABADerivatives(model, data, q, v, tau)
     else:
         out = pin.computeABADerivatives(model, data, q, v, tau, _local_forces(robot, q, forces, reference))
+    if not all_finite(out[2]):
+        raise_singular(robot, q)
     return out[0].copy(), out[1].copy(), out[2].copy()  # the tuple aliases data.ddq_dq, ddq_dv, Minv

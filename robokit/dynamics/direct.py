@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import configuration, tangent
+from robokit._validate import all_finite, configuration, tangent
+from robokit.dynamics.equations_of_motion import raise_singular
 from robokit.dynamics.forces import Forces, joint_forces
 from robokit.kinematics.jacobian import reference_frame
 
@@ -44,7 +45,8 @@ def forward_dynamics(
 
     Raises:
         DimensionError, NonFiniteInput, InvalidConfiguration: bad q, v, τ or force. FrameNotFound: a force on
-        an unknown frame. InvalidArgument: bad ``forces`` or ``reference``.
+        an unknown frame. InvalidArgument: bad ``forces`` or ``reference``. SingularMassMatrix: some degree
+        of freedom moves no mass and has no armature.
     """
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
@@ -52,5 +54,9 @@ def forward_dynamics(
     if forces is None:
         if reference != "local":
             reference_frame(reference)  # a bad reference is an error even without forces
-        return _aba(robot.model, robot.data, q, v, tau)
-    return _aba(robot.model, robot.data, q, v, tau, joint_forces(robot, q, forces, reference))
+        a = _aba(robot.model, robot.data, q, v, tau)
+    else:
+        a = _aba(robot.model, robot.data, q, v, tau, joint_forces(robot, q, forces, reference))
+    if not all_finite(a):  # finite inputs, so M(q) is singular
+        raise_singular(robot, q)
+    return a

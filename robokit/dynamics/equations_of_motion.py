@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import configuration, tangent
+from robokit._validate import all_finite, configuration, tangent
+from robokit.errors import SingularMassMatrix
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -44,9 +45,16 @@ def mass_matrix(robot: Robot, q: Any) -> np.ndarray:
 
 def mass_matrix_inverse(robot: Robot, q: Any) -> np.ndarray:
     """M(q)⁻¹, ``(nv, nv)``, full symmetric, by Pinocchio's recursion (``computeMinverse`` with q: the
-    call without q is wrong after a default ABA, see the API notes)."""
+    call without q is wrong after a default ABA, see the API notes).
+
+    Raises:
+        SingularMassMatrix: some degree of freedom moves no mass and has no armature (M(q) is singular).
+    """
     q = configuration(robot, q)
-    return _minverse(robot.model, robot.data, q)
+    Minv = _minverse(robot.model, robot.data, q)
+    if not all_finite(Minv):
+        raise_singular(robot, q)
+    return Minv
 
 
 def coriolis_matrix(robot: Robot, q: Any, v: Any) -> np.ndarray:
@@ -68,3 +76,22 @@ def nonlinear_effects(robot: Robot, q: Any, v: Any) -> np.ndarray:
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
     return _nle(robot.model, robot.data, q, v)
+
+
+def raise_singular(robot: Robot, q: np.ndarray) -> None:
+    """Raise :class:`SingularMassMatrix` for a q where a solve with M(q) came out non-finite, naming the joints
+    whose degrees of freedom have a zero diagonal entry of M (no mass moves with them, no armature)."""
+    M = _crba(robot.model, robot.data, q)
+    zero = {int(i) for i in np.flatnonzero(np.diag(M) <= 0.0)}
+    model = robot.model
+    names = [
+        model.names[j]
+        for j in range(1, model.njoints)
+        if zero & set(range(model.idx_vs[j], model.idx_vs[j] + model.nvs[j]))
+    ]
+    which = f": joints {names} move no mass and have no armature" if names else " at this configuration"
+    raise SingularMassMatrix(
+        f"the mass matrix M(q) of {robot.name!r} is singular{which}, so q̈ is undefined; give every moving "
+        "joint a body with mass (or a rotor inertia in model.armature)",
+        names,
+    )

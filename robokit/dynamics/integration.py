@@ -268,7 +268,7 @@ def simulate(
         if not (np.isfinite(q).all() and np.isfinite(v).all()):
             success, reason = (
                 False,
-                f"the state became non-finite at t = {(k + 1) * h:.6g} s (step too large?)",
+                f"the state became non-finite at t = {(k + 1) * h:.6g} s (step too large, or M(q) singular?)",
             )
             break
         if normalize:

@@ -21,6 +21,7 @@ from robokit.errors import (
     InvalidConfiguration,
     NonFiniteInput,
     RobokitError,
+    SingularMassMatrix,
 )
 
 ROBOTS = ["panda", "talos", "planar_double_pendulum", "free_cube"]
@@ -362,3 +363,31 @@ def test_failed_calls_do_not_corrupt_robot_data() -> None:
     np.testing.assert_array_equal(after[0], pin.rnea(model, fresh, q, v, a))
     np.testing.assert_array_equal(after[3], pin.crba(model, fresh, q))
     np.testing.assert_array_equal(after[6], pin.centerOfMass(model, fresh, q))
+
+
+def _massless_tip() -> robokit.Robot:
+    """Two joints about y; the second carries no body: its degree of freedom moves no mass, M(q) is singular."""
+    model = pin.Model()
+    j1 = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "shoulder")
+    model.appendBodyToJoint(
+        j1, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.5]))
+    )
+    model.addJoint(j1, pin.JointModelRY(), pin.SE3(np.eye(3), np.array([0.0, 0.0, -1.0])), "empty_elbow")
+    return robokit.Robot(model, name="massless_tip")
+
+
+def test_a_singular_mass_matrix_raises_naming_the_joint() -> None:
+    robot = _massless_tip()
+    q, zero = np.array([0.3, 0.2]), np.zeros(2)
+    for call in (
+        lambda: dyn.forward_dynamics(robot, q, zero, zero),
+        lambda: dyn.mass_matrix_inverse(robot, q),
+        lambda: dyn.forward_dynamics_derivatives(robot, q, zero, zero),
+    ):
+        with pytest.raises(SingularMassMatrix, match=r"joints \['empty_elbow'\] move no mass") as info:
+            call()
+        assert info.value.joints == ["empty_elbow"] and isinstance(info.value, ValueError)
+    traj = dyn.simulate(robot, q, zero, None, 1e-3, 0.01)
+    assert not traj.success and "singular" in traj.reason and np.isfinite(traj.q).all()
+    robot.model.armature[1] = 0.01  # a rotor inertia makes M regular again
+    assert np.isfinite(dyn.forward_dynamics(robot, q, zero, zero)).all()
