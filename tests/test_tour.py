@@ -11,10 +11,13 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 from PIL import Image as PILImage
 
-from robokit.tour import run_tour
+from robokit import load
+from robokit.tour import chapter5, run_tour
 
 _NUMBER = r"([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
 
@@ -44,6 +47,9 @@ def _check_chapter5(text: str, out: Path, index: str) -> None:
     seconds = [float(x) for x in re.findall(r"steps, " + _NUMBER + " s, ", ch5)]
     assert len(seconds) == 2 and all(s > 0.0 for s in seconds)  # the RK4 runs' wall-clock times (3 digits)
     assert "nan" not in ch5.lower()
+    # the rods and the finger slides are described from the models, not from constants
+    assert f"nv = 2: {chapter5._rods(load('planar_double_pendulum'))})" in ch5
+    assert f"along their {chapter5._slides(load('panda'), chapter5.FINGERS)} slides" in ch5
     images = re.findall(r"<img src='([^']+)' alt='([^']+)'", index)
     names = {src for src, _ in images}
     assert {"ch5_double_pendulum_energy.png", "ch5_panda_energy.png"} <= names
@@ -71,6 +77,22 @@ def test_tour_writes_the_pages(tmp_path: Path) -> None:
     for page in pages:
         html = (tmp_path / "tour" / page).read_text(encoding="utf-8")
         assert len(html) > 10_000 and "<script" in html  # a self-contained Meshcat page
+
+
+def test_chapter5_reads_rods_and_slides_from_the_model() -> None:
+    pendulum = load("planar_double_pendulum")
+    assert chapter5._rods(pendulum) == "two 1 kg, 1 m rods"
+    pendulum.model.inertias[2] = pin.Inertia(2.5, np.array([0.0, 0.0, -0.3]), 0.01 * np.eye(3))
+    tip = pendulum.model.frames[pendulum.frame_id("tip")]
+    tip.placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.6]))
+    pendulum.model.frames[pendulum.frame_id("tip")] = tip
+    assert chapter5._rods(pendulum) == "a 1 kg, 1 m rod and a 2.5 kg, 0.6 m rod"
+    panda = load("panda")
+    assert chapter5._slides(panda, chapter5.FINGERS) == "4 cm"
+    upper = panda.model.upperPositionLimit.copy()
+    upper[panda.model.joints[panda.joint_id(chapter5.FINGERS[1])].idx_q] = 0.05
+    panda.model.upperPositionLimit = upper
+    assert chapter5._slides(panda, chapter5.FINGERS) == "4 and 5 cm"
 
 
 def test_serve_keeps_live_viewers_until_terminated(tmp_path: Path) -> None:

@@ -5,46 +5,70 @@ What you will see: on the Panda (fingers locked), ABA (Pinocchio, O(n)) against 
 the CRBA, solve the dense system, O(n³)) and robokit's numpy versions of both (robokit.textbook.dynamics).
 Then a 30 N push along the world x axis at the hand, given three ways — world axes at the hand's origin
 ("local_world_aligned"), the same wrench about the world origin ("world": [f; p × f]), or in the hand's own
-axes ("local": Rᵀ f) — gives one q̈, the one of ABA with τ + Jᵀ f (the J_cᵀ λ_c term of §5.2). Rough
-timings on serial chains of 10 to 160 links show ABA's O(n) against the naive route. With a viewer: the
-arm, held against gravity by τ = G(q), pushed sideways by a constant 20 N at the hand.
+axes ("local": Rᵀ f) — gives one q̈, the one of ABA with τ + Jᵀ f (the J_cᵀ λ_c term of §5.2). Then
+timings on serial chains of 10, 40 and 160 links (BLAS on one thread, medians over interleaved rounds): the
+measured time ratios and the slope k of t ∝ nᵏ fitted to them, for ABA and the naive route. With a viewer:
+the arm, held against gravity by τ = G(q), pushed sideways by a constant 20 N at the hand.
 """
 
 from __future__ import annotations
 
+import functools
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
+from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from _common import parse_args, show
 
 import robokit
 from robokit import dynamics, kinematics
+from robokit.bench.dynamics import SIZES as BENCH_SIZES
+from robokit.bench.timing import Timing, compare, ratio
 from robokit.dynamics.forces import joint_forces
 from robokit.textbook import dynamics as textbook
 
 FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND = "panda_hand"
-
-
-def rough_us(f: Callable[[], Any], n: int) -> float:
-    """Mean time of one call of f [µs] over n calls (rough: one pass, time.perf_counter)."""
-    t0 = time.perf_counter()
-    for _ in range(n):
-        f()
-    return (time.perf_counter() - t0) / n * 1e6
+#: Lengths n of the serial chains timed (each ×4 the previous one).
+CHAIN_SIZES = (10, 40, 160)
+#: Rounds of the side-by-side timing (robokit.bench.timing.compare): each reported time is a median over them.
+ROUNDS = 11
 
 
 def naive(robot: robokit.Robot, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """q̈ = M⁻¹ (τ − nle) with M from the CRBA and a Cholesky solve (Pinocchio's terms, dense algebra)."""
     M = dynamics.mass_matrix(robot, q)
     return np.asarray(cho_solve(cho_factor(M), tau - dynamics.nonlinear_effects(robot, q, v)))
+
+
+def chain_timings(rng: np.random.Generator) -> dict[int, dict[str, Timing]]:
+    """n → {"aba", "naive"} → Timing of q̈ on a seeded serial chain of n revolute links, for n in CHAIN_SIZES.
+
+    The BLAS/LAPACK thread pools are held to one thread: with several, the dense solve's time is mostly the
+    threads' start-up and contention on a shared machine (four runs at n = 160 once gave 0.5 to 55 ms)."""
+    timings: dict[int, dict[str, Timing]] = {}
+    with threadpool_limits(limits=1):
+        for n in CHAIN_SIZES:
+            chain = robokit.serial_chain(n, rng=0)
+            q = chain.random_configuration(rng)
+            v, tau = rng.uniform(-0.5, 0.5, n), rng.uniform(-5.0, 5.0, n)
+            timings[n] = compare(
+                {
+                    "aba": functools.partial(dynamics.forward_dynamics, chain, q, v, tau),
+                    "naive": functools.partial(naive, chain, q, v, tau),
+                },
+                rounds=ROUNDS,
+            )
+    return timings
+
+
+def fitted_slope(n: tuple[int, ...], seconds: np.ndarray) -> float:
+    """k of t ∝ nᵏ: least-squares slope of log t against log n."""
+    return float(np.polyfit(np.log(n), np.log(seconds), 1)[0])
 
 
 def main() -> None:
@@ -91,17 +115,36 @@ def main() -> None:
         f"{np.max(np.abs(wrong - a_f)):.2f} rad/s²"
     )
 
-    # O(n) against O(n³): serial chains of n links built in code (rough timings, one process)
-    print(f"\n{'rough mean time [µs]':22s} {'ABA':>8s} {'CRBA + nle + Cholesky':>22s}")
-    for n in (10, 40, 160):
-        chain = robokit.serial_chain(n, rng=0)
-        qc = chain.random_configuration(rng)
-        vc, tauc = rng.uniform(-0.5, 0.5, n), rng.uniform(-5.0, 5.0, n)
-        calls = 4000 // n
-        t_aba = rough_us(lambda c=chain, x=qc, y=vc, z=tauc: dynamics.forward_dynamics(c, x, y, z), calls)
-        t_naive = rough_us(lambda c=chain, x=qc, y=vc, z=tauc: naive(c, x, y, z), calls)
-        print(f"  serial chain, n = {n:<4d} {t_aba:8.1f} {t_naive:22.1f}")
-    print("  ABA is O(n); the naive route pays O(n²) for the CRBA and O(n³) for the factorisation (§5.2)")
+    # ABA's O(n) against the naive route's O(n²) CRBA + O(n³) factorisation (§5.2), measured on serial chains
+    timings = chain_timings(rng)
+    print(f"\nserial chains, BLAS on 1 thread, median of {ROUNDS} rounds [µs]:")
+    print(f"  {'n':>5s} {'ABA':>9s} {'CRBA + nle + Cholesky':>22s} {'naive / ABA':>12s}")
+    for n, t in timings.items():
+        paired = ratio(t["naive"], t["aba"])
+        print(f"  {n:5d} {t['aba'].median_s * 1e6:9.1f} {t['naive'].median_s * 1e6:22.1f} {paired:12.1f}")
+    step = CHAIN_SIZES[1] / CHAIN_SIZES[0]  # n grows by this factor from one size to the next
+    print(
+        f"  time ratio per n × {step:g} (its local slope log ratio / log {step:g}), "
+        "and k of t ∝ nᵏ fitted to all:"
+    )
+    steepest = 0.0
+    for impl, label in (("aba", "ABA"), ("naive", "naive")):
+        seconds = np.array([timings[n][impl].median_s for n in CHAIN_SIZES])
+        growth = seconds[1:] / seconds[:-1]
+        local = np.log(growth) / np.log(step)
+        steps = ", ".join(f"×{g:.1f} (k = {k:.2f})" for g, k in zip(growth, local, strict=True))
+        print(f"    {label:6s} {steps}; fitted k = {fitted_slope(CHAIN_SIZES, seconds):.2f}")
+        if impl == "naive":
+            steepest = float(local.max())
+    print(
+        f"  O(n) would give k = 1 (×{step:g}), O(n²) k = 2 (×{step**2:g}), O(n³) k = 3 (×{step**3:g}). "
+        f"The naive route's steepest step is k = {steepest:.2f}:"
+    )
+    print(
+        "  at these sizes LAPACK's O(n³) factorisation is still hidden; `robokit bench dynamics` measures "
+        "the scaling properly"
+    )
+    print(f"  (each part alone, n up to {max(BENCH_SIZES)}) and writes the log-log plot.")
     if args.headless:
         return
     from robokit.viewer import Viewer

@@ -24,6 +24,9 @@ import robokit
 from robokit import dynamics
 from robokit.textbook import dynamics as textbook
 
+#: q̈ evaluations (ABA calls) per step of each integrator of robokit.dynamics.simulate.
+ABA_CALLS_PER_STEP = {"rk4": 4, "semi_implicit_euler": 1}
+
 
 def _drift(robot: robokit.Robot, traj: dynamics.Trajectory, E0: float) -> float:
     """max over the samples of |E(q, q̇) − E₀| [J], E = T + V."""
@@ -34,8 +37,7 @@ def _drift(robot: robokit.Robot, traj: dynamics.Trajectory, E0: float) -> float:
 def main() -> None:
     args = parse_args(__doc__)
     robot = robokit.load("planar_double_pendulum")
-    theta = np.deg2rad([120.0, -30.0])
-    q0 = np.array([np.cos(theta[0]), np.sin(theta[0]), np.cos(theta[1]), np.sin(theta[1])])
+    q0 = textbook.double_pendulum_configuration(np.deg2rad([120.0, -30.0]))
     v0 = np.zeros(robot.nv)
     E0 = dynamics.mechanical_energy(robot, q0, v0)
     print(f"double pendulum: nq = {robot.nq}, nv = {robot.nv}, released at rest, E₀ = T + V = {E0:.4f} J")
@@ -54,9 +56,12 @@ def main() -> None:
                 f"{integrator:22s} {dt * 1e3:8g} {len(traj) - 1:6d} {drift[integrator, dt]:17.2e} "
                 f"{seconds:9.3f}"
             )
+    rk4, euler = ("rk4", 0.01), ("semi_implicit_euler", 0.002)
+    calls = {key: ABA_CALLS_PER_STEP[key[0]] * (len(runs[key]) - 1) for key in (rk4, euler)}
     print(
-        f"about the same work, RK4 at 10 ms (4 ABA calls per step: 4000) and Euler at 2 ms (5000): "
-        f"max |E − E₀| = {drift['rk4', 0.01]:.1e} J against {drift['semi_implicit_euler', 0.002]:.1e} J"
+        f"about the same work, RK4 at {rk4[1] * 1e3:g} ms ({ABA_CALLS_PER_STEP['rk4']} ABA calls per step: "
+        f"{calls[rk4]}) and Euler at {euler[1] * 1e3:g} ms ({calls[euler]}): "
+        f"max |E − E₀| = {drift[rk4]:.1e} J against {drift[euler]:.1e} J"
     )
     # chaos: the RK4 runs at 5 ms and 2 ms both keep E, and still part ways
     fine, coarse = runs["rk4", 0.002], runs["rk4", 0.005]
@@ -71,14 +76,14 @@ def main() -> None:
     # the closed form of the double pendulum (textbook) at ABA's accelerations: τ = 0 along the motion
     traj = runs["rk4", 0.005]
     params = textbook.double_pendulum_parameters(robot)._asdict()
-    worst = 0.0
-    for k in range(0, len(traj) - 1, 100):
+    worst, samples = 0.0, range(0, len(traj) - 1, 100)
+    for k in samples:
         a = dynamics.forward_dynamics(robot, traj.q[k], traj.v[k], traj.tau[k])
         angles = textbook.double_pendulum_angles(robot, traj.q[k])
         tau = textbook.double_pendulum_closed_form(angles, traj.v[k], a, **params)
         worst = max(worst, float(np.max(np.abs(tau - traj.tau[k]))))
     print(
-        f"\nclosed-form τ(θ, θ̇, θ̈) at ABA's θ̈, 20 samples of the RK4 run (where τ = 0): "
+        f"\nclosed-form τ(θ, θ̇, θ̈) at ABA's θ̈, {len(samples)} samples of the RK4 run (where τ = 0): "
         f"max |τ| = {worst:.1e} N·m"
     )
     on_circle = np.abs(np.hypot(traj.q[:, 0::2], traj.q[:, 1::2]) - 1.0).max()

@@ -27,11 +27,10 @@ PENDULUM_DT, PENDULUM_DURATION = 5e-3, 10.0  # [s]
 PANDA_DT, PANDA_DURATION = 1e-3, 3.0  # [s]
 #: Time between two frames of the exported animations [s] (the simulations are subsampled to it).
 FRAME_DT, FRAME_DT_QUICK = 0.04, 0.1
-
-
-def pendulum_configuration(angles: np.ndarray) -> np.ndarray:
-    """q ``(4,)`` of the two continuous joints, (cos θᵢ, sin θᵢ) each, from the angles θ ``(2,)`` [rad]."""
-    return np.column_stack([np.cos(angles), np.sin(angles)]).ravel()
+#: Seeded random (q, q̇, τ) of the Panda's inverse ∘ direct dynamics round trip.
+ROUND_TRIP_SAMPLES = 20
+#: The double pendulum's tip frame (on rod 2, at its far end).
+PENDULUM_TIP = "tip"
 
 
 def energies(robot: Robot, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -101,6 +100,28 @@ def _round_trip(robot: Robot, rng: np.random.Generator, samples: int) -> tuple[f
     return residual, identity, d_tau, d_acc
 
 
+def _rods(robot: Robot) -> str:
+    """The double pendulum's rods as read from the model: masses ``inertias[i].mass`` [kg] and lengths [m],
+    rod 1 from joint 1 to joint 2 (‖¹P₂‖, the placement of joint 2), rod 2 from joint 2 to the tip frame."""
+    model = robot.model
+    tip = model.frames[robot.frame_id(PENDULUM_TIP)]
+    rods = [
+        (float(model.inertias[1].mass), float(np.linalg.norm(model.jointPlacements[2].translation))),
+        (float(model.inertias[tip.parentJoint].mass), float(np.linalg.norm(tip.placement.translation))),
+    ]
+    if rods[0] == rods[1]:
+        return f"two {rods[0][0]:g} kg, {rods[0][1]:g} m rods"
+    return " and ".join(f"a {m:g} kg, {length:g} m rod" for m, length in rods)
+
+
+def _slides(robot: Robot, joints: tuple[str, ...]) -> str:
+    """The travel upper − lower of prismatic joints [cm], from the model's position limits."""
+    model = robot.model
+    idx = [model.joints[robot.joint_id(j)].idx_q for j in joints]
+    travel = {float(model.upperPositionLimit[i] - model.lowerPositionLimit[i]) * 100.0 for i in idx}
+    return " and ".join(f"{t:g}" for t in sorted(travel)) + " cm"
+
+
 def _per_step(seconds: float, traj: Trajectory) -> str:
     per_step = seconds / (len(traj) - 1) * 1e6
     return f"{seconds:.3g} s, {per_step:.0f} µs/step, {traj.duration / seconds:.0f}× real time"
@@ -111,7 +132,7 @@ def build(quick: bool = False) -> Chapter:
 
     # (a) the double pendulum released from rest at a large angle: chaotic, a hard test of an integrator
     pendulum = load("planar_double_pendulum")
-    q_release = pendulum_configuration(PENDULUM_ANGLES)
+    q_release = textbook.double_pendulum_configuration(PENDULUM_ANGLES)
     runs = {
         name: timed_simulation(pendulum, q_release, PENDULUM_DT, PENDULUM_DURATION, name)
         for name in ("rk4", "semi_implicit_euler")
@@ -119,6 +140,7 @@ def build(quick: bool = False) -> Chapter:
     pend_TV = {name: energies(pendulum, traj) for name, (traj, _) in runs.items()}
     pend_drift = {name: _drift(*TV) for name, TV in pend_TV.items()}
     rk4_pend, rk4_pend_s = runs["rk4"]
+    euler_pend, euler_pend_s = runs["semi_implicit_euler"]
     E0 = dynamics.mechanical_energy(pendulum, q_release, np.zeros(pendulum.nv))
 
     # (b) the Panda falling under gravity with τ = 0. The fingers are locked: the simulation knows no joint
@@ -135,22 +157,23 @@ def build(quick: bool = False) -> Chapter:
     finger_travel = float(np.max(np.abs(free_fall.q[:, finger_cols])))
 
     # inverse ∘ direct dynamics on the full Panda (§5.2), fast path and textbook path
-    residual, identity, d_tau, d_acc = _round_trip(free, np.random.default_rng(5), 20)
+    residual, identity, d_tau, d_acc = _round_trip(free, np.random.default_rng(5), ROUND_TRIP_SAMPLES)
 
     E_pend = {name: T + V for name, (T, V) in pend_TV.items()}
     euler_drift = pend_drift["semi_implicit_euler"]
     lines = [
-        f"Inverse ∘ direct dynamics on the Panda (nv = {free.nv}), 20 seeded random (q, q̇, τ):",
+        f"Inverse ∘ direct dynamics on the Panda (nv = {free.nv}), {ROUND_TRIP_SAMPLES} seeded random "
+        "(q, q̇, τ):",
         f"  max |τ − RNEA(q, q̇, ABA(q, q̇, τ))| = {residual:.1e} N·m,  max |M q̈ + nle − τ| = {identity:.1e} N·m",
         "  textbook (numpy RNEA, two passes; naive dense solve of M q̈ = τ − nle) vs Pinocchio:",
         f"    max |Δτ| = {d_tau:.1e} N·m, max |Δq̈| = {d_acc:.1e} rad/s²",
-        f"Double pendulum (nq = {pendulum.nq}, nv = {pendulum.nv}: two 1 kg, 1 m rods) released from rest at "
+        f"Double pendulum (nq = {pendulum.nq}, nv = {pendulum.nv}: {_rods(pendulum)}) released from rest at "
         f"θ = ({np.rad2deg(PENDULUM_ANGLES[0]):.0f}°, {np.rad2deg(PENDULUM_ANGLES[1]):.0f}°), τ = 0: "
         f"E₀ = {E0:.4f} J",
         f"  RK4 on the manifold, Δt = {PENDULUM_DT * 1e3:g} ms for {PENDULUM_DURATION:g} s "
         f"({len(rk4_pend) - 1} steps, {_per_step(rk4_pend_s, rk4_pend)}):",
         f"    max |E − E₀| = {pend_drift['rk4']:.1e} J; at the end E − E₀ = {E_pend['rk4'][-1] - E0:+.1e} J",
-        f"  semi-implicit Euler, same Δt and duration ({_per_step(runs['semi_implicit_euler'][1], rk4_pend)}):",
+        f"  semi-implicit Euler, same Δt and duration ({_per_step(euler_pend_s, euler_pend)}):",
         f"    max |E − E₀| = {euler_drift:.1e} J ({euler_drift / pend_drift['rk4']:.1e} times RK4's); "
         f"at the end E − E₀ = {E_pend['semi_implicit_euler'][-1] - E0:+.2f} J",
         f"Panda (fingers locked: nq = nv = {panda.nv}, {dynamics.total_mass(panda):.2f} kg) falling from q0 "
@@ -160,8 +183,8 @@ def build(quick: bool = False) -> Chapter:
         f"  V − V₀ down to {np.min(fall_TV[1] - fall_TV[1][0]):.1f} J, T up to {np.max(fall_TV[0]):.1f} J",
         f"  fingers free (nv = {free.nv}): nothing holds them (no joint limits in the simulation), they slide "
         f"up to {finger_travel:.0f} m",
-        "    along their 4 cm slides: hence locked. No friction or self-collision either: the arm swings "
-        "through itself.",
+        f"    along their {_slides(free, FINGERS)} slides: hence locked. No friction or self-collision "
+        "either: the arm swings through itself.",
     ]
 
     pend_stride = max(1, round(frame_dt / PENDULUM_DT))
