@@ -483,6 +483,10 @@ def load(
     return Robot(model, cmodel, vmodel, name=name, q0=q0, urdf_path=urdf, srdf_path=srdf_path)
 
 
+#: Longest chain :func:`serial_chain` builds (its Pinocchio Data would take ~4 GB).
+MAX_CHAIN_LINKS = 500
+
+
 def serial_chain(
     n: int,
     *,
@@ -498,12 +502,19 @@ def serial_chain(
     ``link_length`` [m] along the z axis of joint i − 1, with limits ±π and a random rigid body: mass 0.5–2
     kg, centre of mass halfway along the link, the inertia of a solid box of that mass whose sides are 10–50 %
     of the link. The frame ``"tip"`` is at the end of the last link. A fixed seed gives the same chain.
-    Memory: Pinocchio 4.1's ``Data`` of an n-joint chain takes about 32 n³ bytes (258 MB at n = 200).
+    Memory: Pinocchio 4.1's ``Data`` of an n-joint chain takes about 32 n³ bytes (258 MB at n = 200), so n
+    is capped at :data:`MAX_CHAIN_LINKS`.
 
     Raises:
-        InvalidArgument: ``n`` is not an integer ≥ 1, ``link_length`` not > 0, or ``axes`` unknown.
+        InvalidArgument: ``n`` is not an integer in [1, MAX_CHAIN_LINKS], ``link_length`` not > 0, or
+            ``axes`` unknown.
     """
     n = _validate.integer(n, "n", minimum=1)
+    if n > MAX_CHAIN_LINKS:
+        raise InvalidArgument(
+            f"n: at most {MAX_CHAIN_LINKS} links, received {n}: Pinocchio's Data of an n-joint chain takes "
+            f"about 32 n³ bytes ({32 * n**3 / 1e9:.0f} GB here)"
+        )
     length = _validate.scalar(link_length, "link_length", positive=True)
     if axes not in ("xyz", "random"):
         raise InvalidArgument(f"axes: expected 'xyz' or 'random', received {axes!r}")

@@ -220,7 +220,7 @@ def test_serial_chain_is_a_seeded_chain_of_revolute_links() -> None:
     assert np.all(np.linalg.eigvalsh(M) > 0)
 
 
-@pytest.mark.parametrize("bad", [0, -3, 2.5, "7", True])
+@pytest.mark.parametrize("bad", [0, -3, 2.5, "7", True, 501])
 def test_serial_chain_rejects_bad_sizes(bad: object) -> None:
     with pytest.raises(InvalidArgument):
         robokit.serial_chain(bad)  # type: ignore[arg-type]

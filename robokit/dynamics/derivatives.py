@@ -17,8 +17,8 @@ import numpy as np
 import pinocchio as pin
 
 from robokit._validate import all_finite, configuration, tangent
-from robokit.dynamics.equations_of_motion import raise_singular
-from robokit.dynamics.forces import Forces, joint_forces
+from robokit.dynamics.equations_of_motion import raise_singular, unsupported
+from robokit.dynamics.forces import Forces, in_joint_frames, resolve
 from robokit.errors import InvalidArgument
 from robokit.kinematics.jacobian import reference_frame
 
@@ -33,7 +33,7 @@ def _local_forces(robot: Robot, q: np.ndarray, forces: Forces, reference: Any) -
             f"received {reference!r}: the local expression of a world-fixed force depends on q, which "
             "Pinocchio's derivatives do not differentiate"
         )
-    return joint_forces(robot, q, forces, "local")
+    return in_joint_frames(robot, q, resolve(robot, forces), pin.ReferenceFrame.LOCAL)
 
 
 def inverse_dynamics_derivatives(
@@ -49,11 +49,14 @@ def inverse_dynamics_derivatives(
     v = tangent(robot, v, "v")
     a = tangent(robot, a, "a")
     model, data = robot.model, robot.data
-    if forces is None:
-        reference_frame(reference)  # a bad reference is an error even without forces
-        out = pin.computeRNEADerivatives(model, data, q, v, a)
-    else:
-        out = pin.computeRNEADerivatives(model, data, q, v, a, _local_forces(robot, q, forces, reference))
+    try:
+        if forces is None:
+            reference_frame(reference)  # a bad reference is an error even without forces
+            out = pin.computeRNEADerivatives(model, data, q, v, a)
+        else:
+            out = pin.computeRNEADerivatives(model, data, q, v, a, _local_forces(robot, q, forces, reference))
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
     return out[0].copy(), out[1].copy(), out[2].copy()  # the tuple aliases data.dtau_dq, data.dtau_dv, data.M
 
 
@@ -72,11 +75,15 @@ def forward_dynamics_derivatives(
     v = tangent(robot, v, "v")
     tau = tangent(robot, tau, "tau")
     model, data = robot.model, robot.data
-    if forces is None:
-        reference_frame(reference)  # a bad reference is an error even without forces
-        out = pin.computeABADerivatives(model, data, q, v, tau)
-    else:
-        out = pin.computeABADerivatives(model, data, q, v, tau, _local_forces(robot, q, forces, reference))
+    try:
+        if forces is None:
+            reference_frame(reference)  # a bad reference is an error even without forces
+            out = pin.computeABADerivatives(model, data, q, v, tau)
+        else:
+            fext = _local_forces(robot, q, forces, reference)
+            out = pin.computeABADerivatives(model, data, q, v, tau, fext)
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
     if not all_finite(out[2]):
         raise_singular(robot, q)
     return out[0].copy(), out[1].copy(), out[2].copy()  # the tuple aliases data.ddq_dq, ddq_dv, Minv

@@ -16,8 +16,8 @@ import numpy as np
 import pinocchio as pin
 
 from robokit._validate import all_finite, configuration, tangent
-from robokit.dynamics.equations_of_motion import raise_singular
-from robokit.dynamics.forces import Forces, joint_forces
+from robokit.dynamics.equations_of_motion import raise_singular, unsupported
+from robokit.dynamics.forces import Forces, in_joint_frames, resolve
 from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
@@ -51,12 +51,16 @@ def forward_dynamics(
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
     tau = tangent(robot, tau, "tau")
-    if forces is None:
-        if reference != "local":
-            reference_frame(reference)  # a bad reference is an error even without forces
-        a = _aba(robot.model, robot.data, q, v, tau)
-    else:
-        a = _aba(robot.model, robot.data, q, v, tau, joint_forces(robot, q, forces, reference))
+    try:
+        if forces is None:
+            if reference != "local":
+                reference_frame(reference)  # a bad reference is an error even without forces
+            a = _aba(robot.model, robot.data, q, v, tau)
+        else:
+            fext = in_joint_frames(robot, q, resolve(robot, forces), reference_frame(reference))
+            a = _aba(robot.model, robot.data, q, v, tau, fext)
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
     if not all_finite(a):  # finite inputs, so M(q) is singular
         raise_singular(robot, q)
     return a

@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit._validate import configuration, tangent
+from robokit.dynamics.equations_of_motion import unsupported
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -30,7 +31,10 @@ _omitted_indices: weakref.WeakKeyDictionary[pin.Model, np.ndarray] = weakref.Wea
 
 
 def _kinetic_energy(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) -> float:
-    T = pin.computeKineticEnergy(model, data, q, v)
+    try:
+        T = pin.computeKineticEnergy(model, data, q, v)
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
     idx = _omitted_indices.get(model)
     if idx is None:
         idx = np.array(
@@ -52,7 +56,14 @@ def kinetic_energy(robot: Robot, q: Any, v: Any) -> float:
 def potential_energy(robot: Robot, q: Any) -> float:
     """V = −Σ m_k gᵀ c_k(q) [J], zero at the height of the world origin."""
     q = configuration(robot, q)
-    return float(pin.computePotentialEnergy(robot.model, robot.data, q))
+    return _potential_energy(robot.model, robot.data, q)
+
+
+def _potential_energy(model: pin.Model, data: pin.Data, q: np.ndarray) -> float:
+    try:
+        return float(pin.computePotentialEnergy(model, data, q))
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
 
 
 def mechanical_energy(robot: Robot, q: Any, v: Any) -> float:
@@ -60,7 +71,7 @@ def mechanical_energy(robot: Robot, q: Any, v: Any) -> float:
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
     model, data = robot.model, robot.data
-    return _kinetic_energy(model, data, q, v) + float(pin.computePotentialEnergy(model, data, q))
+    return _kinetic_energy(model, data, q, v) + _potential_energy(model, data, q)
 
 
 def center_of_mass(robot: Robot, q: Any) -> np.ndarray:

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit._validate import all_finite, configuration, tangent
-from robokit.errors import SingularMassMatrix
+from robokit.errors import SingularMassMatrix, UnsupportedJoint
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -51,7 +51,10 @@ def mass_matrix_inverse(robot: Robot, q: Any) -> np.ndarray:
         SingularMassMatrix: some degree of freedom moves no mass and has no armature (M(q) is singular).
     """
     q = configuration(robot, q)
-    Minv = _minverse(robot.model, robot.data, q)
+    try:
+        Minv = _minverse(robot.model, robot.data, q)
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
     if not all_finite(Minv):
         raise_singular(robot, q)
     return Minv
@@ -66,7 +69,8 @@ def coriolis_matrix(robot: Robot, q: Any, v: Any) -> np.ndarray:
 
 
 def gravity(robot: Robot, q: Any) -> np.ndarray:
-    """G(q), ``(nv,)``: the generalised gravity torques, G = ∂V/∂q, so that τ = G(q) holds q at rest."""
+    """G(q), ``(nv,)``: the generalised gravity torques, G = ∂V/∂q. τ = G(q) holds a fixed-base robot at rest
+    (for a free-flyer, the first six entries are the wrench the unactuated base would need)."""
     q = configuration(robot, q)
     return _gravity(robot.model, robot.data, q)
 
@@ -95,3 +99,14 @@ def raise_singular(robot: Robot, q: np.ndarray) -> None:
         "joint a body with mass (or a rotor inertia in model.armature)",
         names,
     )
+
+
+def unsupported(exc: RuntimeError) -> Exception:
+    """Pinocchio's RuntimeError for a joint type an algorithm lacks (4.1: mimic joints in ABA, M⁻¹, the
+    derivatives, the energies) as robokit's :class:`UnsupportedJoint`; any other RuntimeError unchanged."""
+    if "does not support" in str(exc):
+        return UnsupportedJoint(
+            f"Pinocchio: {exc} Mimic joints are only supported by RNEA, CRBA, C and G here; load the model "
+            "without mimic joints (pin.buildModelFromUrdf(..., mimic=False), robokit.load's default)"
+        )
+    return exc

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import vector
+from robokit._validate import configuration, vector
 from robokit.errors import InvalidArgument
 from robokit.kinematics.jacobian import reference_frame
 
@@ -42,31 +42,31 @@ def _force_vector(x: Any, name: str) -> np.ndarray:
     return vector(x, 6, name)
 
 
-def joint_forces(robot: Robot, q: np.ndarray, forces: Forces, reference: Any = "local") -> list[pin.Force]:
-    """The ``njoints`` forces ``fext`` (each in its joint's local frame) that ``forces`` amount to.
-
-    Args:
-        robot: the robot.
-        q: a validated configuration (needed only for ``"world"`` and ``"local_world_aligned"``, which
-            depend on where the frames are; forward kinematics is run on ``robot.data`` for them).
-        forces: ``{frame: force}``, see the module docstring.
-        reference: ``"local"``, ``"world"`` or ``"local_world_aligned"`` (or a ``pin.ReferenceFrame``).
+def resolve(robot: Robot, forces: Forces) -> list[tuple[int, np.ndarray]]:
+    """``forces`` checked once: a list of (frame index, (6,) force) pairs, a snapshot of the mapping.
 
     Raises:
-        InvalidArgument: ``forces`` is not a mapping, or a bad ``reference``. FrameNotFound: unknown frame.
-        DimensionError, NonFiniteInput: a force that is not 6 finite numbers.
+        InvalidArgument: ``forces`` is not a mapping. FrameNotFound: unknown frame. DimensionError,
+        NonFiniteInput: a force that is not 6 finite numbers.
     """
     if not isinstance(forces, Mapping):
         raise InvalidArgument(
             f"forces: expected a mapping {{frame name or index: pin.Force or (6,) [f; τ]}}, "
             f"received {type(forces).__name__}"
         )
-    rf = reference_frame(reference)
+    return [
+        (robot.frame_id(key), _force_vector(value, f"forces[{key!r}]").copy())
+        for key, value in forces.items()
+    ]
+
+
+def in_joint_frames(
+    robot: Robot, q: np.ndarray, resolved: list[tuple[int, np.ndarray]], rf: pin.ReferenceFrame
+) -> list[pin.Force]:
+    """The ``njoints`` local joint forces of the :func:`resolve`-d forces expressed in ``rf``, at a valid q
+    (unchecked: the inner loops call this; forward kinematics runs on ``robot.data`` unless ``rf`` is LOCAL)."""
     model, data = robot.model, robot.data
     fext = [pin.Force.Zero() for _ in range(model.njoints)]
-    resolved = [
-        (robot.frame_id(key), _force_vector(value, f"forces[{key!r}]")) for key, value in forces.items()
-    ]
     if rf != _LOCAL and resolved:
         pin.forwardKinematics(model, data, q)
     for fid, f in resolved:
@@ -81,3 +81,23 @@ def joint_forces(robot: Robot, q: np.ndarray, forces: Forces, reference: Any = "
             fj = data.oMi[joint].actInv(pin.SE3(np.eye(3), p).act(pin.Force(f)))
         fext[joint] += fj
     return fext
+
+
+def joint_forces(robot: Robot, q: Any, forces: Forces, reference: Any = "local") -> list[pin.Force]:
+    """The ``njoints`` forces ``fext`` (each in its joint's local frame) that ``forces`` amount to: what
+    ``pin.rnea`` and ``pin.aba`` take.
+
+    Args:
+        robot: the robot.
+        q: configuration ``(nq,)`` (used only for ``"world"`` and ``"local_world_aligned"``, which depend on
+            where the frames are; forward kinematics is then run on ``robot.data``).
+        forces: ``{frame: force}``, see the module docstring.
+        reference: ``"local"``, ``"world"`` or ``"local_world_aligned"`` (or a ``pin.ReferenceFrame``).
+
+    Raises:
+        InvalidArgument: ``forces`` is not a mapping, or a bad ``reference``. FrameNotFound: unknown frame.
+        DimensionError, NonFiniteInput: a force that is not 6 finite numbers. DimensionError,
+        NonFiniteInput, InvalidConfiguration: a bad q.
+    """
+    q = configuration(robot, q)
+    return in_joint_frames(robot, q, resolve(robot, forces), reference_frame(reference))

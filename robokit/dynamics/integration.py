@@ -12,7 +12,9 @@ does), and q̈ = f(t, q, q̇, τ) is by default the articulated-body algorithm (
   stage is q₀ ⊕ Θ, and the stage velocities are pulled back to the tangent space at q₀ by the Jacobian of
   the difference, Θ̇ = ∂(q₁ ⊖ q₀)/∂q₁ · q̇ (``pin.dDifference``, the inverse of the right Jacobian of exp), so
   the order stays 4 for free-flyers and spherical joints too. For models whose joints are all vector spaces
-  or S¹ this Jacobian is the identity and is skipped.
+  or S¹ this Jacobian is the identity and is skipped. Pinocchio 4.1's ``dDifference`` on SO(3)/SE(3) is
+  accurate to only ~1e-8 for rotation increments of 1e-4–1e-2 rad, so on free bodies the RK4 error levels
+  off near 1e-11 (relative) below steps of a few ms instead of decreasing as Δt⁴.
 - :func:`simulate`  the loop without contacts: a controller τ = u(t, q, q̇), fixed steps Δt, a
   :class:`Trajectory` that ``Viewer.animate(traj)`` plays.
 
@@ -29,8 +31,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import configuration, scalar, tangent
-from robokit.dynamics.forces import Forces, joint_forces
+from robokit._validate import all_finite, configuration, scalar, tangent
+from robokit.dynamics.equations_of_motion import unsupported
+from robokit.dynamics.forces import Forces, in_joint_frames, resolve
 from robokit.errors import DimensionError, InvalidArgument
 from robokit.kinematics.jacobian import reference_frame
 
@@ -83,8 +86,9 @@ def _flat(model: pin.Model) -> bool:
 def _default_acceleration(
     robot: Robot, forces: Forces | Callable[..., Any] | None, reference: Any
 ) -> Acceleration:
-    """ABA with the external forces: fixed in their frames (converted once), world-referenced (converted at
-    each stage, as their local expression moves with q), or a callable ``forces(t, q, v) -> mapping``."""
+    """ABA with the external forces. A mapping is checked and copied once (changing it later has no
+    effect); forces fixed in their frames are converted once, world-referenced ones at each stage (their
+    local expression moves with q). A callable ``forces(t, q, v) -> mapping | None`` is called at each stage."""
     model, data = robot.model, robot.data
     aba = pin.aba
     rf = reference_frame(reference)  # checked even without forces: a bad reference is an error
@@ -97,13 +101,14 @@ def _default_acceleration(
             current = force_fn(t, q, v)
             if current is None:
                 return aba(model, data, q, v, tau)
-            return aba(model, data, q, v, tau, joint_forces(robot, q, current, rf))
+            return aba(model, data, q, v, tau, in_joint_frames(robot, q, resolve(robot, current), rf))
 
         return with_forces
+    resolved = resolve(robot, forces)
     if rf == pin.ReferenceFrame.LOCAL:
-        fext = joint_forces(robot, robot.neutral(), forces, rf)
+        fext = in_joint_frames(robot, robot.neutral(), resolved, rf)
         return lambda t, q, v, tau: aba(model, data, q, v, tau, fext)
-    return lambda t, q, v, tau: aba(model, data, q, v, tau, joint_forces(robot, q, forces, rf))
+    return lambda t, q, v, tau: aba(model, data, q, v, tau, in_joint_frames(robot, q, resolved, rf))
 
 
 def _euler_step(
@@ -154,30 +159,55 @@ def _step_inputs(
 
 
 def semi_implicit_euler(
-    robot: Robot, q: Any, v: Any, tau: Any, dt: Any, *, forces: Forces | None = None, reference: Any = "local"
+    robot: Robot,
+    q: Any,
+    v: Any,
+    tau: Any,
+    dt: Any,
+    *,
+    forces: Forces | Callable[..., Any] | None = None,
+    reference: Any = "local",
+    t: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One step q̇' = q̇ + Δt·ABA(q, q̇, τ), q' = q ⊕ Δt·q̇' (``dt`` [s] > 0); returns (q', q̇')."""
+    """One step q̇' = q̇ + Δt·ABA(q, q̇, τ), q' = q ⊕ Δt·q̇' (``dt`` [s] > 0) at time ``t`` [s] (read by
+    time-varying ``forces(t, q, v)``); returns (q', q̇')."""
     q, v, tau, h = _step_inputs(robot, q, v, tau, dt)
     f = _default_acceleration(robot, forces, reference)
-    return _euler_step(robot.model, f, 0.0, q, v, tau, h)
+    try:
+        return _euler_step(robot.model, f, scalar(t, "t"), q, v, tau, h)
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
 
 
 def rk4(
-    robot: Robot, q: Any, v: Any, tau: Any, dt: Any, *, forces: Forces | None = None, reference: Any = "local"
+    robot: Robot,
+    q: Any,
+    v: Any,
+    tau: Any,
+    dt: Any,
+    *,
+    forces: Forces | Callable[..., Any] | None = None,
+    reference: Any = "local",
+    t: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One fourth-order Runge–Kutta step on the manifold with τ held (``dt`` [s] > 0); returns (q', q̇')."""
+    """One fourth-order Runge–Kutta step on the manifold with τ held (``dt`` [s] > 0), from time ``t`` [s]
+    (read by time-varying ``forces(t, q, v)``); returns (q', q̇')."""
     q, v, tau, h = _step_inputs(robot, q, v, tau, dt)
     f = _default_acceleration(robot, forces, reference)
-    return _rk4_step(robot.model, f, 0.0, q, v, tau, h, _flat(robot.model))
+    try:
+        return _rk4_step(robot.model, f, scalar(t, "t"), q, v, tau, h, _flat(robot.model))
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
 
 
 def _checked(robot: Robot, acceleration: Acceleration) -> Acceleration:
-    """The user's ``f(t, q, v, τ)`` with its output checked for shape (not finiteness: a diverging model
+    """The user's ``f(t, q, v, τ)`` with its output copied (RK4 keeps the four stage accelerations: a hook
+    that reuses one buffer must not overwrite them) and checked for shape (not finiteness: a diverging model
     ends the simulation with ``success=False`` instead)."""
     shape = robot.v_shape
 
     def f(t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        a = np.asarray(acceleration(t, q, v, tau), dtype=float)
+        a = np.array(acceleration(t, q, v, tau), dtype=float)
         if a.shape != shape:
             raise DimensionError(f"acceleration output at t = {t:.6g} s", shape, a.shape)
         return a
@@ -207,6 +237,7 @@ def simulate(
     forces: Forces | Callable[..., Any] | None = None,
     reference: Any = "local",
     acceleration: Acceleration | None = None,
+    max_speed: float = 1e4,
 ) -> Trajectory:
     """Simulate the robot without contacts from (q0, v0) for ``duration`` [s] with fixed steps ``dt`` [s].
 
@@ -222,10 +253,12 @@ def simulate(
         reference: frame of the forces: ``"local"``, ``"world"``, ``"local_world_aligned"``.
         acceleration: ``f(t, q, v, τ) -> q̈`` replacing ABA (where contact models plug in); ``forces`` must
             then be ``None``.
+        max_speed: bound on every |q̇ᵢ| [rad/s or m/s]; beyond it the integration has diverged.
 
     Returns:
-        the :class:`Trajectory`. If the state becomes non-finite (a stiff system with too large a step), the
-        simulation stops there with ``success=False``.
+        the :class:`Trajectory`. If the integration diverges (a stiff system with too large a step: some
+        |q̇ᵢ| > ``max_speed``, or a non-finite state), the simulation stops at the last sample before with
+        ``success=False`` and the reason.
 
     Raises:
         DimensionError, NonFiniteInput, InvalidConfiguration: bad q0, v0, or a controller output of the wrong
@@ -235,12 +268,14 @@ def simulate(
     v = tangent(robot, v0, "v0").copy()
     h = scalar(dt, "dt", positive=True)
     span = scalar(duration, "duration", positive=True)
+    speed_bound = scalar(max_speed, "max_speed", positive=True)
     if integrator not in INTEGRATORS:
         raise InvalidArgument(f"integrator: expected one of {INTEGRATORS}, received {integrator!r}")
     if acceleration is not None and forces is not None:
         raise InvalidArgument("give external forces either as `forces` or inside `acceleration`, not both")
     if acceleration is not None and not callable(acceleration):
         raise InvalidArgument(f"acceleration: expected f(t, q, v, tau) -> q̈, received {acceleration!r}")
+    reference_frame(reference)  # checked even where unused (no forces, or an acceleration hook)
     if forces is not None and not (callable(forces) or isinstance(forces, Mapping)):
         raise InvalidArgument(f"forces: expected a mapping or a callable, received {type(forces).__name__}")
     f = (
@@ -261,15 +296,22 @@ def simulate(
         taus.append(tau.copy())
         if k == n_steps:
             break
-        if integrator == "rk4":
-            q, v = _rk4_step(model, f, t, q, v, tau, h, flat)
-        else:
-            q, v = _euler_step(model, f, t, q, v, tau, h)
-        if not (np.isfinite(q).all() and np.isfinite(v).all()):
-            success, reason = (
-                False,
-                f"the state became non-finite at t = {(k + 1) * h:.6g} s (step too large, or M(q) singular?)",
+        try:
+            if integrator == "rk4":
+                q, v = _rk4_step(model, f, t, q, v, tau, h, flat)
+            else:
+                q, v = _euler_step(model, f, t, q, v, tau, h)
+        except RuntimeError as exc:
+            raise unsupported(exc) from exc
+        speed = float(np.abs(v).max(initial=0.0))
+        if not (all_finite(q) and speed <= speed_bound):  # NaN speeds fail the comparison too
+            what = (
+                f"|q̇ᵢ| reached {speed:.3g} > max_speed = {speed_bound:g}"
+                if all_finite(q) and math.isfinite(speed)
+                else "the state became non-finite"
             )
+            success = False
+            reason = f"diverged at t = {(k + 1) * h:.6g} s: {what} (step too large, or M(q) singular?)"
             break
         if normalize:
             q = pin.normalize(model, q)

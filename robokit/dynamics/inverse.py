@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit._validate import configuration, tangent
-from robokit.dynamics.forces import Forces, joint_forces
+from robokit.dynamics.forces import Forces, in_joint_frames, resolve
 from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
@@ -53,4 +53,5 @@ def inverse_dynamics(
         if reference != "local":
             reference_frame(reference)  # a bad reference is an error even without forces
         return _rnea(robot.model, robot.data, q, v, a)
-    return _rnea(robot.model, robot.data, q, v, a, joint_forces(robot, q, forces, reference))
+    fext = in_joint_frames(robot, q, resolve(robot, forces), reference_frame(reference))
+    return _rnea(robot.model, robot.data, q, v, a, fext)

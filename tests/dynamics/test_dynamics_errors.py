@@ -22,6 +22,7 @@ from robokit.errors import (
     NonFiniteInput,
     RobokitError,
     SingularMassMatrix,
+    UnsupportedJoint,
 )
 
 ROBOTS = ["panda", "talos", "planar_double_pendulum", "free_cube"]
@@ -391,3 +392,33 @@ def test_a_singular_mass_matrix_raises_naming_the_joint() -> None:
     assert not traj.success and "singular" in traj.reason and np.isfinite(traj.q).all()
     robot.model.armature[1] = 0.01  # a rotor inertia makes M regular again
     assert np.isfinite(dyn.forward_dynamics(robot, q, zero, zero)).all()
+
+
+def test_joint_forces_checks_its_configuration() -> None:
+    robot = cached_robot("panda")
+    forces = {"panda_hand": np.ones(6)}
+    with pytest.raises(DimensionError):
+        dyn.joint_forces(robot, np.zeros(3), forces, "world")
+    with pytest.raises(NonFiniteInput):
+        dyn.joint_forces(robot, np.full(robot.nq, np.nan), forces, "world")
+    with pytest.raises(InvalidConfiguration):
+        dyn.joint_forces(robot, ["a"] * robot.nq, forces, "world")
+
+
+def test_mimic_joints_raise_unsupported_joint_where_pinocchio_lacks_them() -> None:
+    panda = cached_robot("panda")
+    model = pin.buildModelFromUrdf(str(panda.urdf_path), mimic=True)
+    robot = robokit.Robot(model, name="panda_mimic")
+    q, v = pin.neutral(model), np.ones(model.nv)
+    assert dyn.inverse_dynamics(robot, q, v, v).shape == (model.nv,)  # RNEA supports them
+    for call in (
+        lambda: dyn.forward_dynamics(robot, q, v, v),
+        lambda: dyn.mass_matrix_inverse(robot, q),
+        lambda: dyn.kinetic_energy(robot, q, v),
+        lambda: dyn.potential_energy(robot, q),
+        lambda: dyn.forward_dynamics_derivatives(robot, q, v, v),
+        lambda: dyn.rk4(robot, q, v, v, 1e-3),
+        lambda: dyn.simulate(robot, q, v, None, 1e-3, 0.01),
+    ):
+        with pytest.raises(UnsupportedJoint, match="Mimic"):
+            call()

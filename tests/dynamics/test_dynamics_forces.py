@@ -204,3 +204,38 @@ def test_the_weight_applied_at_the_centre_of_mass_cancels_gravity() -> None:
         np.testing.assert_allclose(
             R @ free[:3], [0.0, 0.0, -9.81], atol=1e-12
         )  # free fall, seen in the world
+
+
+def test_simulate_reads_a_force_mapping_once() -> None:
+    """The mapping is a snapshot taken at the start: changing it during the run changes nothing, in every
+    reference (a callable is the way to vary forces in time)."""
+    robot = cached_robot("free_cube")
+    q0, v0 = robot.q0, np.array([0.1, 0.0, 0.0, 0.0, 0.3, 0.2])
+    for reference in ("local", "world", "local_world_aligned"):
+        forces = {"root_joint": np.array([0.0, 0.0, 5.0, 0.1, 0.0, 0.0])}
+        before = dyn.simulate(robot, q0, v0, None, 1e-3, 0.05, forces=dict(forces), reference=reference)
+
+        def mutate(
+            t: float, q: np.ndarray, v: np.ndarray, forces: dict[str, np.ndarray] = forces
+        ) -> np.ndarray:
+            forces["root_joint"] *= 2.0  # in place: the snapshot must not share the array
+            return np.zeros(6)
+
+        during = dyn.simulate(robot, q0, v0, mutate, 1e-3, 0.05, forces=forces, reference=reference)
+        np.testing.assert_array_equal(during.q, before.q)
+
+
+def test_step_functions_pass_their_time_to_time_varying_forces() -> None:
+    robot = cached_robot("free_cube")
+    seen: list[float] = []
+
+    def push(t: float, q: np.ndarray, v: np.ndarray) -> dict[str, np.ndarray]:
+        seen.append(t)
+        return {"root_joint": np.array([0.0, 0.0, t, 0.0, 0.0, 0.0])}
+
+    zero = np.zeros(6)
+    dyn.rk4(robot, robot.q0, zero, zero, 0.1, forces=push, t=2.0)
+    assert seen == pytest.approx([2.0, 2.05, 2.05, 2.1])
+    seen.clear()
+    dyn.semi_implicit_euler(robot, robot.q0, zero, zero, 0.1, forces=push, t=3.0)
+    assert seen == [3.0]

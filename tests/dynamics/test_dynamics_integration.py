@@ -300,8 +300,8 @@ def test_a_diverging_simulation_stops_with_success_false(integrator: str) -> Non
 
     traj = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), stiff, 0.05, 5.0, integrator=integrator)
     assert not traj.success
-    assert "non-finite" in traj.reason and "step too large" in traj.reason
-    assert 1 <= len(traj) < 101
+    assert "diverged" in traj.reason and "max_speed" in traj.reason and "step too large" in traj.reason
+    assert 1 <= len(traj) < 101 and np.abs(traj.v).max() <= 1e4
     assert traj.q.shape == (len(traj), robot.nq) and traj.tau.shape == (len(traj), robot.nv)
     for arr in (traj.t, traj.q, traj.v, traj.tau):
         assert np.isfinite(arr).all()
@@ -405,3 +405,37 @@ def test_the_acceleration_hook_and_forces_conflict() -> None:
             forces={"cube": np.zeros(6)},
             acceleration=lambda t, q, v, tau: np.zeros(6),
         )
+
+
+def test_the_speed_bound_stops_a_divergence_before_overflow() -> None:
+    """A stiff PD on the planar 2R arm (Kp = 1e6, dt = 0.05 s) reached |q̇| ≈ 1e26 rad/s in one step without
+    overflowing: the speed bound ends it there, and a looser bound lets the same run go further."""
+    robot = _robot("planar_2r")
+    target = np.array([0.5, -0.5])
+
+    def stiff(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return 1e6 * (target - q) - 1e3 * v
+
+    tight = dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, 0.05, 1.0, integrator="semi_implicit_euler")
+    assert not tight.success and len(tight) == 1 and "max_speed = 10000" in tight.reason
+    # the same controller with a fine step is stable and converges
+    fine = dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, 1e-5, 0.05)
+    assert fine.success and np.abs(fine.q[-1] - target).max() < 1e-2
+    with pytest.raises(InvalidArgument, match="max_speed"):
+        dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, 0.05, 1.0, max_speed=0.0)
+
+
+def test_an_acceleration_hook_that_reuses_its_buffer_is_integrated_right() -> None:
+    """RK4 keeps its four stage accelerations: a hook returning the same array each time (as a contact model
+    writing into a preallocated buffer would) must give the run of a hook that returns fresh arrays."""
+    robot = _robot("planar_double_pendulum")
+    q0 = pin.integrate(robot.model, pin.neutral(robot.model), np.array([1.0, 0.5]))
+    buffer = np.zeros(robot.nv)
+
+    def reusing(t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        buffer[:] = pin.aba(robot.model, robot.data, q, v, tau)
+        return buffer
+
+    plain = dyn.simulate(robot, q0, np.zeros(2), None, 1e-3, 0.5)
+    hooked = dyn.simulate(robot, q0, np.zeros(2), None, 1e-3, 0.5, acceleration=reusing)
+    np.testing.assert_array_equal(hooked.q, plain.q)
