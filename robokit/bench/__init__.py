@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from robokit._io import write_text_atomic
 from robokit.bench.timing import compare, ratio
@@ -107,8 +107,20 @@ def run(
     # thread contention (a 100 × 100 inverse measured 300× slower with two threads on a loaded 2-core VM)
     with threadpool_limits(limits=1):
         records = _run_topics(topics, available, summaries, rng, quick=quick, progress=progress, echo=echo)
+        # what the pools were while timing, read at the end so that a library loaded during the run is listed
+        # (threadpool_limits only limits the ones loaded when it is entered); numpy and scipy each ship an
+        # OpenBLAS, told apart by the file name
+        blas_threads: list[dict[str, object]] = [
+            {
+                "library": os.path.basename(str(pool.get("filepath", ""))),
+                "user_api": pool.get("user_api"),
+                "internal_api": pool.get("internal_api"),
+                "num_threads": pool.get("num_threads"),
+            }
+            for pool in threadpool_info()
+        ]
     if json_path:
-        write_json(json_path, records, quick=quick, seed=seed)
+        write_json(json_path, records, quick=quick, seed=seed, blas_threads=blas_threads)
     return records
 
 
@@ -182,8 +194,19 @@ def _run_topics(
     return records
 
 
-def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed: int) -> None:
-    """Write the records with a small header (machine, versions); non-finite floats become strings."""
+def write_json(
+    path: str,
+    records: list[dict[str, object]],
+    *,
+    quick: bool,
+    seed: int,
+    blas_threads: list[dict[str, object]] | None = None,
+) -> None:
+    """Write the records with a small header (machine, versions); non-finite floats become strings.
+
+    ``blas_threads``: the thread pools (BLAS, OpenMP) as threadpoolctl reported them while the records were
+    timed (:func:`run` passes what it read inside its one-thread limit); ``None`` is written as ``null``,
+    unknown."""
     import pinocchio
 
     def clean(x: object) -> object:
@@ -202,7 +225,7 @@ def write_json(path: str, records: list[dict[str, object]], *, quick: bool, seed
             "cpus": os.cpu_count(),
             "pinocchio": pinocchio.__version__,
             "numpy": np.__version__,
-            "blas_threads": 1,
+            "blas_threads": blas_threads,
         },
         "quick": quick,
         "seed": seed,

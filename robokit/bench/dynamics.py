@@ -31,16 +31,33 @@ fingers' ``<mimic>`` into an equality constraint that Pinocchio ignores), and ro
 
 **Scaling** (§5.2: ABA is O(n), the naive route O(n³)) on :func:`robokit.serial_chain` chains of n revolute
 links, n in :data:`SIZES` (``--quick``: :data:`QUICK_SIZES`): ``aba`` (``pin.aba``, the baseline),
-``crba`` (M alone), ``crba_cholesky`` (M by CRBA, nle, then ``cho_factor``/``cho_solve`` of τ − nle),
-``crba_inverse`` (the naive dense inverse, ``inv(M) @ (τ − nle)``) and the O(n³) parts on their own —
-``cholesky_factor`` (``cho_factor(M)``) and ``inverse`` (``inv(M)``) of a fixed M —, then the textbook
-``articulated_body`` and naive ``forward_dynamics`` (numpy, n ≤ :data:`TEXTBOOK_MAX_N`). ``max_error`` is
-max |q̈ − q̈_aba| on the state timed. The BLAS runs on one thread (:func:`robokit.bench.run` sets it for every
-topic, as Pinocchio is single-threaded): on a loaded two-core machine its threads made a 100 × 100 inverse
-300× slower.
-:func:`summary` fits k in t ∝ n^k by least squares on log t vs log n (all n: metric ``scaling_exponent``;
-n ≥ :data:`TAIL_MIN_N`, where the per-call overhead no longer dominates: ``tail_exponent``), prints them and
-writes a log-log plot to :func:`scaling_plot_path`.
+``crba`` (M alone; O(n²) on a chain, where every joint moves every body after it), ``crba_cholesky`` (M by
+CRBA, nle, then LAPACK ``dpotrf`` + ``dpotrs`` on τ − nle), ``crba_inverse`` (the naive dense inverse, M⁻¹ by
+``dgetrf`` + ``dgetri``, then M⁻¹ (τ − nle)) and the O(n³) parts on their own — ``cholesky_factor``
+(``dpotrf`` of a fixed M) and ``inverse`` (``dgetrf`` + ``dgetri``) —, then the textbook ``articulated_body``
+and naive ``forward_dynamics`` (numpy, n ≤ :data:`TEXTBOOK_MAX_N`). The LAPACK routines are called directly
+(``scipy.linalg.lapack``): ``scipy.linalg.cho_factor`` adds about 4 µs of argument checks per call (4.5 µs at
+n = 2 against 0.6 µs for ``dpotrf`` alone), which was 80 % of its time at n = 20 and flattened its fitted
+exponent. Each chain's case checks LAPACK's ``info`` and records, as metrics ``rel_diff_scipy`` and
+``rel_diff_numpy``, max |Δ| / max |·| of the raw calls against ``cho_factor`` / ``cho_solve`` and
+``np.linalg.inv`` on the state timed. ``max_error`` is max |q̈ − q̈_aba| on that state. The BLAS runs on one
+thread (:func:`robokit.bench.run` sets it for every topic, as Pinocchio is single-threaded, and records the
+thread pools threadpoolctl reports in the JSON header): on a loaded two-core machine its threads made a
+100 × 100 inverse 300× slower.
+
+:func:`summary` fits k in t ∝ n^k by least squares on log t vs log n and prints, first, k over
+n ≥ :data:`FIT_MIN_N` (metric ``scaling_exponent``; n = 50, 100, 200, three points in the full and the quick
+run; a fit on two points is flagged as such, on fewer it is not made), then the slope of the last segment
+(n = 100 → 200, ``last_segment_exponent``), then k over all n, labelled as such (``all_n_exponent``): below
+n ≈ 50 a call's fixed cost (Python → C, argument conversion, about 0.3–1 µs) is a large part of the time even
+for the raw calls, which flattens the all-n fit; it is not an algorithmic exponent. Even over n ≥ 50 the
+O(n³) factorisations come out well below 3 (2.0–2.5 for ``dpotrf``, 2.3–2.8 for ``dgetrf`` + ``dgetri`` over
+six full runs on a shared two-core machine, whose load moved every exponent by up to ±0.2 between runs): LAPACK's flop rate still rises with n in this range
+(``dpotrf``'s n³/3 flops ran at about 4 Gflop/s at n = 50 and 14 Gflop/s at n = 200), so the cube is not
+reached before n = 200. The textbook implementations are timed at n ≤ :data:`TEXTBOOK_MAX_N` only and fitted over all n:
+their time is the Python interpreter's work per joint (a few hundred µs already at n = 2), so their k ≈ 1
+says how Python loops scale, not that the naive route is O(n) — it is no evidence for the O(n) / O(n³) of
+§5.2. The log-log plot goes to :func:`scaling_plot_path`.
 """
 
 from __future__ import annotations
@@ -50,10 +67,11 @@ import os
 import pathlib
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack  # imported with the topic, before robokit.bench.run limits the BLAS threads
 
 from robokit import dynamics as fast
 from robokit import load, serial_chain
@@ -62,12 +80,13 @@ from robokit.bench.collision import _fit_exponent
 from robokit.robot import Robot
 
 __all__ = [
+    "FIT_MIN_N",
     "QUICK_SIZES",
     "SCALING_IMPLS",
     "SIZES",
-    "TAIL_MIN_N",
     "TARGETS",
     "TEXTBOOK_MAX_N",
+    "Exponents",
     "cases",
     "scaling_plot_path",
     "summary",
@@ -77,14 +96,17 @@ TOPIC = "dynamics"
 #: robot → speed target of robokit vs raw Pinocchio for inverse_dynamics (RNEA) and forward_dynamics (ABA)
 TARGETS: dict[str, float] = {"panda": 2.5, "talos": 1.5}
 #: Chain lengths n of the scaling cases, full run and ``--quick``. Up to n = 200 LAPACK's O(n³) factorisations
-#: are still far from their cube (their fitted exponents come out near 2). Longer chains are out of reach here:
+#: are still far from their cube (fitted over n ≥ 50 their exponents come out 2–2.8). Longer chains are out of
+#: reach here:
 #: Pinocchio 4.1's ``Data`` of an n-joint chain takes about 32 n³ bytes (258 MB at n = 200, 852 MB at 300).
 SIZES = (2, 5, 10, 20, 50, 100, 200)
-QUICK_SIZES = (2, 10, 50, 200)
+QUICK_SIZES = (2, 10, 50, 100, 200)
 #: Largest n for the (pure numpy) textbook implementations in the scaling cases.
 TEXTBOOK_MAX_N = 50
-#: Smallest n of the ``tail_exponent`` fit.
-TAIL_MIN_N = 20
+#: Smallest n of the reported exponent fit (metric ``scaling_exponent``): below it the fixed cost of a call
+#: (Python → C, argument conversion, LAPACK's set-up: about 0.6 µs for ``dpotrf`` at n = 2) is a large part
+#: of the time. Three sizes in the full run and in ``--quick`` (50, 100, 200).
+FIT_MIN_N = 50
 #: Implementations of a scaling case, in display order (the textbook ones only for n ≤ TEXTBOOK_MAX_N).
 SCALING_IMPLS = (
     "aba",
@@ -424,6 +446,42 @@ def _rtb_case(robot: Robot, root: ET.Element, states: list[tuple[np.ndarray, ...
 # -- scaling on serial chains -----------------------------------------------------------------------------------
 
 
+def _cholesky_solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x (n,) with M x = b for M (n, n) symmetric positive definite: LAPACK ``dpotrf`` (M = UᵀU, U upper
+    triangular, n³/3 flops) then ``dpotrs`` (two triangular solves, 2n² flops), called directly (no scipy
+    wrapper around them). Untimed callers check the factorisation with :func:`_check_lapack` first."""
+    U, _ = lapack.dpotrf(M, lower=0, clean=0)
+    return np.asarray(lapack.dpotrs(U, b, lower=0)[0])
+
+
+def _inverse(M: np.ndarray, lwork: int) -> np.ndarray:
+    """M⁻¹ (n, n) of an invertible M (n, n): LAPACK ``dgetrf`` (PM = LU, 2n³/3 flops) then ``dgetri`` (inverts
+    from the factors, 4n³/3 flops), called directly; ``lwork`` = ``dgetri_lwork(n)``, the workspace for the
+    blocked algorithm."""
+    lu, piv, _ = lapack.dgetrf(M)
+    return np.asarray(lapack.dgetri(lu, piv, lwork=lwork)[0])
+
+
+def _check_lapack(M: np.ndarray, lwork: int) -> None:
+    """Raise :class:`~robokit.errors.SingularMassMatrix` if LAPACK's ``info`` reports M (n, n) not positive
+    definite (``dpotrf``) or singular (``dgetrf``, ``dgetri``): the timed calls skip these checks."""
+    from robokit.errors import SingularMassMatrix
+
+    _, info_potrf = lapack.dpotrf(M, lower=0, clean=0)
+    lu, piv, info_getrf = lapack.dgetrf(M)
+    _, info_getri = lapack.dgetri(lu, piv, lwork=lwork)
+    if info_potrf or info_getrf or info_getri:
+        raise SingularMassMatrix(
+            f"LAPACK on M ({M.shape[0]} × {M.shape[0]}): dpotrf info = {info_potrf}, dgetrf info = "
+            f"{info_getrf}, dgetri info = {info_getri} (expected 0: M symmetric positive definite)"
+        )
+
+
+def _relative_difference(x: np.ndarray, y: np.ndarray) -> float:
+    """max |x − y| / max |y| (entrywise)."""
+    return float(np.max(np.abs(x - y)) / np.max(np.abs(y)))
+
+
 def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     from scipy.linalg import cho_factor, cho_solve
 
@@ -434,7 +492,10 @@ def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         model, data = robot.model, robot.data  # one Data per chain: it takes ~32 n³ bytes
         q = robot.random_configuration(rng)
         v, tau = rng.normal(size=n), rng.normal(size=n)  # [rad/s], [N·m]
-        M = pin.crba(model, data, q)
+        M = pin.crba(model, data, q).copy()  # (n, n), full symmetric in Pinocchio 4.1
+        b = tau - pin.nonLinearEffects(model, data, q, v)  # τ − nle (n,) [N·m]
+        lwork = int(lapack.dgetri_lwork(n)[0])
+        _check_lapack(M, lwork)
 
         def crba_cholesky(
             model: pin.Model = model,
@@ -444,8 +505,7 @@ def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             tau: np.ndarray = tau,
         ) -> np.ndarray:
             M = pin.crba(model, data, q)
-            b = tau - pin.nonLinearEffects(model, data, q, v)
-            return np.asarray(cho_solve(cho_factor(M, check_finite=False), b, check_finite=False))
+            return _cholesky_solve(M, tau - pin.nonLinearEffects(model, data, q, v))
 
         def crba_inverse(
             model: pin.Model = model,
@@ -453,17 +513,18 @@ def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             q: np.ndarray = q,
             v: np.ndarray = v,
             tau: np.ndarray = tau,
+            lwork: int = lwork,
         ) -> np.ndarray:
             M = pin.crba(model, data, q)
-            return np.asarray(np.linalg.inv(M) @ (tau - pin.nonLinearEffects(model, data, q, v)))
+            return np.asarray(_inverse(M, lwork) @ (tau - pin.nonLinearEffects(model, data, q, v)))
 
         impls: dict[str, Callable[[], object]] = {
             "aba": functools.partial(pin.aba, model, data, q, v, tau),
             "crba": functools.partial(pin.crba, model, data, q),
             "crba_cholesky": crba_cholesky,
             "crba_inverse": crba_inverse,
-            "cholesky_factor": functools.partial(cho_factor, M, check_finite=False),
-            "inverse": functools.partial(np.linalg.inv, M),
+            "cholesky_factor": functools.partial(lapack.dpotrf, M, lower=0, clean=0),
+            "inverse": functools.partial(_inverse, M, lwork),
         }
         if n <= TEXTBOOK_MAX_N:
             impls["textbook_aba"] = functools.partial(textbook.articulated_body, robot, q, v, tau)
@@ -477,6 +538,19 @@ def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         max_error["aba"] = 0.0
         metrics = {impl: {"n": float(n)} for impl in impls}
         metrics["crba"]["cond_M"] = float(np.linalg.cond(M))
+        # the raw LAPACK calls against the library routes they replace, on this state
+        scipy_factor = cho_factor(M, lower=False, check_finite=False)[0]
+        metrics["cholesky_factor"]["rel_diff_scipy"] = _relative_difference(
+            np.triu(lapack.dpotrf(M, lower=0, clean=0)[0]), np.triu(scipy_factor)
+        )
+        metrics["crba_cholesky"]["rel_diff_scipy"] = _relative_difference(
+            np.asarray(crba_cholesky()), np.asarray(cho_solve((scipy_factor, False), b, check_finite=False))
+        )
+        inverse = np.linalg.inv(M)
+        metrics["inverse"]["rel_diff_numpy"] = _relative_difference(_inverse(M, lwork), inverse)
+        metrics["crba_inverse"]["rel_diff_numpy"] = _relative_difference(
+            np.asarray(crba_inverse()), inverse @ b
+        )
         yield Case(
             TOPIC,
             f"{_SCALING_NAME}[n={n}]",
@@ -488,9 +562,12 @@ def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             metrics=metrics,
             note=(
                 f"q̈ of a seeded serial chain of {n} revolute links; aba = pin.aba; crba = M alone; "
-                "crba_cholesky / crba_inverse = M (CRBA), nle, then cho_solve / inv(M) @ (τ − nle); "
-                "cholesky_factor / inverse = cho_factor(M) / inv(M) alone (the O(n³) part); textbook = numpy "
-                f"(n ≤ {TEXTBOOK_MAX_N}); max_error = max |q̈ − q̈_aba|; BLAS on one thread"
+                "crba_cholesky / crba_inverse = M (CRBA), nle, then LAPACK dpotrf + dpotrs / dgetrf + dgetri "
+                "and M⁻¹ @ (τ − nle); cholesky_factor / inverse = dpotrf / dgetrf + dgetri of a fixed M alone "
+                "(the O(n³) part), LAPACK called directly (scipy.linalg.lapack) so that scipy's per-call "
+                f"checks are not timed; textbook = numpy (n ≤ {TEXTBOOK_MAX_N}); max_error = max |q̈ − q̈_aba|; "
+                "rel_diff_scipy / rel_diff_numpy = max |Δ| / max |·| against cho_factor + cho_solve / "
+                "np.linalg.inv; BLAS on one thread"
             ),
         )
 
@@ -517,42 +594,86 @@ def _scaling_times(records: list[dict[str, object]]) -> dict[str, dict[int, floa
     return {impl: times[impl] for impl in SCALING_IMPLS if impl in times}
 
 
-def _exponents(times: dict[str, dict[int, float]]) -> dict[str, tuple[float | None, float | None]]:
-    """impl → (k fitted over all n, k fitted over n ≥ TAIL_MIN_N)."""
-    return {
-        impl: (
-            _fit_exponent([(float(n), t) for n, t in by_n.items()]),
-            _fit_exponent([(float(n), t) for n, t in by_n.items() if n >= TAIL_MIN_N]),
+class Exponents(NamedTuple):
+    """The exponents k of t ∝ n^k of one scaling implementation (``None``: too few sizes)."""
+
+    #: least-squares k over n ≥ :data:`FIT_MIN_N` (at least two sizes), and those sizes
+    large_n: float | None
+    large_n_sizes: tuple[int, ...]
+    #: slope log(t₂/t₁) / log(n₂/n₁) between the two largest sizes (n₁, n₂)
+    last_segment: float | None
+    last_segment_sizes: tuple[int, ...]
+    #: least-squares k over every size (flattened by the fixed per-call cost at small n)
+    all_n: float | None
+
+
+def _exponents(times: dict[str, dict[int, float]]) -> dict[str, Exponents]:
+    """impl → its :class:`Exponents`."""
+    out: dict[str, Exponents] = {}
+    for impl, by_n in times.items():
+        sizes = sorted(by_n)
+        large = tuple(n for n in sizes if n >= FIT_MIN_N)
+        last = tuple(sizes[-2:]) if len(sizes) >= 2 else ()
+        out[impl] = Exponents(
+            large_n=_fit_exponent([(float(n), by_n[n]) for n in large]) if len(large) >= 2 else None,
+            large_n_sizes=large if len(large) >= 2 else (),
+            last_segment=_fit_exponent([(float(n), by_n[n]) for n in last]) if last else None,
+            last_segment_sizes=last,
+            all_n=_fit_exponent([(float(n), t) for n, t in by_n.items()]),
         )
-        for impl, by_n in times.items()
-    }
+    return out
 
 
-def scaling_plot(
-    times: dict[str, dict[int, float]], exponents: dict[str, tuple[float | None, float | None]]
-) -> bytes:
-    """A PNG: log-log median time vs n per implementation (its exponents in the legend, the fitted line
-    dotted), and grey reference slopes n¹, n², n³ over the last decade, through ABA's time at the largest n."""
+def _is_textbook(impl: str) -> bool:
+    return impl.startswith("textbook_")
+
+
+def scaling_plot(times: dict[str, dict[int, float]], exponents: dict[str, Exponents]) -> bytes:
+    """A PNG: log-log median time vs n per implementation, the exponents in the legend (n ≥ :data:`FIT_MIN_N`
+    and the last segment; the textbook's over all n), the fitted line dotted over the sizes it was fitted on,
+    the sizes below :data:`FIT_MIN_N` shaded, and grey reference slopes n¹, n², n³ over the last decade,
+    through ABA's time at the largest n."""
     import io
 
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # the Agg backend, no pyplot, no display
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(9.0, 6.0), dpi=100, layout="constrained")
+    fig = Figure(figsize=(13.0, 6.5), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
+    sizes = sorted({n for by_n in times.values() for n in by_n})
+    if sizes and sizes[0] < FIT_MIN_N:
+        ax.axvspan(sizes[0], min(FIT_MIN_N, sizes[-1]), color="0.93", zorder=0)
+        ax.annotate(
+            f"n < {FIT_MIN_N}: fixed per-call cost dominates, not fitted",
+            (sizes[0], 0.98),
+            xycoords=("data", "axes fraction"),
+            fontsize=8,
+            color="0.4",
+            va="top",
+        )
     for (impl, by_n), color in zip(times.items(), [f"C{i}" for i in range(10)], strict=False):
         n = np.array(sorted(by_n), dtype=float)
         t = np.array([by_n[int(x)] for x in n]) * 1e6
-        whole, tail = exponents[impl]
-        label = impl
-        if whole is not None:
-            label += f" (k = {whole:.2f}" + (f", n ≥ {TAIL_MIN_N}: {tail:.2f})" if tail is not None else ")")
+        e = exponents[impl]
+        if _is_textbook(impl):
+            k, fitted = e.all_n, n
+            label = impl + (f": k = {k:.2f} over all n (Python overhead)" if k is not None else "")
+        else:
+            k, fitted = e.large_n, np.array(e.large_n_sizes, dtype=float)
+            parts = []
+            if k is not None:
+                parts.append(f"k = {k:.2f} for n ≥ {FIT_MIN_N}" + (" (2 points)" if len(fitted) == 2 else ""))
+            if e.last_segment is not None:
+                a, z = e.last_segment_sizes
+                parts.append(f"{e.last_segment:.2f} for n = {a}→{z}")
+            label = impl + (": " + ", ".join(parts) if parts else "")
         style = "s--" if impl in ("cholesky_factor", "inverse") else "o-"  # the O(n³) parts alone
         ax.loglog(n, t, style, color=color, label=label, markersize=4)
-        if whole is not None:
-            c = np.mean(np.log(t) - whole * np.log(n))
-            ax.loglog(n, np.exp(c) * n**whole, ":", color=color, linewidth=1)
+        if k is not None:
+            tf = np.array([by_n[int(x)] for x in fitted]) * 1e6
+            c = np.mean(np.log(tf) - k * np.log(fitted))
+            ax.loglog(fitted, np.exp(c) * fitted**k, ":", color=color, linewidth=1.5)
     if "aba" in times:
         n_max = max(times["aba"])
         n = np.array([max(min(times["aba"]), n_max / 10), n_max], dtype=float)  # one decade
@@ -562,17 +683,87 @@ def scaling_plot(
             ax.annotate(f"∝ n{power}", (n[0], t[0]), color="0.4", fontsize=8, ha="right", va="center")
     ax.set_xlabel("n (revolute links of the serial chain)")
     ax.set_ylabel("median time per call [µs]")
-    ax.set_title("Forward dynamics on serial chains (§5.2): measured t ∝ n^k, ABA against the dense routes")
+    ax.set_title(
+        "Forward dynamics on serial chains (§5.2): ABA against CRBA + LAPACK Cholesky / LU inverse\n"
+        f"measured t ∝ n^k, k fitted over n ≥ {FIT_MIN_N} (dotted); LAPACK called directly, one BLAS thread",
+        fontsize=10,
+    )
     ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)  # outside: no line hidden
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
     return buffer.getvalue()
 
 
+def _sizes_text(sizes: Sequence[int]) -> str:
+    return ", ".join(map(str, sizes))
+
+
+def _exponent_lines(exponents: dict[str, Exponents], sizes: dict[str, list[int]]) -> list[str]:
+    """The printed exponents: n ≥ FIT_MIN_N first, then the last segment, all n, and the textbook's
+    (``sizes``: impl → the n it was timed at)."""
+    dense = {impl: e for impl, e in exponents.items() if not _is_textbook(impl)}
+    textbook = {impl: e for impl, e in exponents.items() if _is_textbook(impl)}
+    lines = [
+        "forward dynamics on serial chains: exponent k of t ∝ n^k (least squares on log t vs log n; the dense "
+        "routes call LAPACK directly: dpotrf/dpotrs, dgetrf/dgetri)"
+    ]
+    fitted = {impl: e for impl, e in dense.items() if e.large_n is not None}
+    if fitted:
+        used = sorted({n for e in fitted.values() for n in e.large_n_sizes})
+        caveat = (
+            " — two points only: k is the slope between them, not a fit"
+            if all(len(e.large_n_sizes) == 2 for e in fitted.values())
+            else ""
+        )
+        lines.append(
+            f"    n ≥ {FIT_MIN_N} (n = {_sizes_text(used)}){caveat}: "
+            + ", ".join(f"{impl} {e.large_n:.2f}" for impl, e in fitted.items())
+        )
+    elif dense:
+        lines.append(f"    n ≥ {FIT_MIN_N}: no fit (fewer than two sizes n ≥ {FIT_MIN_N} measured)")
+    segments = {impl: e for impl, e in dense.items() if e.last_segment is not None}
+    if segments:
+        pairs = {e.last_segment_sizes for e in segments.values()}
+        head = "last segment n = {} → {}".format(*next(iter(pairs))) if len(pairs) == 1 else "last segment"
+        lines.append(
+            f"    {head}: "
+            + ", ".join(
+                f"{impl} {e.last_segment:.2f}"
+                + ("" if len(pairs) == 1 else " (n = {} → {})".format(*e.last_segment_sizes))
+                for impl, e in segments.items()
+            )
+        )
+    whole = {impl: e for impl, e in dense.items() if e.all_n is not None}
+    if whole:
+        every = sorted({n for impl in whole for n in sizes[impl]})
+        lines.append(
+            f"    all n (n = {_sizes_text(every)}; flattened by the fixed per-call cost at small n, not an algorithmic "
+            "exponent): " + ", ".join(f"{impl} {e.all_n:.2f}" for impl, e in whole.items())
+        )
+    whole = {impl: e for impl, e in textbook.items() if e.all_n is not None}
+    if whole:
+        lines.append(
+            f"    textbook (numpy, n ≤ {TEXTBOOK_MAX_N}), all n: "
+            + ", ".join(
+                f"{impl} {e.all_n:.2f}"
+                + (
+                    " [n = {} → {}: ".format(*e.last_segment_sizes) + f"{e.last_segment:.2f}]"
+                    if e.last_segment is not None
+                    else ""
+                )
+                for impl, e in whole.items()
+            )
+            + " — their time is Python's per-joint interpreter work, not evidence of the "
+            "O(n) / O(n³) of §5.2"
+        )
+    return lines
+
+
 def summary(records: list[dict[str, object]], *, json_path: str | os.PathLike[str] | None = None) -> str:
     """Lines printed after the topic's table: the scaling exponents (also written into the scaling records as
-    metrics ``scaling_exponent`` and ``tail_exponent``), the path of the scaling plot (written here; raises
+    metrics ``scaling_exponent`` (n ≥ :data:`FIT_MIN_N`, at least two sizes) with ``scaling_exponent_points``,
+    ``last_segment_exponent`` and ``all_n_exponent``), the path of the scaling plot (written here; raises
     :class:`~robokit.errors.OutputError` when it cannot be), the peers' speed and accuracy against Pinocchio,
     and the peers skipped."""
     from robokit._io import write_bytes_atomic
@@ -584,23 +775,17 @@ def summary(records: list[dict[str, object]], *, json_path: str | os.PathLike[st
         for r in records:
             impl = str(r["impl"])
             if str(r["name"]).startswith(_SCALING_NAME) and impl in exponents:
-                whole, tail = exponents[impl]
-                for key, k in (("scaling_exponent", whole), ("tail_exponent", tail)):
+                e = exponents[impl]
+                derived = {
+                    "scaling_exponent": e.large_n,
+                    "scaling_exponent_points": float(len(e.large_n_sizes)) if e.large_n is not None else None,
+                    "last_segment_exponent": e.last_segment,
+                    "all_n_exponent": e.all_n,
+                }
+                for key, k in derived.items():
                     if k is not None:
                         r["metrics"][key] = k  # type: ignore[index]
-        sizes = sorted({n for by_n in times.values() for n in by_n})
-        lines.append(
-            f"forward dynamics on serial chains: fitted exponent k of t ∝ n^k (least squares on log t vs log n, "
-            f"n = {', '.join(map(str, sizes))}; in brackets over n ≥ {TAIL_MIN_N}):"
-        )
-        lines.append(
-            "    "
-            + ", ".join(
-                f"{impl} {whole:.2f}" + (f" [{tail:.2f}]" if tail is not None else "")
-                for impl, (whole, tail) in exponents.items()
-                if whole is not None
-            )
-        )
+        lines.extend(_exponent_lines(exponents, {impl: sorted(by_n) for impl, by_n in times.items()}))
         path = write_bytes_atomic(scaling_plot_path(json_path), scaling_plot(times, exponents))
         lines.append(f"scaling plot: {path}")
     peers = []
