@@ -15,6 +15,18 @@ axes="random")``, whose M(q) has no zero entry).
 
 Checked and correct as printed (no erratum), by the tests of ``tests/errata/test_errata_ch5.py``:
 
+- §5.1 Newton's equation m_k ẍ_k = f_k "written in the body frame of the body k, whose origin coincides
+  with the body's center of mass": correct, with ambiguous notation. Read as the notation says — ẍ_k the
+  second time derivative of the centre of mass's position, i.e. its (world) acceleration p̈ expressed in the
+  body axes, ẍ_k = Rᵀp̈ — it is Newton's law itself (:func:`newton_equation` against a world-frame
+  integration by ``scipy``). That is the reading the sentence allows: in the body frame, whose origin is the
+  centre of mass, the centre of mass never moves, so ẍ_k cannot be the second derivative of body-frame
+  coordinates; and Euler's equation beside it does not tell the readings apart (ω̇ is the same in both
+  frames, ω × ω = 0). Only if ẍ_k is taken for v̇, the derivative of the body-frame velocity v that the
+  recursive algorithms and Pinocchio's free-flyer carry, does the term ω × m v go missing: m (v̇ + ω × v) =
+  f (:func:`body_velocity_rate`, against ``pin.aba``). Measured as (5.1.3) is, by the better of the
+  plausible readings, the printed equation has zero error, so it is no erratum; the textbook RNEA
+  (:func:`robokit.textbook.dynamics.inverse_dynamics`) states which v̇ it uses.
 - §5.1 Euler's equation I_k ω̇_k + ω_k × I_k ω_k = τ_k in the body frame at the centre of mass
   (:func:`euler_equation` against ``pin.aba`` on a free body, and against a world-frame integration of the
   angular momentum by ``scipy``).
@@ -22,16 +34,17 @@ Checked and correct as printed (no erratum), by the tests of ``tests/errata/test
   effects C(q, q̇) q̇ (against ``pin.crba``, ``pin.computeCoriolisMatrix``, ``pin.computeGeneralizedGravity``
   and the joint Jacobian, with λ_c an external force of ``pin.aba`` / ``pin.rnea``), and q̈ =
   ForwardDynamics(q, q̇, τ, λ_c) by the ABA.
-- §5.2 the ABA costs O(n) (the fitted exponent of ``robokit bench dynamics`` on serial chains of 2 to 200
-  links measures it; no timing here), and a contact Jacobian J_c is sparse (on Talos, only the joints that support the foot have
-  non-zero columns). The naive direct dynamics (form M, then a dense Cholesky solve of n³/3 flops) is O(n³):
-  right, not measured.
+- §5.2 the ABA costs O(n) (measured by ``robokit bench dynamics``: its scaling section times ``pin.aba`` on
+  serial chains and fits t ∝ n^k, metric ``scaling_exponent``; no timing here), and a contact Jacobian J_c
+  is sparse (on Talos, only the joints that support the foot have non-zero columns). The naive direct
+  dynamics (form M, then a dense Cholesky solve of n³/3 flops) is O(n³): right, not measured.
 
 One candidate was folded into another erratum rather than recorded alone: §5.2's "[inverse dynamics] can also
 be solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)". The RNEA
 integrates nothing (one pass over the bodies from the root for velocities and accelerations, one back for the
 forces, at one instant); no computation measures a wording fairly on its own, so the §5 erratum on inverse
-dynamics, whose check evaluates the RNEA from one instant's (q, q̇, q̈) only, carries the correction.
+dynamics, whose check evaluates the RNEA from one instant's (q, q̇, q̈) only, quotes it in its ``printed``
+text and carries the correction.
 """
 
 from __future__ import annotations
@@ -51,20 +64,20 @@ from robokit.textbook import dynamics as textbook
 __all__ = [
     "ERRATA",
     "body_accelerations",
+    "body_velocity_rate",
     "corrected_equation_of_motion_residual",
     "corrected_gauss_acceleration",
-    "corrected_newton_body",
     "euler_equation",
     "free_accelerations",
     "free_body_model",
     "gauss_deviation",
     "kinetic_distance",
     "mass_matrix_density",
+    "newton_equation",
     "oscillator_action",
     "oscillator_path",
     "printed_equation_of_motion_residual",
     "printed_gauss_minimiser",
-    "printed_newton_body",
     "self_motion",
 ]
 
@@ -132,30 +145,24 @@ def free_body_model(inertia: pin.Inertia) -> pin.Model:
     return model
 
 
-def printed_newton_body(mass: float, force: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """§5.1 Newton's equation m_k ẍ_k = f_k "written in the body frame": ẍ_k = f_k / m_k.
+def newton_equation(mass: float, force: np.ndarray) -> np.ndarray:
+    """§5.1 Newton's equation m_k ẍ_k = f_k in the body frame (right as printed), solved for ẍ_k = f_k / m_k.
 
-    Read in body coordinates (the reading the sentence gives both equations): ẍ_k is the time derivative v̇ of
-    the body-frame velocity v of the centre of mass, as ω̇_k in Euler's equation is that of the body-frame ω.
-
-    Args:
-        mass: m [kg]; force: f (3,) [N] in the body frame; v, omega: the body's velocity (3,) [m/s] and angular
-            velocity (3,) [rad/s] in the body frame (unused by the print; same signature as the correction).
-
-    Returns:
-        v̇ (3,) [m/s²].
+    ẍ_k is the acceleration of the centre of mass, expressed in the body axes: Rᵀp̈ for p the world position
+    of the centre of mass and R the body's orientation. mass m [kg], force f (3,) [N] in the body frame.
+    Returns ẍ_k (3,) [m/s²].
     """
-    del v, omega
     return np.asarray(force, dtype=float) / mass
 
 
-def corrected_newton_body(mass: float, force: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """Newton's equation in body coordinates: m (v̇ + ω × v) = f, so v̇ = f/m − ω × v.
+def body_velocity_rate(mass: float, force: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """The time derivative v̇ of the body-frame velocity v of the centre of mass: m (v̇ + ω × v) = f.
 
-    (m Rᵀp̈ = f for the world acceleration p̈ of the centre of mass: Rᵀp̈ = v̇ + ω × v.) Same arguments as
-    :func:`printed_newton_body`; returns v̇ (3,) [m/s²].
+    Since v = Rᵀṗ, v̇ = Rᵀp̈ − ω × v: the other reading of §5.1's ẍ_k (the one recursive algorithms and
+    ``pin.aba``'s free-flyer use), under which the printed m ẍ = f would miss ω × m v. mass m [kg], force f
+    (3,) [N], v (3,) [m/s] and omega (3,) [rad/s], all in the body frame. Returns v̇ (3,) [m/s²].
     """
-    return np.asarray(force, dtype=float) / mass - np.cross(omega, v)
+    return newton_equation(mass, force) - np.cross(omega, v)
 
 
 def euler_equation(inertia: np.ndarray, omega: np.ndarray, torque: np.ndarray) -> np.ndarray:
@@ -443,25 +450,6 @@ def mass_matrix_density(M: np.ndarray, rtol: float = 1e-12) -> float:
 # ---------------------------------------------------------------------------------------------------------
 
 
-def _check_newton_body_frame(rng: np.random.Generator) -> tuple[float, float]:
-    printed, corrected = [], []
-    for _ in range(40):
-        inertia = _random_inertia(rng)
-        model = free_body_model(inertia)
-        data = model.createData()
-        m = inertia.mass
-        quat = rng.normal(size=4)
-        q = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat)])
-        v, omega = rng.normal(size=3), rng.normal(scale=2.0, size=3)
-        f, torque = rng.normal(scale=m, size=3), rng.normal(scale=0.1, size=3)
-        fext = [pin.Force.Zero(), pin.Force(f, torque)]
-        a = pin.aba(model, data, q, np.concatenate([v, omega]), np.zeros(6), fext)
-        scale = np.linalg.norm(f) / m + np.linalg.norm(omega) * np.linalg.norm(v)
-        printed.append(np.linalg.norm(printed_newton_body(m, f, v, omega) - a[:3]) / scale)
-        corrected.append(np.linalg.norm(corrected_newton_body(m, f, v, omega) - a[:3]) / scale)
-    return max_error(printed), max_error(corrected)
-
-
 def _check_least_action(rng: np.random.Generator) -> tuple[float, float]:
     printed, corrected = [], []
     for _ in range(40):
@@ -601,11 +589,15 @@ def _check_aba_sparsity(rng: np.random.Generator) -> tuple[float, float]:
 ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="5",
-        title="inverse dynamics maps a motion to torques, it tracks no end effector",
+        title=(
+            "inverse dynamics maps one instant's motion to torques: it tracks no end effector, integrates "
+            "nothing"
+        ),
         printed=(
-            "Conversely, the goal of inverse dynamics is to minimize the gap between the position and speed "
-            "of the end-effector and the desired trajectory, while taking into account the dynamics of the "
-            "robot."
+            "(§5) Conversely, the goal of inverse dynamics is to minimize the gap between the position and "
+            "speed of the end-effector and the desired trajectory, while taking into account the dynamics of "
+            "the robot. (§5.2) τ = InverseDynamics(q, q̇, q̈, λ_c) … This is used in control, and can also be "
+            "solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)."
         ),
         corrected=(
             "Conversely, inverse dynamics finds the forces that produce a given motion: τ = "
@@ -618,46 +610,20 @@ ERRATA: tuple[Erratum, ...] = (
         explanation=(
             "The converse of direct dynamics is a function of the motion, with no end effector in it; the "
             "printed problem does not even determine τ: for a redundant arm, rest and a self-motion give the "
-            "hand exactly the same position, speed and acceleration with different torques."
+            "hand exactly the same position, speed and acceleration with different torques. And nothing is "
+            "integrated over time: the RNEA returns τ from the one instant's (q, q̇, q̈, λ_c)."
         ),
         metric=(
             "panda, hand frame 'panda_hand', 20 random q; printed: max ‖τ_self − τ_rest‖/‖τ_rest‖ for two "
             "torques that both zero the gap to a hand at rest, τ_rest = pin.rnea(q, 0, 0) = G(q) and τ_self "
             "= pin.rnea of an arm self-motion (|q̇| ∈ [1, 2] rad/s, null-space acceleration ∈ [5, 10] "
             "rad/s², hand twist and acceleration zero); corrected: max ‖RNEA(q, q̇, q̈, f) − τ‖/‖τ‖ with q̈ "
-            "= pin.aba(q, q̇, τ, f), random q̇, τ and a random external force f on the hand's joint"
+            "= pin.aba(q, q̇, τ, f), random q̇, τ and a random external force f on the hand's joint (pin.rnea "
+            "of that instant alone, no trajectory and no time integration)"
         ),
         check=_check_inverse_dynamics,
         threshold=0.01,
         tolerance=1e-09,
-    ),
-    Erratum(
-        section="5.1",
-        title="Newton's equation in the body frame misses ω × m v",
-        printed=(
-            "m_k ẍ_k = f_k (Newton's equation) … The equations are written in the body frame of the body k, "
-            "whose origin coincides with the body's center of mass."
-        ),
-        corrected=(
-            "In the body frame, with v_k and ω_k the body-frame velocity of the centre of mass and angular "
-            "velocity (the coordinates Euler's equation and a simulation use): m_k (v̇_k + ω_k × v_k) = f_k. "
-            "m_k ẍ_k = f_k holds for the world acceleration ẍ_k of the centre of mass, which the body frame "
-            "can only re-express: Rᵀẍ_k = v̇_k + ω_k × v_k"
-        ),
-        explanation=(
-            "The body frame rotates, so the derivative of body-frame coordinates misses the transport term ω "
-            "× v (in its own frame the centre of mass does not move at all: x_k ≡ 0). Euler's equation, "
-            "printed in the same frame, is right: its ω × Iω is that term."
-        ),
-        metric=(
-            "40 random free bodies (free-flyer, no gravity: mass, inertia, pose, v ~ N(0, 1), ω ~ N(0, 2²), "
-            "body-frame force f and torque): max ‖v̇ − v̇_aba‖/(‖f‖/m + ‖ω‖‖v‖), v̇_aba the linear part of "
-            "pin.aba (the derivative of the body-frame velocity); printed v̇ = f/m, corrected v̇ = f/m − ω × "
-            "v"
-        ),
-        check=_check_newton_body_frame,
-        threshold=0.1,
-        tolerance=1e-12,
     ),
     Erratum(
         section="5.1",
@@ -772,7 +738,10 @@ ERRATA: tuple[Erratum, ...] = (
             "random serial chains of n = 6, 12, 24 revolute joints (robokit.serial_chain, random axes); "
             "printed: the smallest density of M = pin.crba (fraction of entries above 1e-12·max|M|; a sparse "
             "matrix has density ≪ 1); corrected: max relative error of robokit.textbook.dynamics."
-            "articulated_body (numpy, M never formed) against the dense solve M⁻¹(τ − nle) and pin.aba"
+            "articulated_body (numpy, M never formed) against the dense solve M⁻¹(τ − nle) and pin.aba — "
+            "this shows the recursion is exact on a full M (it needs no sparsity), not its cost: the O(n) "
+            "is measured by `robokit bench dynamics` (scaling section, pin.aba on serial chains, metric "
+            "scaling_exponent)"
         ),
         check=_check_aba_sparsity,
         threshold=0.5,

@@ -1,6 +1,11 @@
 """Chapter 5 (§5.1–5.2) in plain numpy: Newton–Euler, RNEA, CRBA, ABA, Coriolis, energies, Lagrange.
 
-Same names and signatures as :mod:`robokit.dynamics` where both exist. Nothing here calls a Pinocchio
+Same names as :mod:`robokit.dynamics` where both exist, and the same (robot, q, v, a / τ) arguments, with
+two differences: external forces are ``fext=`` — one ``(6,)`` force [f; τ] per joint in the joint's LOCAL
+frame, universe included, as ``pin.rnea``/``pin.aba`` take them — where the fast path takes ``forces=`` (a
+mapping frame → force) and ``reference=``; and :func:`forward_dynamics` here is the naive route (CRBA, then
+a dense Cholesky solve, O(n³)) while the fast one is the ABA, which is :func:`articulated_body` here. The
+Lagrange route and the closed-form double pendulum exist only here. Nothing here calls a Pinocchio
 algorithm: the ``pin.Model`` is only *read* — each body's mass mᵢ, centre of mass cᵢ (``inertias[i].lever``,
 joint frame) and rotational inertia I_cᵢ about it (``inertias[i].inertia``), the joint placements ⁱ⁻¹Pᵢ, the
 parents λ(i), the gravity g and the joints' types and index ranges. The joint models Kᵢ(qᵢ), Sᵢ come from
@@ -40,7 +45,7 @@ import pinocchio as pin
 from scipy.linalg import cho_factor, cho_solve
 
 from robokit._validate import configuration, scalar, tangent, vector
-from robokit.errors import DimensionError, InvalidArgument, UnsupportedJoint
+from robokit.errors import DimensionError, InvalidArgument, SingularMassMatrix, UnsupportedJoint
 from robokit.textbook.kinematics import _adjoint, _inverse, _joint_kinematics, _placements, _skew
 
 if TYPE_CHECKING:
@@ -95,8 +100,14 @@ _VECTOR_SPACE_JOINTS = frozenset(
 #: Joints with qᵢ = (cos θ, sin θ) on the circle S¹ and vᵢ = θ̇.
 _CIRCLE_JOINTS = frozenset(f"JointModel{k}" for k in ("RUBX", "RUBY", "RUBZ", "RevoluteUnboundedUnaligned"))
 
-#: Step [rad or m] of the central differences of :func:`lagrange_equations` (≈ ε^{1/3}, ε = 2.2e-16).
-LAGRANGE_STEP = 1e-5
+#: A pivot of M (Cholesky: Uₖₖ²; ABA: Dᵢ) at most this fraction of its diagonal Mₖₖ means M(q) is singular:
+#: exact singularity leaves ~nε ≈ 1e-14; the smallest relative pivot measured on the robots of robokit and a
+#: random 200-link chain (cond M = 5e7) is 3.7e-6.
+SINGULAR_PIVOT = 1e-11
+
+#: Step h [rad or m] of the Richardson-extrapolated central differences of :func:`lagrange_equations`
+#: (truncation O(h⁴), rounding ≈ ε/h; h = 2e-3 had the smallest worst-case error of 1e-2 … 3e-4, measured).
+LAGRANGE_STEP = 2e-3
 
 
 # -- spatial algebra ---------------------------------------------------------------------------------------
@@ -252,10 +263,10 @@ def inverse_dynamics(
     """τ = RNEA(q, q̇, q̈) [N·m or N], shape ``(nv,)``: the recursive Newton–Euler algorithm (§5.1–5.2).
 
     Each body k obeys Newton's and Euler's equations of §5.1, m_k ẍ_k = f_k and
-    I_k ω̇_k + ω_k × I_k ω_k = τ_k, written at its centre of mass. In the body frame (the only frame where
-    I_k is constant) the linear acceleration of the body-fixed point is v̇ + ω × v, so Newton's equation reads
-    m (v̇ + ω × v) = f: the notes omit this ω × m v term (erratum in :mod:`robokit.errata.chapter5`,
-    ``printed_newton_body`` / ``corrected_newton_body``).
+    I_k ω̇_k + ω_k × I_k ω_k = τ_k, written at its centre of mass in the body frame (the only frame where
+    I_k is constant). There ẍ_k = Rᵀp̈ is the acceleration of the centre of mass expressed in body axes; in
+    terms of the body-frame velocity v that the recursion carries it is v̇ + ω × v, so Newton's equation
+    reads m (v̇ + ω × v) = f (see the note on §5.1 in :mod:`robokit.errata.chapter5`).
     Moved to the joint origin, both equations become one spatial equation, f = I a + ν ×* I ν, which is what
     the recursion below uses, in two passes over the tree (λ = λ(i) the parent, q̇ᵢ, q̈ᵢ joint i's slices):
 
@@ -281,6 +292,7 @@ def inverse_dynamics(
 
     Raises:
         DimensionError, NonFiniteInput, InvalidConfiguration: bad q, v, a or fext.
+        InvalidArgument: fext is not a sequence of forces.
         UnsupportedJoint: a joint with a q-dependent Sᵢ.
     """
     q = configuration(robot, q)
@@ -339,9 +351,15 @@ def mass_matrix(robot: Robot, q: Any) -> np.ndarray:
 def coriolis_matrix(robot: Robot, q: Any, v: Any) -> np.ndarray:
     """C(q, q̇), shape ``(nv, nv)``, with C q̇ = nle − G and Ṁ − 2C skew-symmetric (§5.2).
 
-    Exact construction (no finite differences; equal to the matrix of the Christoffel symbols of M and to
-    Pinocchio's ``computeCoriolisMatrix`` to rounding, ~1e-13 relative), from the factorisation of Echeandia &
-    Wensing (2021). Everything in world coordinates: J_b = [Ad(⁰Mⱼ) Sⱼ]_{j ⪯ b} the Jacobian of body b,
+    Exact construction (no finite differences; equal to Pinocchio's ``computeCoriolisMatrix`` to rounding,
+    ~1e-13 relative), from the factorisation of Echeandia & Wensing (2021). Where every joint has v = q̇
+    (vector-space joints: revolute, prismatic, helical, ...; and continuous joints, v = θ̇) this C is the
+    matrix of the Christoffel symbols of M, C_kj = Σᵢ Γᵢⱼₖ q̇ᵢ with Γᵢⱼₖ = ½(∂ᵢM_kj + ∂ⱼM_ki − ∂ₖM_ij).
+    With quasi-velocities (free-flyer, spherical, planar joints: v is a body twist, not a coordinate rate)
+    it is not: a free rigid body has a constant M, so zero Christoffel symbols, yet C q̇ = the gyroscopic and
+    transport terms (ω × m v, ω × I ω) ≠ 0, which this C carries.
+
+    Everything in world coordinates: J_b = [Ad(⁰Mⱼ) Sⱼ]_{j ⪯ b} the Jacobian of body b,
     J̇_b its columns' derivatives ν⁰ⱼ × Ad(⁰Mⱼ) Sⱼ, I⁰_b its spatial inertia, ν⁰_b = J_b q̇ its twist, and
 
         C = Σ_b J_bᵀ (I⁰_b J̇_b + B_b J_b),   B_b = ½ (ν⁰_b ×* I⁰_b − I⁰_b ν⁰_b × + H(I⁰_b ν⁰_b)),
@@ -391,6 +409,47 @@ def coriolis_matrix(robot: Robot, q: Any, v: Any) -> np.ndarray:
 # -- §5.2 forward dynamics ---------------------------------------------------------------------------------
 
 
+def _positive_pivots(D: np.ndarray, S: np.ndarray, Ic: np.ndarray, Ia: np.ndarray) -> bool:
+    """Whether the ABA pivot D (nvᵢ × nvᵢ) has a Cholesky factor L with every Lₖₖ² > ``SINGULAR_PIVOT`` · Mₖₖ,
+    Mᵢᵢ = Sᵀ Iᶜ S + Iₐ the joint's diagonal block of M."""
+    if D.shape == (1, 1):  # the common case, without LAPACK calls
+        s = S[:, 0]
+        return bool(D[0, 0] > SINGULAR_PIVOT * (s @ Ic @ s + Ia[0, 0]))
+    try:
+        L = np.linalg.cholesky(0.5 * (D + D.T))
+    except np.linalg.LinAlgError:
+        return False
+    return bool(np.all(np.diag(L) ** 2 > SINGULAR_PIVOT * np.diag(S.T @ Ic @ S + Ia)))
+
+
+def _singular_mass_matrix(robot: Robot, M: np.ndarray, where: str) -> SingularMassMatrix:
+    """The error for a singular M(q), naming the joints: those whose column of M is zero (no mass moves with
+    them, no armature) or, if there is none, those that take part in a motion q̇ ≠ 0 with M q̇ = 0."""
+    model = robot.model
+    scale = float(np.abs(M).max())
+    owner = [model.names[j] for j in range(1, model.njoints) for _ in range(model.joints[j].nv)]
+    zero = [k for k in range(M.shape[0]) if np.abs(M[:, k]).max() <= SINGULAR_PIVOT * scale]
+    if zero:
+        names = list(dict.fromkeys(owner[k] for k in zero))
+        what = (
+            "carry no inertia: their columns of M are zero (no body with mass moves with them, no armature)"
+        )
+    else:
+        w, V = np.linalg.eigh(M)
+        null = V[:, w <= SINGULAR_PIVOT * max(scale, float(w.max()))]
+        if null.size == 0:  # pragma: no cover - the pivot test and eigh disagree only at the threshold
+            null = V[:, :1]
+        moving = np.abs(null).max(axis=1) > 1e-6
+        names = list(dict.fromkeys(owner[k] for k in range(M.shape[0]) if moving[k]))
+        what = "move no mass together: a combination of their velocities has zero kinetic energy (M q̇ = 0)"
+    listed = ", ".join(repr(n) for n in names)
+    return SingularMassMatrix(
+        f"robokit.textbook.dynamics.{where}: M(q) of {robot.name!r} is singular, q̈ is undefined; joint(s) "
+        f"{listed} {what}. Give them mass or an armature (model.armature), or lock them",
+        joints=names,
+    )
+
+
 def forward_dynamics(
     robot: Robot, q: Any, v: Any, tau: Any, *, fext: Sequence[Any] | np.ndarray | None = None
 ) -> np.ndarray:
@@ -399,13 +458,27 @@ def forward_dynamics(
     Builds M with the CRBA and the bias τ₀ = RNEA(q, q̇, 0, fᵉˣᵗ), then solves the dense system
     M q̈ = τ − τ₀ by a Cholesky factorisation (M is symmetric positive definite): O(n³) for the solve, the
     cost the notes contrast with the O(n) articulated body algorithm (:func:`articulated_body`).
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration, InvalidArgument: bad q, v, τ or fext.
+        UnsupportedJoint: a joint with a q-dependent Sᵢ.
+        SingularMassMatrix: M(q) is singular (a Cholesky pivot Uₖₖ² ≤ ``SINGULAR_PIVOT`` · Mₖₖ): some
+            joint moves no mass and has no armature; the message and ``.joints`` name the joints.
     """
     q, v, tau = configuration(robot, q), tangent(robot, v), tangent(robot, tau, "tau")
     forces = _external_forces(robot.model, fext)
     tree = _tree(robot, q)
     nv = robot.model.nv
     bias = _rnea(tree, v, np.zeros(nv), forces)
-    return np.asarray(cho_solve(cho_factor(_crba(tree, nv)), tau - bias))
+    M = _crba(tree, nv)
+    try:
+        factor = cho_factor(M)
+    except np.linalg.LinAlgError:
+        raise _singular_mass_matrix(robot, M, "forward_dynamics") from None
+    pivots = np.diag(factor[0]) ** 2
+    if np.any(pivots <= SINGULAR_PIVOT * np.diag(M)):
+        raise _singular_mass_matrix(robot, M, "forward_dynamics")
+    return np.asarray(cho_solve(factor, tau - bias))
 
 
 def articulated_body(
@@ -417,11 +490,22 @@ def articulated_body(
 
     1. forward — velocities and bias terms:  vᵢ = ⁱX_λ v_λ + Sᵢ q̇ᵢ,  cᵢ = vᵢ × Sᵢ q̇ᵢ,
        Iᴬᵢ = Iᵢ,  pᴬᵢ = vᵢ ×* Iᵢ vᵢ − fᵢᵉˣᵗ;
-    2. backward — articulated inertias: Uᵢ = Iᴬᵢ Sᵢ, Dᵢ = Sᵢᵀ Uᵢ, uᵢ = τᵢ − Sᵢᵀ pᴬᵢ, and the parent receives
-       Iᴬ_λ += ⁱX_λᵀ (Iᴬᵢ − Uᵢ Dᵢ⁻¹ Uᵢᵀ) ⁱX_λ,  pᴬ_λ += ⁱX_λᵀ (pᴬᵢ + Iᵃᵢ cᵢ + Uᵢ Dᵢ⁻¹ uᵢ) (Iᵃᵢ the bracket);
+    2. backward — articulated inertias: Uᵢ = Iᴬᵢ Sᵢ, Dᵢ = Sᵢᵀ Uᵢ + diag(Iₐᵢ), uᵢ = τᵢ − Sᵢᵀ pᴬᵢ, and the
+       parent receives Iᴬ_λ += ⁱX_λᵀ (Iᴬᵢ − Uᵢ Dᵢ⁻¹ Uᵢᵀ) ⁱX_λ,  pᴬ_λ += ⁱX_λᵀ (pᴬᵢ + Iᵃᵢ cᵢ + Uᵢ Dᵢ⁻¹ uᵢ)
+       (Iᵃᵢ the bracket);
     3. forward — accelerations (a₀ = −g):  a′ = ⁱX_λ a_λ + cᵢ,  q̈ᵢ = Dᵢ⁻¹ (uᵢ − Uᵢᵀ a′),  aᵢ = a′ + Sᵢ q̈ᵢ.
 
-    Dᵢ is nvᵢ × nvᵢ (6 × 6 for a free-flyer): each joint costs a constant, whatever the size of the robot.
+    Iₐᵢ are joint i's entries of the armature Iₐ (``model.armature``, rotor inertias). Dᵢ is nvᵢ × nvᵢ
+    (6 × 6 for a free-flyer): each joint costs a constant, whatever the size of the robot. Dᵢ is the pivot
+    of M(q) with the subtree of i eliminated first, so M is singular exactly when some
+    Dᵢ is: tested against Mᵢᵢ = Sᵢᵀ Iᶜᵢ Sᵢ + diag(Iₐᵢ) (Iᶜᵢ the rigid composite inertia of the subtree,
+    accumulated alongside), as in :func:`forward_dynamics`.
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration, InvalidArgument: bad q, v, τ or fext.
+        UnsupportedJoint: a joint with a q-dependent Sᵢ.
+        SingularMassMatrix: a pivot Dᵢ has a Cholesky pivot ≤ ``SINGULAR_PIVOT`` · Mᵢᵢ (M(q) singular: some
+            joint moves no mass and has no armature); the message and ``.joints`` name the joints.
     """
     q, v, tau = configuration(robot, q), tangent(robot, v), tangent(robot, tau, "tau")
     forces = _external_forces(robot.model, fext)
@@ -438,13 +522,18 @@ def articulated_body(
         if forces is not None:
             pA[i] = pA[i] - forces[i]
     U, Dinv, u = [np.zeros((6, 0))] * n, [np.zeros((0, 0))] * n, [np.zeros(0)] * n
+    Ic = [I.copy() for I in tree.I]  # rigid composite inertias, only to scale the pivot test
     for i in range(n - 1, 0, -1):
-        S = tree.S[i]
+        S, Ia_i = tree.S[i], np.diag(tree.armature[tree.cols[i]])
         U[i] = IA[i] @ S
-        Dinv[i] = np.linalg.inv(S.T @ U[i] + np.diag(tree.armature[tree.cols[i]]))
+        D = S.T @ U[i] + Ia_i
+        if not _positive_pivots(D, S, Ic[i], Ia_i):
+            raise _singular_mass_matrix(robot, _crba(tree, robot.model.nv), "articulated_body")
+        Dinv[i] = np.linalg.inv(D)
         u[i] = tau[tree.cols[i]] - S.T @ pA[i]
         lam = parents[i]
         if lam > 0:
+            Ic[lam] = Ic[lam] + tree.X[i].T @ Ic[i] @ tree.X[i]
             UDinv = U[i] @ Dinv[i]
             Ia = IA[i] - UDinv @ U[i].T
             pa = pA[i] + Ia @ c[i] + UDinv @ u[i]
@@ -463,7 +552,8 @@ def articulated_body(
 
 
 def kinetic_energy(robot: Robot, q: Any, v: Any) -> float:
-    """T = ½ Σᵢ vᵢᵀ Iᵢ vᵢ = ½ q̇ᵀ M(q) q̇ [J], vᵢ the body twists of the forward pass."""
+    """T = ½ Σᵢ vᵢᵀ Iᵢ vᵢ + ½ q̇ᵀ diag(Iₐ) q̇ = ½ q̇ᵀ M(q) q̇ [J], vᵢ the body twists of the forward pass and
+    Iₐ the armature (``model.armature``, rotor inertias; zero on most models)."""
     q, v = configuration(robot, q), tangent(robot, v)
     tree = _tree(robot, q)
     vel = _velocities(tree, v)
@@ -588,9 +678,12 @@ def lagrange_equations(robot: Robot, q: Any, v: Any, a: Any) -> np.ndarray:
 
     the first two terms being d/dt(M q̇). M(q) is exact (the Hessian of T, from the link Jacobians at the
     centres of mass, :func:`_lagrange_mass_matrix`); ∂M/∂qₖ and ∂V/∂qₖ are central differences on the
-    manifold, (f(q ⊕ h eₖ) − f(q ⊖ h eₖ)) / 2h with h = ``LAGRANGE_STEP`` = 1e-5: truncation O(h²) and
-    rounding ε |f| / h, both ≈ 1e-11 relative; measured against RNEA on the planar arms and on a tree of the
-    other vector-space joints: ≤ 1e-10 relative (h = 1e-4: 2e-9, h = 1e-6: 1e-9).
+    manifold, D(s) = (f(q ⊕ s eₖ) − f(q ⊖ s eₖ)) / 2s, extrapolated (Richardson) to (4 D(h/2) − D(h)) / 3
+    with h = ``LAGRANGE_STEP`` = 2e-3: truncation O(h⁴), rounding ≈ ε |f| / h. Measured against
+    ``pin.rnea``, relative to max(1, ‖τ‖∞): ≤ 4e-12 over 800 random (q, q̇, q̈) (|q̇ᵢ| up to ~8 rad/s) on each of
+    planar_2r, planar_3r and planar_double_pendulum, 400 on a random tree of the other vector-space joints
+    and 600 on a two-link continuous arm about unaligned axes (plain central differences at h = 1e-5:
+    up to 6e-10).
 
     Supported: models whose joints all have v = q̇ (revolute, prismatic, helical, translation, spherical
     ZYX, universal, ellipsoid) or live on a circle (continuous revolute, q = (cos θ, sin θ)); for
@@ -609,9 +702,17 @@ def lagrange_equations(robot: Robot, q: Any, v: Any, a: Any) -> np.ndarray:
     dM = np.zeros((nv, nv, nv))
     dV = np.zeros(nv)
     for k in range(nv):
-        q_plus, q_minus = _retract(robot, q, k, h), _retract(robot, q, k, -h)
-        dM[k] = (_lagrange_mass_matrix(robot, q_plus) - _lagrange_mass_matrix(robot, q_minus)) / (2 * h)
-        dV[k] = (potential_energy(robot, q_plus) - potential_energy(robot, q_minus)) / (2 * h)
+        # Richardson: D(s) = (f(q ⊕ s eₖ) − f(q ⊖ s eₖ)) / 2s has error c₂ s² + c₄ s⁴ + …, so
+        # (4 D(h/2) − D(h)) / 3 cancels the s² term
+        D = {}
+        for s in (h, h / 2):
+            q_plus, q_minus = _retract(robot, q, k, s), _retract(robot, q, k, -s)
+            D[s] = (
+                (_lagrange_mass_matrix(robot, q_plus) - _lagrange_mass_matrix(robot, q_minus)) / (2 * s),
+                (potential_energy(robot, q_plus) - potential_energy(robot, q_minus)) / (2 * s),
+            )
+        dM[k] = (4 * D[h / 2][0] - D[h][0]) / 3
+        dV[k] = (4 * D[h / 2][1] - D[h][1]) / 3
     Mdot = np.einsum("kij,k->ij", dM, v)
     dT_dq = 0.5 * np.einsum("i,kij,j->k", v, dM, v)
     return np.asarray(M @ a + Mdot @ v - dT_dq + dV)
@@ -619,44 +720,140 @@ def lagrange_equations(robot: Robot, q: Any, v: Any, a: Any) -> np.ndarray:
 
 # -- the compound double pendulum in closed form -------------------------------------------------------------
 
+#: Revolute joints (bounded or continuous, aligned or not): one angle θ each.
+_REVOLUTE_JOINTS = frozenset(
+    {
+        *(f"JointModel{k}" for k in ("RX", "RY", "RZ", "RevoluteUnaligned")),
+        *_CIRCLE_JOINTS,
+    }
+)
+#: |R ¹a₂ − ¹a₁| below this: the two joint axes are parallel (and point the same way).
+_PARALLEL_TOL = 1e-9
+
 
 class DoublePendulum(NamedTuple):
-    """Parameters of the compound double pendulum: masses [kg], lengths [m] (centre of mass at mid-length),
-    inertias about the centres of mass and the joint axis [kg·m²], gravity [m/s²]."""
+    """Parameters of a planar arm of two revolute joints with parallel axes (the compound double pendulum).
+
+    Distances and angles are in the plane normal to the axes (components along the axes do not enter the
+    planar dynamics); angles are measured at θ₁ = θ₂ = 0 from the downward direction of gravity in that plane,
+    positive about joint 1's axis.
+
+    Attributes:
+        m1, m2: masses [kg].
+        l1: distance from joint 1 to joint 2 [m].
+        r1, r2: distance from joint 1 to centre of mass 1, from joint 2 to centre of mass 2 [m].
+        I1, I2: rotational inertias about the centres of mass, around the joint axis [kg·m²].
+        g: gravity in the plane [m/s²] (its component along the axes does no work).
+        phi1, phi12, phi2: rest directions [rad] of centre of mass 1 (seen from joint 1), of joint 2 (from
+            joint 1) and of centre of mass 2 (from joint 2): 0 for rods hanging down, −π/2 for planar_2r's rods
+            along +x (axes about y, gravity −z).
+    """
 
     m1: float
     m2: float
     l1: float
-    l2: float
+    r1: float
+    r2: float
     I1: float
     I2: float
     g: float
+    phi1: float = 0.0
+    phi12: float = 0.0
+    phi2: float = 0.0
+
+
+def _revolute_axis(jm: pin.JointModel) -> np.ndarray:
+    """The unit axis (3,) of a revolute joint in its child frame: the angular part of Sᵢ."""
+    qj = np.array([1.0, 0.0]) if jm.shortname() in _CIRCLE_JOINTS else np.zeros(1)
+    axis = _joint_kinematics(jm, qj)[1][3:, 0]
+    return np.asarray(axis / np.linalg.norm(axis))
 
 
 def double_pendulum_parameters(robot: Robot) -> DoublePendulum:
-    """The closed form's parameters read from a two-joint model like ``robokit.load("planar_double_pendulum")``:
-    mᵢ = ``inertias[i].mass``, Iᵢ = the (y, y) entry of ``inertias[i].inertia``, l₁ = ‖¹P₂‖ (the placement of
-    joint 2 on link 1), l₂ = 2 ‖c₂‖ (centre of mass at mid-length), g = ‖``model.gravity.linear``‖."""
+    """The parameters of :func:`double_pendulum_closed_form`, read from a model of two revolute joints with
+    parallel axes, joint 2 carried by joint 1 (``planar_double_pendulum``, ``planar_2r``, ...).
+
+    In joint 1's frame at θ₁ = 0 (a its axis, d the unit projection of the gravity ``model.gravity`` on the
+    plane normal to a, e = a × d): every vector p is reduced to its in-plane part p⊥ = p − (a·p) a, of length
+    ‖p⊥‖ and direction atan2(e·p, d·p). l₁, φ₁₂ from the placement ¹P₂ of joint 2; r₁, φ₁ from the centre of
+    mass c₁ (``inertias[1].lever``); r₂, φ₂ from ¹R₂ c₂; Iᵢ = aᵢᵀ I_cᵢ aᵢ (``inertias[i].inertia``, aᵢ joint
+    i's axis in its frame); mᵢ = ``inertias[i].mass``; g = ‖g⊥‖ (if gravity is along the axes, d is any
+    direction normal to a and g = 0).
+
+    Raises:
+        InvalidArgument: not two joints, joint 2 not carried by joint 1, axes not parallel (or antiparallel:
+            flip one), or a non-zero armature (the closed form has no rotor inertia).
+        UnsupportedJoint: a joint that is not revolute (prismatic, helical, spherical, ...).
+    """
     model = robot.model
     if model.njoints != 3:
         raise InvalidArgument(
             f"double_pendulum_parameters: {robot.name!r} has {model.njoints - 1} joints, not 2"
         )
+    for i in (1, 2):
+        if model.joints[i].shortname() not in _REVOLUTE_JOINTS:
+            raise _unsupported(model, i, "the double pendulum has two revolute joints")
+    if model.parents[2] != 1:
+        raise InvalidArgument(
+            f"double_pendulum_parameters: joint {model.names[2]!r} of {robot.name!r} hangs on the universe, "
+            f"not on joint {model.names[1]!r}"
+        )
+    a1, a2 = _revolute_axis(model.joints[1]), _revolute_axis(model.joints[2])
+    P2 = model.jointPlacements[2]
+    R12 = np.asarray(P2.rotation, dtype=float)
+    if np.linalg.norm(R12 @ a2 - a1) > _PARALLEL_TOL:
+        raise InvalidArgument(
+            f"double_pendulum_parameters: the axes of {model.names[1]!r} and {model.names[2]!r} are not "
+            f"parallel and equally oriented (joint 2's axis in joint 1's frame: {np.round(R12 @ a2, 6)}, "
+            f"joint 1's: {np.round(a1, 6)}); the closed form is for a planar arm"
+        )
+    armature = np.asarray(model.armature, dtype=float)
+    if np.any(armature != 0.0):
+        raise InvalidArgument(
+            f"double_pendulum_parameters: {robot.name!r} has an armature {armature}; the closed form has none"
+        )
+    g_local = np.asarray(model.jointPlacements[1].rotation, dtype=float).T @ np.asarray(model.gravity.linear)
+    g_plane = g_local - (a1 @ g_local) * a1
+    g = float(np.linalg.norm(g_plane))
+    if g > 0.0:
+        d = g_plane / g
+    else:  # no gravity in the plane: any in-plane reference direction
+        d = np.cross(a1, np.eye(3)[int(np.argmin(np.abs(a1)))])
+        d /= np.linalg.norm(d)
+    e = np.cross(a1, d)
+
+    def polar(p: np.ndarray) -> tuple[float, float]:
+        p = np.asarray(p, dtype=float)
+        p = p - (a1 @ p) * a1
+        return float(np.linalg.norm(p)), float(np.arctan2(e @ p, d @ p))
+
     I1, I2 = model.inertias[1], model.inertias[2]
+    l1, phi12 = polar(P2.translation)
+    r1, phi1 = polar(I1.lever)
+    r2, phi2 = polar(R12 @ I2.lever)
     return DoublePendulum(
         m1=float(I1.mass),
         m2=float(I2.mass),
-        l1=float(np.linalg.norm(model.jointPlacements[2].translation)),
-        l2=float(2.0 * np.linalg.norm(I2.lever)),
-        I1=float(I1.inertia[1, 1]),
-        I2=float(I2.inertia[1, 1]),
-        g=float(np.linalg.norm(model.gravity.linear)),
+        l1=l1,
+        r1=r1,
+        r2=r2,
+        I1=float(a1 @ I1.inertia @ a1),
+        I2=float(a2 @ I2.inertia @ a2),
+        g=g,
+        phi1=phi1,
+        phi12=phi12,
+        phi2=phi2,
     )
 
 
 def double_pendulum_angles(robot: Robot, q: Any) -> np.ndarray:
-    """(θ₁, θ₂) [rad] from the model's configuration: atan2(sin, cos) of each continuous joint's
-    (cos θ, sin θ) pair, or qᵢ itself for a bounded revolute joint; shape ``(njoints − 1,)``."""
+    """(θ₁, θ₂, …) [rad], shape ``(njoints − 1,)``, from the configuration of a model of revolute joints:
+    atan2(sin, cos) of each continuous joint's (cos θ, sin θ) pair, qᵢ itself for a bounded one.
+
+    Raises:
+        UnsupportedJoint: a joint that is not revolute (a prismatic joint's qᵢ is a length, not an angle).
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad q.
+    """
     q = configuration(robot, q)
     model = robot.model
     angles = []
@@ -664,10 +861,10 @@ def double_pendulum_angles(robot: Robot, q: Any) -> np.ndarray:
         jm = model.joints[i]
         if jm.shortname() in _CIRCLE_JOINTS:
             angles.append(np.arctan2(q[jm.idx_q + 1], q[jm.idx_q]))
-        elif jm.nq == 1 and jm.shortname() in _VECTOR_SPACE_JOINTS:
+        elif jm.shortname() in _REVOLUTE_JOINTS:
             angles.append(q[jm.idx_q])
         else:
-            raise _unsupported(model, i, "double_pendulum_angles reads one angle per joint")
+            raise _unsupported(model, i, "double_pendulum_angles reads one angle per revolute joint")
     return np.array(angles, dtype=float)
 
 
@@ -686,45 +883,59 @@ def double_pendulum_closed_form(
     m1: float,
     m2: float,
     l1: float,
-    l2: float,
+    r1: float,
+    r2: float,
     I1: float,
     I2: float,
     g: float,
+    phi1: float = 0.0,
+    phi12: float = 0.0,
+    phi2: float = 0.0,
 ) -> np.ndarray:
-    """τ (2,) [N·m] of the compound double pendulum (two rods, joints about y, θ = 0 hanging along −z).
+    """τ (2,) [N·m] of a planar arm of two revolute joints with parallel axes, by Euler–Lagrange in closed form.
 
-    θ₁ is the angle of rod 1 from the downward vertical, θ₂ that of rod 2 relative to rod 1 (the model's
-    joint angles, :func:`double_pendulum_angles`); the centres of mass sit at l₁/2 and l₂/2. From
-    T = ½ q̇ᵀ M q̇ and V = −m₁ g (l₁/2) cos θ₁ − m₂ g (l₁ cos θ₁ + (l₂/2) cos(θ₁ + θ₂)), with
-    r₁ = l₁/2, r₂ = l₂/2 and h = m₂ l₁ r₂ sin θ₂::
+    θ₁ is joint 1's angle, θ₂ joint 2's relative to link 1 (the model's joint angles,
+    :func:`double_pendulum_angles`), v = (θ̇₁, θ̇₂) [rad/s], a = (θ̈₁, θ̈₂) [rad/s²]; the parameters are those
+    of :class:`DoublePendulum` (``double_pendulum_parameters(robot)._asdict()`` reads them from a model).
+    In the plane of motion, centre of mass 1 lies at r₁ from joint 1 in the direction ψ₁ = θ₁ + φ₁, joint 2
+    at l₁ in the direction ψ₁₂ = θ₁ + φ₁₂ and centre of mass 2 at r₂ from joint 2 in the direction
+    ψ₂ = θ₁ + θ₂ + φ₂ (directions from the downward vertical). With T = ½ q̇ᵀ M q̇ and
+    V = −g (m₁ r₁ cos ψ₁ + m₂ (l₁ cos ψ₁₂ + r₂ cos ψ₂)), γ = φ₂ − φ₁₂ and h = m₂ l₁ r₂ sin(θ₂ + γ)::
 
-        M₁₁ = I₁ + I₂ + m₁ r₁² + m₂ (l₁² + r₂² + 2 l₁ r₂ cos θ₂)
-        M₁₂ = I₂ + m₂ (r₂² + l₁ r₂ cos θ₂),   M₂₂ = I₂ + m₂ r₂²
-        τ₁ = M₁₁ θ̈₁ + M₁₂ θ̈₂ − h (2 θ̇₁ θ̇₂ + θ̇₂²) + (m₁ r₁ + m₂ l₁) g sin θ₁ + m₂ r₂ g sin(θ₁ + θ₂)
-        τ₂ = M₁₂ θ̈₁ + M₂₂ θ̈₂ + h θ̇₁² + m₂ r₂ g sin(θ₁ + θ₂)
+        M₁₁ = I₁ + I₂ + m₁ r₁² + m₂ (l₁² + r₂² + 2 l₁ r₂ cos(θ₂ + γ))
+        M₁₂ = I₂ + m₂ (r₂² + l₁ r₂ cos(θ₂ + γ)),   M₂₂ = I₂ + m₂ r₂²
+        τ₁ = M₁₁ θ̈₁ + M₁₂ θ̈₂ − h (2 θ̇₁ θ̇₂ + θ̇₂²) + g (m₁ r₁ sin ψ₁ + m₂ l₁ sin ψ₁₂ + m₂ r₂ sin ψ₂)
+        τ₂ = M₁₂ θ̈₁ + M₂₂ θ̈₂ + h θ̇₁² + g m₂ r₂ sin ψ₂
 
-    (x = −l sin θ with this axis, the mirror image of the usual drawing: the equations are the same.)
-    ``double_pendulum_closed_form(θ, θ̇, θ̈, **double_pendulum_parameters(robot)._asdict())`` reads the
-    parameters from the model.
+    The compound double pendulum of uniform rods hanging at θ = 0 is φ₁ = φ₁₂ = φ₂ = 0, r₁ = l₁/2,
+    r₂ = l₂/2 (with the notes' axis about y and gravity −z, x = −l sin θ: the mirror image of the usual
+    drawing, the same equations).
+
+    Raises:
+        DimensionError, NonFiniteInput: bad angles, v or a.
+        InvalidArgument: a negative mass, length or inertia.
     """
     th, dth, ddth = vector(q_angles, 2, "q_angles"), vector(v, 2, "v"), vector(a, 2, "a")
     m1, m2 = scalar(m1, "m1", nonnegative=True), scalar(m2, "m2", nonnegative=True)
-    l1, l2 = scalar(l1, "l1", nonnegative=True), scalar(l2, "l2", nonnegative=True)
+    l1 = scalar(l1, "l1", nonnegative=True)
+    r1, r2 = scalar(r1, "r1", nonnegative=True), scalar(r2, "r2", nonnegative=True)
     I1, I2 = scalar(I1, "I1", nonnegative=True), scalar(I2, "I2", nonnegative=True)
     g = scalar(g, "g")
-    r1, r2 = l1 / 2, l2 / 2
-    c2, s2 = np.cos(th[1]), np.sin(th[1])
-    s1, s12 = np.sin(th[0]), np.sin(th[0] + th[1])
+    phi1, phi12, phi2 = scalar(phi1, "phi1"), scalar(phi12, "phi12"), scalar(phi2, "phi2")
+    rel = th[1] + phi2 - phi12
+    c2, s2 = np.cos(rel), np.sin(rel)
+    psi1, psi12, psi2 = th[0] + phi1, th[0] + phi12, th[0] + th[1] + phi2
     M11 = I1 + I2 + m1 * r1**2 + m2 * (l1**2 + r2**2 + 2 * l1 * r2 * c2)
     M12 = I2 + m2 * (r2**2 + l1 * r2 * c2)
     M22 = I2 + m2 * r2**2
     h = m2 * l1 * r2 * s2
+    g2 = g * m2 * r2 * np.sin(psi2)
     tau1 = (
         M11 * ddth[0]
         + M12 * ddth[1]
         - h * (2 * dth[0] * dth[1] + dth[1] ** 2)
-        + (m1 * r1 + m2 * l1) * g * s1
-        + m2 * r2 * g * s12
+        + g * (m1 * r1 * np.sin(psi1) + m2 * l1 * np.sin(psi12))
+        + g2
     )
-    tau2 = M12 * ddth[0] + M22 * ddth[1] + h * dth[0] ** 2 + m2 * r2 * g * s12
+    tau2 = M12 * ddth[0] + M22 * ddth[1] + h * dth[0] ** 2 + g2
     return np.array([tau1, tau2])

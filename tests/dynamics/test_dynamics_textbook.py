@@ -1,8 +1,10 @@
 """§5.1–5.2 in numpy (robokit.textbook.dynamics) against Pinocchio, finite differences and closed forms.
 
-Tolerances are relative to max(1, ‖reference‖∞) and were measured on these seeds: the recursive algorithms
-agree with Pinocchio to ≤ 2e-15 (robots and random trees below), so ``EXACT`` = 1e-13 leaves a margin of
-~50; the round trips through M⁻¹ and the finite-difference checks state their own (measured, margin ≥ 5).
+Tolerances are relative to max(1, ‖reference‖∞): the recursive algorithms agree with Pinocchio to ≤ 2e-15
+(robots and random trees below), so ``EXACT`` = 1e-13 leaves a margin of ~50; the round trips through M⁻¹
+and the finite-difference checks state their own. The finite differences are Richardson-extrapolated
+central differences (truncation O(h⁴)), and their tolerances are ~10× the worst error measured over 60
+seeds (or more, as stated) of the fixture's sampling, not only on the fixture's seed.
 """
 
 from __future__ import annotations
@@ -16,7 +18,13 @@ import pytest
 from conftest import cached_robot
 
 import robokit
-from robokit.errors import DimensionError, InvalidArgument, NonFiniteInput, UnsupportedJoint
+from robokit.errors import (
+    DimensionError,
+    InvalidArgument,
+    NonFiniteInput,
+    SingularMassMatrix,
+    UnsupportedJoint,
+)
 from robokit.textbook import dynamics as td
 
 #: robot → number of seeded samples (Talos costs ~15 ms per sample for all the algorithms)
@@ -35,11 +43,23 @@ EXACT = 1e-13
 #: τ → q̈ → τ and M q̈ + bias = τ pass through M⁻¹ (cond(M) ≈ 8e4 on Talos): measured ≤ 4e-14
 ROUND_TRIP = 1e-12
 AXIS = np.array([2.0, 3.0, -6.0]) / 7.0
+#: Step [rad or m] of the extrapolated differences (h = 1e-3 … 2e-3 measured best; 1e-5 plain: ~1e-9)
+FD_STEP = 2e-3
 
 
 def rel_err(x: Any, ref: Any) -> float:
     ref = np.asarray(ref, dtype=float)
     return float(np.max(np.abs(np.asarray(x) - ref)) / max(1.0, float(np.max(np.abs(ref)))))
+
+
+def derivative(robot: robokit.Robot, f: Callable[[np.ndarray], Any], q: np.ndarray, d: np.ndarray, h: float):
+    """d/ds f(q ⊕ s d) at s = 0: central differences D(s) extrapolated (Richardson), (4 D(h/2) − D(h)) / 3."""
+
+    def central(s: float) -> np.ndarray:
+        plus, minus = pin.integrate(robot.model, q, s * d), pin.integrate(robot.model, q, -s * d)
+        return (np.asarray(f(plus), dtype=float) - np.asarray(f(minus), dtype=float)) / (2 * s)
+
+    return (4 * central(h / 2) - central(h)) / 3
 
 
 def forces(robot: robokit.Robot, rng: np.random.Generator) -> tuple[list[np.ndarray], list[pin.Force]]:
@@ -187,8 +207,8 @@ def test_unbounded_unaligned_joint(rng: np.random.Generator) -> None:
     cases = [(robot.random_configuration(rng), *rng.normal(size=(3, 2))) for _ in range(3)]
     check_against_pinocchio(robot, cases, rng)
     data = robot.model.createData()
-    for q, v, a, _ in cases:  # a circle joint: Lagrange applies too
-        assert rel_err(td.lagrange_equations(robot, q, v, a), pin.rnea(robot.model, data, q, v, a)) < 5e-10
+    for q, v, a, _ in cases:  # a circle joint: Lagrange applies too (measured ≤ 2.0e-12 over 600 samples)
+        assert rel_err(td.lagrange_equations(robot, q, v, a), pin.rnea(robot.model, data, q, v, a)) < 4e-11
 
 
 def test_kinetic_energy_armature_quirk(rng: np.random.Generator) -> None:
@@ -218,31 +238,43 @@ def test_mass_matrix_symmetric_positive_definite(name: str, rng: np.random.Gener
 
 @pytest.mark.parametrize("name", list(SAMPLES))
 def test_mdot_minus_2c_skew(name: str, rng: np.random.Generator) -> None:
-    """Ṁ − 2C skew-symmetric, with Ṁ = (M(q ⊕ h q̇) − M(q ⊖ h q̇)) / 2h, h = 1e-5 (central differences:
-    O(h²) truncation, measured ≤ 4e-10 relative to ‖M‖)."""
+    """Ṁ − 2C skew-symmetric, Ṁ = d/ds M(q ⊕ s q̇) by extrapolated central differences with the step
+    h = 1e-3/‖q̇‖ (q moves 1e-3 along q̇/‖q̇‖ whatever the speed: the error scales with ‖q̇‖ only).
+    Measured over seeds 0–59 of these samples: max |N + Nᵀ| / (max(1, ‖M‖∞) ‖q̇‖) = 2.3e-12 (panda; plain
+    differences at h = 1e-5: 1.2e-9, and ∝ ‖q̇‖³)."""
     robot = cached_robot(name)
-    h = 1e-5
+    largest = 0.0
     for q, v, _, _ in samples(name, rng):
-        Mdot = (
-            td.mass_matrix(robot, pin.integrate(robot.model, q, h * v))
-            - td.mass_matrix(robot, pin.integrate(robot.model, q, -h * v))
-        ) / (2 * h)
+        speed = float(np.linalg.norm(v))
+        Mdot = derivative(robot, lambda x: td.mass_matrix(robot, x), q, v, 1e-3 / speed)
         N = Mdot - 2 * td.coriolis_matrix(robot, q, v)
-        assert np.abs(N + N.T).max() < 2e-9 * max(1.0, np.abs(td.mass_matrix(robot, q)).max())
+        assert np.abs(N + N.T).max() < 2e-11 * max(1.0, np.abs(td.mass_matrix(robot, q)).max()) * speed
+        largest = max(largest, float(np.abs(N).max()))
+    assert largest > 1e-3  # not skew by being zero
 
 
 @pytest.mark.parametrize("name", ["planar_3r", "panda", "ur5"])
 def test_coriolis_is_christoffel(name: str, rng: np.random.Generator) -> None:
-    """On vector-space robots C_kj = Σᵢ Γᵢⱼₖ q̇ᵢ, Γᵢⱼₖ = ½(∂ᵢM_kj + ∂ⱼM_ki − ∂ₖM_ij), ∂M central differences
-    (h = 1e-5, measured ≤ 1.2e-10)."""
+    """On vector-space robots C_kj = Σᵢ Γᵢⱼₖ q̇ᵢ, Γᵢⱼₖ = ½(∂ᵢM_kj + ∂ⱼM_ki − ∂ₖM_ij), ∂M extrapolated central
+    differences (h = ``FD_STEP``; measured ≤ 9.3e-13 over seeds 0–59)."""
     robot = cached_robot(name)
-    nv, h = robot.model.nv, 1e-5
+    nv = robot.model.nv
     q, v = robot.random_configuration(rng), rng.normal(size=nv)
-    dM = np.array(
-        [(td.mass_matrix(robot, q + h * e) - td.mass_matrix(robot, q - h * e)) / (2 * h) for e in np.eye(nv)]
-    )
+    dM = np.array([derivative(robot, lambda x: td.mass_matrix(robot, x), q, e, FD_STEP) for e in np.eye(nv)])
     gamma = 0.5 * (dM.transpose(1, 2, 0) + dM.transpose(1, 0, 2) - dM)  # [k, j, i] = Γᵢⱼₖ
-    assert rel_err(td.coriolis_matrix(robot, q, v), gamma @ v) < 1e-9
+    assert rel_err(td.coriolis_matrix(robot, q, v), gamma @ v) < 1e-11
+
+
+def test_coriolis_is_not_christoffel_with_quasi_velocities(rng: np.random.Generator) -> None:
+    """A free-flyer's v is a body twist, not q̇: the free cube's M is constant (zero Christoffel symbols)
+    while C q̇ = nle − G ≠ 0 (the ω × m v, ω × I ω terms), and C is what carries them."""
+    robot = cached_robot("free_cube")
+    q, v = robot.random_configuration(rng), rng.normal(size=6)
+    dM = np.array([derivative(robot, lambda x: td.mass_matrix(robot, x), q, e, FD_STEP) for e in np.eye(6)])
+    assert np.abs(dM).max() < 1e-12
+    C = td.coriolis_matrix(robot, q, v)
+    assert np.abs(C @ v).max() > 0.1
+    assert rel_err(C @ v, td.nonlinear_effects(robot, q, v) - td.gravity(robot, q)) < EXACT
 
 
 @pytest.mark.parametrize("name", list(SAMPLES))
@@ -257,19 +289,15 @@ def test_coriolis_and_gravity_decompose_nle(name: str, rng: np.random.Generator)
 
 @pytest.mark.parametrize("name", list(SAMPLES))
 def test_gravity_is_gradient_of_potential(name: str, rng: np.random.Generator) -> None:
-    """G(q) = ∂V/∂q (tangent increments), central differences h = 1e-5 (measured ≤ 7e-11 relative)."""
+    """G(q) = ∂V/∂q (tangent increments), extrapolated central differences, h = ``FD_STEP`` (measured
+    ≤ 1.9e-12 relative over seeds 0–59 on every robot; plain h = 1e-5: 1.8e-10, rounding ε|V|/h)."""
     robot = cached_robot(name)
-    h = 1e-5
     q = robot.random_configuration(rng)
     dV = [
-        (
-            td.potential_energy(robot, pin.integrate(robot.model, q, h * e))
-            - td.potential_energy(robot, pin.integrate(robot.model, q, -h * e))
-        )
-        / (2 * h)
+        derivative(robot, lambda x: td.potential_energy(robot, x), q, e, FD_STEP)
         for e in np.eye(robot.model.nv)
     ]
-    assert rel_err(dV, td.gravity(robot, q)) < 5e-10
+    assert rel_err(dV, td.gravity(robot, q)) < 2e-11
 
 
 @pytest.mark.parametrize("name", list(SAMPLES))
@@ -319,39 +347,80 @@ def test_potential_energy_sign() -> None:
 
 @pytest.mark.parametrize("name", PLANAR)
 def test_lagrange_equals_rnea(name: str, rng: np.random.Generator) -> None:
-    """Euler–Lagrange from T and V (∂M/∂q, ∂V/∂q central differences, h = 1e-5): measured ≤ 4e-11."""
+    """Euler–Lagrange from T and V (∂M/∂q, ∂V/∂q extrapolated central differences, h = 2e-3): measured
+    ≤ 3.8e-12 relative over seeds 0–199 of these samples (800 per arm, |q̇ᵢ| up to ~8 rad/s)."""
     robot = cached_robot(name)
     model, data = robot.model, robot.model.createData()
     for q, v, a, _ in samples(name, rng):
         tau = pin.rnea(model, data, q, 2 * v, a)
-        assert rel_err(td.lagrange_equations(robot, q, 2 * v, a), tau) < 5e-10
+        assert rel_err(td.lagrange_equations(robot, q, 2 * v, a), tau) < 4e-11
 
 
 def test_lagrange_other_vector_space_joints(rng: np.random.Generator) -> None:
     """Spherical ZYX, universal, ellipsoid, helical, translation... (v = q̇): Lagrange still equals RNEA,
-    although the recursive textbook algorithms refuse these joints (measured ≤ 1.1e-10)."""
+    although the recursive textbook algorithms refuse these joints (measured ≤ 2.2e-12 over 400 samples)."""
     robot = build_tree(VECTOR_SPACE_KINDS)
     model, data = robot.model, robot.model.createData()
     for _ in range(2):
         q, v, a = robot.random_configuration(rng), rng.normal(size=model.nv), rng.normal(size=model.nv)
-        assert rel_err(td.lagrange_equations(robot, q, v, a), pin.rnea(model, data, q, v, a)) < 5e-10
+        assert rel_err(td.lagrange_equations(robot, q, v, a), pin.rnea(model, data, q, v, a)) < 4e-11
     assert rel_err(td.potential_energy(robot, q), pin.computePotentialEnergy(model, data, q)) < EXACT
     assert rel_err(td.center_of_mass(robot, q), pin.centerOfMass(model, data, q)) < EXACT
 
 
-def test_double_pendulum_closed_form(rng: np.random.Generator) -> None:
-    robot = cached_robot("planar_double_pendulum")
+def planar_arm(seed: int, *, axis2_sign: float = 1.0, tilt: float = 0.0) -> robokit.Robot:
+    """A general planar arm of two revolute joints (RevoluteUnaligned) with parallel axes: random placement of
+    joint 1 (gravity partly along the axes), random ¹P₂ (rotation and offsets, along the axes too), centres
+    of mass off the rods and out of the plane, full random inertia tensors. ``axis2_sign`` = −1 makes the
+    axes antiparallel, ``tilt`` [rad] turns joint 2's axis away from parallel."""
+    gen = np.random.default_rng(seed)
+    model = pin.Model()
+    a1 = gen.normal(size=3)
+    a1 /= np.linalg.norm(a1)
+    j1 = model.addJoint(
+        0,
+        pin.JointModelRevoluteUnaligned(a1),
+        pin.SE3(pin.exp3(gen.normal(size=3)), gen.normal(size=3)),
+        "shoulder",
+    )
+    R12 = pin.exp3(gen.normal(size=3))
+    a2 = R12.T @ (axis2_sign * a1)
+    normal = np.cross(a2, gen.normal(size=3))
+    a2 = pin.exp3(tilt * normal / np.linalg.norm(normal)) @ a2
+    j2 = model.addJoint(j1, pin.JointModelRevoluteUnaligned(a2), pin.SE3(R12, gen.normal(size=3)), "elbow")
+    for jid in (j1, j2):
+        A = gen.normal(size=(3, 3))
+        inertia = pin.Inertia(
+            gen.uniform(0.5, 2.0), gen.normal(size=3) * 0.5, 0.1 * A @ A.T + 0.01 * np.eye(3)
+        )
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+    return robokit.Robot(model, name=f"planar_arm_{seed}")
+
+
+def check_closed_form(robot: robokit.Robot, rng: np.random.Generator, n: int = 6) -> None:
     model, data = robot.model, robot.model.createData()
     params = td.double_pendulum_parameters(robot)
-    assert params == td.DoublePendulum(m1=1.0, m2=1.0, l1=1.0, l2=1.0, I1=0.0834333, I2=0.0834333, g=9.81)
-    for k in range(6):
+    for k in range(n):
         q = robot.random_configuration(rng) if k else pin.neutral(model)
         v, a = rng.normal(size=2) * 3, rng.normal(size=2)
         theta = td.double_pendulum_angles(robot, q)
-        np.testing.assert_allclose(td.double_pendulum_configuration(theta), q, atol=1e-15)
         tau = td.double_pendulum_closed_form(theta, v, a, **params._asdict())
         assert rel_err(tau, pin.rnea(model, data, q, v, a)) < EXACT
         assert rel_err(tau, td.inverse_dynamics(robot, q, v, a)) < EXACT
+
+
+def test_double_pendulum_closed_form(rng: np.random.Generator) -> None:
+    robot = cached_robot("planar_double_pendulum")
+    params = td.double_pendulum_parameters(robot)
+    assert params == td.DoublePendulum(
+        m1=1.0, m2=1.0, l1=1.0, r1=0.5, r2=0.5, I1=0.0834333, I2=0.0834333, g=9.81
+    )  # hanging rods: every rest direction 0
+    check_closed_form(robot, rng)
+    for _ in range(3):
+        q = robot.random_configuration(rng)
+        np.testing.assert_allclose(
+            td.double_pendulum_configuration(td.double_pendulum_angles(robot, q)), q, atol=1e-15
+        )
     # near-singular: stretched upside down, where the gravity torques vanish and change sign
     q_up = td.double_pendulum_configuration(np.array([np.pi - 1e-9, 0.0]))
     tau_up = td.double_pendulum_closed_form(
@@ -359,6 +428,58 @@ def test_double_pendulum_closed_form(rng: np.random.Generator) -> None:
     )
     assert rel_err(tau_up, td.gravity(robot, q_up)) < EXACT
     assert np.all(np.abs(tau_up) < 1e-7)
+
+
+def test_double_pendulum_closed_form_on_planar_2r(rng: np.random.Generator) -> None:
+    """planar_2r: RY joints, rods along +x at q = 0, centres of mass at mid-length: rest directions −π/2
+    from the downward vertical (the old closed form, rods hanging, was off by ~19 N·m here)."""
+    robot = cached_robot("planar_2r")
+    p = td.double_pendulum_parameters(robot)
+    assert (p.m1, p.m2, p.l1, p.r1, p.r2, p.g) == (1.0, 0.8, 1.0, 0.5, 0.4, 9.81)
+    np.testing.assert_allclose([p.phi1, p.phi12, p.phi2], [-np.pi / 2] * 3, rtol=0, atol=1e-15)
+    check_closed_form(robot, rng)
+    # stretched horizontally at rest: G = −g (m₁ r₁ + m₂ (l₁ + r₂), m₂ r₂), the largest holding torques
+    tau = td.double_pendulum_closed_form([0.0, 0.0], [0, 0], [0, 0], **p._asdict())
+    np.testing.assert_allclose(tau, [-9.81 * (0.5 + 0.8 * 1.4), -9.81 * 0.32], rtol=1e-15)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_double_pendulum_closed_form_on_a_general_planar_arm(seed: int, rng: np.random.Generator) -> None:
+    """Unaligned parallel axes, a tilted base, offsets along the axes, centres of mass off the rods, full
+    inertia tensors: the closed form reads its planar parameters from the model and equals RNEA."""
+    robot = planar_arm(seed)
+    p = td.double_pendulum_parameters(robot)
+    assert 0 < p.g < 9.81  # gravity is partly along the axes
+    assert len({round(x, 6) for x in (p.phi1, p.phi12, p.phi2)}) == 3
+    check_closed_form(robot, rng)
+
+
+def test_double_pendulum_refusals() -> None:
+    with pytest.raises(InvalidArgument, match="not parallel"):
+        td.double_pendulum_parameters(planar_arm(0, axis2_sign=-1.0))
+    with pytest.raises(InvalidArgument, match="not parallel"):
+        td.double_pendulum_parameters(planar_arm(0, tilt=1e-6))
+    for second in (pin.JointModelPZ(), pin.JointModelHY(0.1), pin.JointModelSpherical()):
+        model = pin.Model()
+        j1 = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "j1")
+        j2 = model.addJoint(j1, second, pin.SE3(np.eye(3), np.array([0.0, 0.0, -1.0])), "j2")
+        for jid in (j1, j2):
+            model.appendBodyToJoint(jid, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3.Identity())
+        robot = robokit.Robot(model)
+        with pytest.raises(UnsupportedJoint, match=rf"'j2' is a {second.shortname()}"):
+            td.double_pendulum_parameters(robot)
+        with pytest.raises(UnsupportedJoint, match="one angle per revolute joint"):
+            td.double_pendulum_angles(robot, pin.neutral(model))  # a length is not an angle
+    two_roots = pin.Model()
+    for name in ("a", "b"):
+        jid = two_roots.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), name)
+        two_roots.appendBodyToJoint(jid, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3.Identity())
+    with pytest.raises(InvalidArgument, match="hangs on the universe"):
+        td.double_pendulum_parameters(robokit.Robot(two_roots))
+    geared = robokit.Robot(pin.Model(cached_robot("planar_2r").model))
+    geared.model.armature = np.array([0.0, 0.01])
+    with pytest.raises(InvalidArgument, match="armature"):
+        td.double_pendulum_parameters(geared)
 
 
 def test_double_pendulum_angles_on_bounded_revolute() -> None:
@@ -506,3 +627,87 @@ def test_massless_center_of_mass() -> None:
     with pytest.raises(InvalidArgument, match="no mass"):
         td.center_of_mass(robot, np.zeros(1))
     assert td.total_mass(robot) == 0.0
+
+
+def massless_tip(tip_mass: float = 0.0, armature: float = 0.0) -> robokit.Robot:
+    """A pendulum whose second joint carries no body (``tip_mass`` = 0) and no armature: M(q) singular."""
+    model = pin.Model()
+    j1 = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "j1")
+    model.appendBodyToJoint(j1, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3(np.eye(3), np.array([0, 0, -0.5])))
+    j2 = model.addJoint(j1, pin.JointModelRY(), pin.SE3(np.eye(3), np.array([0, 0, -1.0])), "j2")
+    if tip_mass:
+        model.appendBodyToJoint(
+            j2, pin.Inertia.FromSphere(tip_mass, 0.1), pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.5]))
+        )
+    model.armature = np.array([0.0, armature])
+    return robokit.Robot(model, name="massless_tip")
+
+
+def coaxial_pair() -> robokit.Robot:
+    """Two coaxial joints with nothing between them: every column of M is non-zero, yet q̇ = (1, −1, 0)
+    moves nothing."""
+    model = pin.Model()
+    j1 = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "j1")
+    j2 = model.addJoint(j1, pin.JointModelRY(), pin.SE3.Identity(), "j2")
+    model.appendBodyToJoint(
+        j2, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3(np.eye(3), np.array([0.3, 0, -0.5]))
+    )
+    j3 = model.addJoint(j2, pin.JointModelRX(), pin.SE3(np.eye(3), np.array([0, 0, -1.0])), "j3")
+    model.appendBodyToJoint(j3, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3(np.eye(3), np.array([0, 0, -0.5])))
+    return robokit.Robot(model, name="coaxial")
+
+
+def free_body_with_empty_ball() -> robokit.Robot:
+    """A free-flyer carrying a spherical joint with no body on it (a 3-DoF zero block of M)."""
+    model = pin.Model()
+    base = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    model.appendBodyToJoint(base, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3.Identity())
+    model.addJoint(base, pin.JointModelSpherical(), pin.SE3(np.eye(3), np.array([0, 0, -1.0])), "ball")
+    return robokit.Robot(model, name="empty_ball")
+
+
+@pytest.mark.parametrize(
+    ("make", "joints", "reason"),
+    [
+        (massless_tip, ["j2"], "carry no inertia"),
+        (coaxial_pair, ["j1", "j2"], "move no mass together"),
+        (free_body_with_empty_ball, ["ball"], "carry no inertia"),
+    ],
+    ids=["massless_tip", "coaxial", "empty_ball"],
+)
+def test_singular_mass_matrix_raises(
+    make: Callable[[], robokit.Robot], joints: list[str], reason: str, rng: np.random.Generator
+) -> None:
+    robot = make()
+    nv = robot.model.nv
+    q, v, tau = robot.random_configuration(rng), rng.normal(size=nv), rng.normal(size=nv)
+    M = td.mass_matrix(robot, q)
+    assert np.linalg.eigvalsh(M).min() < 1e-14 * np.abs(M).max()  # singular indeed
+    for fn in (td.forward_dynamics, td.articulated_body):
+        with pytest.raises(SingularMassMatrix, match=reason) as err:
+            fn(robot, q, v, tau)
+        assert err.value.joints == joints
+        for name in joints:
+            assert repr(name) in str(err.value)
+        assert isinstance(err.value, ValueError)
+    # the other algorithms need no inverse of M
+    assert np.all(np.isfinite(td.inverse_dynamics(robot, q, v, tau)))
+    assert np.isfinite(td.kinetic_energy(robot, q, v))
+
+
+@pytest.mark.parametrize(("tip_mass", "armature"), [(0.0, 1e-3), (1e-9, 0.0)], ids=["armature", "tiny_mass"])
+def test_nearly_singular_mass_matrix_is_solved(
+    tip_mass: float, armature: float, rng: np.random.Generator
+) -> None:
+    """An armature alone makes M regular; a tip of 1 µg is ill-conditioned (cond M ~ 1e9) but regular: both
+    solve, and agree with pin.aba and with RNEA."""
+    robot = massless_tip(tip_mass, armature)
+    model, data = robot.model, robot.model.createData()
+    for _ in range(3):
+        q, v, tau = robot.random_configuration(rng), rng.normal(size=2), rng.normal(size=2)
+        ddq = pin.aba(model, data, q, v, tau)
+        for fn in (td.forward_dynamics, td.articulated_body):
+            got = fn(robot, q, v, tau)
+            # measured over 300 samples: ≤ 6e-16 against pin.aba, ≤ 3.1e-15 through RNEA (relative)
+            assert rel_err(got, ddq) < EXACT
+            assert rel_err(td.inverse_dynamics(robot, q, v, got), tau) < EXACT

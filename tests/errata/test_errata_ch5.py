@@ -51,7 +51,7 @@ def test_chapter5_errata_are_confirmed_in_the_merged_table() -> None:
     results = errata.compute(0)
     titles = {e.title for e in ch5.ERRATA}
     mine = [r for r in results if r.title in titles]
-    assert len(mine) == len(ch5.ERRATA) == 6
+    assert len(mine) == len(ch5.ERRATA) == 5
     assert all(r.confirmed for r in mine), [r.title for r in mine if not r.confirmed]
 
 
@@ -121,6 +121,26 @@ def test_quotes_are_in_the_notes() -> None:
         assert quote in text, quote
 
 
+def test_the_folded_rnea_sentence_is_quoted_in_the_inverse_dynamics_erratum() -> None:
+    (erratum,) = [e for e in ch5.ERRATA if e.section == "5"]
+    sentence = "can also be solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)"
+    assert sentence in erratum.printed and "§5.2" in erratum.printed
+    assert "integrates nothing" in erratum.title and "integrates nothing" in erratum.corrected
+    assert "no time integration" in erratum.metric
+
+
+def test_newton_body_frame_is_no_erratum() -> None:
+    # §5.1 m ẍ = f is right under the reading ẍ = Rᵀp̈: it is listed as checked, not as an erratum
+    assert not [e for e in ch5.ERRATA if "Newton" in e.title]
+    assert "Newton's equation m_k ẍ_k = f_k" in ch5.__doc__
+    assert "ẍ_k = Rᵀp̈" in ch5.__doc__
+
+
+def test_aba_erratum_cites_the_benchmark_for_the_complexity() -> None:
+    (erratum,) = [e for e in ch5.ERRATA if "sparse M" in e.title]
+    assert "robokit bench dynamics" in erratum.metric and "not its cost" in erratum.metric
+
+
 # -- §5.1 Newton-Euler ---------------------------------------------------------------------------------------
 
 
@@ -138,6 +158,8 @@ def _world_free_body(mass: float, I_body: np.ndarray, f_body: np.ndarray, tau_bo
 
 
 def test_newton_euler_in_the_body_frame_match_a_world_frame_integration(rng: np.random.Generator) -> None:
+    """Both readings of §5.1's ẍ_k against a body integrated in the world frame only (the ground truth):
+    Rᵀp̈ = f/m (the printed equation) and v̇ = f/m − ω × v for the body-frame velocity v = Rᵀṗ."""
     for _ in range(5):
         inertia = ch5._random_inertia(rng)
         m, I_body = inertia.mass, inertia.inertia
@@ -147,22 +169,24 @@ def test_newton_euler_in_the_body_frame_match_a_world_frame_integration(rng: np.
         y0 = np.concatenate([rng.normal(size=3), R0 @ v_b, R0.ravel(), R0 @ I_body @ w_b])
         rhs = _world_free_body(m, I_body, f_b, tau_b)
         h = 2e-4
-        body = []
+        body, world = [], []
         for t_end in (h, -h):
             y = solve_ivp(rhs, (0.0, t_end), y0, rtol=1e-12, atol=1e-13).y[:, -1]
             R = y[6:15].reshape(3, 3)
             body.append((R.T @ y[3:6], np.linalg.solve(I_body, R.T @ y[15:18])))
+            world.append(y[3:6])
         v_dot = (body[0][0] - body[1][0]) / (2 * h)  # d/dt of the body-frame velocity, by central differences
         w_dot = (body[0][1] - body[1][1]) / (2 * h)
+        p_ddot = R0.T @ (world[0] - world[1]) / (2 * h)  # the world acceleration, in body axes
         scale = np.linalg.norm(f_b) / m + np.linalg.norm(w_b) * np.linalg.norm(v_b)
-        assert np.linalg.norm(ch5.corrected_newton_body(m, f_b, v_b, w_b) - v_dot) < 1e-5 * scale
-        assert np.linalg.norm(ch5.printed_newton_body(m, f_b, v_b, w_b) - v_dot) > 0.05 * scale
+        assert np.linalg.norm(ch5.newton_equation(m, f_b) - p_ddot) < 1e-5 * scale  # as printed
+        assert np.linalg.norm(ch5.body_velocity_rate(m, f_b, v_b, w_b) - v_dot) < 1e-5 * scale
+        # the two readings differ by ω × v: the notation is ambiguous, not the law
+        assert np.linalg.norm(ch5.newton_equation(m, f_b) - v_dot) > 0.05 * scale
         assert np.linalg.norm(ch5.euler_equation(I_body, w_b, tau_b) - w_dot) < 1e-5 * np.linalg.norm(w_dot)
 
 
-def test_euler_equation_matches_pinocchio_and_printed_newton_holds_without_rotation(
-    rng: np.random.Generator,
-) -> None:
+def test_euler_equation_and_both_newton_readings_match_pinocchio(rng: np.random.Generator) -> None:
     for _ in range(10):
         inertia = ch5._random_inertia(rng)
         model = ch5.free_body_model(inertia)
@@ -175,12 +199,18 @@ def test_euler_equation_matches_pinocchio_and_printed_newton_holds_without_rotat
             model, data, q, np.concatenate([v, w]), np.zeros(6), [pin.Force.Zero(), pin.Force(f, tau)]
         )
         np.testing.assert_allclose(ch5.euler_equation(inertia.inertia, w, tau), a[3:], atol=1e-12)
-        np.testing.assert_allclose(ch5.corrected_newton_body(inertia.mass, f, v, w), a[:3], atol=1e-12)
-        # the print is right for a body that does not turn, or turns about its velocity
+        # pin.aba's linear part is v̇ (body-frame velocity); the centre of mass's classical acceleration in
+        # body axes, Rᵀp̈ = v̇ + ω × v, is the printed ẍ = f/m
+        np.testing.assert_allclose(ch5.body_velocity_rate(inertia.mass, f, v, w), a[:3], atol=1e-12)
+        np.testing.assert_allclose(ch5.newton_equation(inertia.mass, f), a[:3] + np.cross(w, v), atol=1e-12)
+        pin.forwardKinematics(model, data, q, np.concatenate([v, w]), a)
+        classical = pin.getClassicalAcceleration(model, data, 1, pin.LOCAL).linear
+        np.testing.assert_allclose(ch5.newton_equation(inertia.mass, f), classical, atol=1e-12)
+        # the readings agree for a body that does not turn, or turns about its velocity
         for omega in (np.zeros(3), 0.7 * v):
             np.testing.assert_allclose(
-                ch5.printed_newton_body(inertia.mass, f, v, omega),
-                ch5.corrected_newton_body(inertia.mass, f, v, omega),
+                ch5.newton_equation(inertia.mass, f),
+                ch5.body_velocity_rate(inertia.mass, f, v, omega),
                 atol=1e-14,
             )
         # the lever of the inertia is dropped: the body frame is at the centre of mass
