@@ -6,6 +6,7 @@ import functools
 
 import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import robokit
@@ -14,6 +15,59 @@ import robokit
 @functools.cache
 def cached_robot(name: str, locked: tuple[str, ...] = ()) -> robokit.Robot:
     return robokit.load(name, locked_joints=locked)
+
+
+#: A unit axis with no zero component, for the unaligned joints.
+AXIS = np.array([2.0, 3.0, -6.0]) / 7.0
+
+
+def every_joint_kind() -> list[pin.JointModel]:
+    """One joint model of each type Pinocchio has (but composite and mimic), fresh objects."""
+    return [
+        pin.JointModelFreeFlyer(),
+        pin.JointModelRX(),
+        pin.JointModelRY(),
+        pin.JointModelRZ(),
+        pin.JointModelRevoluteUnaligned(AXIS),
+        pin.JointModelRUBX(),
+        pin.JointModelRUBY(),
+        pin.JointModelRUBZ(),
+        pin.JointModelPX(),
+        pin.JointModelPY(),
+        pin.JointModelPZ(),
+        pin.JointModelPrismaticUnaligned(AXIS),
+        pin.JointModelHX(0.2),
+        pin.JointModelHY(0.1),
+        pin.JointModelHZ(-0.3),
+        pin.JointModelHelicalUnaligned(AXIS, 0.5),
+        pin.JointModelSpherical(),
+        pin.JointModelSphericalZYX(),
+        pin.JointModelPlanar(),
+        pin.JointModelTranslation(),
+        pin.JointModelUniversal(np.array([0.0, 0.0, 1.0]), AXIS),
+        pin.JointModelEllipsoid(0.2, 0.1, 0.3),
+    ]
+
+
+#: The robots the dynamics tests run on: example-robot-data's arms and free-flyers, the course's own models,
+#: and a 7-link serial chain built in code (``"serial_chain_7"``).
+DYNAMICS_ROBOTS = [
+    "panda",
+    "ur5",
+    "talos",
+    "solo12",
+    "planar_2r",
+    "planar_3r",
+    "planar_double_pendulum",
+    "free_cube",
+    "serial_chain_7",
+]
+
+
+@functools.cache
+def dynamics_robot(name: str) -> robokit.Robot:
+    """A robot of :data:`DYNAMICS_ROBOTS` (cached)."""
+    return robokit.serial_chain(7) if name == "serial_chain_7" else cached_robot(name)
 
 
 @pytest.fixture

@@ -147,15 +147,33 @@ def _rk4_step(
     )
 
 
-def _step_inputs(
-    robot: Robot, q: Any, v: Any, tau: Any, dt: Any
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    return (
-        configuration(robot, q),
-        tangent(robot, v, "v"),
-        tangent(robot, tau, "tau"),
-        scalar(dt, "dt", positive=True),
-    )
+def _advance(
+    model: pin.Model,
+    integrator: str,
+    f: Acceleration,
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+    flat: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One step of ``integrator``, Pinocchio's unsupported-joint RuntimeError turned into robokit's."""
+    try:
+        if integrator == "rk4":
+            return _rk4_step(model, f, t, q, v, tau, dt, flat)
+        return _euler_step(model, f, t, q, v, tau, dt)
+    except RuntimeError as exc:
+        raise unsupported(exc) from exc
+
+
+def _one_step(
+    integrator: str, robot: Robot, q: Any, v: Any, tau: Any, dt: Any, forces: Any, reference: Any, t: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    q, v, tau = configuration(robot, q), tangent(robot, v, "v"), tangent(robot, tau, "tau")
+    h, t = scalar(dt, "dt", positive=True), scalar(t, "t")
+    f = _default_acceleration(robot, forces, reference)
+    return _advance(robot.model, integrator, f, t, q, v, tau, h, _flat(robot.model))
 
 
 def semi_implicit_euler(
@@ -171,12 +189,7 @@ def semi_implicit_euler(
 ) -> tuple[np.ndarray, np.ndarray]:
     """One step q̇' = q̇ + Δt·ABA(q, q̇, τ), q' = q ⊕ Δt·q̇' (``dt`` [s] > 0) at time ``t`` [s] (read by
     time-varying ``forces(t, q, v)``); returns (q', q̇')."""
-    q, v, tau, h = _step_inputs(robot, q, v, tau, dt)
-    f = _default_acceleration(robot, forces, reference)
-    try:
-        return _euler_step(robot.model, f, scalar(t, "t"), q, v, tau, h)
-    except RuntimeError as exc:
-        raise unsupported(exc) from exc
+    return _one_step("semi_implicit_euler", robot, q, v, tau, dt, forces, reference, t)
 
 
 def rk4(
@@ -192,12 +205,7 @@ def rk4(
 ) -> tuple[np.ndarray, np.ndarray]:
     """One fourth-order Runge–Kutta step on the manifold with τ held (``dt`` [s] > 0), from time ``t`` [s]
     (read by time-varying ``forces(t, q, v)``); returns (q', q̇')."""
-    q, v, tau, h = _step_inputs(robot, q, v, tau, dt)
-    f = _default_acceleration(robot, forces, reference)
-    try:
-        return _rk4_step(robot.model, f, scalar(t, "t"), q, v, tau, h, _flat(robot.model))
-    except RuntimeError as exc:
-        raise unsupported(exc) from exc
+    return _one_step("rk4", robot, q, v, tau, dt, forces, reference, t)
 
 
 def _checked(robot: Robot, acceleration: Acceleration) -> Acceleration:
@@ -296,13 +304,7 @@ def simulate(
         taus.append(tau.copy())
         if k == n_steps:
             break
-        try:
-            if integrator == "rk4":
-                q, v = _rk4_step(model, f, t, q, v, tau, h, flat)
-            else:
-                q, v = _euler_step(model, f, t, q, v, tau, h)
-        except RuntimeError as exc:
-            raise unsupported(exc) from exc
+        q, v = _advance(model, integrator, f, t, q, v, tau, h, flat)
         speed = float(np.abs(v).max(initial=0.0))
         if not (all_finite(q) and speed <= speed_bound):  # NaN speeds fail the comparison too
             what = (

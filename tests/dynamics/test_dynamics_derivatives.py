@@ -14,30 +14,18 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import cached_robot
+from conftest import DYNAMICS_ROBOTS, dynamics_robot
 
 import robokit
 from robokit import dynamics as dyn
 from robokit.errors import InvalidArgument
 
-ROBOTS = [
-    "panda",
-    "ur5",
-    "talos",
-    "solo12",
-    "planar_2r",
-    "planar_3r",
-    "planar_double_pendulum",
-    "free_cube",
-    "serial_chain_7",
-]
+ROBOTS = DYNAMICS_ROBOTS
 EPS = 1e-6
 RTOL = 5e-9
 
 
-@functools.cache
-def _robot(name: str) -> robokit.Robot:
-    return robokit.serial_chain(7) if name == "serial_chain_7" else cached_robot(name)
+_robot = dynamics_robot
 
 
 def _state(robot: robokit.Robot, rng: np.random.Generator) -> tuple[np.ndarray, ...]:

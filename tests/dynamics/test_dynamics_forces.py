@@ -6,33 +6,20 @@ Jacobian in the same reference (power: fᵀ J q̇). Measured |difference| ≤ 5e
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import cached_robot
+from conftest import DYNAMICS_ROBOTS, cached_robot, dynamics_robot
 
 import robokit
 from robokit import dynamics as dyn
 from robokit.kinematics import frame_jacobian
 
-ROBOTS = [
-    "panda",
-    "ur5",
-    "talos",
-    "solo12",
-    "planar_2r",
-    "planar_double_pendulum",
-    "free_cube",
-    "serial_chain_7",
-]
+ROBOTS = DYNAMICS_ROBOTS
 REFERENCES = ["local", "world", "local_world_aligned"]
 
 
-@functools.cache
-def _robot(name: str) -> robokit.Robot:
-    return robokit.serial_chain(7) if name == "serial_chain_7" else cached_robot(name)
+_robot = dynamics_robot
 
 
 def _state(robot: robokit.Robot, rng: np.random.Generator) -> tuple[np.ndarray, ...]:

@@ -9,33 +9,19 @@ algebraic identities ≤ 5e-13 relative; Ṁ − 2C + (Ṁ − 2C)ᵀ with a cen
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import cached_robot
+from conftest import DYNAMICS_ROBOTS, dynamics_robot
 
 import robokit
 from robokit import dynamics as dyn
 
-ROBOTS = [
-    "panda",
-    "ur5",
-    "talos",
-    "solo12",
-    "planar_2r",
-    "planar_3r",
-    "planar_double_pendulum",
-    "free_cube",
-    "serial_chain_7",
-]
+ROBOTS = DYNAMICS_ROBOTS
 EPS = 1e-6  # central differences: truncation ε² ≈ 1e-12, round-off 1e-16/ε ≈ 1e-10 (relative)
 
 
-@functools.cache
-def _robot(name: str) -> robokit.Robot:
-    return robokit.serial_chain(7) if name == "serial_chain_7" else cached_robot(name)
+_robot = dynamics_robot
 
 
 def _states(robot: robokit.Robot, seed: int) -> list[tuple[np.ndarray, ...]]:

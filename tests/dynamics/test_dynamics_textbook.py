@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import cached_robot
+from conftest import AXIS, cached_robot, every_joint_kind
 
 import robokit
 from robokit.errors import (
@@ -42,7 +42,6 @@ PLANAR = ["planar_2r", "planar_3r", "planar_double_pendulum"]
 EXACT = 1e-13
 #: τ → q̈ → τ and M q̈ + bias = τ pass through M⁻¹ (cond(M) ≈ 8e4 on Talos): measured ≤ 4e-14
 ROUND_TRIP = 1e-12
-AXIS = np.array([2.0, 3.0, -6.0]) / 7.0
 #: Step [rad or m] of the extrapolated differences (h = 1e-3 … 2e-3 measured best; 1e-5 plain: ~1e-9)
 FD_STEP = 2e-3
 
@@ -100,27 +99,7 @@ def build_tree(kinds: list[pin.JointModel], seed: int = 7) -> robokit.Robot:
     return robokit.Robot(model, name="random_tree")
 
 
-CONSTANT_S_KINDS = [
-    pin.JointModelFreeFlyer(),
-    pin.JointModelRX(),
-    pin.JointModelRY(),
-    pin.JointModelRZ(),
-    pin.JointModelRevoluteUnaligned(AXIS),
-    pin.JointModelRUBX(),
-    pin.JointModelRUBY(),
-    pin.JointModelRUBZ(),
-    pin.JointModelPX(),
-    pin.JointModelPY(),
-    pin.JointModelPZ(),
-    pin.JointModelPrismaticUnaligned(AXIS),
-    pin.JointModelHX(0.2),
-    pin.JointModelHY(0.1),
-    pin.JointModelHZ(-0.3),
-    pin.JointModelHelicalUnaligned(AXIS, 0.5),
-    pin.JointModelSpherical(),
-    pin.JointModelPlanar(),
-    pin.JointModelTranslation(),
-]
+CONSTANT_S_KINDS = [k for k in every_joint_kind() if k.shortname() in td.CONSTANT_SUBSPACE_JOINTS]
 VECTOR_SPACE_KINDS = [
     pin.JointModelRX(),
     pin.JointModelRevoluteUnaligned(AXIS),

@@ -6,41 +6,17 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import every_joint_kind
 
 import robokit
 from robokit import kinematics as fast
 from robokit.textbook import kinematics as textbook
 
-AXIS = np.array([2.0, 3.0, -6.0]) / 7.0
-
 
 def every_joint_tree() -> robokit.Robot:
     """Joints added in the order below; joint i hangs on joint (i − 1) // 2 (a binary tree), each with a
     seeded random placement on its parent and an operational frame "tip_i" at a random offset."""
-    kinds = [
-        pin.JointModelFreeFlyer(),
-        pin.JointModelRX(),
-        pin.JointModelRY(),
-        pin.JointModelRZ(),
-        pin.JointModelRevoluteUnaligned(AXIS),
-        pin.JointModelRUBX(),
-        pin.JointModelRUBY(),
-        pin.JointModelRUBZ(),
-        pin.JointModelPX(),
-        pin.JointModelPY(),
-        pin.JointModelPZ(),
-        pin.JointModelPrismaticUnaligned(AXIS),
-        pin.JointModelHX(0.2),
-        pin.JointModelHY(0.1),
-        pin.JointModelHZ(-0.3),
-        pin.JointModelHelicalUnaligned(AXIS, 0.5),
-        pin.JointModelSpherical(),
-        pin.JointModelSphericalZYX(),
-        pin.JointModelPlanar(),
-        pin.JointModelTranslation(),
-        pin.JointModelUniversal(np.array([0.0, 0.0, 1.0]), AXIS),
-        pin.JointModelEllipsoid(0.2, 0.1, 0.3),
-    ]
+    kinds = every_joint_kind()
     rng = np.random.default_rng(7)
     model = pin.Model()
     for i, jm in enumerate(kinds, start=1):
