@@ -1,9 +1,9 @@
-"""Errata of the course notes, found by computation (Chapters 2, 3, 5 (§5–5.2) and 7, with §6.2).
+"""Errata of the course notes, found by computation (Chapters 2, 3, 4, 5 (§5–5.2) and 7, with §6.2).
 
 Each printed formula of the notes is transcribed as printed (``printed_<thing>`` in :mod:`.chapter2`,
-:mod:`.chapter3`, :mod:`.chapter5` and :mod:`.chapter7`) and evaluated against Pinocchio or Coal (the ground
-truth), or against ``scipy``, exact geometry, closed forms or finite differences where that is the truth, on
-random and near-singular inputs.
+:mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` and :mod:`.chapter7`) and evaluated against Pinocchio or
+Coal (the ground truth), or against ``scipy``, exact geometry, closed forms or finite differences where that
+is the truth, on random and near-singular inputs.
 Where the printed formula and the truth disagree, the textbook layer (:mod:`robokit.textbook`) keeps the
 corrected formula, and an :class:`Erratum` here records both, with a ``check`` that measures the error of each
 on the same inputs.
@@ -18,7 +18,7 @@ came out empty measured nothing, and :func:`compute` raises :class:`EmptySample`
 - :class:`ErratumResult`  an erratum with the errors measured on one run, and whether it is ``confirmed``.
 - :func:`max_error`, :func:`min_error`  the reductions the checks use (NaN-propagating; empty raises).
 - :class:`EmptySample`    raised when a check's sample is empty (a check that tested nothing).
-- :data:`ERRATA`          all errata of Chapters 2, 3, 5 (§5–5.2) and 7 (with §6.2), sorted by section.
+- :data:`ERRATA`          all errata of Chapters 2, 3, 4, 5 (§5–5.2) and 7 (with §6.2), sorted by section.
 - :func:`compute`         runs every check with a seeded generator; :func:`to_records` (JSON-ready dicts);
   :func:`format_table` (the plain-text table of the CLI).
 """
@@ -128,13 +128,13 @@ def _section_key(section: str) -> tuple[int, ...]:
     return tuple(int(part) for part in section.split("."))
 
 
-from robokit.errata import chapter2, chapter3, chapter5, chapter7  # noqa: E402  (the chapters import Erratum from here)
+from robokit.errata import chapter2, chapter3, chapter4, chapter5, chapter7  # noqa: E402  (the chapters import Erratum from here)
 
-#: Every erratum of Chapters 2, 3, 5 (§5–5.2) and 7 (with §6.2), sorted by section (stable: a section keeps
-#: its printed order).
+#: Every erratum of Chapters 2, 3, 4, 5 (§5–5.2) and 7 (with §6.2), sorted by section (stable: a section
+#: keeps its printed order).
 ERRATA: tuple[Erratum, ...] = tuple(
     sorted(
-        (*chapter2.ERRATA, *chapter3.ERRATA, *chapter5.ERRATA, *chapter7.ERRATA),
+        (*chapter2.ERRATA, *chapter3.ERRATA, *chapter4.ERRATA, *chapter5.ERRATA, *chapter7.ERRATA),
         key=lambda e: _section_key(e.section),
     )
 )
