@@ -177,6 +177,24 @@ def _collision(
     )
 
 
+_IK, _TI, _EX4 = "robokit.ik.", "robokit.textbook.ik.", "examples/ch4_inverse_kinematics"
+_T_SOLVE = ("tests/ik/test_ik_solve.py", "tests/ik/test_ik_textbook.py")
+_T_TRACK = ("tests/ik/test_ik_tracking.py", "tests/ik/test_ik_textbook.py")
+_T_TASKS = ("tests/ik/test_ik_tasks.py", "tests/ik/test_ik_hierarchy.py", "tests/ik/test_ik_textbook.py")
+
+
+def _ik(
+    fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
+) -> Coverage:
+    return Coverage(
+        tuple(_IK + n for n in fast),
+        tuple(_TI + n for n in textbook),
+        tests,
+        ("ik",),
+        (f"{_EX4}/{example}",),
+    )
+
+
 _DY, _TD, _EX5 = "robokit.dynamics.", "robokit.textbook.dynamics.", "examples/ch5_dynamics"
 _T_DYN = (
     "tests/dynamics/test_dynamics_identities.py",
@@ -281,6 +299,31 @@ _DONE: dict[str, Coverage] = {
         tests=(*_T_SHAPES, *_T_ROBOT),
         example="robot_collision.py",
     ),
+    "4": _ik(
+        ("solve", "track", "strict"),
+        ("inverse_kinematics",),
+        tests=(*_T_SOLVE, *_T_TRACK, *_T_TASKS),
+        example="solve.py",
+    ),
+    "4.1": _ik(("solve",), ("inverse_kinematics", "residual"), tests=_T_SOLVE, example="solve.py"),
+    "4.2": _ik(
+        ("track", "straight_line", "circle"), ("tracking_velocity",), tests=_T_TRACK, example="tracking.py"
+    ),
+    "4.3": _ik(
+        ("FrameTask", "PositionTask", "OrientationTask", "PostureTask", "ComTask", "JointLimitTask"),
+        ("prioritized_levels",),
+        tests=_T_TASKS,
+        example="priority.py",
+    ),
+    "4.3.1": _ik(
+        ("weighted", "priority_demonstration"), ("weighted",), tests=_T_TASKS, example="priority.py"
+    ),
+    "4.3.2": _ik(
+        ("strict", "hierarchical_qp"),
+        ("prioritized", "prioritized_levels"),
+        tests=_T_TASKS,
+        example="priority.py",
+    ),
     "5": _dynamics(
         ("inverse_dynamics", "forward_dynamics", "simulate", "rk4", "semi_implicit_euler"),
         ("inverse_dynamics", "forward_dynamics", "articulated_body"),
@@ -379,7 +422,6 @@ _DONE: dict[str, Coverage] = {
 }
 
 _PLANNED: dict[str, str] = {
-    "4": "issue 5: robokit.ik (solve, track, task hierarchies) with ProxSuite",
     "5": "a later issue: contact models (§5.3–5.5) and task-space inverse dynamics (§5.6)",
     "6": "a later issue: robokit.planning (configuration space, PRM, RRT) on robokit.collision",
     "8": "a later issue: robokit.control (optimal control)",

@@ -56,13 +56,14 @@ class Case:
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
-    from robokit.bench import collision, dynamics, kinematics, spatial
+    from robokit.bench import collision, dynamics, ik, kinematics, spatial
 
     return {
         "spatial": spatial.cases,
         "kinematics": kinematics.cases,
         "dynamics": dynamics.cases,
         "collision": collision.cases,
+        "ik": ik.cases,
     }
 
 
@@ -72,12 +73,16 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
     topic's table ("" for none). ``json_path``: the run's JSON file, beside which plots go."""
     from functools import partial
 
-    from robokit.bench import collision, dynamics
+    from robokit.bench import collision, dynamics, ik
 
-    return {"collision": collision.summary, "dynamics": partial(dynamics.summary, json_path=json_path)}
+    return {
+        "collision": collision.summary,
+        "dynamics": partial(dynamics.summary, json_path=json_path),
+        "ik": ik.summary,
+    }
 
 
-TOPICS = ("spatial", "kinematics", "dynamics", "collision")
+TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik")
 
 
 def run(

@@ -9,8 +9,9 @@ Scene layout (Meshcat paths under ``/meshcat``):
 - ``pinocchio/visuals/<geometry name>``, ``pinocchio/collisions/<geometry name>``: the robot's geometries,
   placed at ``oMg`` (world placement of each geometry, Pinocchio's ``updateGeometryPlacements``);
 - ``pinocchio/frames/<frame name>``: the triads of :meth:`Viewer.show_frames`, placed at ``oMf``;
-- ``robokit/markers/<name>``, ``robokit/triads/<name>``, ``robokit/shapes/<name>``: what
-  :meth:`Viewer.add_marker`, :meth:`Viewer.add_triad` and :meth:`Viewer.add_shape` draw, in world coordinates;
+- ``robokit/markers/<name>``, ``robokit/triads/<name>``, ``robokit/shapes/<name>``, ``robokit/paths/<name>``:
+  what :meth:`Viewer.add_marker`, :meth:`Viewer.add_triad`, :meth:`Viewer.add_shape` and
+  :meth:`Viewer.add_path` draw, in world coordinates;
 - ``robokit/collisions/<k>/...``: the colliding geometries, witness points and normals of
   :meth:`Viewer.show_collisions`.
 
@@ -459,6 +460,30 @@ class Viewer:
         node.set_object(mg.triad(_positive(scale, "scale")))
         node.set_transform(T)
 
+    def add_path(self, name: str, points: Any, *, color: int = 0xFF8C00, closed: bool = False) -> None:
+        """A polyline through the world points ``points`` ``(N, 3)`` [m], N ≥ 2, in order: a trace (the path
+        of a frame's origin, a desired curve). ``closed=True`` also joins the last point to the first.
+
+        Calling again with the same ``name`` replaces it. The line is one pixel wide (WebGL ignores widths).
+
+        Raises:
+            DimensionError: ``points`` is not of shape (N, 3) with N ≥ 2. NonFiniteInput: a NaN or inf.
+            InvalidArgument: a bad name, colour or ``closed``.
+        """
+        self._check_open()
+        path = f"{ROBOKIT_GROUP}/paths/{_check_name(name, 'name')}"
+        P = _validate._as_float_array(points, "points")
+        if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 2:
+            raise DimensionError("points (N ≥ 2 world points, shape (N, 3))", (-1, 3), P.shape)
+        _validate.check_finite(P, "points")
+        if not isinstance(closed, (bool, np.bool_)):
+            raise InvalidArgument(f"closed: expected a bool, received {closed!r}")
+        rgb = _color(color)
+        line = mg.LineLoop if closed else mg.Line
+        node = self.vis[path]
+        node.set_object(line(mg.PointsGeometry(np.ascontiguousarray(P.T)), mg.LineBasicMaterial(color=rgb)))
+        node.set_transform(np.eye(4))
+
     def add_shape(
         self, name: str, shape: Any, placement: Any, *, color: int = 0x4C9BE8, opacity: float = 1.0
     ) -> None:
@@ -579,10 +604,10 @@ class Viewer:
         self.viz.display(self.q)
 
     def remove(self, name: str) -> None:
-        """Delete the marker, triad or shape called ``name`` (nothing happens if there is none)."""
+        """Delete the marker, triad, shape or path called ``name`` (nothing happens if there is none)."""
         self._check_open()
         name = _check_name(name, "name")
-        for group in ("markers", "triads", "shapes"):
+        for group in ("markers", "triads", "shapes", "paths"):
             self.vis[f"{ROBOKIT_GROUP}/{group}/{name}"].delete()
 
     def set_camera(self, position: Any, target: Any = (0.0, 0.0, 0.0)) -> None:
