@@ -212,13 +212,14 @@ def make_problem(name: str, n: int, rng: np.random.Generator) -> Problem:
 
 
 def _bounded(model: pin.Model) -> np.ndarray:
-    """Indices of q with a position limit: coordinates of joints with nq = nv and finite limits."""
+    """Indices of q with a position limit: coordinates of joints with nq = nv and limits below 1e10 in
+    magnitude (robokit.ik's cut-off: hand-built models carry ±DBL_MAX for "no limit")."""
     idx = [
         i
         for j in model.joints[1:]
         if j.nq == j.nv
         for i in range(j.idx_q, j.idx_q + j.nq)
-        if abs(model.lowerPositionLimit[i]) < 1e30 and abs(model.upperPositionLimit[i]) < 1e30
+        if abs(model.lowerPositionLimit[i]) < 1e10 and abs(model.upperPositionLimit[i]) < 1e10
     ]
     return np.array(idx, dtype=int)
 

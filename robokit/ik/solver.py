@@ -684,7 +684,7 @@ def solve(
     frame: str | int,
     *,
     q0: Any = None,
-    rng: np.random.Generator | int | None = None,
+    rng: np.random.Generator | int | None = 0,
     options: IKOptions | None = None,
 ) -> IKResult:
     """A configuration q within the joint limits that puts ``frame`` on ``target`` (§4.1, eq. 4.1.1).
@@ -697,13 +697,15 @@ def solve(
         q0: first start, shape ``(nq,)``; ``None`` starts from ``robot.q0``. A start outside the limits is
             brought inside first: revolute joints by multiples of 2π when that is enough, other bounded
             coordinates clipped.
-        rng: seed or generator of the random restarts (the same seed gives the same result when no time
-            budget is set).
+        rng: seed or generator of the random restarts (default seed 0: the same call gives the same result
+            when no time budget is set; ``None`` draws fresh entropy).
         options: :class:`IKOptions` (tolerances, weights, budgets).
 
     Returns:
         :class:`IKResult`. An unreachable target is not an error: ``success=False`` and ``q`` the closest
         configuration found over all starts (refined to a local minimum when the budget allows).
+        ``robot.data`` is the solver's workspace: afterwards it holds the kinematics of the last trial step,
+        not necessarily those of ``result.q``.
 
     Raises:
         InvalidArgument: ``robot`` is not a Robot, ``options`` is not an IKOptions, or the weights do not
