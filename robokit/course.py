@@ -8,6 +8,7 @@ read it. Sections that later issues will bring are ``planned``.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 #: The numbered entries of the notes' table of contents, from 2.2 to 8, with their titles.
@@ -154,7 +155,26 @@ _T_FK = ("tests/kinematics/test_kinematics_forward.py", "tests/kinematics/test_k
 _T_JNT = ("tests/kinematics/test_kinematics_joints.py",)
 _T_JAC = ("tests/kinematics/test_kinematics_jacobian.py",)
 
-_CO, _TC, _EX7 = "robokit.collision.", "robokit.textbook.collision.", "examples/ch7_collision_detection"
+
+def _chapter(package: str, topic: str, examples: str) -> Callable[..., Coverage]:
+    """The Coverage builder of one chapter: ``robokit.<package>.`` names, ``robokit.textbook.<package>.``
+    twins, benchmark ``topic``, examples in ``examples/``."""
+
+    def cover(
+        fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
+    ) -> Coverage:
+        return Coverage(
+            tuple(f"robokit.{package}.{n}" for n in fast),
+            tuple(f"robokit.textbook.{package}.{n}" for n in textbook),
+            tests,
+            (topic,),
+            (f"{examples}/{example}",),
+        )
+
+    return cover
+
+
+_collision = _chapter("collision", "collision", "examples/ch7_collision_detection")
 _T_ROBOT = ("tests/collision/test_collision_robot.py", "tests/collision/test_collision_segment.py")
 _T_SHAPES = ("tests/collision/test_collision_shapes.py",)
 _T_BV = ("tests/collision/test_collision_bounding_volumes.py",)
@@ -165,55 +185,19 @@ _T_NARROW = (
 )
 
 
-def _collision(
-    fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
-) -> Coverage:
-    return Coverage(
-        tuple(_CO + n for n in fast),
-        tuple(_TC + n for n in textbook),
-        tests,
-        ("collision",),
-        (f"{_EX7}/{example}",),
-    )
-
-
-_IK, _TI, _EX4 = "robokit.ik.", "robokit.textbook.ik.", "examples/ch4_inverse_kinematics"
+_ik = _chapter("ik", "ik", "examples/ch4_inverse_kinematics")
 _T_SOLVE = ("tests/ik/test_ik_solve.py", "tests/ik/test_ik_textbook.py")
 _T_TRACK = ("tests/ik/test_ik_tracking.py", "tests/ik/test_ik_textbook.py")
 _T_TASKS = ("tests/ik/test_ik_tasks.py", "tests/ik/test_ik_hierarchy.py", "tests/ik/test_ik_textbook.py")
 
 
-def _ik(
-    fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
-) -> Coverage:
-    return Coverage(
-        tuple(_IK + n for n in fast),
-        tuple(_TI + n for n in textbook),
-        tests,
-        ("ik",),
-        (f"{_EX4}/{example}",),
-    )
-
-
-_DY, _TD, _EX5 = "robokit.dynamics.", "robokit.textbook.dynamics.", "examples/ch5_dynamics"
+_dynamics = _chapter("dynamics", "dynamics", "examples/ch5_dynamics")
 _T_DYN = (
     "tests/dynamics/test_dynamics_identities.py",
     "tests/dynamics/test_dynamics_textbook.py",
     "tests/dynamics/test_dynamics_forces.py",
 )
 _T_SIM = ("tests/dynamics/test_dynamics_integration.py", "tests/dynamics/test_dynamics_textbook.py")
-
-
-def _dynamics(
-    fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
-) -> Coverage:
-    return Coverage(
-        tuple(_DY + n for n in fast),
-        tuple(_TD + n for n in textbook),
-        tests,
-        ("dynamics",),
-        (f"{_EX5}/{example}",),
-    )
 
 
 _DONE: dict[str, Coverage] = {

@@ -20,7 +20,6 @@ from scipy.optimize import minimize
 import robokit
 from robokit import errata
 from robokit.cli import main
-from robokit.course import SECTIONS
 from robokit.errata import chapter3 as ch3
 from robokit.errata import chapter5 as ch5
 from robokit.errors import InvalidArgument
@@ -47,29 +46,9 @@ def test_each_chapter5_erratum_is_confirmed(erratum: errata.Erratum, seed: int) 
     assert corrected < erratum.tolerance, (erratum.title, corrected)
 
 
-def test_chapter5_errata_are_confirmed_in_the_merged_table() -> None:
-    results = errata.compute(0)
-    titles = {e.title for e in ch5.ERRATA}
-    mine = [r for r in results if r.title in titles]
-    assert len(mine) == len(ch5.ERRATA) == 5
-    assert all(r.confirmed for r in mine), [r.title for r in mine if not r.confirmed]
-
-
-def test_chapter5_errata_are_merged_and_sorted() -> None:
-    merged = errata.ERRATA
-    for e in ch5.ERRATA:
-        assert sum(x is e for x in merged) == 1, e.title
-    keys = [tuple(int(p) for p in e.section.split(".")) for e in merged]
-    assert keys == sorted(keys)
-    assert {e.section for e in ch5.ERRATA} == {"5", "5.1", "5.2"}
-    order = [e.title for e in merged if e in ch5.ERRATA]
-    assert order == [e.title for e in ch5.ERRATA]  # the module lists them in section order already
-    toc = {number for number, _ in SECTIONS}
-    for e in ch5.ERRATA:
-        assert e.section in toc, e.section
-        assert e.threshold > e.tolerance > 0
-        assert all(getattr(e, f).strip() for f in ("title", "printed", "corrected", "explanation", "metric"))
-    assert len({e.title for e in merged}) == len(merged)
+def test_chapter5_errata_sections() -> None:
+    """The merged table (order, counts, fields, sections in the notes) is checked in test_errata_ch2_ch3.py."""
+    assert [e.section for e in ch5.ERRATA] == ["5", "5.1", "5.1", "5.1", "5.2"]
 
 
 @pytest.mark.parametrize("erratum", ch5.ERRATA, ids=[f"{e.section} {e.title}" for e in ch5.ERRATA])
