@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.robokit-installed
-SOURCES := robokit tests examples
+SOURCES := robokit tests examples setup.py
 
 .PHONY: install tour test lint bench clean
 

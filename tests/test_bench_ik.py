@@ -114,7 +114,7 @@ def test_peers_ran_or_were_skipped(quick_run: Run) -> None:
     for solver in SOLVERS:
         ran = {str(r["robot"]) for r in records if r["impl"] == solver}
         if ran != set(ROBOTS):
-            kind = "solver" if solver in ("robokit", "dls") else "peer"
+            kind = "peer" if solver in ik._PEERS else "solver"
             assert f"{kind} {solver} skipped" in text, solver
             assert text.count(f"{kind} {solver} skipped") <= len(ROBOTS) - len(ran)  # one line, not per robot
         for r in records:

@@ -21,7 +21,10 @@ abandoned after :data:`MAX_ITERATIONS` steps, at most :data:`MAX_RESTARTS` resta
 :data:`MAX_TOTAL_ITERATIONS` steps in all, the tolerances above as their stopping rule. rtb keeps its own.
 
 - ``robokit``: :func:`robokit.ik.solver.solve` with its default options (its own budget and seeded restarts,
-  ``rng`` seeded per target), imported when the topic runs; skipped with a line when it cannot be.
+  ``rng`` seeded per target; the compiled core when it is built, see ``COMPILED_CORE`` in the note), imported
+  when the topic runs; skipped with a line when it cannot be.
+- ``robokit_python``: the same with ``backend="python"`` (the same steps in the Python loop), to show what
+  the compiled core buys.
 - ``dls``: the baseline the issue names, a plain damped-least-squares loop on raw Pinocchio —
   δ = −Jᵀ(J Jᵀ + λ I)⁻¹ e with e = log₆(M*⁻¹ K(q)) (LOCAL), J = Jlog₆ · J_LOCAL, λ = :data:`DLS_DAMPING`, full
   steps q ← clamp(q ⊕ δ) (its only limit handling is clamping each step into the limits, which stalls it
@@ -131,7 +134,7 @@ ROBOTS: dict[str, tuple[str, str]] = {
 _TALOS_ARM = tuple(f"arm_left_{i}_joint" for i in range(1, 8))
 _PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 #: Every solver, in display order (peers only when importable).
-SOLVERS = ("robokit", "dls", "pink_daqp", "pink_proxqp", "mink", "rtb")
+SOLVERS = ("robokit", "robokit_python", "dls", "pink_daqp", "pink_proxqp", "mink", "rtb")
 _PEERS = ("pink_daqp", "pink_proxqp", "mink", "rtb")
 
 #: The solvers this run's :func:`cases` skipped: solver → why → on which robots (:func:`summary` reports them).
@@ -372,18 +375,15 @@ def dls_solve(
 Solver = Callable[[int], Outcome]
 
 
-def _robokit_solver(problem: Problem) -> tuple[Solver, str]:
-    import importlib
+def _robokit_solver(problem: Problem, backend: str) -> tuple[Solver, str]:
+    from dataclasses import asdict
 
-    ik: Any = importlib.import_module("robokit.ik.solver")  # lazily: written beside this benchmark
+    from robokit.ik import solver as ik
 
     robot, frame = problem.robot, problem.frame
-    try:
-        from dataclasses import asdict
-
-        options = ", ".join(f"{k}={v}" for k, v in asdict(ik.IKOptions()).items())
-    except Exception:  # the options' form is the solver's business; only the note needs them
-        options = "?"
+    options = ik.IKOptions(backend=backend)
+    listed = ", ".join(f"{k}={v}" for k, v in asdict(options).items())
+    ran = ik.solve(robot, problem.targets[0], frame, q0=problem.starts[0], options=options).backend
 
     def solve(i: int) -> Outcome:
         r = ik.solve(
@@ -391,11 +391,16 @@ def _robokit_solver(problem: Problem) -> tuple[Solver, str]:
             problem.targets[i],
             frame,
             q0=problem.starts[i],
-            rng=np.random.default_rng(problem.seeds[i]),
+            rng=problem.seeds[i],  # the generator is made when a restart needs it
+            options=options,
         )
         return Outcome(np.asarray(r.q), int(r.iterations), int(r.restarts), bool(r.success))
 
-    return solve, f"robokit = robokit.ik.solve with IKOptions() ({options}), rng seeded per target"
+    name = "robokit" if backend == "auto" else f"robokit_{backend}"
+    note = f"{name} = robokit.ik.solve with IKOptions({listed}), rng seeded per target; the starts ran {ran}"
+    if ran != "compiled":
+        note += f" (compiled core: {ik.COMPILED_CORE})"
+    return solve, note
 
 
 def _dls_solver(problem: Problem) -> tuple[Solver, str]:
@@ -640,7 +645,8 @@ def _solvers(
     notes: dict[str, str] = {}
     fk_errors: dict[str, float] = {}
     makers: dict[str, Callable[[], tuple[Any, ...]]] = {
-        "robokit": lambda: _robokit_solver(problem),
+        "robokit": lambda: _robokit_solver(problem, "auto"),
+        "robokit_python": lambda: _robokit_solver(problem, "python"),
         "dls": lambda: _dls_solver(problem),
         "pink_daqp": lambda: _pink_solver(problem, "daqp"),
         "pink_proxqp": lambda: _pink_solver(problem, "proxqp"),

@@ -46,7 +46,7 @@ import numpy as np
 import pinocchio as pin
 from proxsuite import proxqp
 
-from robokit._validate import all_finite, configuration, matrix, scalar, tangent, vector
+from robokit._validate import _as_float_array, all_finite, configuration, matrix, scalar, tangent, vector
 from robokit.errors import DimensionError, InvalidArgument
 from robokit.ik.tasks import Task, TaskTerms, limited_coordinates
 
@@ -122,7 +122,10 @@ def _check_terms(terms: Any, n: int | None, name: str) -> tuple[np.ndarray, np.n
         A, b = terms
     except (TypeError, ValueError) as exc:
         raise InvalidArgument(f"{name}: expected a pair (A, b), received {type(terms).__name__}") from exc
-    shape = np.shape(A)
+    try:
+        shape = np.shape(A)
+    except ValueError as exc:  # ragged nested lists
+        raise InvalidArgument(f"{name}.A: expected a matrix (m, n), received ragged rows: {exc}") from exc
     if len(shape) != 2:
         raise InvalidArgument(f"{name}.A: expected a matrix (m, n), received shape {shape}")
     A = matrix(A, (shape[0], shape[1] if n is None else n), f"{name}.A")
@@ -213,11 +216,13 @@ def solve_weighted(
     n = checked[0][0].shape[1]
     H = eps * np.eye(n)
     g = np.zeros(n)
-    for a, (A, b) in zip(alpha, checked, strict=True):
-        H += a * (A.T @ A)
-        g += a * (A.T @ b)
+    with np.errstate(over="ignore", invalid="ignore"):  # weights near 1e308: H overflows, said below
+        for a, (A, b) in zip(alpha, checked, strict=True):
+            H += a * (A.T @ A)
+            g += a * (A.T @ b)
+    finite = all_finite(H) and all_finite(g)
     ranks = tuple(int(np.linalg.matrix_rank(A)) if A.size else 0 for A, _ in checked)
-    condition = float(np.linalg.cond(H))
+    condition = float(np.linalg.cond(H)) if finite else np.inf
     ok, reason = True, ""
     if method == "lstsq":
         rows = [np.sqrt(a) * A for a, (A, _) in zip(alpha, checked, strict=True)]
@@ -226,6 +231,8 @@ def solve_weighted(
             rows.append(np.sqrt(eps) * np.eye(n))
             rhs.append(np.zeros(n))
         x = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+    elif not finite:
+        x, ok, reason = np.zeros(n), False, "H = Σ αᵢAᵢᵀAᵢ + εI overflows: scale the weights down"
     else:
         try:
             L = np.linalg.cholesky(H)
@@ -382,7 +389,7 @@ def velocity_bounds(
 
     Args:
         velocity_limit: None (none), a number > 0 (every joint), ``(nv,)`` values > 0 (inf allowed), or
-            ``"model"`` for ``robot.model.velocityLimit``.
+            ``"model"`` for ``robot.model.velocityLimit`` (where it is 0 or ±DBL_MAX: no bound).
         position_limits: include the position limits.
 
     Raises:
@@ -414,10 +421,12 @@ def _velocity_limit(robot: Robot, velocity_limit: Any) -> np.ndarray:
                 f"velocity_limit: expected None, a number, an (nv,) array or 'model', received {velocity_limit!r}"
             )
         vmax = np.array(robot.model.velocityLimit, dtype=float)
+        # 0 (a URDF without velocity limit) and ±DBL_MAX (free-flyers) mean no bound
+        vmax = np.where((vmax > 0.0) & (vmax < 1e300), vmax, np.inf)
     elif np.ndim(velocity_limit) == 0:
         vmax = np.full(nv, scalar(velocity_limit, "velocity_limit", positive=True))
     else:
-        arr = np.asarray(velocity_limit, dtype=float)
+        arr = _as_float_array(velocity_limit, "velocity_limit")
         if arr.shape != (nv,):
             raise DimensionError("velocity_limit", (nv,), arr.shape)
         if np.isnan(arr).any():
@@ -594,13 +603,18 @@ def _bounds(lower: Any, upper: Any, n: int) -> tuple[np.ndarray | None, np.ndarr
         if value is None:
             out.append(np.full(n, fill))
             continue
-        arr = np.asarray(value, dtype=float)
+        arr = _as_float_array(value, name)
         if arr.shape != (n,):
             raise DimensionError(name, (n,), arr.shape)
         if np.isnan(arr).any():
             vector(arr, n, name)  # NonFiniteInput with the indices
         out.append(arr)
     lo, hi = out
+    empty = np.flatnonzero((lo == np.inf) | (hi == -np.inf))
+    if empty.size:
+        raise InvalidArgument(
+            f"lower = +inf or upper = −inf at indices {empty.tolist()}: no finite x satisfies the bounds"
+        )
     bad = np.flatnonzero(lo > hi)
     if bad.size:
         raise InvalidArgument(

@@ -93,7 +93,17 @@ class PriorityDemonstration:
 
 
 def default_posture(robot: Robot) -> np.ndarray:
-    """The default far posture of the demonstration for the Panda with locked fingers ``(7,)`` [rad]."""
+    """The default far posture of the demonstration for the Panda with locked fingers ``(7,)`` [rad].
+
+    Raises:
+        InvalidArgument: a robot other than the Panda with locked fingers (give your own posture then).
+    """
+    arm = [f"panda_joint{i}" for i in range(1, 8)]
+    if list(robot.model.names[1:]) != arm:
+        raise InvalidArgument(
+            f"default_posture: defined for the Panda with locked fingers (joints {', '.join(arm)}), received "
+            f"{robot.name!r} with joints {list(robot.model.names[1:])}; pass a posture of your own"
+        )
     q = np.clip(robot.q0 + _PANDA_OFFSETS, robot.lower_limits + 0.2, robot.upper_limits - 0.2)
     q[5] = _PANDA_JOINT6
     return q

@@ -38,6 +38,12 @@ Joint limits: coordinates of joints with nq = nv and finite limits stay in [lowe
 (for them q ⊕ δ = q + δ); revolute joints whose range is at least 2π (the UR5's ±2π) are not bounded but
 wrapped by multiples of 2π into their range; continuous (unit-complex) joints and free-flyers have no
 position limits.
+
+Two implementations of one start (the loop above) run the same steps: the Python loop written out below,
+and its line-by-line port to C++ on the same Pinocchio calls, :mod:`robokit.ik._lm` (``_lm.cpp``), built at
+install time when a C++ compiler is found. The restarts, budgets and the result are Python in both cases.
+``IKOptions.backend`` chooses ("auto": the compiled one when it is available); :data:`COMPILED_CORE` says
+whether it is, and why not.
 """
 
 from __future__ import annotations
@@ -59,7 +65,9 @@ from robokit.errors import DimensionError, InvalidArgument
 from robokit.robot import Robot
 
 __all__ = [
+    "BACKENDS",
     "BOX_SOLVERS",
+    "COMPILED_CORE",
     "CONVERGED",
     "ITERATION_BUDGET",
     "NO_PROGRESS",
@@ -83,6 +91,30 @@ TARGET_KINDS = ("pose", "position", "orientation")
 
 #: Solvers of the box-constrained step: robokit's primal active set, or a ProxSuite dense box QP.
 BOX_SOLVERS = ("active_set", "proxqp")
+
+#: Implementations of one start: the compiled core when it is available (else Python), or either one.
+BACKENDS = ("auto", "compiled", "python")
+
+
+def _load_core() -> tuple[Any, str]:
+    """The compiled core and a sentence on its state; ``None`` when it cannot be used."""
+    try:
+        from robokit.ik import _lm
+    except ImportError as exc:
+        return None, f"not available ({exc}); reinstall robokit with a C++17 compiler to build it"
+    if pin.__version__ != _lm.PINOCCHIO_VERSION:
+        return None, (
+            f"not used: built against Pinocchio {_lm.PINOCCHIO_VERSION}, Pinocchio {pin.__version__} is "
+            "imported; reinstall robokit to rebuild it"
+        )
+    return _lm, f"robokit.ik._lm, built against Pinocchio {_lm.PINOCCHIO_VERSION}"
+
+
+_CORE: Any
+#: Whether :func:`solve` can run its compiled core, as a sentence (``"robokit.ik._lm, built against …"``
+#: when it can, else why not).
+COMPILED_CORE: str
+_CORE, COMPILED_CORE = _load_core()
 
 _TWO_PI = 2.0 * math.pi
 #: Bound used for the unbounded side of a coordinate limited on one side only.
@@ -152,10 +184,15 @@ class IKOptions:
             machine's speed).
         damping: initial λ₀ relative to the mean of diag(J_rᵀ J_r).
         box_solver: ``"active_set"`` (robokit's exact primal active set, the default: fastest here) or
-            ``"proxqp"`` (ProxSuite's dense QP with box constraints, reused across iterations).
+            ``"proxqp"`` (ProxSuite's dense QP with box constraints, reused across iterations; Python loop
+            only).
+        backend: ``"auto"`` (the compiled core when :data:`COMPILED_CORE` says it is available and the box
+            solver is the active set, else the Python loop), ``"compiled"`` (the compiled core, an error when
+            it cannot be used) or ``"python"``. Both run the same steps, up to rounding.
 
     Raises:
-        InvalidArgument: a value of the wrong type, not finite, out of range, or an unknown box solver.
+        InvalidArgument: a value of the wrong type, not finite, out of range, an unknown box solver or
+            backend, or the compiled backend with ``box_solver="proxqp"``.
     """
 
     position_tolerance: float = 1e-4
@@ -167,6 +204,7 @@ class IKOptions:
     time_budget: float | None = None
     damping: float = 1e-2
     box_solver: str = "active_set"
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
         setattr_ = object.__setattr__
@@ -186,6 +224,15 @@ class IKOptions:
             raise InvalidArgument(
                 f"IKOptions.box_solver: expected one of {', '.join(map(repr, BOX_SOLVERS))}, "
                 f"received {self.box_solver!r}"
+            )
+        if self.backend not in BACKENDS:
+            raise InvalidArgument(
+                f"IKOptions.backend: expected one of {', '.join(map(repr, BACKENDS))}, received {self.backend!r}"
+            )
+        if self.backend == "compiled" and self.box_solver != "active_set":
+            raise InvalidArgument(
+                "IKOptions: the compiled backend solves the box step with the active set only; use "
+                "backend='python' with box_solver='proxqp'"
             )
         if self.weights is not None:
             setattr_(self, "weights", _weights(self.weights))
@@ -224,6 +271,7 @@ class IKResult:
         reason: why the solver stopped: one of :data:`REASONS`.
         time_s: wall-clock time of the call [s].
         kind: ``"pose"``, ``"position"`` or ``"orientation"``.
+        backend: the implementation of the starts that ran: ``"compiled"`` or ``"python"``.
     """
 
     success: bool
@@ -235,6 +283,7 @@ class IKResult:
     reason: str
     time_s: float
     kind: str
+    backend: str
 
 
 _DEFAULT_OPTIONS = IKOptions()
@@ -288,14 +337,34 @@ class _Limits:
         #: whether it is revolute, and its index in q
         self.n_rev = len(rq)
         self.revolute = [i in set(rq) for i in bq]
-        self.bq_list = list(bq)
+        self.bq_list, self.bv_list = list(bq), list(bv)
         #: (q index, lower, upper) of every limited coordinate, for the final check of a result
         self.checks = [(i, float(lo[i]), float(hi[i])) for i in sorted(bq + wq)]
         # uniform restarts with one call when every coordinate is a bounded or wrapped vector coordinate
         self.uniform = self.vector_space and len(bq) + len(wq) == model.nv
+        self.span = hi - lo
         self.qp: Any = None
+        self._core: Any = None
         #: identity matrices of every size the normal equations take
         self.eye = [np.eye(k) for k in range(max(model.nv, 6) + 1)]
+
+    def core(self) -> Any:
+        """These limits as the compiled core takes them (made once)."""
+        if self._core is None:
+            self._core = _CORE.make_limits(
+                self.model.nq,
+                self.model.nv,
+                self.vector_space,
+                self.bq_list,
+                self.bv_list,
+                self.lo_b.tolist(),
+                self.hi_b.tolist(),
+                self.revolute,
+                self.wq.tolist(),
+                self.lo_w.tolist(),
+                self.hi_w.tolist(),
+            )
+        return self._core
 
     def is_current(self, model: pin.Model) -> bool:
         return (
@@ -344,8 +413,8 @@ class _Limits:
 
     def random(self, gen: np.random.Generator, robot: Robot) -> np.ndarray:
         """A restart: uniform within the limits (``robot.random_configuration`` for non-vector joints)."""
-        if self.uniform:
-            return gen.uniform(self.lower, self.upper)
+        if self.uniform:  # lower + (upper − lower) U: Generator.uniform with arrays takes 7× longer here
+            return self.lower + self.span * gen.random(self.model.nq)
         return self.project(robot.random_configuration(gen))
 
 
@@ -533,11 +602,15 @@ def _masked_norm(x: np.ndarray, mask: np.ndarray | None) -> float:
     return math.sqrt(float(x.dot(x)))
 
 
+def _weight_vector(weights: tuple[float, ...] | None) -> np.ndarray | None:
+    """The weights as an array, ``None`` when they are all ones (no weighting)."""
+    return None if weights is None or all(x == 1.0 for x in weights) else np.array(weights)
+
+
 def _problem(
-    robot: Robot, fid: int, kind: str, target: Any, weights: tuple[float, ...] | None
+    robot: Robot, fid: int, kind: str, target: Any, w: np.ndarray | None
 ) -> tuple[_Residual, _Jacobian]:
-    """The residual and Jacobian closures of a target (raw Pinocchio calls only)."""
-    w = None if weights is None or all(x == 1.0 for x in weights) else np.array(weights)
+    """The residual and Jacobian closures of a target (raw Pinocchio calls only); w from _weight_vector."""
     if kind == "pose":
         if w is None or bool(np.all(w > 0.0)):
             return _pose_problem(robot, fid, target, w)
@@ -729,30 +802,54 @@ def solve(
         )
     q_start = robot.q0 if q0 is None else _validate.configuration(robot, q0, "q0")
     limits = _limits(robot)
-    residual, jacobian = _problem(robot, fid, kind, target, weights)
-    return _search(robot, limits, residual, jacobian, limits.project(q_start), rng, options, kind, t_start)
+    q = limits.project(q_start)
+    w = _weight_vector(weights)
+    deadline = math.inf if options.time_budget is None else t_start + options.time_budget
+    if robot.model.nv == 0:  # nothing to move: the start is the answer
+        _, _, pe, re = _problem(robot, fid, kind, target, w)[0](q)
+        converged = not pe > options.position_tolerance and not re > options.rotation_tolerance
+        reason = CONVERGED if converged else NO_PROGRESS
+        return _result(limits, q, pe, re, 0, 0, t_start, kind, "python", reason)
+    if _compiled(options):
+        run = _compiled_run(robot, limits, fid, kind, target, w, options, deadline)
+        backend = "compiled"
+    else:
+        residual, jacobian = _problem(robot, fid, kind, target, w)
+        run = _python_run(robot, limits, residual, jacobian, options, deadline)
+        backend = "python"
+    return _search(robot, limits, run, q, rng, options, kind, t_start, backend)
+
+
+def _compiled(options: IKOptions) -> bool:
+    """Whether the starts run in the compiled core (``IKOptions.backend``)."""
+    if options.backend == "python":
+        return False
+    if _CORE is None:
+        if options.backend == "compiled":
+            raise InvalidArgument(f"IKOptions.backend='compiled': the compiled core is {COMPILED_CORE}")
+        return False
+    return options.box_solver == "active_set"
 
 
 _CONVERGED, _STALLED, _START_CAP, _ITERATIONS, _TIME = range(5)
 
 
-def _search(
+#: run(q, it, limit, per_start, detect_stall) -> (q, pe, re, F, it, status): one start (see _python_run)
+_Run = Callable[[np.ndarray, int, int, "int | float", bool], tuple[Any, ...]]
+
+
+def _python_run(
     robot: Robot,
     limits: _Limits,
     residual: _Residual,
     jacobian: _Jacobian,
-    q: np.ndarray,
-    rng: np.random.Generator | int | None,
     options: IKOptions,
-    kind: str,
-    t_start: float,
-) -> IKResult:
-    """Starts from q, then from random configurations, until convergence or a budget ends; then the best
-    configuration is refined with the iterations kept for it."""
+    deadline: float,
+) -> _Run:
+    """One start of the search, written in Python (the compiled core, ``_lm.cpp``, is its port)."""
     model = robot.model
     nv = model.nv
     ptol, rtol, damping = options.position_tolerance, options.rotation_tolerance, options.damping
-    deadline = math.inf if options.time_budget is None else t_start + options.time_budget
     use_qp = options.box_solver == "proxqp"
     vector_space, n_box, n_wrap, full = limits.vector_space, limits.n_box, limits.n_wrap, limits.full
     n_rev = limits.n_rev
@@ -761,7 +858,7 @@ def _search(
 
     eye_m = limits.eye
     eye = eye_m[nv]
-    timed = options.time_budget is not None
+    timed = math.isfinite(deadline)
     lo_list, hi_list = lo_b.tolist(), hi_b.tolist()
     wq, lo_w, hi_w = limits.wq, limits.lo_w.tolist(), limits.hi_w.tolist()
     wrap_all = vector_space and limits.n_wrap == nv and bool(np.array_equal(wq, np.arange(nv)))
@@ -905,10 +1002,76 @@ def _search(
             if run_it >= per_start:
                 return q, pe, re, F, it, _START_CAP
 
-    if nv == 0:  # nothing to move: the start is the answer
-        _, _, pe, re = residual(q)
-        converged = not pe > ptol and not re > rtol
-        return _result(limits, q, pe, re, 0, 0, t_start, kind, CONVERGED if converged else NO_PROGRESS)
+    return run
+
+
+#: The kinds of target as the compiled core numbers them (a pose with some zero weights is "decoupled").
+_CORE_KINDS = {"pose": 0, "decoupled pose": 1, "position": 2, "orientation": 3}
+
+
+def _compiled_run(
+    robot: Robot,
+    limits: _Limits,
+    fid: int,
+    kind: str,
+    target: Any,
+    w: np.ndarray | None,
+    options: IKOptions,
+    deadline: float,
+) -> _Run:
+    """One start of the search by the compiled core (the same steps as :func:`_python_run`)."""
+    model, data, core_limits, core_run = robot.model, robot.data, limits.core(), _CORE.run
+    nq = model.nq
+    if kind == "pose":
+        code = _CORE_KINDS["pose" if w is None or bool(np.all(w > 0.0)) else "decoupled pose"]
+        target = target.homogeneous
+    else:
+        code = _CORE_KINDS[kind]
+    target = np.ascontiguousarray(target, dtype=float).ravel()
+    ptol, rtol, damping = options.position_tolerance, options.rotation_tolerance, options.damping
+    timed = math.isfinite(deadline)
+
+    def run(
+        q: np.ndarray, it: int, limit: int, per_start: int | float, detect_stall: bool
+    ) -> tuple[Any, ...]:
+        out = np.empty(nq)
+        pe, re, F, it, status = core_run(
+            model,
+            data,
+            core_limits,
+            fid,
+            code,
+            target,
+            w,
+            np.ascontiguousarray(q, dtype=float),
+            out,
+            it,
+            limit,
+            int(per_start) if math.isfinite(per_start) else -1,
+            detect_stall,
+            deadline - _perf_counter() if timed else math.inf,
+            ptol,
+            rtol,
+            damping,
+        )
+        return out, pe, re, F, it, status
+
+    return run
+
+
+def _search(
+    robot: Robot,
+    limits: _Limits,
+    run: _Run,
+    q: np.ndarray,
+    rng: np.random.Generator | int | None,
+    options: IKOptions,
+    kind: str,
+    t_start: float,
+    backend: str,
+) -> IKResult:
+    """Starts from q, then from random configurations, until convergence or a budget ends; then the best
+    configuration is refined with the iterations kept for it."""
     budget = options.max_iterations
     main_budget = budget - min(_POLISH_ITERATIONS, budget // 4)
     gen: np.random.Generator | None = None
@@ -919,7 +1082,7 @@ def _search(
         if not best or best[3] > F:
             best = (q, pe, re, F)
         if status == _CONVERGED:
-            return _result(limits, q, pe, re, it, restarts, t_start, kind)
+            return _result(limits, q, pe, re, it, restarts, t_start, kind, backend)
         if status == _TIME:
             reason = TIME_BUDGET
             break
@@ -930,7 +1093,7 @@ def _search(
             if best[3] > F:
                 best = (q, pe, re, F)
             if status == _CONVERGED:
-                return _result(limits, q, pe, re, it, restarts, t_start, kind)
+                return _result(limits, q, pe, re, it, restarts, t_start, kind, backend)
             if status == _TIME:
                 reason = TIME_BUDGET
             break
@@ -939,7 +1102,7 @@ def _search(
         q = limits.random(gen, robot)
         restarts += 1
     q, pe, re, _ = best
-    return _result(limits, q, pe, re, it, restarts, t_start, kind, reason)
+    return _result(limits, q, pe, re, it, restarts, t_start, kind, backend, reason)
 
 
 def _result(
@@ -951,6 +1114,7 @@ def _result(
     restarts: int,
     t_start: float,
     kind: str,
+    backend: str,
     reason: str = CONVERGED,
 ) -> IKResult:
     """The result; success is re-checked here: tolerances met (reason "converged") and limits held."""
@@ -965,4 +1129,5 @@ def _result(
         reason=reason,
         time_s=_perf_counter() - t_start,
         kind=kind,
+        backend=backend,
     )

@@ -35,7 +35,8 @@ tracking the error stays ≈ ‖a*‖Δt/(2λ) (a* the desired acceleration: it 
 Joint limits: a box QP, not a clamp. For joints with nq = nv and finite limits (and, with ``velocity_limit``,
 for every coordinate), when the damped least-squares q̇ leaves the box lower − q ≤ q̇ Δt ≤ upper − q,
 |q̇ᵢ| ≤ v̄ᵢ, the same least-squares problem is solved over the box (ProxSuite), so the other joints keep
-tracking as well as they can; the result is then clipped into the box to remove the QP's residual (≤ 1e-10).
+tracking as well as they can; the result is then clipped into the box to remove the QP's residual (≤ 1e-10),
+and the limited coordinates of q_{k+1} into their range (q + q̇Δt can land one rounding error beyond it).
 Continuous joints and free-flyers have no position limits.
 
 Pinocchio 4.1's ``Jlog6`` loses digits for rotation residuals of 1e-4–1e-2 rad (absolute error ~1e-7 near
@@ -52,8 +53,8 @@ import numpy as np
 import pinocchio as pin
 from proxsuite import proxqp
 
-from robokit._validate import configuration, rotation, scalar, se3, vector
-from robokit.errors import InvalidArgument, InvalidConfiguration
+from robokit._validate import _as_float_array, configuration, rotation, scalar, se3, vector
+from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -446,6 +447,12 @@ class _Stepper:
         sigma = float(S[-1]) if A.shape[1] >= A.shape[0] and S.size else 0.0
         return Vt.T @ (inv * (U.T @ b)), sigma
 
+    def within_limits(self, q: np.ndarray) -> np.ndarray:
+        """``q`` ``(nq,)`` with its position-limited coordinates clipped into [lower, upper], in place: the step
+        q + Δt q̇ of a joint sent to its bound can land one rounding error beyond it."""
+        q[self.iq] = np.clip(q[self.iq], self.lower, self.upper)
+        return q
+
     def position_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on the step δ at the position-limited coordinates ``iv``: lower − q ≤ δ ≤ upper − q."""
         qi = q[self.iq]
@@ -517,7 +524,7 @@ def _reach(
         n = float(np.linalg.norm(x))
         if n > 0.5:
             x, _, _ = stepper.step(A, -e * (0.5 / n), q, 1.0)
-        q = pin.integrate(model, q, x)
+        q = stepper.within_limits(pin.integrate(model, q, x))
     return q, norm
 
 
@@ -543,7 +550,11 @@ def _speed_bounds(robot: Robot, velocity_limit: Any) -> np.ndarray | None:
         return np.where((v > 0.0) & (v < 1e300), v, np.inf)
     if np.ndim(velocity_limit) == 0:
         return np.full(robot.nv, scalar(velocity_limit, "velocity_limit", positive=True))
-    v = vector(velocity_limit, robot.nv, "velocity_limit").copy()
+    v = np.array(_as_float_array(velocity_limit, "velocity_limit"))  # +inf allowed: no bound there
+    if v.shape != (robot.nv,):
+        raise DimensionError("velocity_limit", (robot.nv,), v.shape)
+    if np.isnan(v).any():
+        vector(v, robot.nv, "velocity_limit")  # NonFiniteInput with the indices
     if not np.all(v > 0.0):
         raise InvalidArgument(f"velocity_limit: expected values > 0, received {v}")
     return v
@@ -587,7 +598,8 @@ def track(
         settling_time: [s] ≥ 0, samples before it are not judged. Default: the time the profile ė = −λe takes to
             bring the initial errors within the tolerances, plus 1/λ (0 when they start within).
         velocity_limit: bounds |q̇ᵢ| ≤ v̄ᵢ [rad/s or m/s] added to the box: ``None`` (default, none), ``"model"``
-            (``model.velocityLimit``, where finite), a number > 0 for every coordinate, or ``(nv,)`` values > 0.
+            (``model.velocityLimit``, where finite), a number > 0 for every coordinate, or ``(nv,)`` values > 0
+            (``inf`` for no bound, e.g. on a free-flyer's coordinates).
             Without it, damped least squares near a singular configuration may ask for hundreds of rad/s.
 
     Returns:
@@ -669,7 +681,7 @@ def track(
         if active is not None:
             at_limit[k] = active
         if k < n:
-            q = pin.integrate(model, q, x * h)
+            q = stepper.within_limits(pin.integrate(model, q, x * h))
             if normalize:
                 q = pin.normalize(model, q)
 

@@ -15,7 +15,7 @@ import scipy.optimize
 from conftest import cached_robot
 
 import robokit
-from robokit.errors import DimensionError, InvalidArgument, NonFiniteInput, RobokitError
+from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, RobokitError
 from robokit.ik.hierarchy import (
     hierarchical_qp,
     solve_hqp,
@@ -360,6 +360,39 @@ def test_velocity_bounds() -> None:
     assert np.all(np.isinf(lower)) and np.all(np.isinf(upper))  # a free-flyer has no position limits
 
 
+def test_model_velocity_limit_of_zero_or_dbl_max_means_no_bound() -> None:
+    """A URDF without velocity limit gives velocityLimit = 0 (double_pendulum, romeo) and a free-flyer ±DBL_MAX:
+    no bound there, as in ``tracking.track``; the other joints keep theirs."""
+    robot = panda()
+    model = pin.Model(robot.model)
+    vmax = model.velocityLimit.copy()
+    vmax[3] = 0.0
+    model.velocityLimit = vmax
+    unlimited = robokit.Robot(model, q0=robot.q0)
+    _, _, lo, hi = limited_coordinates(unlimited)
+    q, dt = robot.q0, 0.1
+    lower, upper = velocity_bounds(unlimited, q, dt, velocity_limit="model")
+    assert lower[3] == (lo[3] - q[3]) / dt and upper[3] == (hi[3] - q[3]) / dt  # position limits only
+    np.testing.assert_array_equal(np.delete(upper, 3), np.delete(vmax, 3))
+    far = q.copy()
+    far[3] = hi[3] - 0.01
+    res = hierarchical_qp(unlimited, q, [PostureTask(far, gain=5.0)], dt=dt, velocity_limit="model")
+    assert res.success and abs(res.qdot[3]) > vmax[0]  # joint 4 is not held to 0 rad/s, nor to 2.175
+    talos = cached_robot("talos")
+    lower, upper = velocity_bounds(talos, talos.q0, dt, velocity_limit="model", position_limits=False)
+    assert np.all(np.isinf(upper[:6])) and np.all(upper[6:] == talos.model.velocityLimit[6:])
+
+
+def test_weighted_with_overflowing_weights_says_so(rng) -> None:
+    """α₁ = 1e308 overflows H = Σ αᵢAᵢᵀAᵢ: no warning, cond(H) = inf, the normal equations fail with the
+    reason, the SVD least squares (on √αᵢAᵢ) still meets the top task."""
+    levels = random_levels(rng, 6, (3, 6))
+    lstsq = solve_weighted(levels, [1e308, 1.0], regularization=0.0)
+    assert lstsq.success and lstsq.condition == np.inf and lstsq.residuals[0] < 1e-12
+    normal = solve_weighted(levels, [1e308, 1.0], method="normal")
+    assert not normal.success and "overflows" in normal.reason and np.all(normal.qdot == 0.0)
+
+
 def test_hqp_reports_a_level_that_proxsuite_does_not_solve(rng) -> None:
     levels = random_levels(rng, 7, (3, 3, 2))
     res = solve_hqp(levels, lower=-0.01 * np.ones(7), upper=0.01 * np.ones(7), max_iter=1)
@@ -457,6 +490,16 @@ def bad_calls(robot: robokit.Robot) -> dict[str, tuple[Callable[[], object], typ
         "columns differ": (lambda: solve_strict([*good, (np.ones((1, 4)), np.ones(1))]), DimensionError),
         "b size": (lambda: solve_strict([(np.eye(3), np.zeros(2))]), DimensionError),
         "A nan": (lambda: solve_hqp([(np.full((1, 3), np.nan), np.zeros(1))]), NonFiniteInput),
+        "A ragged": (lambda: solve_strict([([[1.0, 2.0], [3.0]], [0.0, 0.0])]), InvalidArgument),
+        "bound strings": (lambda: solve_hqp(good, lower="abc"), InvalidConfiguration),
+        "bound complex": (lambda: solve_hqp(good, upper=np.full(3, 1j)), InvalidConfiguration),
+        "lower +inf": (lambda: solve_hqp(good, lower=[0.0, np.inf, 0.0]), InvalidArgument),
+        "upper −inf": (lambda: solve_hqp(good, upper=[0.0, 0.0, -np.inf]), InvalidArgument),
+        "velocity_limit strings": (
+            lambda: velocity_bounds(robot, q, 0.1, velocity_limit=["fast"] * 7),
+            InvalidConfiguration,
+        ),
+        "default posture of another robot": (lambda: default_posture(cached_robot("ur5")), InvalidArgument),
         "not a pair": (lambda: solve_strict([np.eye(3)]), InvalidArgument),
         "q size": (lambda: strict(robot, np.zeros(3), [task]), DimensionError),
         "qdot size": (lambda: step(robot, q, np.zeros(3), 0.1), DimensionError),

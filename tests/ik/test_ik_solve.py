@@ -142,7 +142,8 @@ def test_every_evaluated_configuration_is_within_the_limits(
     name: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Every configuration the solver evaluates (trial steps included) satisfies the limits; for the UR5
-    (ranges of 4π) the wrapped joints stay in their range too."""
+    (ranges of 4π) the wrapped joints stay in their range too. Recorded in the Python loop; the compiled core
+    takes the same steps (test_ik_compiled)."""
     robot, frame = arm(name)
     seen: list[np.ndarray] = []
 
@@ -151,10 +152,11 @@ def test_every_evaluated_configuration_is_within_the_limits(
         pin.forwardKinematics(model, data, q)
 
     monkeypatch.setattr(solver, "_forward_kinematics", recording_fk)
+    python = IKOptions(backend="python")
     for k, (target, q0) in enumerate(reachable_targets(robot, frame, 10, seed=20)):
-        solve(robot, target, frame, q0=q0, rng=k)
+        solve(robot, target, frame, q0=q0, rng=k, options=python)
     far = pin.SE3(np.eye(3), np.array([3.0, 0.0, 0.5]))
-    solve(robot, far, frame, rng=0, options=IKOptions(max_iterations=200))
+    solve(robot, far, frame, rng=0, options=IKOptions(max_iterations=200, backend="python"))
     assert len(seen) > 100
     assert all(within_limits(robot, q) for q in seen)
 
@@ -520,6 +522,8 @@ def test_weights_must_match_the_target_kind() -> None:
         {"time_budget": np.inf},
         {"damping": -1.0},
         {"box_solver": "daqp"},
+        {"backend": "fortran"},
+        {"backend": "compiled", "box_solver": "proxqp"},
     ],
 )
 def test_bad_options(kwargs: dict[str, Any]) -> None:

@@ -314,6 +314,36 @@ def test_joint_limits_are_respected_when_they_block_the_tracking(name):
     assert result.position_error.max() > 1e-2
 
 
+def test_limited_coordinates_never_leave_their_range():
+    """An unreachable target drives joints into their limits; q + Δt q̇ of a joint sent to its bound used to
+    land one rounding error beyond it (measured 4.4e-16 rad on panda_joint4): q stays in the range exactly."""
+    rob = robot("panda")
+    far = pin.SE3(np.eye(3), np.array([5.0, 0.0, 0.0]))
+    result = track(rob, straight_line(far, far, 1.0), "panda_hand", gain=5.0, dt=0.01, q0=rob.q0)
+    lo, hi = rob.model.lowerPositionLimit, rob.model.upperPositionLimit
+    assert result.at_limit.any() and not result.success
+    assert np.all(result.q >= lo) and np.all(result.q <= hi)
+    default = track(rob, straight_line(far, far, 0.1), "panda_hand", gain=5.0, dt=0.01)  # _reach's steps too
+    assert np.all(default.q >= lo) and np.all(default.q <= hi)
+
+
+def test_velocity_limit_inf_means_no_bound():
+    """(nv,) values may hold inf (no bound, e.g. a free-flyer's coordinates), as ``"model"`` and
+    ``hierarchy.velocity_bounds`` allow; NaN is still refused."""
+    rob, q0, M0 = start("panda")
+    path = circle_through(M0)
+    free = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0)
+    vmax = np.full(7, np.inf)
+    vmax[0] = 0.05  # joint 1 only: it binds
+    limited = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=vmax)
+    assert np.abs(limited.v[:, 0]).max() <= 0.05 * (1 + 1e-12) < np.abs(free.v[:, 0]).max()
+    unbounded = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=np.full(7, np.inf))
+    np.testing.assert_array_equal(unbounded.q, free.q)
+    vmax[1] = np.nan
+    with pytest.raises(NonFiniteInput):
+        track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=vmax)
+
+
 def test_box_step_is_the_bounded_least_squares_solution(rng):
     rob = robot("panda")
     stepper = tracking._Stepper(rob, 1e-3)

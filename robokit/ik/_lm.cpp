@@ -1,0 +1,781 @@
+// robokit.ik._lm — the compiled inner loop of robokit.ik.solve (§4.1).
+//
+// One Levenberg–Marquardt start, exactly the algorithm of the Python loop `run` in robokit/ik/solver.py
+// (read that module first: its docstring states the problem, the step, the box rule and the damping
+// schedule; this file follows it line by line, with Eigen in place of numpy and the same Pinocchio calls
+// — forwardKinematics, updateFramePlacement, computeFrameJacobian, log6/Jlog6, log3/Jlog3, integrate —
+// made from C++ on the pinocchio.Model and pinocchio.Data objects the Python caller passes).
+//
+// Built as an optional extension (setup.py): when it is missing, solve() runs the Python loop. It is
+// compiled against the headers of the `pin` wheel of the build environment and resolves libpinocchio from
+// the process (Python's `import pinocchio` loads it first); robokit.ik.solver refuses it when its
+// Pinocchio version differs from the one imported.
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <boost/python/converter/registered.hpp>
+#include <boost/python/converter/from_python.hpp>
+
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/spatial.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace {
+
+namespace bpc = boost::python::converter;
+using Model = pinocchio::Model;
+using Data = pinocchio::Data;
+using VectorXd = Eigen::VectorXd;
+using MatrixXd = Eigen::MatrixXd;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kTwoPi = 2.0 * M_PI;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The constants of robokit/ik/solver.py (same names there, with a leading underscore).
+constexpr double kBig = 1e20;
+constexpr int kStallSteps = 1;
+constexpr double kStallDecrease = 0.1;
+constexpr double kDampingCeiling = 1e8;
+constexpr double kDampingFloor = 1e-6;
+
+enum Status { kConverged = 0, kStalled = 1, kStartCap = 2, kIterations = 3, kTime = 4 };
+enum Kind { kPose = 0, kDecoupledPose = 1, kPosition = 2, kOrientation = 3 };
+
+// -- joint limits (the arrays of robokit.ik.solver._Limits), kept in a capsule per robot ---------------------
+
+struct Limits {
+  int nq = 0, nv = 0;
+  bool vector_space = false;
+  std::vector<int> bq, bv;        // q and v indices of the bounded coordinates
+  std::vector<double> lo_b, hi_b; // their bounds (±kBig on an unbounded side)
+  std::vector<char> revolute;     // bounded revolute coordinate (wrapped by ∓2π when that lands inside)
+  std::vector<int> wq;            // wrapped coordinates (revolute with a range ≥ 2π)
+  std::vector<double> lo_w, hi_w;
+  bool any_revolute = false;
+};
+
+const char* const kLimitsCapsule = "robokit.ik._lm.Limits";
+
+void destroy_limits(PyObject* capsule) {
+  delete static_cast<Limits*>(PyCapsule_GetPointer(capsule, kLimitsCapsule));
+}
+
+// -- buffers -------------------------------------------------------------------------------------------------
+
+// A C-contiguous float64 buffer of `n` items (n < 0: any length), read-only or writable.
+struct Buffer {
+  Py_buffer view{};
+  bool held = false;
+  ~Buffer() {
+    if (held) PyBuffer_Release(&view);
+  }
+  bool get(PyObject* obj, Py_ssize_t n, bool writable, const char* name) {
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, &view, flags) < 0) return false;
+    held = true;
+    const char* f = view.format ? view.format : "B";
+    if (view.itemsize != 8 || !(f[0] == 'd' || (f[0] == '<' && f[1] == 'd') || (f[0] == '=' && f[1] == 'd'))) {
+      PyErr_Format(PyExc_TypeError, "%s: expected a contiguous float64 array", name);
+      return false;
+    }
+    if (n >= 0 && view.len != n * 8) {
+      PyErr_Format(PyExc_ValueError, "%s: expected %zd numbers, received %zd", name, n, view.len / 8);
+      return false;
+    }
+    return true;
+  }
+  double* data() const { return static_cast<double*>(view.buf); }
+  Py_ssize_t size() const { return view.len / 8; }
+};
+
+std::vector<int> int_list(PyObject* seq, const char* name, bool* ok) {
+  std::vector<int> out;
+  PyObject* fast = PySequence_Fast(seq, name);
+  if (!fast) {
+    *ok = false;
+    return out;
+  }
+  Py_ssize_t n = PySequence_Fast_GET_SIZE(fast);
+  out.reserve(n);
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    long v = PyLong_AsLong(PySequence_Fast_GET_ITEM(fast, i));
+    if (v == -1 && PyErr_Occurred()) {
+      *ok = false;
+      break;
+    }
+    out.push_back(static_cast<int>(v));
+  }
+  Py_DECREF(fast);
+  return out;
+}
+
+std::vector<double> float_list(PyObject* seq, const char* name, bool* ok) {
+  std::vector<double> out;
+  PyObject* fast = PySequence_Fast(seq, name);
+  if (!fast) {
+    *ok = false;
+    return out;
+  }
+  Py_ssize_t n = PySequence_Fast_GET_SIZE(fast);
+  out.reserve(n);
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    double v = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, i));
+    if (v == -1.0 && PyErr_Occurred()) {
+      *ok = false;
+      break;
+    }
+    out.push_back(v);
+  }
+  Py_DECREF(fast);
+  return out;
+}
+
+// -- the error e(q) of a target and its Jacobian (the _*_problem closures of solver.py) -----------------------
+
+struct Problem {
+  const Model& model;
+  Data& data;
+  pinocchio::FrameIndex fid;
+  Kind kind;
+  pinocchio::SE3 Ti;           // M*⁻¹ (pose kinds)
+  Eigen::Vector3d p_star;      // position kind
+  Eigen::Matrix3d Rt;          // R*ᵀ (orientation kind)
+  bool weighted = false;
+  VectorXd w;                  // (m,) weights
+  std::vector<char> mask;      // axes counted by the errors (w > 0); empty: all
+  bool any_t = true, any_r = true;  // decoupled pose: some weighted axis in each block
+  std::vector<char> mask_t, mask_r;
+  int m = 6;
+  // auxiliary data of the last residual: dM (pose kinds) or R*ᵀR (orientation)
+  pinocchio::SE3 dM;
+  Eigen::Matrix3d Rd;
+  pinocchio::Data::Matrix6x J6;
+
+  Problem(const Model& model_, Data& data_, pinocchio::FrameIndex fid_, Kind kind_)
+      : model(model_), data(data_), fid(fid_), kind(kind_), J6(6, model_.nv) {}
+
+  static double masked_norm(const double* x, int n, const std::vector<char>& mask) {
+    double s = 0.0;
+    for (int i = 0; i < n; ++i)
+      if (mask.empty() || mask[i]) s += x[i] * x[i];
+    return std::sqrt(s);
+  }
+
+  // r = W e at q, and the position and rotation errors (NaN for an error the target does not have)
+  void residual(const VectorXd& q, VectorXd& r, double& pe, double& re) {
+    pinocchio::forwardKinematics(model, data, q);
+    const pinocchio::SE3& M = pinocchio::updateFramePlacement(model, data, fid);
+    switch (kind) {
+      case kPose: {
+        dM = Ti.act(M);
+        r = pinocchio::log6(dM).toVector();
+        pe = dM.translation().norm();
+        re = r.tail<3>().norm();
+        break;
+      }
+      case kDecoupledPose: {
+        dM = Ti.act(M);
+        r.resize(6);
+        r.head<3>() = dM.translation();
+        r.tail<3>() = pinocchio::log3(dM.rotation());
+        pe = any_t ? masked_norm(r.data(), 3, mask_t) : kNaN;
+        re = any_r ? masked_norm(r.data() + 3, 3, mask_r) : kNaN;
+        break;
+      }
+      case kPosition: {
+        r = M.translation() - p_star;
+        pe = masked_norm(r.data(), 3, mask);
+        re = kNaN;
+        break;
+      }
+      case kOrientation: {
+        Rd = Rt * M.rotation();
+        r = pinocchio::log3(Rd);
+        pe = kNaN;
+        re = masked_norm(r.data(), 3, mask);
+        break;
+      }
+    }
+    if (weighted) r.array() *= w.array();
+  }
+
+  // J_r = W J_e at q (the residual was last evaluated at q)
+  void jacobian(const VectorXd& q, MatrixXd& J) {
+    J6.setZero();
+    switch (kind) {
+      case kPose: {
+        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL, J6);
+        Eigen::Matrix<double, 6, 6> Jl;
+        pinocchio::Jlog6(dM, Jl);
+        J.noalias() = Jl * J6;
+        break;
+      }
+      case kDecoupledPose: {
+        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL, J6);
+        Eigen::Matrix3d Jl;
+        pinocchio::Jlog3(dM.rotation(), Jl);
+        J.resize(6, model.nv);
+        J.topRows<3>().noalias() = dM.rotation() * J6.topRows<3>();
+        J.bottomRows<3>().noalias() = Jl * J6.bottomRows<3>();
+        break;
+      }
+      case kPosition: {
+        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL_WORLD_ALIGNED, J6);
+        J = J6.topRows<3>();
+        break;
+      }
+      case kOrientation: {
+        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL, J6);
+        Eigen::Matrix3d Jl;
+        pinocchio::Jlog3(Rd, Jl);
+        J.noalias() = Jl * J6.bottomRows<3>();
+        break;
+      }
+    }
+    if (weighted) J.array().colwise() *= w.array();
+  }
+};
+
+// -- the box-constrained step (_held_minimiser, _wrong_multiplier, _box_active_set of solver.py) -------------
+
+// Minimiser of ½xᵀHx + gᵀx with the coordinates of nonzero side held at their bound (P = H⁻¹,
+// xu = −P g): P_WW μ = xu_W − b, x = xu − P_{:,W} μ. Fills z, W and μ.
+void held_minimiser(const MatrixXd& P, const VectorXd& xu, const std::vector<int>& side,
+                    const VectorXd& ls, const VectorXd& us, VectorXd& z, std::vector<int>& W,
+                    std::vector<double>& mu) {
+  const int n = static_cast<int>(xu.size());
+  W.clear();
+  for (int i = 0; i < n; ++i)
+    if (side[i]) W.push_back(i);
+  const int k = static_cast<int>(W.size());
+  mu.assign(k, 0.0);
+  if (k == 0) {
+    z = xu;
+    return;
+  }
+  VectorXd rhs(k), b(k);
+  MatrixXd PW(k, k), PcW(n, k);
+  for (int a = 0; a < k; ++a) {
+    b[a] = side[W[a]] < 0 ? ls[W[a]] : us[W[a]];
+    rhs[a] = xu[W[a]] - b[a];
+    PcW.col(a) = P.col(W[a]);
+    for (int c = 0; c < k; ++c) PW(a, c) = P(W[a], W[c]);
+  }
+  VectorXd m;
+  if (k == 1) {
+    m = VectorXd::Constant(1, rhs[0] / PW(0, 0));
+  } else {
+    m = PW.llt().solve(rhs);
+  }
+  z = xu - PcW * m;
+  for (int a = 0; a < k; ++a) {
+    z[W[a]] = b[a];  // exactly at their bounds
+    mu[a] = m[a];
+  }
+}
+
+// The held coordinate whose bound pulls the most (a lower bound needs μ ≤ 0, an upper one μ ≥ 0), or −1.
+int wrong_multiplier(const std::vector<int>& side, const std::vector<int>& W, const std::vector<double>& mu) {
+  double scale = 1.0;
+  for (double m : mu) scale = std::max(scale, std::abs(m));
+  double worst = 1e-12 * scale;
+  int release = -1;
+  for (size_t a = 0; a < W.size(); ++a) {
+    double v = -side[W[a]] * mu[a];
+    if (v > worst) {
+      worst = v;
+      release = W[a];
+    }
+  }
+  return release;
+}
+
+VectorXd clip(const VectorXd& x, const VectorXd& lo, const VectorXd& hi) { return x.cwiseMax(lo).cwiseMin(hi); }
+
+// argmin ½xᵀHx + gᵀx s.t. lo ≤ x ≤ hi from P = H⁻¹ and xu = −P g: block pivoting, then the primal
+// active-set method from the clipped point should it cycle.
+VectorXd box_active_set(const MatrixXd& P, const VectorXd& xu, const VectorXd& lo, const VectorXd& hi) {
+  const int n = static_cast<int>(xu.size());
+  std::vector<int> side(n), W;
+  std::vector<double> mu;
+  for (int i = 0; i < n; ++i) side[i] = xu[i] < lo[i] ? -1 : (xu[i] > hi[i] ? 1 : 0);
+  VectorXd z(n);
+  for (int pass = 0; pass < n + 2; ++pass) {
+    held_minimiser(P, xu, side, lo, hi, z, W, mu);
+    bool added = false;
+    for (int i = 0; i < n; ++i) {
+      if (side[i]) continue;
+      if (z[i] < lo[i]) {
+        side[i] = -1;
+        added = true;
+      } else if (z[i] > hi[i]) {
+        side[i] = 1;
+        added = true;
+      }
+    }
+    if (added) continue;
+    int release = wrong_multiplier(side, W, mu);
+    if (release < 0) return clip(z, lo, hi);
+    side[release] = 0;
+  }
+  VectorXd x = clip(z, lo, hi);
+  for (int i = 0; i < n; ++i) side[i] = x[i] <= lo[i] ? -1 : (x[i] >= hi[i] ? 1 : 0);
+  for (int pass = 0; pass < 4 * n + 4; ++pass) {
+    held_minimiser(P, xu, side, lo, hi, z, W, mu);
+    double alpha = 1.0;
+    int block = -1;
+    for (int i = 0; i < n; ++i) {
+      if (side[i]) continue;
+      double a;
+      if (z[i] < lo[i])
+        a = (lo[i] - x[i]) / (z[i] - x[i]);
+      else if (z[i] > hi[i])
+        a = (hi[i] - x[i]) / (z[i] - x[i]);
+      else
+        continue;
+      if (a < alpha) {
+        alpha = a;
+        block = i;
+      }
+    }
+    if (block >= 0) {  // walk to the first bound on the way, which joins W
+      x += alpha * (z - x);
+      side[block] = z[block] < lo[block] ? -1 : 1;
+      x[block] = side[block] < 0 ? lo[block] : hi[block];
+      continue;
+    }
+    x = z;
+    int release = wrong_multiplier(side, W, mu);
+    if (release < 0) break;
+    side[release] = 0;
+  }
+  return clip(x, lo, hi);
+}
+
+// -- one start ---------------------------------------------------------------------------------------------
+
+struct Held {
+  bool any = false;
+  std::vector<int> free, held;
+  VectorXd side;
+};
+
+struct Search {
+  const Model& model;
+  const Limits& L;
+  Problem& prob;
+  double ptol, rtol, damping;
+  int nv;
+
+  bool within_box(const VectorXd& x) const {
+    for (size_t k = 0; k < L.bq.size(); ++k) {
+      double a = x[L.bq[k]];
+      if (a < L.lo_b[k] || a > L.hi_b[k]) return false;
+    }
+    return true;
+  }
+
+  // every bounded coordinate of x outside its range moved by ∓2π when it is revolute and that lands
+  // inside; in place, and only if every violation is so repaired (_wrap_into_box)
+  bool wrap_into_box(VectorXd& x) const {
+    std::vector<std::pair<int, double>> moves;
+    for (size_t k = 0; k < L.bq.size(); ++k) {
+      double a = x[L.bq[k]], lo = L.lo_b[k], hi = L.hi_b[k];
+      if (a < lo || a > hi) {
+        if (!L.revolute[k]) return false;
+        double b = a > hi ? a - kTwoPi : a + kTwoPi;
+        if (b < lo || b > hi) return false;
+        moves.emplace_back(L.bq[k], b);
+      }
+    }
+    for (auto& [i, b] : moves) x[i] = b;
+    return true;
+  }
+
+  // the wrapped coordinates brought into [lower, upper] by multiples of 2π (_Limits.wrap)
+  void wrap(VectorXd& x) const {
+    for (size_t k = 0; k < L.wq.size(); ++k) {
+      double a = x[L.wq[k]], lo = L.lo_w[k], hi = L.hi_w[k];
+      if (a > hi) a -= kTwoPi * std::ceil((a - hi) / kTwoPi);
+      if (a < lo) a += kTwoPi * std::ceil((lo - a) / kTwoPi);
+      x[L.wq[k]] = std::min(std::max(a, lo), hi);
+    }
+  }
+
+  void step(const VectorXd& q, const VectorXd& d, VectorXd& out) const {  // out = q ⊕ d
+    if (L.vector_space) {
+      out = q + d;
+    } else {
+      out.resize(q.size());
+      pinocchio::integrate(model, q, d, out);
+    }
+  }
+
+  void step_back(const VectorXd& q, const VectorXd& s, VectorXd& out) {  // out = q ⊕ (−s)
+    if (L.vector_space) {
+      out = q - s;
+    } else {
+      neg = -s;
+      step(q, neg, out);
+    }
+  }
+  VectorXd neg;  // workspace of step_back
+
+  // the box-constrained step from q (s: the unconstrained one, δ = −s) → q ⊕ δ, s = −δ, held set
+  void box_step(const VectorXd& q, VectorXd& s, const MatrixXd& JTJ, double lam, VectorXd& qn,
+                Held& held) const {
+    VectorXd dlo = VectorXd::Constant(nv, -kBig), dhi = VectorXd::Constant(nv, kBig);
+    for (size_t k = 0; k < L.bq.size(); ++k) {
+      double x = q[L.bq[k]];
+      dlo[L.bv[k]] = L.lo_b[k] - x;
+      dhi[L.bv[k]] = L.hi_b[k] - x;
+    }
+    MatrixXd H = JTJ;
+    H.diagonal().array() += lam;
+    MatrixXd P = H.llt().solve(MatrixXd::Identity(nv, nv));
+    VectorXd delta = box_active_set(P, -s, dlo, dhi);
+    step(q, delta, qn);
+    for (size_t k = 0; k < L.bq.size(); ++k) {  // exact, whatever the rounding
+      double& x = qn[L.bq[k]];
+      x = std::min(std::max(x, L.lo_b[k]), L.hi_b[k]);
+    }
+    held = Held();
+    std::vector<double> side;
+    for (int i = 0; i < nv; ++i) {
+      if (delta[i] <= dlo[i] || delta[i] >= dhi[i]) {
+        held.held.push_back(i);
+        side.push_back(delta[i] <= dlo[i] ? -1.0 : 1.0);
+      } else {
+        held.free.push_back(i);
+      }
+    }
+    s = -delta;
+    if (!held.held.empty() && !held.free.empty()) {
+      held.any = true;
+      held.side = Eigen::Map<VectorXd>(side.data(), static_cast<Eigen::Index>(side.size()));
+    } else {
+      held = Held();
+    }
+  }
+
+  // Levenberg–Marquardt from q (solver.py's `run`); q is updated in place.
+  Status run(VectorXd& q, long& it, long limit, long per_start, bool detect_stall, bool timed,
+             Clock::time_point deadline, double& pe, double& re, double& F) {
+    VectorXd r, rn, s, y, g, qn, qh, sh, yF;
+    MatrixXd J(prob.m, nv), JJ, JTJ, JF, Jp, JFJF, A;
+    Eigen::LLT<MatrixXd> llt;
+    double pen, ren;
+    prob.residual(q, r, pe, re);
+    F = 0.5 * r.squaredNorm();
+    double lam0 = -1.0, lam = -1.0, nu = 2.0;
+    long run_it = 0;
+    int slow = 0;
+    Held held;
+    pinocchio::SE3 dM_keep = prob.dM;
+    Eigen::Matrix3d Rd_keep = prob.Rd;
+    while (true) {
+      if (!(pe > ptol) && !(re > rtol)) return kConverged;  // NaN passes
+      prob.dM = dM_keep;
+      prob.Rd = Rd_keep;
+      prob.jacobian(q, J);
+      const int m = static_cast<int>(J.rows());
+      const bool dual = m <= nv;
+      bool have_JTJ = false, have_g = false;
+      if (dual) {
+        JJ.noalias() = J * J.transpose();
+      } else {
+        JTJ.noalias() = J.transpose() * J;
+        JJ = JTJ;
+        have_JTJ = true;
+        g.noalias() = J.transpose() * r;
+        have_g = true;
+      }
+      if (lam0 < 0.0) lam = lam0 = damping * std::max(JJ.trace() / nv, 1e-12);
+      bool have_JF = false;
+      while (true) {  // trial steps, λ growing, until one lowers F
+        if (it >= limit) return kIterations;
+        if (timed && Clock::now() > deadline) return kTime;
+        ++it;
+        ++run_it;
+        A = JJ;
+        A.diagonal().array() += lam;
+        llt.compute(A);
+        if (llt.info() == Eigen::Success) {
+          double pred;
+          if (dual) {
+            y = llt.solve(r);
+            s.noalias() = J.transpose() * y;
+            pred = F - 0.5 * lam * lam * y.squaredNorm();
+          } else {
+            s = llt.solve(g);
+            pred = 0.5 * (s.dot(g) + lam * s.squaredNorm());
+          }
+          step_back(q, s, qn);
+          Held new_held;
+          if (!L.bq.empty() && !within_box(qn)) {  // the step leaves the box
+            if (!(L.any_revolute && wrap_into_box(qn))) {
+              bool done = false;
+              if (held.any && dual) {  // hold the coordinates left at a limit
+                if (!have_JF) {
+                  JF.resize(m, held.free.size());
+                  Jp.resize(m, held.held.size());
+                  for (size_t a = 0; a < held.free.size(); ++a) JF.col(a) = J.col(held.free[a]);
+                  for (size_t a = 0; a < held.held.size(); ++a) Jp.col(a) = J.col(held.held[a]);
+                  JFJF.noalias() = JF * JF.transpose();
+                  have_JF = true;
+                }
+                MatrixXd AF = JFJF;
+                AF.diagonal().array() += lam;
+                yF = AF.llt().solve(r);
+                // held multipliers: J_pᵀ(r + Jδ) = λ J_pᵀ y must push outwards
+                VectorXd push = held.side.cwiseProduct(Jp.transpose() * yF);
+                if (push.maxCoeff() <= 0.0) {
+                  sh = VectorXd::Zero(nv);
+                  VectorXd sf = JF.transpose() * yF;
+                  for (size_t a = 0; a < held.free.size(); ++a) sh[held.free[a]] = sf[a];
+                  step_back(q, sh, qh);
+                  if (within_box(qh)) {
+                    qn = qh;
+                    s = sh;
+                    new_held = held;
+                    pred = F - 0.5 * lam * lam * yF.squaredNorm();
+                    done = true;
+                  }
+                }
+              }
+              if (!done) {
+                if (!have_JTJ) {
+                  JTJ.noalias() = J.transpose() * J;
+                  have_JTJ = true;
+                }
+                if (!have_g) {
+                  g.noalias() = J.transpose() * r;
+                  have_g = true;
+                }
+                box_step(q, s, JTJ, lam, qn, new_held);
+                VectorXd Js = J * s;
+                pred = s.dot(g) - 0.5 * Js.squaredNorm();
+              }
+            }
+          }
+          if (!L.wq.empty()) {
+            for (size_t k = 0; k < L.wq.size(); ++k) {
+              double a = qn[L.wq[k]];
+              if (a < L.lo_w[k] || a > L.hi_w[k]) {
+                wrap(qn);
+                break;
+              }
+            }
+          }
+          prob.residual(qn, rn, pen, ren);
+          double Fn = 0.5 * rn.squaredNorm();
+          if (pred > 0.0 && Fn < F) {  // accepted: gain ratio ρ > 0
+            double rho = (F - Fn) / pred;
+            double c = 2.0 * rho - 1.0;
+            lam = std::max(lam * std::max(1.0 / 3.0, 1.0 - c * c * c), kDampingFloor * lam0);
+            nu = 2.0;
+            slow = (F - Fn < kStallDecrease * F) ? slow + 1 : 0;
+            q = qn;
+            r = rn;
+            pe = pen;
+            re = ren;
+            F = Fn;
+            held = new_held;
+            dM_keep = prob.dM;
+            Rd_keep = prob.Rd;
+            break;
+          }
+          if (pred <= 1e-15 * F) return kStalled;  // no descent direction within the box
+        }
+        lam *= nu;
+        nu *= 2.0;
+        if (lam > kDampingCeiling * lam0) return kStalled;
+      }
+      if (detect_stall && slow >= kStallSteps) return kStalled;
+      if (per_start >= 0 && run_it >= per_start) return kStartCap;
+    }
+  }
+};
+
+// -- Python functions ---------------------------------------------------------------------------------------
+
+template <class T>
+T* lvalue(PyObject* obj, const char* what) {
+  void* p = bpc::get_lvalue_from_python(obj, bpc::registered<T>::converters);
+  if (!p) {
+    PyErr_Clear();
+    PyErr_Format(PyExc_TypeError, "expected a %s, received %s", what, Py_TYPE(obj)->tp_name);
+  }
+  return static_cast<T*>(p);
+}
+
+const char* make_limits_doc =
+    "make_limits(nq, nv, vector_space, bq, bv, lo_b, hi_b, revolute, wq, lo_w, hi_w)"
+    " -> capsule\n\nThe arrays of robokit.ik.solver._Limits, kept for run().";
+
+PyObject* make_limits(PyObject*, PyObject* args) {
+  int nq, nv, vector_space;
+  PyObject *bq, *bv, *lo_b, *hi_b, *revolute, *wq, *lo_w, *hi_w;
+  if (!PyArg_ParseTuple(args, "iipOOOOOOOO", &nq, &nv, &vector_space, &bq, &bv, &lo_b, &hi_b, &revolute, &wq,
+                        &lo_w, &hi_w))
+    return nullptr;
+  auto* L = new Limits();
+  bool ok = true;
+  L->nq = nq;
+  L->nv = nv;
+  L->vector_space = vector_space;
+  L->bq = int_list(bq, "bq", &ok);
+  if (ok) L->bv = int_list(bv, "bv", &ok);
+  if (ok) L->lo_b = float_list(lo_b, "lo_b", &ok);
+  if (ok) L->hi_b = float_list(hi_b, "hi_b", &ok);
+  std::vector<int> rev;
+  if (ok) rev = int_list(revolute, "revolute", &ok);
+  if (ok) L->wq = int_list(wq, "wq", &ok);
+  if (ok) L->lo_w = float_list(lo_w, "lo_w", &ok);
+  if (ok) L->hi_w = float_list(hi_w, "hi_w", &ok);
+  const size_t nb = L->bq.size();
+  if (ok && (L->bv.size() != nb || L->lo_b.size() != nb || L->hi_b.size() != nb || rev.size() != nb ||
+             L->lo_w.size() != L->wq.size() || L->hi_w.size() != L->wq.size())) {
+    PyErr_SetString(PyExc_ValueError, "make_limits: arrays of different lengths");
+    ok = false;
+  }
+  for (size_t k = 0; ok && k < nb; ++k) {
+    if (L->bq[k] < 0 || L->bq[k] >= nq || L->bv[k] < 0 || L->bv[k] >= nv) {
+      PyErr_SetString(PyExc_ValueError, "make_limits: index out of range");
+      ok = false;
+    }
+  }
+  for (size_t k = 0; ok && k < L->wq.size(); ++k) {
+    if (L->wq[k] < 0 || L->wq[k] >= nq) {
+      PyErr_SetString(PyExc_ValueError, "make_limits: index out of range");
+      ok = false;
+    }
+  }
+  if (!ok) {
+    delete L;
+    return nullptr;
+  }
+  L->revolute.assign(rev.begin(), rev.end());
+  L->any_revolute = std::any_of(rev.begin(), rev.end(), [](int v) { return v != 0; });
+  return PyCapsule_New(L, kLimitsCapsule, destroy_limits);
+}
+
+const char* run_doc =
+    "run(model, data, limits, frame_id, kind, target, weights, q, out, it, limit, per_start, detect_stall,"
+    " remaining, position_tolerance, rotation_tolerance, damping) -> (pe, re, F, it, status)\n\n"
+    "One Levenberg-Marquardt start of robokit.ik.solve from q (nq,), the final configuration written into out"
+    " (nq,). kind: 0 pose, 1 decoupled pose, 2 position, 3 orientation; target: the 16 numbers of M* (row"
+    " major) for a pose, p* (3,) for a position, R* (9, row major) for an orientation; weights: (m,) or None;"
+    " per_start < 0: no cap; remaining: seconds left (inf: no time budget). status: 0 converged, 1 stalled,"
+    " 2 start cap, 3 iteration budget, 4 time budget.";
+
+PyObject* run(PyObject*, PyObject* args) {
+  PyObject *pmodel, *pdata, *plimits, *ptarget, *pweights, *pq, *pout;
+  int fid, kind, detect_stall;
+  long it, limit, per_start;
+  double remaining, ptol, rtol, damping;
+  if (!PyArg_ParseTuple(args, "OOOiiOOOOlllpdddd", &pmodel, &pdata, &plimits, &fid, &kind, &ptarget,
+                        &pweights, &pq, &pout, &it, &limit, &per_start, &detect_stall, &remaining, &ptol,
+                        &rtol, &damping))
+    return nullptr;
+  Model* model = lvalue<Model>(pmodel, "pinocchio.Model");
+  if (!model) return nullptr;
+  Data* data = lvalue<Data>(pdata, "pinocchio.Data");
+  if (!data) return nullptr;
+  auto* L = static_cast<Limits*>(PyCapsule_GetPointer(plimits, kLimitsCapsule));
+  if (!L) return nullptr;
+  if (L->nq != model->nq || L->nv != model->nv) {
+    PyErr_SetString(PyExc_ValueError, "run: limits made for another model");
+    return nullptr;
+  }
+  if (fid < 0 || fid >= static_cast<int>(model->nframes) || kind < 0 || kind > 3) {
+    PyErr_SetString(PyExc_ValueError, "run: frame index or kind out of range");
+    return nullptr;
+  }
+  const int m = kind <= kDecoupledPose ? 6 : 3;
+  Buffer target, weights, qbuf, outbuf;
+  if (!target.get(ptarget, kind <= kDecoupledPose ? 16 : (kind == kPosition ? 3 : 9), false, "target"))
+    return nullptr;
+  if (pweights != Py_None && !weights.get(pweights, m, false, "weights")) return nullptr;
+  if (!qbuf.get(pq, model->nq, false, "q") || !outbuf.get(pout, model->nq, true, "out")) return nullptr;
+
+  Problem prob(*model, *data, static_cast<pinocchio::FrameIndex>(fid), static_cast<Kind>(kind));
+  prob.m = m;
+  const double* t = target.data();
+  if (kind <= kDecoupledPose) {
+    Eigen::Matrix4d H = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(t);
+    prob.Ti = pinocchio::SE3(H).inverse();
+  } else if (kind == kPosition) {
+    prob.p_star = Eigen::Map<const Eigen::Vector3d>(t);
+  } else {
+    prob.Rt = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(t).transpose();
+  }
+  if (pweights != Py_None) {
+    prob.weighted = true;
+    prob.w = Eigen::Map<const VectorXd>(weights.data(), m);
+    auto positive = [&](int i0, int n, std::vector<char>& mask) {
+      bool all = true, any = false;
+      mask.assign(n, 0);
+      for (int i = 0; i < n; ++i) {
+        mask[i] = prob.w[i0 + i] > 0.0;
+        all = all && mask[i];
+        any = any || mask[i];
+      }
+      if (all) mask.clear();
+      return any;
+    };
+    if (kind == kDecoupledPose) {
+      prob.any_t = positive(0, 3, prob.mask_t);
+      prob.any_r = positive(3, 3, prob.mask_r);
+    } else if (kind != kPose) {
+      positive(0, 3, prob.mask);
+    }
+  }
+  VectorXd q = Eigen::Map<const VectorXd>(qbuf.data(), model->nq);
+  const bool timed = std::isfinite(remaining);
+  Clock::time_point deadline = Clock::now();
+  if (timed) deadline += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(remaining));
+  Search search{*model, *L, prob, ptol, rtol, damping, model->nv, VectorXd()};
+  double pe = kNaN, re = kNaN, F = kNaN;
+  Status status;
+  try {
+    status = search.run(q, it, limit, per_start, detect_stall, timed, deadline, pe, re, F);
+  } catch (const std::exception& exc) {
+    PyErr_Format(PyExc_RuntimeError, "robokit.ik._lm.run: %s", exc.what());
+    return nullptr;
+  }
+  Eigen::Map<VectorXd>(outbuf.data(), model->nq) = q;
+  return Py_BuildValue("(dddli)", pe, re, F, it, static_cast<int>(status));
+}
+
+PyMethodDef methods[] = {
+    {"make_limits", make_limits, METH_VARARGS, make_limits_doc},
+    {"run", run, METH_VARARGS, run_doc},
+    {nullptr, nullptr, 0, nullptr},
+};
+
+PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_lm", "The compiled inner loop of robokit.ik.solve.", -1, methods,
+    nullptr, nullptr, nullptr, nullptr};
+
+}  // namespace
+
+PyMODINIT_FUNC PyInit__lm(void) {
+  PyObject* mod = PyModule_Create(&module);
+  if (mod && PyModule_AddStringConstant(mod, "PINOCCHIO_VERSION", PINOCCHIO_VERSION) < 0) {
+    Py_DECREF(mod);
+    return nullptr;
+  }
+  return mod;
+}

@@ -1,0 +1,171 @@
+"""The compiled core of robokit.ik.solve (robokit/ik/_lm.cpp) against the Python loop it ports: the same steps,
+restarts and answers on every kind of target, on robots with bounded, wrapped, continuous and free-flyer
+joints; the budgets; the backend option; and the core's own checks of what it is given."""
+
+from __future__ import annotations
+
+import shutil
+import sysconfig
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import robokit
+from robokit.errors import InvalidArgument
+from robokit.ik import solver
+from robokit.ik.solver import ITERATION_BUDGET, TIME_BUDGET, IKOptions, solve
+
+core = solver._CORE
+needs_core = pytest.mark.skipif(core is None, reason=f"compiled core: {solver.COMPILED_CORE}")
+
+#: robot, frame, load options: bounded arms (Panda, Talos arm), ±2π-wrapped (UR5), free-flyer + bounded
+#: (Talos), free-flyer (Solo-12), continuous joints (planar double pendulum: unit-complex coordinates)
+CASES = [
+    ("panda", "panda_hand", {"locked_joints": ["panda_finger_joint1", "panda_finger_joint2"]}),
+    ("ur5", "tool0", {}),
+    ("talos", "gripper_left_base_link", {}),
+    ("solo12", "FL_FOOT", {}),
+    ("planar_double_pendulum", "tip", {}),
+]
+
+#: kind of target → (how it is made from the frame's pose M, options)
+KINDS = {
+    "pose": (lambda M: M, {}),
+    "weighted pose": (lambda M: M, {"weights": (1.0, 2.0, 0.5, 1.0, 3.0, 1.0)}),
+    "decoupled pose": (lambda M: M, {"weights": (1.0, 0.0, 1.0, 0.0, 1.0, 1.0)}),
+    "position": (lambda M: M.translation.copy(), {}),
+    "weighted position": (lambda M: M.translation.copy(), {"weights": (1.0, 0.0, 2.0)}),
+    "orientation": (lambda M: M.rotation.copy(), {}),
+    "weighted orientation": (lambda M: M.rotation.copy(), {"weights": (0.0, 1.0, 1.0)}),
+}
+
+
+def _placement(robot: robokit.Robot, q: np.ndarray, frame: str) -> pin.SE3:
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return data.oMf[robot.frame_id(frame)].copy()
+
+
+def test_the_core_is_built_where_a_compiler_is() -> None:
+    """The install builds the core when a C++ compiler is there (else the Python loop runs, and says why)."""
+    compiler = str(sysconfig.get_config_var("CXX") or "c++").split()[0]
+    if shutil.which(compiler) is None and shutil.which("c++") is None:
+        pytest.skip("no C++ compiler on this machine")
+    assert core is not None, solver.COMPILED_CORE
+    assert solver.COMPILED_CORE.startswith("robokit.ik._lm, built against Pinocchio " + pin.__version__)
+
+
+@needs_core
+@pytest.mark.parametrize(("name", "frame", "load"), CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_compiled_and_python_take_the_same_steps(name: str, frame: str, load: dict, kind: str) -> None:
+    """Reachable targets: the same iterations, restarts, reason and success, and the same q up to rounding.
+    An unreachable target (moved 3 m away; the iteration budget and the final refinement run): the same
+    reason and the same distance to the target — after hundreds of steps along a flat valley of F the
+    rounding of the two implementations has moved q by up to ~1e-5, and the refinement may count a few
+    iterations more or less."""
+    robot = robokit.load(name, **load)
+    make, extra = KINDS[kind]
+    rng = np.random.default_rng(abs(hash((name, kind))) % 2**32)
+    for k in range(6):
+        M = _placement(robot, robot.random_configuration(rng), frame)
+        reachable = k < 5
+        if not reachable:
+            M = pin.SE3(M.rotation, M.translation + np.array([3.0, 0.0, 0.0]))
+        q0 = robot.random_configuration(rng)
+        target = make(M)
+        a, b = (
+            solve(
+                robot, target, frame, q0=q0, rng=k, options=IKOptions(max_iterations=300, backend=x, **extra)
+            )
+            for x in ("compiled", "python")
+        )
+        assert (a.backend, b.backend) == ("compiled", "python")
+        assert (a.success, a.reason) == (b.success, b.reason)
+        for x, y in ((a.position_error, b.position_error), (a.rotation_error, b.rotation_error)):
+            assert (np.isnan(x) and np.isnan(y)) or abs(x - y) <= (1e-9 if reachable else 1e-7 * max(1.0, y))
+        if reachable:
+            assert (a.iterations, a.restarts) == (b.iterations, b.restarts)
+            np.testing.assert_allclose(a.q, b.q, atol=1e-9)
+            assert a.success or robot.model.nv < 6
+
+
+@needs_core
+def test_compiled_is_the_default_and_python_can_be_chosen() -> None:
+    robot = robokit.load("ur5")
+    M = _placement(robot, robot.random_configuration(3), "tool0")
+    assert solve(robot, M, "tool0", rng=0).backend == "compiled"
+    assert solve(robot, M, "tool0", rng=0, options=IKOptions(backend="python")).backend == "python"
+    # the ProxSuite box step exists in the Python loop only
+    assert solve(robot, M, "tool0", rng=0, options=IKOptions(box_solver="proxqp")).backend == "python"
+
+
+@needs_core
+def test_budgets_in_the_core() -> None:
+    robot = robokit.load("panda", locked_joints=["panda_finger_joint1", "panda_finger_joint2"])
+    far = pin.SE3(np.eye(3), np.array([3.0, 0.0, 0.5]))
+    res = solve(robot, far, "panda_hand", rng=0, options=IKOptions(max_iterations=57, backend="compiled"))
+    assert res.reason == ITERATION_BUDGET and res.iterations == 57 and not res.success
+    res = solve(robot, far, "panda_hand", rng=0, options=IKOptions(time_budget=1e-3, backend="compiled"))
+    assert res.reason == TIME_BUDGET and not res.success and res.time_s < 0.5
+
+
+def test_compiled_backend_without_the_core_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    robot = robokit.load("ur5")
+    monkeypatch.setattr(solver, "_CORE", None)
+    monkeypatch.setattr(solver, "COMPILED_CORE", "not available (test)")
+    with pytest.raises(InvalidArgument, match="not available"):
+        solve(robot, np.array([0.3, 0.2, 0.4]), "tool0", options=IKOptions(backend="compiled"))
+    # "auto" falls back to the Python loop
+    res = solve(robot, np.array([0.3, 0.2, 0.4]), "tool0")
+    assert res.backend == "python" and res.success
+
+
+def test_a_core_built_for_another_pinocchio_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    if core is None:
+        pytest.skip(f"compiled core: {solver.COMPILED_CORE}")
+    monkeypatch.setattr(pin, "__version__", "0.0.1")
+    loaded, status = solver._load_core()
+    assert loaded is None and "built against Pinocchio" in status and "0.0.1" in status
+
+
+@needs_core
+def test_the_core_checks_what_it_is_given() -> None:
+    robot = robokit.load("ur5")
+    other = robokit.load("panda")
+    model, data = robot.model, robot.data
+    limits = solver._limits(robot).core()
+    target = np.eye(4).ravel()
+    q = robot.q0.copy()
+
+    def run(**kw: object) -> object:
+        args = dict(
+            model=model, data=data, limits=limits, frame_id=robot.frame_id("tool0"), kind=0, target=target,
+            weights=None, q=q, out=np.empty(model.nq), it=0, limit=10, per_start=-1, detect_stall=True,
+            remaining=np.inf, position_tolerance=1e-4, rotation_tolerance=1e-3, damping=1e-2,
+        )  # fmt: skip
+        args.update(kw)
+        return core.run(*args.values())
+
+    *_, it, status = run()  # type: ignore[misc]
+    assert 0 < it <= 10 and status in range(5)  # a start from q0 towards the identity pose
+    with pytest.raises(TypeError, match=r"pinocchio\.Model"):
+        run(model="model")
+    with pytest.raises(ValueError, match="another model"):
+        run(model=other.model, data=other.data)
+    with pytest.raises(ValueError, match="q: expected 6 numbers"):
+        run(q=np.zeros(5))
+    with pytest.raises(TypeError, match="float64"):
+        run(q=np.zeros(6, dtype=np.float32))
+    with pytest.raises(ValueError, match="weights"):
+        run(weights=np.ones(3))
+    with pytest.raises(ValueError, match="out of range"):
+        run(frame_id=10**6)
+    with pytest.raises(ValueError, match="out of range"):
+        run(kind=7)
+    with pytest.raises(ValueError, match="out of range"):
+        core.make_limits(6, 6, True, [0, 9], [0, 1], [0.0, 0.0], [1.0, 1.0], [True, True], [], [], [])
+    with pytest.raises(ValueError, match="different lengths"):
+        core.make_limits(6, 6, True, [0], [0, 1], [0.0], [1.0], [True], [], [], [])
+    np.testing.assert_array_equal(q, robot.q0)  # inputs untouched
