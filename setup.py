@@ -53,7 +53,8 @@ def _extensions() -> list[Extension]:
                 ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
                 ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
             ],
-            extra_compile_args=["-std=c++17", "-O2", "-Wno-deprecated-declarations"],
+            # no fused multiply-add: the same rounding as the Python loop (restarts lower + span u, the steps)
+            extra_compile_args=["-std=c++17", "-O3", "-ffp-contract=off", "-Wno-deprecated-declarations"],
             language="c++",
             optional=True,
         )

@@ -1,10 +1,11 @@
-// robokit.ik._lm — the compiled inner loop of robokit.ik.solve (§4.1).
+// robokit.ik._lm — the compiled search of robokit.ik.solve (§4.1).
 //
-// One Levenberg–Marquardt start, exactly the algorithm of the Python loop `run` in robokit/ik/solver.py
-// (read that module first: its docstring states the problem, the step, the box rule and the damping
-// schedule; this file follows it line by line, with Eigen in place of numpy and the same Pinocchio calls
-// — forwardKinematics, updateFramePlacement, computeFrameJacobian, log6/Jlog6, log3/Jlog3, integrate —
-// made from C++ on the pinocchio.Model and pinocchio.Data objects the Python caller passes).
+// The Levenberg–Marquardt start of the Python loop `run` in robokit/ik/solver.py, and the restarts and the
+// final refinement of its `_search`, ported line by line (read that module first: its docstring states the
+// problem, the step, the box rule and the damping schedule), with Eigen in place of numpy and the same
+// Pinocchio algorithms — forwardKinematics, updateFramePlacement, the frame Jacobian, log6/Jlog6,
+// log3/Jlog3, integrate — called from C++ on the pinocchio.Model and pinocchio.Data the caller passes.
+// The restart configurations are drawn by a Python callable (numpy's seeded generator).
 //
 // Built as an optional extension (setup.py): when it is missing, solve() runs the Python loop. It is
 // compiled against the headers of the `pin` wheel of the build environment and resolves libpinocchio from
@@ -28,6 +29,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -63,6 +65,19 @@ struct Limits {
   std::vector<int> wq;            // wrapped coordinates (revolute with a range ≥ 2π)
   std::vector<double> lo_w, hi_w;
   bool any_revolute = false;
+  bool uniform = false;              // restarts uniform within [lower, lower + span] (solver.py's _restarts)
+  std::vector<double> lower, span;   // (nq,)
+};
+
+// SplitMix64 (Steele, Lea, Flood 2014): u = (z ≫ 11) 2⁻⁵³ ∈ [0, 1), the stream of solver.py's _restarts
+struct SplitMix64 {
+  uint64_t state;
+  double uniform() {
+    state += 0x9E3779B97F4A7C15ULL;
+    uint64_t z = (state ^ (state >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+  }
 };
 
 const char* const kLimitsCapsule = "robokit.ik._lm.Limits";
@@ -210,19 +225,22 @@ struct Problem {
     if (weighted) r.array() *= w.array();
   }
 
-  // J_r = W J_e at q (the residual was last evaluated at q)
-  void jacobian(const VectorXd& q, MatrixXd& J) {
+  // J_r = W J_e at q; data holds the kinematics of q (the residual was last evaluated there), so the
+  // frame Jacobian comes from them without a second forward pass (the Python loop's computeFrameJacobian(q)
+  // makes one: the same numbers)
+  void jacobian(MatrixXd& J) {
     J6.setZero();
+    pinocchio::computeJointJacobians(model, data);
     switch (kind) {
       case kPose: {
-        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL, J6);
+        pinocchio::getFrameJacobian(model, data, fid, pinocchio::LOCAL, J6);
         Eigen::Matrix<double, 6, 6> Jl;
         pinocchio::Jlog6(dM, Jl);
         J.noalias() = Jl * J6;
         break;
       }
       case kDecoupledPose: {
-        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL, J6);
+        pinocchio::getFrameJacobian(model, data, fid, pinocchio::LOCAL, J6);
         Eigen::Matrix3d Jl;
         pinocchio::Jlog3(dM.rotation(), Jl);
         J.resize(6, model.nv);
@@ -231,12 +249,12 @@ struct Problem {
         break;
       }
       case kPosition: {
-        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL_WORLD_ALIGNED, J6);
+        pinocchio::getFrameJacobian(model, data, fid, pinocchio::LOCAL_WORLD_ALIGNED, J6);
         J = J6.topRows<3>();
         break;
       }
       case kOrientation: {
-        pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL, J6);
+        pinocchio::getFrameJacobian(model, data, fid, pinocchio::LOCAL, J6);
         Eigen::Matrix3d Jl;
         pinocchio::Jlog3(Rd, Jl);
         J.noalias() = Jl * J6.bottomRows<3>();
@@ -488,7 +506,7 @@ struct Search {
       if (!(pe > ptol) && !(re > rtol)) return kConverged;  // NaN passes
       prob.dM = dM_keep;
       prob.Rd = Rd_keep;
-      prob.jacobian(q, J);
+      prob.jacobian(J);
       const int m = static_cast<int>(J.rows());
       const bool dual = m <= nv;
       bool have_JTJ = false, have_g = false;
@@ -621,14 +639,14 @@ T* lvalue(PyObject* obj, const char* what) {
 }
 
 const char* make_limits_doc =
-    "make_limits(nq, nv, vector_space, bq, bv, lo_b, hi_b, revolute, wq, lo_w, hi_w)"
-    " -> capsule\n\nThe arrays of robokit.ik.solver._Limits, kept for run().";
+    "make_limits(nq, nv, vector_space, bq, bv, lo_b, hi_b, revolute, wq, lo_w, hi_w, uniform, lower, span)"
+    " -> capsule\n\nThe arrays of robokit.ik.solver._Limits, kept for search().";
 
 PyObject* make_limits(PyObject*, PyObject* args) {
-  int nq, nv, vector_space;
-  PyObject *bq, *bv, *lo_b, *hi_b, *revolute, *wq, *lo_w, *hi_w;
-  if (!PyArg_ParseTuple(args, "iipOOOOOOOO", &nq, &nv, &vector_space, &bq, &bv, &lo_b, &hi_b, &revolute, &wq,
-                        &lo_w, &hi_w))
+  int nq, nv, vector_space, uniform;
+  PyObject *bq, *bv, *lo_b, *hi_b, *revolute, *wq, *lo_w, *hi_w, *lower, *span;
+  if (!PyArg_ParseTuple(args, "iipOOOOOOOOpOO", &nq, &nv, &vector_space, &bq, &bv, &lo_b, &hi_b, &revolute,
+                        &wq, &lo_w, &hi_w, &uniform, &lower, &span))
     return nullptr;
   auto* L = new Limits();
   bool ok = true;
@@ -644,9 +662,13 @@ PyObject* make_limits(PyObject*, PyObject* args) {
   if (ok) L->wq = int_list(wq, "wq", &ok);
   if (ok) L->lo_w = float_list(lo_w, "lo_w", &ok);
   if (ok) L->hi_w = float_list(hi_w, "hi_w", &ok);
+  L->uniform = uniform;
+  if (ok) L->lower = float_list(lower, "lower", &ok);
+  if (ok) L->span = float_list(span, "span", &ok);
   const size_t nb = L->bq.size();
   if (ok && (L->bv.size() != nb || L->lo_b.size() != nb || L->hi_b.size() != nb || rev.size() != nb ||
-             L->lo_w.size() != L->wq.size() || L->hi_w.size() != L->wq.size())) {
+             L->lo_w.size() != L->wq.size() || L->hi_w.size() != L->wq.size() ||
+             L->lower.size() != static_cast<size_t>(nq) || L->span.size() != static_cast<size_t>(nq))) {
     PyErr_SetString(PyExc_ValueError, "make_limits: arrays of different lengths");
     ok = false;
   }
@@ -671,23 +693,29 @@ PyObject* make_limits(PyObject*, PyObject* args) {
   return PyCapsule_New(L, kLimitsCapsule, destroy_limits);
 }
 
-const char* run_doc =
-    "run(model, data, limits, frame_id, kind, target, weights, q, out, it, limit, per_start, detect_stall,"
-    " remaining, position_tolerance, rotation_tolerance, damping) -> (pe, re, F, it, status)\n\n"
-    "One Levenberg-Marquardt start of robokit.ik.solve from q (nq,), the final configuration written into out"
-    " (nq,). kind: 0 pose, 1 decoupled pose, 2 position, 3 orientation; target: the 16 numbers of M* (row"
-    " major) for a pose, p* (3,) for a position, R* (9, row major) for an orientation; weights: (m,) or None;"
-    " per_start < 0: no cap; remaining: seconds left (inf: no time budget). status: 0 converged, 1 stalled,"
-    " 2 start cap, 3 iteration budget, 4 time budget.";
+const char* search_doc =
+    "search(model, data, limits, frame_id, kind, target, weights, q, out, draw, seed, max_iterations, max_restarts,"
+    " max_iterations_per_start, remaining, position_tolerance, rotation_tolerance, damping)"
+    " -> (pe, re, iterations, restarts, reason)\n\n"
+    "The search of robokit.ik.solve (its _search: starts, restarts, the final refinement of the best"
+    " configuration) from q (nq,); the answer is written into out (nq,). kind: 0 pose, 1 decoupled pose,"
+    " 2 position, 3 orientation; target: the 16 numbers of M* (row major) for a pose, p* (3,) for a position,"
+    " R* (9, row major) for an orientation; weights: (m,) or None; restarts: uniform within the limits from"
+    " the SplitMix64 stream of seed when the limits say so (uniform), else draw() (nq,); remaining: seconds left (inf: no time budget). reason: index"
+    " in robokit.ik.solver.REASONS (0 converged, 1 iteration budget, 2 time budget, 3 no progress).";
 
-PyObject* run(PyObject*, PyObject* args) {
-  PyObject *pmodel, *pdata, *plimits, *ptarget, *pweights, *pq, *pout;
-  int fid, kind, detect_stall;
-  long it, limit, per_start;
+enum Reason { kReasonConverged = 0, kReasonIterations = 1, kReasonTime = 2, kReasonNoProgress = 3 };
+constexpr long kPolishIterations = 100;  // solver.py's _POLISH_ITERATIONS
+
+PyObject* search(PyObject*, PyObject* args) {
+  PyObject *pmodel, *pdata, *plimits, *ptarget, *pweights, *pq, *pout, *draw;
+  int fid, kind;
+  long max_iterations, max_restarts, per_start;
+  unsigned long long seed;
   double remaining, ptol, rtol, damping;
-  if (!PyArg_ParseTuple(args, "OOOiiOOOOlllpdddd", &pmodel, &pdata, &plimits, &fid, &kind, &ptarget,
-                        &pweights, &pq, &pout, &it, &limit, &per_start, &detect_stall, &remaining, &ptol,
-                        &rtol, &damping))
+  if (!PyArg_ParseTuple(args, "OOOiiOOOOOKllldddd", &pmodel, &pdata, &plimits, &fid, &kind, &ptarget,
+                        &pweights, &pq, &pout, &draw, &seed, &max_iterations, &max_restarts, &per_start,
+                        &remaining, &ptol, &rtol, &damping))
     return nullptr;
   Model* model = lvalue<Model>(pmodel, "pinocchio.Model");
   if (!model) return nullptr;
@@ -696,19 +724,24 @@ PyObject* run(PyObject*, PyObject* args) {
   auto* L = static_cast<Limits*>(PyCapsule_GetPointer(plimits, kLimitsCapsule));
   if (!L) return nullptr;
   if (L->nq != model->nq || L->nv != model->nv) {
-    PyErr_SetString(PyExc_ValueError, "run: limits made for another model");
+    PyErr_SetString(PyExc_ValueError, "search: limits made for another model");
     return nullptr;
   }
   if (fid < 0 || fid >= static_cast<int>(model->nframes) || kind < 0 || kind > 3) {
-    PyErr_SetString(PyExc_ValueError, "run: frame index or kind out of range");
+    PyErr_SetString(PyExc_ValueError, "search: frame index or kind out of range");
+    return nullptr;
+  }
+  if (!PyCallable_Check(draw) || max_iterations < 1 || max_restarts < 0 || per_start < 1) {
+    PyErr_SetString(PyExc_ValueError, "search: draw must be callable, the budgets positive");
     return nullptr;
   }
   const int m = kind <= kDecoupledPose ? 6 : 3;
+  const int nq = model->nq;
   Buffer target, weights, qbuf, outbuf;
   if (!target.get(ptarget, kind <= kDecoupledPose ? 16 : (kind == kPosition ? 3 : 9), false, "target"))
     return nullptr;
   if (pweights != Py_None && !weights.get(pweights, m, false, "weights")) return nullptr;
-  if (!qbuf.get(pq, model->nq, false, "q") || !outbuf.get(pout, model->nq, true, "out")) return nullptr;
+  if (!qbuf.get(pq, nq, false, "q") || !outbuf.get(pout, nq, true, "out")) return nullptr;
 
   Problem prob(*model, *data, static_cast<pinocchio::FrameIndex>(fid), static_cast<Kind>(kind));
   prob.m = m;
@@ -742,38 +775,92 @@ PyObject* run(PyObject*, PyObject* args) {
       positive(0, 3, prob.mask);
     }
   }
-  VectorXd q = Eigen::Map<const VectorXd>(qbuf.data(), model->nq);
   const bool timed = std::isfinite(remaining);
   Clock::time_point deadline = Clock::now();
   if (timed) deadline += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(remaining));
-  Search search{*model, *L, prob, ptol, rtol, damping, model->nv, VectorXd()};
-  double pe = kNaN, re = kNaN, F = kNaN;
-  Status status;
+  Search lm{*model, *L, prob, ptol, rtol, damping, model->nv, VectorXd()};
+
+  // solver.py's _search: starts until one converges or a budget ends, then the best one refined
+  const long main_budget = max_iterations - std::min(kPolishIterations, max_iterations / 4);
+  long it = 0, restarts = 0;
+  VectorXd q = Eigen::Map<const VectorXd>(qbuf.data(), nq), best;
+  double pe = kNaN, re = kNaN, F = kNaN, best_pe = kNaN, best_re = kNaN, best_F = kNaN;
+  bool have_best = false;
+  int reason = kReasonNoProgress;
+  SplitMix64 stream{static_cast<uint64_t>(seed)};
+  auto keep = [&]() {
+    if (!have_best || best_F > F) {
+      best = q;
+      best_pe = pe;
+      best_re = re;
+      best_F = F;
+      have_best = true;
+    }
+  };
+  auto answer = [&](const VectorXd& x, double e_p, double e_r, int why) -> PyObject* {
+    Eigen::Map<VectorXd>(outbuf.data(), nq) = x;
+    return Py_BuildValue("(ddlli)", e_p, e_r, it, restarts, why);
+  };
   try {
-    status = search.run(q, it, limit, per_start, detect_stall, timed, deadline, pe, re, F);
+    while (true) {
+      Status st = lm.run(q, it, main_budget, per_start, true, timed, deadline, pe, re, F);
+      keep();
+      if (st == kConverged) return answer(q, pe, re, kReasonConverged);
+      if (st == kTime) {
+        reason = kReasonTime;
+        break;
+      }
+      if (st == kIterations || restarts >= max_restarts) {
+        reason = st == kIterations ? kReasonIterations : kReasonNoProgress;
+        q = best;  // refine the best configuration with the iterations kept for it
+        st = lm.run(q, it, max_iterations, -1, false, timed, deadline, pe, re, F);
+        keep();
+        if (st == kConverged) return answer(q, pe, re, kReasonConverged);
+        if (st == kTime) reason = kReasonTime;
+        break;
+      }
+      if (L->uniform) {  // lower + span u, as _restarts computes it
+        for (int i = 0; i < nq; ++i) q[i] = L->lower[i] + L->span[i] * stream.uniform();
+      } else {
+        PyObject* drawn = PyObject_CallNoArgs(draw);
+        if (!drawn) return nullptr;
+        {
+          Buffer b;
+          bool ok = b.get(drawn, nq, false, "draw()");
+          if (ok) q = Eigen::Map<const VectorXd>(b.data(), nq);
+          if (!ok) {
+            Py_DECREF(drawn);
+            return nullptr;
+          }
+        }
+        Py_DECREF(drawn);
+      }
+      ++restarts;
+    }
   } catch (const std::exception& exc) {
-    PyErr_Format(PyExc_RuntimeError, "robokit.ik._lm.run: %s", exc.what());
+    PyErr_Format(PyExc_RuntimeError, "robokit.ik._lm.search: %s", exc.what());
     return nullptr;
   }
-  Eigen::Map<VectorXd>(outbuf.data(), model->nq) = q;
-  return Py_BuildValue("(dddli)", pe, re, F, it, static_cast<int>(status));
+  return answer(best, best_pe, best_re, reason);
 }
 
 PyMethodDef methods[] = {
     {"make_limits", make_limits, METH_VARARGS, make_limits_doc},
-    {"run", run, METH_VARARGS, run_doc},
+    {"search", search, METH_VARARGS, search_doc},
     {nullptr, nullptr, 0, nullptr},
 };
 
 PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_lm", "The compiled inner loop of robokit.ik.solve.", -1, methods,
+    PyModuleDef_HEAD_INIT, "_lm", "The compiled search of robokit.ik.solve.", -1, methods,
     nullptr, nullptr, nullptr, nullptr};
 
 }  // namespace
 
+// API_VERSION: the interface of make_limits/search; robokit.ik.solver uses a core whose number it expects.
 PyMODINIT_FUNC PyInit__lm(void) {
   PyObject* mod = PyModule_Create(&module);
-  if (mod && PyModule_AddStringConstant(mod, "PINOCCHIO_VERSION", PINOCCHIO_VERSION) < 0) {
+  if (mod && (PyModule_AddStringConstant(mod, "PINOCCHIO_VERSION", PINOCCHIO_VERSION) < 0 ||
+              PyModule_AddIntConstant(mod, "API_VERSION", 3) < 0)) {
     Py_DECREF(mod);
     return nullptr;
   }

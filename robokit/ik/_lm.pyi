@@ -1,5 +1,6 @@
 """Type stub of the compiled core of robokit.ik.solve (robokit/ik/_lm.cpp)."""
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -7,6 +8,8 @@ import pinocchio as pin
 
 #: The Pinocchio version whose headers the core was compiled against.
 PINOCCHIO_VERSION: str
+#: The interface of make_limits and search (robokit.ik.solver expects its own number).
+API_VERSION: int
 
 def make_limits(
     nq: int,
@@ -20,8 +23,11 @@ def make_limits(
     wq: list[int],
     lo_w: list[float],
     hi_w: list[float],
+    uniform: bool,
+    lower: list[float],
+    span: list[float],
 ) -> Any: ...
-def run(
+def search(
     model: pin.Model,
     data: pin.Data,
     limits: Any,
@@ -31,12 +37,13 @@ def run(
     weights: np.ndarray | None,
     q: np.ndarray,
     out: np.ndarray,
-    it: int,
-    limit: int,
-    per_start: int,
-    detect_stall: bool,
+    draw: Callable[[], np.ndarray],
+    seed: int,
+    max_iterations: int,
+    max_restarts: int,
+    max_iterations_per_start: int,
     remaining: float,
     position_tolerance: float,
     rotation_tolerance: float,
     damping: float,
-) -> tuple[float, float, float, int, int]: ...
+) -> tuple[float, float, int, int, int]: ...

@@ -39,16 +39,18 @@ Joint limits: coordinates of joints with nq = nv and finite limits stay in [lowe
 wrapped by multiples of 2π into their range; continuous (unit-complex) joints and free-flyers have no
 position limits.
 
-Two implementations of one start (the loop above) run the same steps: the Python loop written out below,
-and its line-by-line port to C++ on the same Pinocchio calls, :mod:`robokit.ik._lm` (``_lm.cpp``), built at
-install time when a C++ compiler is found. The restarts, budgets and the result are Python in both cases.
-``IKOptions.backend`` chooses ("auto": the compiled one when it is available); :data:`COMPILED_CORE` says
-whether it is, and why not.
+Two implementations of this search take the same steps: the Python one written out below (``_python_run``
+and ``_search``), and its line-by-line port to C++ on the same Pinocchio algorithms, :mod:`robokit.ik._lm`
+(``_lm.cpp``), built at install time when a C++ compiler is found; both draw the restarts from the same numpy
+generator. ``IKOptions.backend`` chooses ("auto": the compiled one when it is available); :data:`COMPILED_CORE`
+says whether it is, and why not.
 """
 
 from __future__ import annotations
 
 import math
+import operator
+import secrets
 import time
 import weakref
 from collections.abc import Callable
@@ -96,6 +98,10 @@ BOX_SOLVERS = ("active_set", "proxqp")
 BACKENDS = ("auto", "compiled", "python")
 
 
+#: The interface version of robokit/ik/_lm.cpp that this module calls.
+_CORE_API = 3
+
+
 def _load_core() -> tuple[Any, str]:
     """The compiled core and a sentence on its state; ``None`` when it cannot be used."""
     try:
@@ -107,6 +113,8 @@ def _load_core() -> tuple[Any, str]:
             f"not used: built against Pinocchio {_lm.PINOCCHIO_VERSION}, Pinocchio {pin.__version__} is "
             "imported; reinstall robokit to rebuild it"
         )
+    if getattr(_lm, "API_VERSION", None) != _CORE_API:
+        return None, "not used: built from an older robokit/ik/_lm.cpp; reinstall robokit to rebuild it"
     return _lm, f"robokit.ik._lm, built against Pinocchio {_lm.PINOCCHIO_VERSION}"
 
 
@@ -271,7 +279,7 @@ class IKResult:
         reason: why the solver stopped: one of :data:`REASONS`.
         time_s: wall-clock time of the call [s].
         kind: ``"pose"``, ``"position"`` or ``"orientation"``.
-        backend: the implementation of the starts that ran: ``"compiled"`` or ``"python"``.
+        backend: the implementation of the search that ran: ``"compiled"`` or ``"python"``.
     """
 
     success: bool
@@ -340,7 +348,7 @@ class _Limits:
         self.bq_list, self.bv_list = list(bq), list(bv)
         #: (q index, lower, upper) of every limited coordinate, for the final check of a result
         self.checks = [(i, float(lo[i]), float(hi[i])) for i in sorted(bq + wq)]
-        # uniform restarts with one call when every coordinate is a bounded or wrapped vector coordinate
+        #: restarts uniform within the limits (every coordinate a bounded or wrapped vector coordinate)
         self.uniform = self.vector_space and len(bq) + len(wq) == model.nv
         self.span = hi - lo
         self.qp: Any = None
@@ -363,6 +371,9 @@ class _Limits:
                 self.wq.tolist(),
                 self.lo_w.tolist(),
                 self.hi_w.tolist(),
+                self.uniform,
+                self.lower.tolist(),
+                self.span.tolist(),
             )
         return self._core
 
@@ -411,11 +422,64 @@ class _Limits:
         x = q.tolist()
         return all(lo <= x[i] <= hi for i, lo, hi in self.checks)
 
-    def random(self, gen: np.random.Generator, robot: Robot) -> np.ndarray:
-        """A restart: uniform within the limits (``robot.random_configuration`` for non-vector joints)."""
-        if self.uniform:  # lower + (upper − lower) U: Generator.uniform with arrays takes 7× longer here
-            return self.lower + self.span * gen.random(self.model.nq)
-        return self.project(robot.random_configuration(gen))
+
+_SPLITMIX_GAMMA = 0x9E3779B97F4A7C15
+_MASK64 = (1 << 64) - 1
+
+
+def _seed(rng: Any) -> int:
+    """The 64-bit seed of the uniform restarts: ``rng`` itself (an int ≥ 0, modulo 2⁶⁴), one draw of a
+    numpy Generator, or fresh entropy for ``None``.
+
+    Raises:
+        InvalidArgument: anything else, or a negative int.
+    """
+    if rng is None:
+        return secrets.randbits(64)
+    if isinstance(rng, np.random.Generator):
+        return int(rng.integers(0, 2**64, dtype=np.uint64))
+    try:
+        seed = operator.index(rng)
+    except TypeError:
+        raise InvalidArgument(
+            f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {type(rng).__name__}"
+        ) from None
+    if seed < 0 or isinstance(rng, (bool, np.bool_)):
+        raise InvalidArgument(f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {rng!r}")
+    return seed & _MASK64
+
+
+def _restarts(limits: _Limits, robot: Robot, rng: Any, seed: int) -> Callable[[], np.ndarray]:
+    """draw() → the next restart configuration (nq,).
+
+    Every coordinate bounded (the arms): uniform within the limits, lower + (upper − lower) u with
+    u = (z ≫ 11) 2⁻⁵³ and z the SplitMix64 stream of ``seed`` — the numbers the compiled core draws itself
+    (a numpy generator costs 50–80 µs to make when its code is not in the caches, more than a whole solve).
+    Otherwise (free-flyers, continuous joints): ``robot.random_configuration`` from ``np.random.default_rng(rng)``,
+    brought within the limits."""
+    if not limits.uniform:
+        gen: np.random.Generator | None = None
+
+        def draw_any() -> np.ndarray:
+            nonlocal gen
+            if gen is None:
+                gen = np.random.default_rng(rng)
+            return np.ascontiguousarray(limits.project(robot.random_configuration(gen)), dtype=float)
+
+        return draw_any
+    state, nq = seed, robot.model.nq
+
+    def draw_uniform() -> np.ndarray:
+        nonlocal state
+        u = np.empty(nq)
+        for i in range(nq):  # SplitMix64 (Steele, Lea, Flood 2014)
+            state = (state + _SPLITMIX_GAMMA) & _MASK64
+            z = ((state ^ (state >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+            z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+            u[i] = ((z ^ (z >> 31)) >> 11) * 2.0**-53
+        return limits.lower + limits.span * u
+
+    return draw_uniform
 
 
 def _wrap_into_box(
@@ -770,8 +834,11 @@ def solve(
         q0: first start, shape ``(nq,)``; ``None`` starts from ``robot.q0``. A start outside the limits is
             brought inside first: revolute joints by multiples of 2π when that is enough, other bounded
             coordinates clipped.
-        rng: seed or generator of the random restarts (default seed 0: the same call gives the same result
-            when no time budget is set; ``None`` draws fresh entropy).
+        rng: seed (int ≥ 0) or numpy Generator of the random restarts; default seed 0: the same call gives
+            the same result when no time budget is set, with either backend; ``None`` draws fresh entropy.
+            On robots whose coordinates are all bounded the restarts are uniform within the limits from a
+            SplitMix64 stream of the seed (a Generator gives one draw as seed), else
+            ``robot.random_configuration`` from ``np.random.default_rng(rng)``.
         options: :class:`IKOptions` (tolerances, weights, budgets).
 
     Returns:
@@ -781,8 +848,8 @@ def solve(
         not necessarily those of ``result.q``.
 
     Raises:
-        InvalidArgument: ``robot`` is not a Robot, ``options`` is not an IKOptions, or the weights do not
-            match the kind of target. FrameNotFound: unknown frame. DimensionError, NonFiniteInput,
+        InvalidArgument: ``robot`` is not a Robot, ``options`` is not an IKOptions, the weights do not
+            match the kind of target, or ``rng`` is not a seed, a Generator or None. FrameNotFound: unknown frame. DimensionError, NonFiniteInput,
             NotARotation, InvalidConfiguration: a malformed target or q0.
     """
     t_start = _perf_counter()
@@ -804,24 +871,21 @@ def solve(
     limits = _limits(robot)
     q = limits.project(q_start)
     w = _weight_vector(weights)
-    deadline = math.inf if options.time_budget is None else t_start + options.time_budget
     if robot.model.nv == 0:  # nothing to move: the start is the answer
         _, _, pe, re = _problem(robot, fid, kind, target, w)[0](q)
         converged = not pe > options.position_tolerance and not re > options.rotation_tolerance
         reason = CONVERGED if converged else NO_PROGRESS
         return _result(limits, q, pe, re, 0, 0, t_start, kind, "python", reason)
     if _compiled(options):
-        run = _compiled_run(robot, limits, fid, kind, target, w, options, deadline)
-        backend = "compiled"
-    else:
-        residual, jacobian = _problem(robot, fid, kind, target, w)
-        run = _python_run(robot, limits, residual, jacobian, options, deadline)
-        backend = "python"
-    return _search(robot, limits, run, q, rng, options, kind, t_start, backend)
+        return _compiled_search(robot, limits, fid, kind, target, w, q, rng, options, t_start)
+    residual, jacobian = _problem(robot, fid, kind, target, w)
+    deadline = math.inf if options.time_budget is None else t_start + options.time_budget
+    run = _python_run(robot, limits, residual, jacobian, options, deadline)
+    return _search(robot, limits, run, q, rng, options, kind, t_start)
 
 
 def _compiled(options: IKOptions) -> bool:
-    """Whether the starts run in the compiled core (``IKOptions.backend``)."""
+    """Whether the search runs in the compiled core (``IKOptions.backend``)."""
     if options.backend == "python":
         return False
     if _CORE is None:
@@ -1009,54 +1073,50 @@ def _python_run(
 _CORE_KINDS = {"pose": 0, "decoupled pose": 1, "position": 2, "orientation": 3}
 
 
-def _compiled_run(
+def _compiled_search(
     robot: Robot,
     limits: _Limits,
     fid: int,
     kind: str,
     target: Any,
     w: np.ndarray | None,
+    q: np.ndarray,
+    rng: np.random.Generator | int | None,
     options: IKOptions,
-    deadline: float,
-) -> _Run:
-    """One start of the search by the compiled core (the same steps as :func:`_python_run`)."""
-    model, data, core_limits, core_run = robot.model, robot.data, limits.core(), _CORE.run
-    nq = model.nq
+    t_start: float,
+) -> IKResult:
+    """:func:`_search` by the compiled core (the same starts, steps and restarts)."""
+    model = robot.model
     if kind == "pose":
         code = _CORE_KINDS["pose" if w is None or bool(np.all(w > 0.0)) else "decoupled pose"]
         target = target.homogeneous
     else:
         code = _CORE_KINDS[kind]
-    target = np.ascontiguousarray(target, dtype=float).ravel()
-    ptol, rtol, damping = options.position_tolerance, options.rotation_tolerance, options.damping
-    timed = math.isfinite(deadline)
-
-    def run(
-        q: np.ndarray, it: int, limit: int, per_start: int | float, detect_stall: bool
-    ) -> tuple[Any, ...]:
-        out = np.empty(nq)
-        pe, re, F, it, status = core_run(
-            model,
-            data,
-            core_limits,
-            fid,
-            code,
-            target,
-            w,
-            np.ascontiguousarray(q, dtype=float),
-            out,
-            it,
-            limit,
-            int(per_start) if math.isfinite(per_start) else -1,
-            detect_stall,
-            deadline - _perf_counter() if timed else math.inf,
-            ptol,
-            rtol,
-            damping,
-        )
-        return out, pe, re, F, it, status
-
-    return run
+    seed = _seed(rng)
+    draw = _restarts(limits, robot, rng, seed)
+    out = np.empty(model.nq)
+    remaining = math.inf if options.time_budget is None else t_start + options.time_budget - _perf_counter()
+    pe, re, it, restarts, reason = _CORE.search(
+        model,
+        robot.data,
+        limits.core(),
+        fid,
+        code,
+        np.ascontiguousarray(target, dtype=float).ravel(),
+        w,
+        np.ascontiguousarray(q, dtype=float),
+        out,
+        draw,
+        seed,
+        options.max_iterations,
+        options.max_restarts,
+        options.max_iterations_per_start,
+        remaining,
+        options.position_tolerance,
+        options.rotation_tolerance,
+        options.damping,
+    )
+    return _result(limits, out, pe, re, it, restarts, t_start, kind, "compiled", REASONS[reason])
 
 
 def _search(
@@ -1068,13 +1128,12 @@ def _search(
     options: IKOptions,
     kind: str,
     t_start: float,
-    backend: str,
 ) -> IKResult:
     """Starts from q, then from random configurations, until convergence or a budget ends; then the best
     configuration is refined with the iterations kept for it."""
     budget = options.max_iterations
     main_budget = budget - min(_POLISH_ITERATIONS, budget // 4)
-    gen: np.random.Generator | None = None
+    draw = _restarts(limits, robot, rng, _seed(rng))
     it = restarts = 0
     best: tuple[Any, ...] = ()
     while True:
@@ -1082,7 +1141,7 @@ def _search(
         if not best or best[3] > F:
             best = (q, pe, re, F)
         if status == _CONVERGED:
-            return _result(limits, q, pe, re, it, restarts, t_start, kind, backend)
+            return _result(limits, q, pe, re, it, restarts, t_start, kind, "python")
         if status == _TIME:
             reason = TIME_BUDGET
             break
@@ -1093,16 +1152,14 @@ def _search(
             if best[3] > F:
                 best = (q, pe, re, F)
             if status == _CONVERGED:
-                return _result(limits, q, pe, re, it, restarts, t_start, kind, backend)
+                return _result(limits, q, pe, re, it, restarts, t_start, kind, "python")
             if status == _TIME:
                 reason = TIME_BUDGET
             break
-        if gen is None:
-            gen = np.random.default_rng(rng)
-        q = limits.random(gen, robot)
+        q = draw()
         restarts += 1
     q, pe, re, _ = best
-    return _result(limits, q, pe, re, it, restarts, t_start, kind, backend, reason)
+    return _result(limits, q, pe, re, it, restarts, t_start, kind, "python", reason)
 
 
 def _result(

@@ -62,9 +62,9 @@ def test_the_core_is_built_where_a_compiler_is() -> None:
 def test_compiled_and_python_take_the_same_steps(name: str, frame: str, load: dict, kind: str) -> None:
     """Reachable targets: the same iterations, restarts, reason and success, and the same q up to rounding.
     An unreachable target (moved 3 m away; the iteration budget and the final refinement run): the same
-    reason and the same distance to the target — after hundreds of steps along a flat valley of F the
-    rounding of the two implementations has moved q by up to ~1e-5, and the refinement may count a few
-    iterations more or less."""
+    reason and the same distance to the target up to 1e-4 — after hundreds of steps along a flat valley of F
+    the rounding of the two implementations has moved q by up to ~1e-5 (rotation errors differ by up to 3e-6
+    rad), and the refinement may count a few iterations more or less."""
     robot = robokit.load(name, **load)
     make, extra = KINDS[kind]
     rng = np.random.default_rng(abs(hash((name, kind))) % 2**32)
@@ -84,7 +84,7 @@ def test_compiled_and_python_take_the_same_steps(name: str, frame: str, load: di
         assert (a.backend, b.backend) == ("compiled", "python")
         assert (a.success, a.reason) == (b.success, b.reason)
         for x, y in ((a.position_error, b.position_error), (a.rotation_error, b.rotation_error)):
-            assert (np.isnan(x) and np.isnan(y)) or abs(x - y) <= (1e-9 if reachable else 1e-7 * max(1.0, y))
+            assert (np.isnan(x) and np.isnan(y)) or abs(x - y) <= (1e-9 if reachable else 1e-4 * max(1.0, y))
         if reachable:
             assert (a.iterations, a.restarts) == (b.iterations, b.restarts)
             np.testing.assert_allclose(a.q, b.q, atol=1e-9)
@@ -136,36 +136,64 @@ def test_the_core_checks_what_it_is_given() -> None:
     other = robokit.load("panda")
     model, data = robot.model, robot.data
     limits = solver._limits(robot).core()
-    target = np.eye(4).ravel()
+    target = np.ascontiguousarray(pin.SE3(np.eye(3), np.array([3.0, 0.0, 0.0])).homogeneous).ravel()
     q = robot.q0.copy()
 
-    def run(**kw: object) -> object:
+    def search(**kw: object) -> object:
         args = dict(
             model=model, data=data, limits=limits, frame_id=robot.frame_id("tool0"), kind=0, target=target,
-            weights=None, q=q, out=np.empty(model.nq), it=0, limit=10, per_start=-1, detect_stall=True,
-            remaining=np.inf, position_tolerance=1e-4, rotation_tolerance=1e-3, damping=1e-2,
+            weights=None, q=q, out=np.empty(model.nq), draw=lambda: robot.q0.copy(), seed=0, max_iterations=10,
+            max_restarts=3, per_start=60, remaining=np.inf, position_tolerance=1e-4, rotation_tolerance=1e-3,
+            damping=1e-2,
         )  # fmt: skip
         args.update(kw)
-        return core.run(*args.values())
+        return core.search(*args.values())
 
-    *_, it, status = run()  # type: ignore[misc]
-    assert 0 < it <= 10 and status in range(5)  # a start from q0 towards the identity pose
+    *_, it, restarts, reason = search()  # type: ignore[misc]
+    assert 0 < it <= 10 and 0 <= restarts <= 3 and reason in range(len(solver.REASONS))
     with pytest.raises(TypeError, match=r"pinocchio\.Model"):
-        run(model="model")
+        search(model="model")
     with pytest.raises(ValueError, match="another model"):
-        run(model=other.model, data=other.data)
+        search(model=other.model, data=other.data)
     with pytest.raises(ValueError, match="q: expected 6 numbers"):
-        run(q=np.zeros(5))
+        search(q=np.zeros(5))
     with pytest.raises(TypeError, match="float64"):
-        run(q=np.zeros(6, dtype=np.float32))
+        search(q=np.zeros(6, dtype=np.float32))
     with pytest.raises(ValueError, match="weights"):
-        run(weights=np.ones(3))
+        search(weights=np.ones(3))
     with pytest.raises(ValueError, match="out of range"):
-        run(frame_id=10**6)
+        search(frame_id=10**6)
     with pytest.raises(ValueError, match="out of range"):
-        run(kind=7)
-    with pytest.raises(ValueError, match="out of range"):
-        core.make_limits(6, 6, True, [0, 9], [0, 1], [0.0, 0.0], [1.0, 1.0], [True, True], [], [], [])
+        search(kind=7)
+    with pytest.raises(ValueError, match="callable"):
+        search(draw=None)
+    # restarts of a robot with unbounded coordinates are drawn by the callable (the Talos free-flyer; a start
+    # is abandoned after one iteration)
+    talos = robokit.load("talos")
+    far = dict(
+        model=talos.model, data=talos.data, limits=solver._limits(talos).core(),
+        frame_id=talos.frame_id("gripper_left_base_link"), q=talos.q0.copy(), out=np.empty(talos.model.nq),
+        max_iterations=500, per_start=1,
+    )  # fmt: skip
+    with pytest.raises(ValueError, match=r"draw\(\): expected 39 numbers"):
+        search(draw=lambda: np.zeros(2), **far)
+    with pytest.raises(ZeroDivisionError):
+        search(draw=lambda: 1 / 0, **far)  # the callable's error is passed on
+    ones = [1.0] * 6
     with pytest.raises(ValueError, match="different lengths"):
-        core.make_limits(6, 6, True, [0], [0, 1], [0.0], [1.0], [True], [], [], [])
+        core.make_limits(6, 6, True, [0], [0], [0.0], [1.0], [True], [], [], [], True, ones, ones[:5])
+    with pytest.raises(ValueError, match="out of range"):
+        core.make_limits(
+            6, 6, True, [0, 9], [0, 1], [0.0] * 2, [1.0] * 2, [True] * 2, [], [], [], True, ones, ones
+        )
+    with pytest.raises(ValueError, match="different lengths"):
+        core.make_limits(6, 6, True, [0], [0, 1], [0.0], [1.0], [True], [], [], [], True, ones, ones)
     np.testing.assert_array_equal(q, robot.q0)  # inputs untouched
+
+
+def test_a_core_with_another_interface_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    if core is None:
+        pytest.skip(f"compiled core: {solver.COMPILED_CORE}")
+    monkeypatch.setattr(core, "API_VERSION", solver._CORE_API + 1)
+    loaded, status = solver._load_core()
+    assert loaded is None and "older robokit/ik/_lm.cpp" in status

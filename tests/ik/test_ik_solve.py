@@ -323,10 +323,14 @@ def test_restarts_are_counted_and_seeded() -> None:
     robot, frame = arm("panda")
     target, q0 = _target_that_needs_restarts()
     a = solve(robot, target, frame, q0=q0, rng=5)
-    b = solve(robot, target, frame, q0=q0, rng=np.random.default_rng(5))
+    b = solve(robot, target, frame, q0=q0, rng=5)
     assert a.success and b.success and a.restarts >= 1
     np.testing.assert_array_equal(a.q, b.q)
     assert (a.iterations, a.restarts) == (b.iterations, b.restarts)
+    # a Generator gives one draw as the seed: the same generator state, the same answer
+    c, d = (solve(robot, target, frame, q0=q0, rng=np.random.default_rng(5)) for _ in range(2))
+    assert c.success and (c.iterations, c.restarts) == (d.iterations, d.restarts)
+    np.testing.assert_array_equal(c.q, d.q)
     others = [solve(robot, target, frame, q0=q0, rng=seed) for seed in range(6, 12)]
     assert all(o.success for o in others)
     assert any(not np.array_equal(o.q, a.q) for o in others)  # the seed does drive the restarts
@@ -535,3 +539,25 @@ def test_options_normalise_their_values() -> None:
     options = IKOptions(weights=np.array([1, 2, 3]), max_iterations=np.int64(50), time_budget=1)
     assert options.weights == (1.0, 2.0, 3.0) and isinstance(options.max_iterations, int)
     assert options.time_budget == 1.0 and options.max_restarts == IKOptions().max_restarts
+
+
+def test_restarts_are_uniform_within_the_limits_and_the_rng_is_checked() -> None:
+    """The SplitMix64 restarts of a bounded arm: within [lower, upper], mean and spread of a uniform law;
+    a bad rng is refused before any work."""
+    robot, frame = arm("panda")
+    limits = solver._limits(robot)
+    draw = solver._restarts(limits, robot, 0, solver._seed(123))
+    x = np.array([draw() for _ in range(4000)])
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    assert np.all(x >= lo) and np.all(x <= hi)
+    u = (x - lo) / (hi - lo)
+    np.testing.assert_allclose(u.mean(axis=0), 0.5, atol=0.02)  # σ of the mean: 0.0046
+    np.testing.assert_allclose(u.var(axis=0), 1.0 / 12.0, atol=0.006)
+    assert abs(np.corrcoef(u[:-1, 0], u[1:, 0])[0, 1]) < 0.05  # no serial correlation
+    again = solver._restarts(limits, robot, 0, solver._seed(123))
+    np.testing.assert_array_equal(again(), x[0])
+    assert solver._seed(2**64 + 3) == 3 and 0 <= solver._seed(None) < 2**64
+    target = placement(robot, robot.q0, frame)
+    for bad in (-1, 1.5, "seed", True):
+        with pytest.raises(InvalidArgument, match="rng"):
+            solve(robot, target, frame, rng=bad)
