@@ -186,7 +186,7 @@ _T_NARROW = (
 
 
 _ik = _chapter("ik", "ik", "examples/ch4_inverse_kinematics")
-_T_SOLVE = ("tests/ik/test_ik_solve.py", "tests/ik/test_ik_textbook.py")
+_T_SOLVE = ("tests/ik/test_ik_solve.py", "tests/ik/test_ik_compiled.py", "tests/ik/test_ik_textbook.py")
 _T_TRACK = ("tests/ik/test_ik_tracking.py", "tests/ik/test_ik_textbook.py")
 _T_TASKS = ("tests/ik/test_ik_tasks.py", "tests/ik/test_ik_hierarchy.py", "tests/ik/test_ik_textbook.py")
 

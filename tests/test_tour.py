@@ -96,7 +96,8 @@ def _check_chapter4(text: str, out: Path, index: str) -> None:
     )
     assert 0.0 <= pos <= 1e-4 and 0.0 <= rot <= 1e-3
     iterations, restarts, ms, margin = _floats(
-        r"(\d+) iterations, (\d+) restarts, (\S+) ms; smallest margin to a joint limit (\S+) rad", ch4
+        r"(\d+) iterations, (\d+) restarts, (\S+) ms \(\w+ search\); smallest margin to a joint limit (\S+) rad",
+        ch4,
     )
     assert iterations >= 1 and restarts >= 0 and ms > 0.0 and margin >= 0.0
     assert f"{n}/{n} successes within the limits" in ch4

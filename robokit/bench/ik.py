@@ -391,7 +391,7 @@ def _robokit_solver(problem: Problem, backend: str) -> tuple[Solver, str]:
             problem.targets[i],
             frame,
             q0=problem.starts[i],
-            rng=problem.seeds[i],  # the generator is made when a restart needs it
+            rng=problem.seeds[i],  # a seed: the restarts of these arms come from its SplitMix64 stream
             options=options,
         )
         return Outcome(np.asarray(r.q), int(r.iterations), int(r.restarts), bool(r.success))

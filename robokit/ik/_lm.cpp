@@ -5,7 +5,8 @@
 // problem, the step, the box rule and the damping schedule), with Eigen in place of numpy and the same
 // Pinocchio algorithms — forwardKinematics, updateFramePlacement, the frame Jacobian, log6/Jlog6,
 // log3/Jlog3, integrate — called from C++ on the pinocchio.Model and pinocchio.Data the caller passes.
-// The restart configurations are drawn by a Python callable (numpy's seeded generator).
+// Restarts: on robots whose coordinates are all bounded on both sides, uniform within the limits from the
+// SplitMix64 stream of the seed (as solver.py's _restarts draws them); else by a Python callable (numpy).
 //
 // Built as an optional extension (setup.py): when it is missing, solve() runs the Python loop. It is
 // compiled against the headers of the `pin` wheel of the build environment and resolves libpinocchio from
@@ -448,7 +449,8 @@ struct Search {
       step(q, neg, out);
     }
   }
-  VectorXd neg;  // workspace of step_back
+  VectorXd neg;              // workspace of step_back
+  bool interrupted = false;  // a signal handler raised (PyErr_CheckSignals)
 
   // the box-constrained step from q (s: the unconstrained one, δ = −s) → q ⊕ δ, s = −δ, held set
   void box_step(const VectorXd& q, VectorXd& s, const MatrixXd& JTJ, double lam, VectorXd& qn,
@@ -503,7 +505,8 @@ struct Search {
     pinocchio::SE3 dM_keep = prob.dM;
     Eigen::Matrix3d Rd_keep = prob.Rd;
     while (true) {
-      if (!(pe > ptol) && !(re > rtol)) return kConverged;  // NaN passes
+      // NaN (an error the target does not have) passes; F is finite unless q is not
+      if (!(pe > ptol) && !(re > rtol) && F < std::numeric_limits<double>::infinity()) return kConverged;
       prob.dM = dM_keep;
       prob.Rd = Rd_keep;
       prob.jacobian(J);
@@ -524,6 +527,10 @@ struct Search {
       while (true) {  // trial steps, λ growing, until one lowers F
         if (it >= limit) return kIterations;
         if (timed && Clock::now() > deadline) return kTime;
+        if ((it & 1023) == 0 && PyErr_CheckSignals() < 0) {  // Ctrl-C: the caller raises
+          interrupted = true;
+          return kTime;
+        }
         ++it;
         ++run_it;
         A = JJ;
@@ -775,10 +782,10 @@ PyObject* search(PyObject*, PyObject* args) {
       positive(0, 3, prob.mask);
     }
   }
-  const bool timed = std::isfinite(remaining);
+  const bool timed = remaining < 1e9;  // longer budgets (and inf) would overflow the clock: none then
   Clock::time_point deadline = Clock::now();
   if (timed) deadline += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(remaining));
-  Search lm{*model, *L, prob, ptol, rtol, damping, model->nv, VectorXd()};
+  Search lm{*model, *L, prob, ptol, rtol, damping, model->nv, VectorXd(), false};
 
   // solver.py's _search: starts until one converges or a budget ends, then the best one refined
   const long main_budget = max_iterations - std::min(kPolishIterations, max_iterations / 4);
@@ -804,6 +811,7 @@ PyObject* search(PyObject*, PyObject* args) {
   try {
     while (true) {
       Status st = lm.run(q, it, main_budget, per_start, true, timed, deadline, pe, re, F);
+      if (lm.interrupted) return nullptr;
       keep();
       if (st == kConverged) return answer(q, pe, re, kReasonConverged);
       if (st == kTime) {
@@ -814,6 +822,7 @@ PyObject* search(PyObject*, PyObject* args) {
         reason = st == kIterations ? kReasonIterations : kReasonNoProgress;
         q = best;  // refine the best configuration with the iterations kept for it
         st = lm.run(q, it, max_iterations, -1, false, timed, deadline, pe, re, F);
+        if (lm.interrupted) return nullptr;
         keep();
         if (st == kConverged) return answer(q, pe, re, kReasonConverged);
         if (st == kTime) reason = kReasonTime;

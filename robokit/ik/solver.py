@@ -34,15 +34,19 @@ the limits, or a slow crawl near a singularity), when no descent step exists, or
 configuration over all starts is kept, and when no start converges it is refined to a local minimum with
 the last iterations of the budget.
 
-Joint limits: coordinates of joints with nq = nv and finite limits stay in [lower, upper] in every iterate
-(for them q ⊕ δ = q + δ); revolute joints whose range is at least 2π (the UR5's ±2π) are not bounded but
-wrapped by multiples of 2π into their range; continuous (unit-complex) joints and free-flyers have no
-position limits.
+Joint limits: coordinates of joints with nq = nv and finite limits (|limit| < 1e10: hand-built models carry
+±DBL_MAX for none) stay in [lower, upper] in every iterate (for them q ⊕ δ = q + δ); revolute joints whose
+range is at least 2π (the UR5's ±2π) are not bounded but wrapped by multiples of 2π into their range;
+continuous (unit-complex) joints, free-flyers and spherical joints have no position limits, and neither do
+the coordinates of a composite joint with nq ≠ nv (a composite holding a spherical joint): those limits are
+neither enforced nor checked by ``IKResult.success``.
 
 Two implementations of this search take the same steps: the Python one written out below (``_python_run``
 and ``_search``), and its line-by-line port to C++ on the same Pinocchio algorithms, :mod:`robokit.ik._lm`
-(``_lm.cpp``), built at install time when a C++ compiler is found; both draw the restarts from the same numpy
-generator. ``IKOptions.backend`` chooses ("auto": the compiled one when it is available); :data:`COMPILED_CORE`
+(``_lm.cpp``), built at install time when a C++ compiler is found; both draw the same restarts
+(:func:`_restarts`), and they agree on success and reason (the iteration counts can differ where a start ends
+on a threshold — the 10 % stall test, the λ ceiling — by rounding: measured in 4 % of the failed solves of a
+sweep of 11 700, and 1 in 60 reachable ones). ``IKOptions.backend`` chooses ("auto": the compiled one when it is available); :data:`COMPILED_CORE`
 says whether it is, and why not.
 """
 
@@ -313,6 +317,7 @@ class _Limits:
         self.lower, self.upper = lo, hi
         self.vector_space = model.nq == model.nv and all(j.nq == j.nv for j in model.joints[1:])
         bq, bv, wq, rq = [], [], [], []
+        two_sided = 0
         for joint in model.joints[1:]:
             if joint.nq != joint.nv:  # free-flyer, spherical, planar, continuous: no position limits
                 continue
@@ -321,6 +326,7 @@ class _Limits:
                 low, up = lo[i] > -1e10, hi[i] < 1e10
                 if not (low or up):
                     continue
+                two_sided += low and up
                 revolute = joint.nq == 1 and joint.shortname() in _REVOLUTE and low and up
                 if revolute and hi[i] - lo[i] >= _TWO_PI - 1e-6:
                     wq.append(i)
@@ -348,9 +354,9 @@ class _Limits:
         self.bq_list, self.bv_list = list(bq), list(bv)
         #: (q index, lower, upper) of every limited coordinate, for the final check of a result
         self.checks = [(i, float(lo[i]), float(hi[i])) for i in sorted(bq + wq)]
-        #: restarts uniform within the limits (every coordinate a bounded or wrapped vector coordinate)
-        self.uniform = self.vector_space and len(bq) + len(wq) == model.nv
-        self.span = hi - lo
+        #: restarts uniform within the limits: every coordinate a vector coordinate bounded on both sides
+        self.uniform = self.vector_space and two_sided == model.nv
+        self.span = hi - lo if self.uniform else np.zeros(model.nq)
         self.qp: Any = None
         self._core: Any = None
         #: identity matrices of every size the normal equations take
@@ -835,8 +841,8 @@ def solve(
             brought inside first: revolute joints by multiples of 2π when that is enough, other bounded
             coordinates clipped.
         rng: seed (int ≥ 0) or numpy Generator of the random restarts; default seed 0: the same call gives
-            the same result when no time budget is set, with either backend; ``None`` draws fresh entropy.
-            On robots whose coordinates are all bounded the restarts are uniform within the limits from a
+            the same result when no time budget is set (both backends draw the same restarts); ``None`` draws
+            fresh entropy. On robots whose coordinates are all bounded on both sides the restarts are uniform within the limits from a
             SplitMix64 stream of the seed (a Generator gives one draw as seed), else
             ``robot.random_configuration`` from ``np.random.default_rng(rng)``.
         options: :class:`IKOptions` (tolerances, weights, budgets).
@@ -972,7 +978,8 @@ def _python_run(
         run_it = slow = 0
         held: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         while True:
-            if not pe > ptol and not re > rtol:  # NaN (a kind of error the target does not have) passes
+            # NaN (an error the target does not have) passes; F is finite unless q is not
+            if not pe > ptol and not re > rtol and math.isfinite(F):
                 return q, pe, re, F, it, _CONVERGED
             J = jacobian(q, aux)
             m = J.shape[0]
@@ -1069,6 +1076,8 @@ def _python_run(
     return run
 
 
+_LONG_MAX = 2**31 - 1
+
 #: The kinds of target as the compiled core numbers them (a pose with some zero weights is "decoupled").
 _CORE_KINDS = {"pose": 0, "decoupled pose": 1, "position": 2, "orientation": 3}
 
@@ -1108,9 +1117,9 @@ def _compiled_search(
         out,
         draw,
         seed,
-        options.max_iterations,
-        options.max_restarts,
-        options.max_iterations_per_start,
+        min(options.max_iterations, _LONG_MAX),  # C longs: larger budgets are the same as no budget
+        min(options.max_restarts, _LONG_MAX),
+        min(options.max_iterations_per_start, _LONG_MAX),
         remaining,
         options.position_tolerance,
         options.rotation_tolerance,
@@ -1177,7 +1186,7 @@ def _result(
     """The result; success is re-checked here: tolerances met (reason "converged") and limits held."""
     q = np.array(q)
     return IKResult(
-        success=reason == CONVERGED and limits.within(q),
+        success=reason == CONVERGED and limits.within(q) and bool(np.isfinite(q).all()),
         q=q,
         position_error=pe,
         rotation_error=re,

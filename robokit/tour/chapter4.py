@@ -275,7 +275,8 @@ def build(quick: bool = False) -> Chapter:
         f"{np.linalg.norm(M_star.translation - hand0.translation):.3f} m and {turn:.0f}° from the hand at q0",
         f"  from q0: success {result.success} ({result.reason}), position error {e(result.position_error)} m, "
         f"rotation error {e(result.rotation_error)} rad,",
-        f"    {result.iterations} iterations, {result.restarts} restarts, {result.time_s * 1e3:.2f} ms; "
+        f"    {result.iterations} iterations, {result.restarts} restarts, {result.time_s * 1e3:.2f} ms "
+        f"({result.backend} search); "
         f"smallest margin to a joint limit {margin:.3f} rad",
         f"  from {RANDOM_STARTS} seeded random starts: {robust_within}/{RANDOM_STARTS} successes within the "
         f"limits, {sum(r.restarts for r in robust)} restarts in all, iterations median {np.median(its):.0f} "
