@@ -115,8 +115,11 @@ struct Buffer {
   Py_ssize_t size() const { return view.len / 8; }
 };
 
-std::vector<int> int_list(PyObject* seq, const char* name, bool* ok) {
-  std::vector<int> out;
+// The items of a Python sequence converted by `convert` (PyLong_AsLong, PyFloat_AsDouble); *ok = false and a
+// Python error set when one fails.
+template <class T, class Item>
+std::vector<T> items(PyObject* seq, const char* name, bool* ok, Item (*convert)(PyObject*)) {
+  std::vector<T> out;
   PyObject* fast = PySequence_Fast(seq, name);
   if (!fast) {
     *ok = false;
@@ -125,36 +128,23 @@ std::vector<int> int_list(PyObject* seq, const char* name, bool* ok) {
   Py_ssize_t n = PySequence_Fast_GET_SIZE(fast);
   out.reserve(n);
   for (Py_ssize_t i = 0; i < n; ++i) {
-    long v = PyLong_AsLong(PySequence_Fast_GET_ITEM(fast, i));
-    if (v == -1 && PyErr_Occurred()) {
+    Item v = convert(PySequence_Fast_GET_ITEM(fast, i));
+    if (v == static_cast<Item>(-1) && PyErr_Occurred()) {
       *ok = false;
       break;
     }
-    out.push_back(static_cast<int>(v));
+    out.push_back(static_cast<T>(v));
   }
   Py_DECREF(fast);
   return out;
 }
 
+std::vector<int> int_list(PyObject* seq, const char* name, bool* ok) {
+  return items<int, long>(seq, name, ok, PyLong_AsLong);
+}
+
 std::vector<double> float_list(PyObject* seq, const char* name, bool* ok) {
-  std::vector<double> out;
-  PyObject* fast = PySequence_Fast(seq, name);
-  if (!fast) {
-    *ok = false;
-    return out;
-  }
-  Py_ssize_t n = PySequence_Fast_GET_SIZE(fast);
-  out.reserve(n);
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    double v = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, i));
-    if (v == -1.0 && PyErr_Occurred()) {
-      *ok = false;
-      break;
-    }
-    out.push_back(v);
-  }
-  Py_DECREF(fast);
-  return out;
+  return items<double, double>(seq, name, ok, PyFloat_AsDouble);
 }
 
 // -- the error e(q) of a target and its Jacobian (the _*_problem closures of solver.py) -----------------------

@@ -44,10 +44,10 @@ neither enforced nor checked by ``IKResult.success``.
 Two implementations of this search take the same steps: the Python one written out below (``_python_run``
 and ``_search``), and its line-by-line port to C++ on the same Pinocchio algorithms, :mod:`robokit.ik._lm`
 (``_lm.cpp``), built at install time when a C++ compiler is found; both draw the same restarts
-(:func:`_restarts`), and they agree on success and reason (the iteration counts can differ where a start ends
-on a threshold — the 10 % stall test, the λ ceiling — by rounding: measured in 4 % of the failed solves of a
-sweep of 11 700, and 1 in 60 reachable ones). ``IKOptions.backend`` chooses ("auto": the compiled one when it is available); :data:`COMPILED_CORE`
-says whether it is, and why not.
+(:func:`_restarts`), and they agree on success and reason. Their iteration counts can differ where a start
+ends on a threshold (the 10 % stall test, the λ ceiling) by rounding: measured in 4 % of the failed solves
+of a sweep of 11 700, and in 1 of 60 reachable ones. ``IKOptions.backend`` chooses ("auto": the compiled one
+when it is available); :data:`COMPILED_CORE` says whether it is, and why not.
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ TARGET_KINDS = ("pose", "position", "orientation")
 #: Solvers of the box-constrained step: robokit's primal active set, or a ProxSuite dense box QP.
 BOX_SOLVERS = ("active_set", "proxqp")
 
-#: Implementations of one start: the compiled core when it is available (else Python), or either one.
+#: Implementations of the search: the compiled core when it is available (else Python), or either one.
 BACKENDS = ("auto", "compiled", "python")
 
 
@@ -458,11 +458,11 @@ def _seed(rng: Any) -> int:
 def _restarts(limits: _Limits, robot: Robot, rng: Any, seed: int) -> Callable[[], np.ndarray]:
     """draw() → the next restart configuration (nq,).
 
-    Every coordinate bounded (the arms): uniform within the limits, lower + (upper − lower) u with
-    u = (z ≫ 11) 2⁻⁵³ and z the SplitMix64 stream of ``seed`` — the numbers the compiled core draws itself
-    (a numpy generator costs 50–80 µs to make when its code is not in the caches, more than a whole solve).
-    Otherwise (free-flyers, continuous joints): ``robot.random_configuration`` from ``np.random.default_rng(rng)``,
-    brought within the limits."""
+    Every coordinate bounded on both sides (the arms): uniform within the limits, lower + (upper − lower) u
+    with u = (z ≫ 11) 2⁻⁵³ and z the SplitMix64 stream of ``seed``, the numbers the compiled core draws
+    itself (a numpy generator costs 50–80 µs to make when its code is not in the caches, more than a whole
+    solve). Otherwise (free-flyers, continuous joints, one-sided limits): ``robot.random_configuration``
+    from ``np.random.default_rng(rng)``, brought within the limits."""
     if not limits.uniform:
         gen: np.random.Generator | None = None
 
@@ -842,9 +842,9 @@ def solve(
             coordinates clipped.
         rng: seed (int ≥ 0) or numpy Generator of the random restarts; default seed 0: the same call gives
             the same result when no time budget is set (both backends draw the same restarts); ``None`` draws
-            fresh entropy. On robots whose coordinates are all bounded on both sides the restarts are uniform within the limits from a
-            SplitMix64 stream of the seed (a Generator gives one draw as seed), else
-            ``robot.random_configuration`` from ``np.random.default_rng(rng)``.
+            fresh entropy. On robots whose coordinates are all bounded on both sides the restarts are
+            uniform within the limits from a SplitMix64 stream of the seed (a Generator gives one draw as
+            seed), else ``robot.random_configuration`` from ``np.random.default_rng(rng)``.
         options: :class:`IKOptions` (tolerances, weights, budgets).
 
     Returns:
@@ -855,8 +855,9 @@ def solve(
 
     Raises:
         InvalidArgument: ``robot`` is not a Robot, ``options`` is not an IKOptions, the weights do not
-            match the kind of target, or ``rng`` is not a seed, a Generator or None. FrameNotFound: unknown frame. DimensionError, NonFiniteInput,
-            NotARotation, InvalidConfiguration: a malformed target or q0.
+            match the kind of target, or ``rng`` is not a seed, a Generator or None. FrameNotFound: unknown
+            frame. DimensionError, NonFiniteInput, NotARotation, InvalidConfiguration: a malformed target or
+            q0.
     """
     t_start = _perf_counter()
     if not isinstance(robot, Robot):
@@ -1076,6 +1077,7 @@ def _python_run(
     return run
 
 
+#: Budgets given to the compiled core are clipped to this (a C long, 32 bits on some platforms).
 _LONG_MAX = 2**31 - 1
 
 #: The kinds of target as the compiled core numbers them (a pose with some zero weights is "decoupled").
