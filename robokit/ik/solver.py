@@ -52,6 +52,7 @@ when it is available); :data:`COMPILED_CORE` says whether it is, and why not.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import operator
 import secrets
@@ -111,7 +112,12 @@ def _load_core() -> tuple[Any, str]:
     try:
         from robokit.ik import _lm
     except ImportError as exc:
-        return None, f"not available ({exc}); reinstall robokit with a C++17 compiler to build it"
+        if importlib.util.find_spec("robokit.ik._lm") is None:
+            return None, (
+                "not available: not built (the install found no C++17 compiler, or the build failed); "
+                "reinstall robokit with one to build it"
+            )
+        return None, f"not available: it does not load ({exc}); reinstall robokit to rebuild it"
     if pin.__version__ != _lm.PINOCCHIO_VERSION:
         return None, (
             f"not used: built against Pinocchio {_lm.PINOCCHIO_VERSION}, Pinocchio {pin.__version__} is "
