@@ -4,7 +4,9 @@ joints; the budgets; the backend option; and the core's own checks of what it is
 
 from __future__ import annotations
 
+import os
 import shutil
+import sys
 import sysconfig
 import zlib
 
@@ -49,10 +51,16 @@ def _placement(robot: robokit.Robot, q: np.ndarray, frame: str) -> pin.SE3:
 
 
 def test_the_core_is_built_where_a_compiler_is() -> None:
-    """The install builds the core when a C++ compiler is there (else the Python loop runs, and says why)."""
+    """On Linux with a C++ compiler and Python's headers the install builds the core, and it loads. Elsewhere
+    the build is attempted but not required: without the core the Python loop runs and COMPILED_CORE says
+    why."""
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the core's build and loading are checked on Linux")
     compiler = str(sysconfig.get_config_var("CXX") or "c++").split()[0]
     if shutil.which(compiler) is None and shutil.which("c++") is None:
         pytest.skip("no C++ compiler on this machine")
+    if not os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")):
+        pytest.skip("no Python headers (python3-dev) on this machine")
     assert core is not None, solver.COMPILED_CORE
     assert solver.COMPILED_CORE.startswith("robokit.ik._lm, built against Pinocchio " + pin.__version__)
 
