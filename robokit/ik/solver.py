@@ -683,6 +683,11 @@ def _weight_vector(weights: tuple[float, ...] | None) -> np.ndarray | None:
     return None if weights is None or all(x == 1.0 for x in weights) else np.array(weights)
 
 
+def _calls(robot: Robot) -> tuple[pin.Model, pin.Data, Any, Any, Any]:
+    """Model, data and the Pinocchio calls of the residual closures (bound to locals: looked up once)."""
+    return robot.model, robot.data, _forward_kinematics, _update_frame_placement, _frame_jacobian
+
+
 def _problem(
     robot: Robot, fid: int, kind: str, target: Any, w: np.ndarray | None
 ) -> tuple[_Residual, _Jacobian]:
@@ -701,13 +706,7 @@ def _pose_problem(
     robot: Robot, fid: int, target: pin.SE3, w: np.ndarray | None
 ) -> tuple[_Residual, _Jacobian]:
     """e = log₆(M*⁻¹ M_f(q)), J_e = Jlog₆ · ᶠJ (LOCAL); errors ‖R*ᵀ(p − p*)‖ = ‖p − p*‖ and ‖log₃(R*ᵀR)‖."""
-    model, data, fk, ufp, jac = (
-        robot.model,
-        robot.data,
-        _forward_kinematics,
-        _update_frame_placement,
-        _frame_jacobian,
-    )
+    model, data, fk, ufp, jac = _calls(robot)
     Ti = target.inverse()
     wc = None if w is None else w[:, None]
 
@@ -734,13 +733,7 @@ def _decoupled_pose_problem(
 ) -> tuple[_Residual, _Jacobian]:
     """Some weights are zero: e = [R*ᵀ(p − p*); log₃(R*ᵀR)] (target axes), J_e = [R*ᵀR ᶠJ_lin; Jlog₃ ᶠJ_ang],
     errors over the weighted axes (NaN for a block with no weighted axis)."""
-    model, data, fk, ufp, jac = (
-        robot.model,
-        robot.data,
-        _forward_kinematics,
-        _update_frame_placement,
-        _frame_jacobian,
-    )
+    model, data, fk, ufp, jac = _calls(robot)
     Ti = target.inverse()
     wc = w[:, None]
     mask_t, mask_r = w[:3] > 0.0, w[3:] > 0.0
@@ -774,13 +767,7 @@ def _position_problem(
     robot: Robot, fid: int, p_star: np.ndarray, w: np.ndarray | None, mask: np.ndarray | None
 ) -> tuple[_Residual, _Jacobian]:
     """e = p_f(q) − p* (world axes), J_e = rows 0:3 of the LOCAL_WORLD_ALIGNED Jacobian."""
-    model, data, fk, ufp, jac = (
-        robot.model,
-        robot.data,
-        _forward_kinematics,
-        _update_frame_placement,
-        _frame_jacobian,
-    )
+    model, data, fk, ufp, jac = _calls(robot)
     wc = None if w is None else w[:, None]
 
     def residual(q: np.ndarray) -> tuple[np.ndarray, Any, float, float]:
@@ -799,13 +786,7 @@ def _orientation_problem(
     robot: Robot, fid: int, R_star: np.ndarray, w: np.ndarray | None, mask: np.ndarray | None
 ) -> tuple[_Residual, _Jacobian]:
     """e = log₃(R*ᵀ R_f(q)), J_e = Jlog₃(R*ᵀR_f) · rows 3:6 of ᶠJ (LOCAL)."""
-    model, data, fk, ufp, jac = (
-        robot.model,
-        robot.data,
-        _forward_kinematics,
-        _update_frame_placement,
-        _frame_jacobian,
-    )
+    model, data, fk, ufp, jac = _calls(robot)
     Rt = np.ascontiguousarray(R_star.T)
     wc = None if w is None else w[:, None]
 
