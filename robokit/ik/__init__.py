@@ -7,7 +7,8 @@
 - :func:`track`  closed-loop IK along an SE(3) trajectory (§4.2): q̇ from the feed-forward velocity and the
   error correction ė = −λe; :func:`straight_line` and :func:`circle` make trajectories.
 - Tasks (§4.3) — :class:`FrameTask`, :class:`PositionTask`, :class:`OrientationTask`, :class:`PostureTask`,
-  :class:`ComTask`, :class:`JointLimitTask` — give (A, b) with A q̇ = b; :func:`weighted` (§4.3.1),
+  :class:`ComTask`, :class:`JointLimitTask` — hold the only definition of each error e(q) and its Jacobian,
+  evaluated on a :class:`Configuration` (the kinematics computed once), and give (A, b) with A q̇ = b; :func:`weighted` (§4.3.1),
   :func:`strict` (§4.3.2, null-space projection, any number of levels) and :func:`hierarchical_qp`
   (level by level with ProxSuite, with joint position and velocity limits) combine them;
   :func:`priority_demonstration` measures the argument of §4.3.1.
@@ -15,6 +16,7 @@
 The same formulas in numpy, as the notes print them once corrected, are in :mod:`robokit.textbook.ik`.
 """
 
+from robokit.ik.configuration import Configuration
 from robokit.ik.hierarchy import HierarchyResult, hierarchical_qp, step, strict, weighted
 from robokit.ik.priority import PriorityDemonstration, priority_demonstration
 from robokit.ik.solver import IKOptions, IKResult, solve
@@ -26,12 +28,14 @@ from robokit.ik.tasks import (
     PositionTask,
     PostureTask,
     Task,
+    TaskTerms,
 )
 from robokit.ik.tracking import Circle, StraightLine, TrackingResult, circle, straight_line, track
 
 __all__ = [
     "Circle",
     "ComTask",
+    "Configuration",
     "FrameTask",
     "HierarchyResult",
     "IKOptions",
@@ -43,6 +47,7 @@ __all__ = [
     "PriorityDemonstration",
     "StraightLine",
     "Task",
+    "TaskTerms",
     "TrackingResult",
     "circle",
     "hierarchical_qp",

@@ -156,7 +156,7 @@ def priority_demonstration(
         raise InvalidArgument(f"duration: expected at least one step of dt = {h}, received {duration}")
 
     target = frame_placement(robot, start, frame).translation.copy()
-    top = PositionTask(frame, target, gain=top_gain)
+    top = PositionTask(target, frame, gain=top_gain)
     second = PostureTask(posture, gain=posture_gain)
     iq, _, lo, hi = limited_coordinates(robot)
 

@@ -27,8 +27,9 @@ from robokit.ik.hierarchy import (
     velocity_bounds,
     weighted,
 )
+from robokit.ik.limits import limited_coordinates
 from robokit.ik.priority import PANDA_FINGERS, PriorityDemonstration, default_posture, priority_demonstration
-from robokit.ik.tasks import JointLimitTask, PositionTask, PostureTask, limited_coordinates
+from robokit.ik.tasks import JointLimitTask, PositionTask, PostureTask
 from robokit.kinematics import frame_placement
 
 Terms = list[tuple[np.ndarray, np.ndarray]]
@@ -176,7 +177,10 @@ def test_strict_with_the_robot_matches_the_formula_on_the_stacked_terms(rng) -> 
     robot = panda()
     q = robot.random_configuration(rng)
     p_star = frame_placement(robot, q, "panda_hand").translation + np.array([0.05, -0.02, 0.03])
-    levels = [PositionTask("panda_hand", p_star, gain=5.0), [PostureTask(robot.q0), JointLimitTask(0.3)]]
+    levels = [
+        PositionTask(p_star, "panda_hand", gain=5.0),
+        [PostureTask(robot.q0), JointLimitTask(margin=0.3)],
+    ]
     terms = [stack(robot, q, level) for level in levels]
     assert terms[1].A.shape == (14, 7)
     res = strict(robot, q, levels)
@@ -245,7 +249,7 @@ def test_normal_equations_lose_the_digits_that_the_ratio_costs(rng) -> None:
 def test_weighted_with_the_robot(rng) -> None:
     robot = panda()
     q = robot.random_configuration(rng)
-    tasks = [PositionTask("panda_hand", np.array([0.4, 0.1, 0.5])), PostureTask(robot.q0)]
+    tasks = [PositionTask(np.array([0.4, 0.1, 0.5]), "panda_hand"), PostureTask(robot.q0)]
     res = weighted(robot, q, tasks, [10.0, 1.0])
     terms = [t.compute(robot, q) for t in tasks]
     np.testing.assert_allclose(res.qdot, solve_weighted(terms, [10.0, 1.0]).qdot)
@@ -308,7 +312,7 @@ def test_hqp_with_the_robot_keeps_the_joint_and_velocity_limits(rng) -> None:
     p_star = frame_placement(robot, q, "panda_hand").translation
     q_star = q.copy()
     q_star[3] = hi[3] + 1.0  # the posture pulls joint 4 through its limit
-    levels = [PositionTask("panda_hand", p_star, gain=5.0), PostureTask(q_star, gain=2.0)]
+    levels = [PositionTask(p_star, "panda_hand", gain=5.0), PostureTask(q_star, gain=2.0)]
     free = strict(robot, q, levels)
     assert pin.integrate(robot.model, q, dt * free.qdot)[3] > hi[3] + 0.01  # strict crosses the limit
     vmax = 0.5
@@ -331,7 +335,11 @@ def test_hqp_equals_strict_on_the_robot_with_a_joint_limit_level(rng) -> None:
         if not inside:
             q[1] = lo[1] + 0.05  # joint 2 inside the margin: the top level acts on it
         p_star = frame_placement(robot, q, "panda_hand").translation + np.array([0.05, 0.0, -0.05])
-        levels = [JointLimitTask(0.2, gain=2.0), PositionTask("panda_hand", p_star), PostureTask(robot.q0)]
+        levels = [
+            JointLimitTask(margin=0.2, gain=2.0),
+            PositionTask(p_star, "panda_hand"),
+            PostureTask(robot.q0),
+        ]
         ref = strict(robot, q, levels)
         res = hierarchical_qp(robot, q, levels, dt=0.01, position_limits=False)
         np.testing.assert_allclose(res.qdot, ref.qdot, atol=1e-7)

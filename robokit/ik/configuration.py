@@ -1,0 +1,170 @@
+"""A robot at a configuration q with its forward kinematics computed once (§3.2): what the tasks read.
+
+:class:`Configuration` runs ``pin.forwardKinematics`` once, in ``robot.data``, and gives the placements
+⁰M_f(q), the frame Jacobians (the joint Jacobians are computed once, lazily, for every frame) and the centre
+of mass with its Jacobian. Every task of :mod:`robokit.ik.tasks` evaluates e(q) and ∂e/∂q on one
+Configuration, so a level of several tasks, or the error, Jacobian and measured errors of one task, cost one
+kinematics pass.
+
+Because it works in ``robot.data``, building another Configuration of the same robot, or any Pinocchio call
+on ``robot.data``, moves the kinematics to another q. A Configuration notices it before each read and then
+computes its own kinematics again, so it is never silently stale. The test is cheap: that this
+Configuration is the last one computed in that data (an identity check), and that the placements of the
+leaf joints (each depends on every joint above it) and, once computed, the joint Jacobians are still the
+bytes it left there.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from robokit._validate import configuration as _checked_configuration
+from robokit.errors import InvalidArgument
+
+if TYPE_CHECKING:
+    from robokit.robot import Robot
+
+__all__ = ["REFERENCES", "Configuration"]
+
+#: The reference frames of :meth:`Configuration.jacobian` (Pinocchio's names, lower case).
+REFERENCES = {
+    "local": pin.LOCAL,
+    "world": pin.WORLD,
+    "local_world_aligned": pin.LOCAL_WORLD_ALIGNED,
+}
+
+#: id(data) → the stamp of the Configuration whose kinematics are in that data now.
+_CURRENT: dict[int, int] = {}
+_STAMPS = itertools.count(1)
+#: id(model) → (model, leaf joint indices): the joints that are nobody's parent.
+_LEAVES: dict[int, tuple[pin.Model, tuple[int, ...]]] = {}
+
+
+def _leaves(model: pin.Model) -> tuple[int, ...]:
+    entry = _LEAVES.get(id(model))
+    if entry is None or entry[0] is not model:
+        parents = set(model.parents[1:])
+        entry = (model, tuple(j for j in range(1, model.njoints) if j not in parents))
+        _LEAVES[id(model)] = entry
+    return entry[1]
+
+
+class Configuration:
+    """A robot at a configuration q with its forward kinematics computed once (§3.2); what tasks read.
+
+    Attributes:
+        robot: the robot. model, data: ``robot.model`` and ``robot.data`` (the kinematics live there).
+        q: the configuration ``(nq,)``, a read-only copy.
+
+    Args:
+        robot: the robot.
+        q: its configuration ``(nq,)``; validated (shape, finite, unit quaternions) unless ``check=False``
+            (for hot loops that pass a q they already checked).
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration: a bad q (with ``check=True``).
+        InvalidArgument: not a robot.
+    """
+
+    __slots__ = (
+        "_fingerprint",
+        "_jacobian_bytes",
+        "_placements",
+        "_stamp",
+        "_views",
+        "data",
+        "model",
+        "q",
+        "robot",
+    )
+
+    def __init__(self, robot: Robot, q: Any, *, check: bool = True) -> None:
+        q = _checked_configuration(robot, q) if check else q
+        self.robot = robot
+        self.model: pin.Model = robot.model
+        self.data: pin.Data = robot.data
+        self.q = np.array(q, dtype=float)
+        self.q.flags.writeable = False
+        oMi = self.data.oMi
+        self._views = [v for j in _leaves(self.model) for v in (oMi[j].translation, oMi[j].rotation)]
+        self._compute()
+
+    # -- keeping the kinematics current ------------------------------------------------------------------
+
+    def _compute(self) -> None:
+        pin.forwardKinematics(self.model, self.data, self.q)
+        self._stamp = next(_STAMPS)
+        _CURRENT[id(self.data)] = self._stamp
+        self._fingerprint = b"".join(v.tobytes() for v in self._views)
+        self._jacobian_bytes: bytes | None = None
+        self._placements: dict[int, pin.SE3] = {}
+
+    def is_current(self) -> bool:
+        """Whether ``robot.data`` still holds this Configuration's kinematics."""
+        return _CURRENT.get(id(self.data)) == self._stamp and self._fingerprint == b"".join(
+            v.tobytes() for v in self._views
+        )
+
+    def _current(self) -> None:
+        if not self.is_current():
+            self._compute()
+
+    def _joint_jacobians(self) -> None:
+        """Current kinematics with ``data.J`` (the joint Jacobians, once per q)."""
+        self._current()
+        if self._jacobian_bytes is None or self._jacobian_bytes != self.data.J.tobytes():
+            pin.computeJointJacobians(self.model, self.data, self.q)
+            self._fingerprint = b"".join(v.tobytes() for v in self._views)
+            self._jacobian_bytes = self.data.J.tobytes()
+
+    # -- what tasks read ---------------------------------------------------------------------------------
+
+    def frame_id(self, frame: str | int) -> int:
+        """The index of ``frame`` (name or index); raises :class:`~robokit.errors.FrameNotFound`."""
+        return self.robot.frame_id(frame)
+
+    def _placement(self, fid: int) -> pin.SE3:
+        """⁰M_f for the frame index ``fid``, shared (do not modify it)."""
+        self._current()
+        M = self._placements.get(fid)
+        if M is None:
+            M = self._placements[fid] = pin.updateFramePlacement(self.model, self.data, fid).copy()
+        return M
+
+    def placement(self, frame: str | int) -> pin.SE3:
+        """⁰M_f(q), the placement of ``frame`` in the world (``pin.updateFramePlacement``), a copy."""
+        return self._placement(self.robot.frame_id(frame)).copy()
+
+    def jacobian(self, frame: str | int, reference: str = "local") -> np.ndarray:
+        """The frame Jacobian ``(6, nv)`` [linear; angular] in ``reference``: ``"local"`` (ᶠJ, the frame's own
+        axes), ``"world"`` or ``"local_world_aligned"`` (the frame's origin, world axes).
+
+        Raises:
+            FrameNotFound: unknown frame. InvalidArgument: unknown reference.
+        """
+        try:
+            ref = REFERENCES[reference]
+        except (KeyError, TypeError):
+            raise InvalidArgument(
+                f"reference: expected one of {', '.join(map(repr, REFERENCES))}, received {reference!r}"
+            ) from None
+        fid = self.robot.frame_id(frame)
+        self._joint_jacobians()
+        return pin.getFrameJacobian(self.model, self.data, fid, ref)
+
+    def com(self) -> np.ndarray:
+        """c(q), the centre of mass ``(3,)`` [m] in the world."""
+        self._current()
+        return np.array(pin.centerOfMass(self.model, self.data, pin.POSITION, False))
+
+    def com_jacobian(self) -> np.ndarray:
+        """J_c(q) ``(3, nv)``, ċ = J_c q̇ (world axes)."""
+        self._joint_jacobians()
+        return np.array(pin.jacobianCenterOfMass(self.model, self.data, False))
+
+    def __repr__(self) -> str:
+        return f"Configuration({self.robot.name!r}, q={np.array2string(self.q, precision=4)})"

@@ -1,0 +1,219 @@
+"""Tasks on one frame (§4.1, §4.2): its pose, its origin, its rotation; motion vectors [linear; angular].
+
+- :class:`FrameTask`        e = log₆(M*⁻¹ M(q)) ∈ ℝ⁶ in the frame's LOCAL axes, J = Jlog₆(M*⁻¹M) · ᶠJ(q);
+                            with some weights at zero, the decoupled e = [R*ᵀ(p − p*); log₃(R*ᵀR)].
+- :class:`PositionTask`     e = p(q) − p* ∈ ℝ³ (world axes), J = rows 0:3 of the LOCAL_WORLD_ALIGNED Jacobian.
+- :class:`OrientationTask`  e = log₃(R*ᵀ R(q)) ∈ ℝ³ (frame axes), J = Jlog₃(R*ᵀR) · rows 3:6 of ᶠJ(q).
+
+Each also gives :meth:`measure`, the (position [m], rotation [rad]) errors that tolerances are judged on, over
+the axes whose weight is > 0 (NaN for what the task does not constrain).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import KW_ONLY, dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from robokit._validate import rotation, se3, vector
+from robokit.ik.configuration import Configuration
+from robokit.ik.tasks.base import Task, frame_name, frozen_array, gain, optional_vector, target_first, weights
+
+__all__ = ["FrameTask", "OrientationTask", "PositionTask"]
+
+
+def _masked_norm(x: np.ndarray, mask: np.ndarray | None) -> float:
+    """‖x‖ over the rows where ``mask`` is True (all rows for None); NaN when no row is."""
+    if mask is not None:
+        if not mask.any():
+            return math.nan
+        x = x[mask]
+    return math.sqrt(float(x.dot(x)))
+
+
+def _mask(w: np.ndarray | None) -> np.ndarray | None:
+    return None if w is None or bool(np.all(w > 0.0)) else w > 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class FrameTask(Task):
+    """Pose of ``frame`` at ``target``: e = log₆(M*⁻¹ M(q)) ∈ ℝ⁶ [m; rad], in the frame's LOCAL axes.
+
+    J = Jlog₆(E) · ᶠJ(q), E = M*⁻¹M. With a moving target of twist v* (``velocity``, in the target's own axes,
+    as :mod:`robokit.ik.tracking` gives it), E moves as E⁻¹Ė = ν − Ad(E⁻¹) v*, so the feed-forward is
+    f = Jlog₆(E) Ad(E⁻¹) v* and A q̇ = b makes ė = −gain · e exactly (to first order in dt).
+
+    When some of the six weights are zero the error is the decoupled e = [R*ᵀ(p − p*); log₃(R*ᵀR)] (target
+    axes; ``decoupled`` is True), J = [R*ᵀR ᶠJ_lin; Jlog₃(R*ᵀR) ᶠJ_ang], so that a zero weight frees exactly
+    that axis (in log₆ the translation and rotation rows mix); its feed-forward is
+    f = [v*_lin + ω* × e_lin; Jlog₃(E_R) E_Rᵀ ω*].
+
+    Args:
+        target: desired placement M* (``pin.SE3`` or 4×4 homogeneous matrix).
+        frame: frame name or index.
+        gain: λ > 0 [1/s].
+        velocity: v* ``(6,)`` [m/s; rad/s] in the target's axes, or None for a fixed target.
+        weights: ``(6,)`` ≥ 0 [linear; angular] in the target's axes, or None for all ones.
+
+    Raises:
+        InvalidArgument: a frame name or index as the target (the order is target, then frame), a bad frame,
+            gain or weights. DimensionError, NonFiniteInput, NotARotation, InvalidConfiguration: bad arrays.
+    """
+
+    target: pin.SE3
+    frame: str | int
+    _: KW_ONLY
+    gain: float = 1.0
+    velocity: np.ndarray | None = None
+    weights: np.ndarray | None = None
+    decoupled: bool = field(init=False)
+
+    def __post_init__(self) -> None:
+        target_first("FrameTask", self.target, "FrameTask(target, frame, *, gain=…)")
+        set_ = object.__setattr__
+        set_(self, "target", pin.SE3(se3(self.target, "target")))  # a copy: no aliasing
+        set_(self, "frame", frame_name(self.frame))
+        set_(self, "gain", gain(self.gain))
+        set_(self, "velocity", optional_vector(self.velocity, 6, "velocity"))
+        set_(self, "weights", weights(self.weights, 6))
+        set_(self, "decoupled", self.weights is not None and bool(np.any(self.weights == 0.0)))
+
+    def _residual(self, configuration: Configuration) -> pin.SE3:
+        """E = M*⁻¹ M(q)."""
+        return self.target.actInv(configuration._placement(configuration.frame_id(self.frame)))
+
+    def compute_error(self, configuration: Configuration) -> np.ndarray:
+        E = self._residual(configuration)
+        if self.decoupled:
+            return np.concatenate([E.translation, pin.log3(E.rotation)])
+        return pin.log6(E).vector
+
+    def compute_jacobian(self, configuration: Configuration) -> np.ndarray:
+        J = configuration.jacobian(self.frame, "local")
+        E = self._residual(configuration)
+        if not self.decoupled:
+            return pin.Jlog6(E) @ J
+        out = np.empty_like(J)
+        out[:3] = E.rotation @ J[:3]
+        out[3:] = pin.Jlog3(E.rotation) @ J[3:]
+        return out
+
+    def compute_feedforward(self, configuration: Configuration) -> np.ndarray | None:
+        v = self.velocity
+        if v is None:
+            return None
+        E = self._residual(configuration)
+        if not self.decoupled:
+            return pin.Jlog6(E) @ (E.inverse().action @ v)
+        R = E.rotation
+        return np.concatenate([v[:3] + np.cross(v[3:], E.translation), pin.Jlog3(R) @ (R.T @ v[3:])])
+
+    def measure(self, configuration: Configuration) -> tuple[float, float]:
+        """(‖R*ᵀ(p − p*)‖ = ‖p − p*‖ [m], ‖log₃(R*ᵀR)‖ [rad]) over the axes whose weight is > 0 (the target's
+        axes; NaN for a block without one)."""
+        E = self._residual(configuration)
+        w = self.weights
+        return (
+            _masked_norm(E.translation, _mask(None if w is None else w[:3])),
+            _masked_norm(pin.log3(E.rotation), _mask(None if w is None else w[3:])),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class PositionTask(Task):
+    """Origin of ``frame`` at ``target``: e = p(q) − p* ∈ ℝ³ [m], world axes.
+
+    J = rows 0:3 of the LOCAL_WORLD_ALIGNED Jacobian (ṗ = J q̇); a moving target adds f = ṗ*.
+
+    Args:
+        target: p* ``(3,)`` [m] in the world frame.
+        frame: frame name or index.
+        gain: λ > 0 [1/s].
+        velocity: ṗ* ``(3,)`` [m/s] (world), or None.
+        weights: ``(3,)`` ≥ 0 on the world axes, or None.
+    """
+
+    target: np.ndarray
+    frame: str | int
+    _: KW_ONLY
+    gain: float = 1.0
+    velocity: np.ndarray | None = None
+    weights: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        target_first("PositionTask", self.target, "PositionTask(target, frame, *, gain=…)")
+        set_ = object.__setattr__
+        set_(self, "target", frozen_array(vector(self.target, 3, "target")))
+        set_(self, "frame", frame_name(self.frame))
+        set_(self, "gain", gain(self.gain))
+        set_(self, "velocity", optional_vector(self.velocity, 3, "velocity"))
+        set_(self, "weights", weights(self.weights, 3))
+
+    def compute_error(self, configuration: Configuration) -> np.ndarray:
+        return configuration._placement(configuration.frame_id(self.frame)).translation - self.target
+
+    def compute_jacobian(self, configuration: Configuration) -> np.ndarray:
+        return configuration.jacobian(self.frame, "local_world_aligned")[:3]
+
+    def compute_feedforward(self, configuration: Configuration) -> np.ndarray | None:
+        return self.velocity
+
+    def measure(self, configuration: Configuration) -> tuple[float, float]:
+        """(‖p − p*‖ [m] over the weighted axes, NaN)."""
+        return _masked_norm(self.compute_error(configuration), _mask(self.weights)), math.nan
+
+
+@dataclass(frozen=True, eq=False)
+class OrientationTask(Task):
+    """Rotation of ``frame`` at ``target``: e = log₃(R*ᵀ R(q)) ∈ ℝ³ [rad], in the frame's axes.
+
+    J = Jlog₃(E) · rows 3:6 of ᶠJ(q), E = R*ᵀR. A target turning at ω* (``angular_velocity``, in the
+    target's axes) moves E as Eᵀ Ė = [ω − Eᵀω*]ₓ, hence the feed-forward f = Jlog₃(E) Eᵀ ω*.
+
+    Args:
+        target: R* (3×3 rotation matrix).
+        frame: frame name or index.
+        gain: λ > 0 [1/s].
+        angular_velocity: ω* ``(3,)`` [rad/s] in the target's axes, or None.
+        weights: ``(3,)`` ≥ 0, or None.
+    """
+
+    target: np.ndarray
+    frame: str | int
+    _: KW_ONLY
+    gain: float = 1.0
+    angular_velocity: np.ndarray | None = None
+    weights: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        target_first("OrientationTask", self.target, "OrientationTask(target, frame, *, gain=…)")
+        set_ = object.__setattr__
+        set_(self, "target", frozen_array(rotation(self.target, "target")))
+        set_(self, "frame", frame_name(self.frame))
+        set_(self, "gain", gain(self.gain))
+        set_(self, "angular_velocity", optional_vector(self.angular_velocity, 3, "angular_velocity"))
+        set_(self, "weights", weights(self.weights, 3))
+
+    def _residual(self, configuration: Configuration) -> np.ndarray:
+        """E = R*ᵀ R(q)."""
+        return self.target.T @ configuration._placement(configuration.frame_id(self.frame)).rotation
+
+    def compute_error(self, configuration: Configuration) -> np.ndarray:
+        return pin.log3(self._residual(configuration))
+
+    def compute_jacobian(self, configuration: Configuration) -> np.ndarray:
+        J = configuration.jacobian(self.frame, "local")
+        return pin.Jlog3(self._residual(configuration)) @ J[3:]
+
+    def compute_feedforward(self, configuration: Configuration) -> np.ndarray | None:
+        w = self.angular_velocity
+        if w is None:
+            return None
+        E = self._residual(configuration)
+        return pin.Jlog3(E) @ (E.T @ w)
+
+    def measure(self, configuration: Configuration) -> tuple[float, float]:
+        """(NaN, ‖log₃(R*ᵀR)‖ [rad] over the weighted axes)."""
+        return math.nan, _masked_norm(self.compute_error(configuration), _mask(self.weights))
