@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from robokit import _validate
+from robokit import _urdf, _validate
 from robokit.errors import (
     DimensionError,
     FrameNotFound,
@@ -322,16 +322,23 @@ def _load_urdf(
         raise ModelFileNotFound(f"SRDF file not found: {srdf!r}")
     dirs = [os.fspath(d) for d in package_dirs] if package_dirs else []
     dirs += _default_package_dirs(urdf)
-    try:
-        built = pin.buildModelsFromUrdf(
-            urdf, package_dirs=dirs, root_joint=pin.JointModelFreeFlyer() if free_flyer else None
-        )
-    except (RuntimeError, ValueError, OSError) as exc:
+    _urdf.check_urdf(urdf)  # urdfdom drops malformed elements with a message on stderr only
+    error: Exception | None = None
+    with _urdf.captured_stderr() as parser_errors:  # what the check above did not foresee
+        try:
+            model, cmodel, vmodel = pin.buildModelsFromUrdf(
+                urdf, package_dirs=dirs, root_joint=pin.JointModelFreeFlyer() if free_flyer else None
+            )
+        except (RuntimeError, ValueError, OSError) as exc:
+            error = exc
+    if error is not None or parser_errors:
+        detail = str(error) if error is not None else "the URDF parser reported errors"
+        if parser_errors:
+            detail += f" (urdfdom: {'; '.join(parser_errors)})"
         hint = ""
-        if "package://" in str(exc):
+        if "package://" in detail:
             hint = "; pass package_dirs=[the folder that contains the package named in that path]"
-        raise ModelLoadError(f"cannot build a model from {urdf!r}: {exc}{hint}") from exc
-    model, cmodel, vmodel = built
+        raise ModelLoadError(f"cannot build a model from {urdf!r}: {detail}{hint}") from error
     if free_flyer:  # same convention as example-robot-data: the free-flyer translation is bounded to ±1 m
         lo, hi = model.lowerPositionLimit, model.upperPositionLimit
         lo[:7], hi[:7] = -1.0, 1.0
@@ -413,6 +420,7 @@ def load(
     package_dirs: Sequence[str | os.PathLike[str]] | None = None,
     free_flyer: bool | None = None,
     locked_joints: Iterable[str] | Mapping[str, Any] = (),
+    gravity: Any = None,
 ) -> Robot:
     """Load a robot by registry name or URDF path.
 
@@ -426,13 +434,18 @@ def load(
             means a fixed base for a URDF path.
         locked_joints: joint names to lock at their ``q0`` value, or a mapping ``{name: value}``: the robot is
             the reduced model (the Panda with ``("panda_finger_joint1", "panda_finger_joint2")`` has 7 DoF).
+        gravity: the gravity acceleration g (3,) [m/s²] in the world frame, stored in ``robot.model.gravity``
+            (angular part zero), which every dynamics function uses; ``None`` keeps Pinocchio's default
+            [0, 0, −9.81] (``[0, 0, -1.62]`` on the Moon, ``[0, 0, 0]`` in orbit).
 
     Raises:
         ModelNotFound: unknown name (the message lists the closest names).
         ModelFileNotFound: a URDF/SRDF path that does not exist.
-        ModelLoadError: a malformed URDF or SRDF.
+        ModelLoadError: a malformed URDF (the message names the file, the line and the element) or SRDF.
         JointNotFound: an unknown name in ``locked_joints``.
+        InvalidInput: a ``gravity`` that is not a finite (3,) vector of numbers (DimensionError, NonFiniteInput).
     """
+    g = None if gravity is None else _validate.vector(gravity, 3, "gravity").copy()
     key = os.fspath(name_or_path)
     own = {m.name: m for m in _OWN_MODELS}
     erd_robots = _erd_robots()
@@ -480,6 +493,8 @@ def load(
         model, cmodel, vmodel, q0 = _load_urdf(urdf, srdf_path, package_dirs, bool(free_flyer))
         name = os.path.splitext(os.path.basename(urdf))[0]
     model, cmodel, vmodel, q0 = _lock(model, cmodel, vmodel, q0, locked_joints)
+    if g is not None:
+        model.gravity = pin.Motion(g, np.zeros(3))
     return Robot(model, cmodel, vmodel, name=name, q0=q0, urdf_path=urdf, srdf_path=srdf_path)
 
 

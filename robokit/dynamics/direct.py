@@ -31,6 +31,9 @@ def forward_dynamics(
 ) -> np.ndarray:
     """q̈ = M⁻¹(τ + Σ Jᵀ f − C q̇ − G): the acceleration that the torques ``tau`` and forces produce (ABA).
 
+    Gravity: uses ``robot.model.gravity`` (default [0, 0, −9.81] m/s²; set it with
+    ``robokit.load(..., gravity=…)`` or ``robot.model.gravity``).
+
     Args:
         robot: the robot.
         q: configuration ``(nq,)``.

@@ -70,13 +70,21 @@ def coriolis_matrix(robot: Robot, q: Any, v: Any) -> np.ndarray:
 
 def gravity(robot: Robot, q: Any) -> np.ndarray:
     """G(q), ``(nv,)``: the generalised gravity torques, G = ∂V/∂q. τ = G(q) holds a fixed-base robot at rest
-    (for a free-flyer, the first six entries are the wrench the unactuated base would need)."""
+    (for a free-flyer, the first six entries are the wrench the unactuated base would need).
+
+    Gravity: uses ``robot.model.gravity`` (default [0, 0, −9.81] m/s²; set it with
+    ``robokit.load(..., gravity=…)`` or ``robot.model.gravity``).
+    """
     q = configuration(robot, q)
     return _gravity(robot.model, robot.data, q)
 
 
 def nonlinear_effects(robot: Robot, q: Any, v: Any) -> np.ndarray:
-    """C(q, q̇) q̇ + G(q), ``(nv,)``: what the motors must supply at zero acceleration (RNEA with q̈ = 0)."""
+    """C(q, q̇) q̇ + G(q), ``(nv,)``: what the motors must supply at zero acceleration (RNEA with q̈ = 0).
+
+    Gravity: uses ``robot.model.gravity`` (default [0, 0, −9.81] m/s²; set it with
+    ``robokit.load(..., gravity=…)`` or ``robot.model.gravity``).
+    """
     q = configuration(robot, q)
     v = tangent(robot, v, "v")
     return _nle(robot.model, robot.data, q, v)

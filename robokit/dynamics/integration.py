@@ -249,6 +249,10 @@ def simulate(
 ) -> Trajectory:
     """Simulate the robot without contacts from (q0, v0) for ``duration`` [s] with fixed steps ``dt`` [s].
 
+    Gravity: uses ``robot.model.gravity`` (default [0, 0, −9.81] m/s²; set it with
+    ``robokit.load(..., gravity=…)`` or ``robot.model.gravity``); an ``acceleration`` hook
+    replaces ABA and with it this gravity.
+
     Args:
         robot: the robot.
         q0: initial configuration ``(nq,)``; v0: initial velocity ``(nv,)``.

@@ -30,6 +30,9 @@ def inverse_dynamics(
 ) -> np.ndarray:
     """τ = M(q) q̈ + C(q, q̇) q̇ + G(q) − Σ Jᵀ f: the joint torques that produce the acceleration ``a``.
 
+    Gravity: uses ``robot.model.gravity`` (default [0, 0, −9.81] m/s²; set it with
+    ``robokit.load(..., gravity=…)`` or ``robot.model.gravity``).
+
     Args:
         robot: the robot.
         q: configuration ``(nq,)``.

@@ -119,3 +119,12 @@ def canonical_quaternion(q: np.ndarray) -> np.ndarray:
     ):
         np.negative(q, out=q)
     return q
+
+
+def half_open_angle(angle: float) -> float:
+    """An angle [rad] from ``atan2`` (in [−π, π]) in the half-open range (−π, π] that the Euler angles promise.
+
+    ``atan2(y, x)`` returns −π when x < 0 and y is −0.0, or a negative y too small to move the result off −π
+    (y = −1e-16); −π and π name the same rotation, and the range keeps π.
+    """
+    return math.pi if angle <= -math.pi else angle

@@ -2,7 +2,8 @@
 
 ``rpy = (γ, β, α) = (roll, pitch, yaw)`` [rad]: roll about x first, then pitch about y, then yaw about z, all
 about the fixed axes of {A}. :func:`matrix_to_rpy` returns the pitch in [−π/2, π/2] and the roll and yaw in
-(−π, π].
+(−π, π] for every rotation: ``atan2`` gives −π where an entry is −0.0 (``[[0, −1, 0], [−1, 0, 0], [0, 0, −1]]``)
+or a tiny negative number, and that −π is returned as π (the same angle).
 
 Gimbal lock. At |β| = π/2 only α − γ (β = π/2) or α + γ (β = −π/2) is defined; the printed inverse formulas
 of §2.3.1 divide r21, r11, r32, r33 by cos β, which is 0 there. When cos β = √(r11² + r21²) is at rounding
@@ -21,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import GIMBAL_LOCK_TOLERANCE
+from robokit.spatial._common import GIMBAL_LOCK_TOLERANCE, half_open_angle
 
 __all__ = ["matrix_to_rpy", "rpy_to_matrix"]
 
@@ -34,12 +35,12 @@ def rpy_to_matrix(rpy: Any) -> np.ndarray:
 def matrix_to_rpy(R: Any, *, project: bool = False) -> np.ndarray:
     """The angles (roll γ, pitch β, yaw α) [rad] of a rotation ``R`` (3, 3), inverse of :func:`rpy_to_matrix`.
 
-    Pitch β ∈ [−π/2, π/2]; at gimbal lock roll γ = 0 (see the module docstring). ``project=True`` replaces a
-    matrix that is not quite a rotation by the nearest one instead of raising ``NotARotation``. Returns (3,).
+    Pitch β ∈ [−π/2, π/2], roll γ and yaw α ∈ (−π, π]; at gimbal lock roll γ = 0 (see the module docstring).
+    ``project=True`` replaces a matrix that is not quite a rotation by the nearest one instead of raising
+    ``NotARotation``. Returns (3,).
     """
     R = _validate.rotation(R, project=project)
-    rpy = pin.rpy.matrixToRpy(R)
+    roll, pitch, yaw = pin.rpy.matrixToRpy(R).tolist()
     if math.hypot(R[0, 0], R[1, 0]) < GIMBAL_LOCK_TOLERANCE:
-        rpy[0] = 0.0
-        rpy[2] = math.atan2(-R[0, 1], R[1, 1])
-    return rpy
+        roll, yaw = 0.0, math.atan2(-R[0, 1], R[1, 1])
+    return np.array([half_open_angle(roll), pitch, half_open_angle(yaw)])

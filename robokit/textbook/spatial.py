@@ -38,6 +38,7 @@ from robokit.spatial._common import (
     SKEW_TOLERANCE,
     AxisAngle,
     canonical_quaternion,
+    half_open_angle,
     points,
     pose_matrix,
     rotation_vector,
@@ -219,18 +220,19 @@ def matrix_to_rpy(R: Any, *, project: bool = False) -> np.ndarray:
     - α = atan2(r21, r11): dividing both arguments by cos β > 0 does not change atan2;
     - γ from R_Z(α)ᵀ R = R_Y(β) R_X(γ), whose second row is (0, cos γ, −sin γ): unlike the printed γ, whose
       arguments are both of size cos β, this stays exact when cos β is tiny (β = π/2 − 1e-8);
-    - at gimbal lock, cos β < 1e-9, the printed formula divides by 0 and only α ∓ γ is defined: γ = 0 and
-      α = atan2(−r12, r22) (R_Z(α) R_Y(±π/2) has second column (−sin α, cos α, 0)).
+    - at gimbal lock, cos β < 1e-14, the printed formula divides by 0 and only α ∓ γ is defined: γ = 0 and
+      α = atan2(−r12, r22) (R_Z(α) R_Y(±π/2) has second column (−sin α, cos α, 0));
+    - γ, α ∈ (−π, π]: an atan2 of −π (a −0.0 argument) is returned as π.
     """
     R = _validate.rotation(R, project=project)
     cos_beta = math.hypot(R[0, 0], R[1, 0])
     beta = math.atan2(-R[2, 0], cos_beta)
     if cos_beta < GIMBAL_LOCK_TOLERANCE:
-        return np.array([0.0, beta, math.atan2(-R[0, 1], R[1, 1])])
+        return np.array([0.0, beta, half_open_angle(math.atan2(-R[0, 1], R[1, 1]))])
     alpha = math.atan2(R[1, 0], R[0, 0])
     ca, sa = math.cos(alpha), math.sin(alpha)
     gamma = math.atan2(sa * R[0, 2] - ca * R[1, 2], ca * R[1, 1] - sa * R[0, 1])
-    return np.array([gamma, beta, alpha])
+    return np.array([half_open_angle(gamma), beta, half_open_angle(alpha)])
 
 
 # ---------------------------------------------------------------------------------------------------------

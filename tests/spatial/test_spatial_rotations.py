@@ -90,7 +90,7 @@ def test_matrix_to_rpy_ranges(impl, rng):
     for _ in range(50):
         rpy = impl.matrix_to_rpy(random_rotation(rng))
         assert -np.pi / 2 <= rpy[1] <= np.pi / 2
-        assert -np.pi <= rpy[0] <= np.pi and -np.pi <= rpy[2] <= np.pi
+        assert -np.pi < rpy[0] <= np.pi and -np.pi < rpy[2] <= np.pi  # (−π, π], see test_spatial_rpy_range
 
 
 @pytest.mark.parametrize("impl", IMPLS)
