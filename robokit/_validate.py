@@ -8,9 +8,10 @@ about half a microsecond, and the validation must not cost more.
 
 from __future__ import annotations
 
+import difflib
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
@@ -80,36 +81,121 @@ def all_finite(x: np.ndarray) -> bool:
     return not (0x7F in top or 0xFF in top) or bool(np.isfinite(x).all())
 
 
-def scalar(x: Any, name: str = "x", *, positive: bool = False, nonnegative: bool = False) -> float:
-    """A finite real number (int or float, not bool) as a Python float; optionally > 0 or ≥ 0.
+#: The Python and numpy types accepted as real numbers (bool and numpy.bool_ are refused explicitly: they are
+#: ints to Python, but ``True`` given as a step size is a mistake, not 1.0).
+_REAL_TYPES = (int, float, np.integer, np.floating)
+_INTEGER_TYPES = (int, np.integer)
+
+
+def _describe(x: Any) -> str:
+    """``x`` for a message: its type and (short) repr."""
+    text = repr(x)
+    return f"{type(x).__name__} {text if len(text) <= 60 else text[:57] + '...'}"
+
+
+def scalar(
+    x: Any,
+    name: str = "x",
+    *,
+    positive: bool = False,
+    nonnegative: bool = False,
+    finite: bool = True,
+) -> float:
+    """``x`` as a Python float: a real number (int, float, numpy integer or floating, or a 0-d array of one).
+
+    Refused: ``bool`` and ``numpy.bool_`` (``True`` is not 1.0 here), strings (``"0.5"``), ``None``, complex
+    numbers and every other object; NaN always; ±inf unless ``finite=False``.
+
+    Args:
+        x: the value.
+        name: how the message names it (``"dt"``, ``"IKOptions.damping"``, ``"margin [m]"``).
+        positive: require x > 0. nonnegative: require x ≥ 0.
+        finite: refuse ±inf (default); with ``finite=False`` ±inf pass (a "no limit" value), NaN never does.
 
     Raises:
         InvalidArgument: not a real number, or the sign condition fails.
-        NonFiniteInput: NaN or ±inf.
+        DimensionError: an array that is not 0-d.
+        NonFiniteInput: NaN, or ±inf with ``finite=True``.
     """
-    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
-        raise InvalidArgument(f"{name}: expected a real number, received {type(x).__name__}")
-    value = float(x)
-    if not math.isfinite(value):
+    if type(x) is float:  # the common case first
+        value = x
+    elif isinstance(x, (bool, np.bool_)) or not isinstance(x, _REAL_TYPES):
+        if type(x) is np.ndarray and x.dtype.kind in "iuf":
+            if x.shape != ():
+                raise DimensionError(name, (), x.shape)
+            value = float(x)
+        else:
+            raise InvalidArgument(f"{name}: expected a real number, received {_describe(x)}")
+    else:
+        try:
+            value = float(x)
+        except OverflowError:  # an int beyond ±1.8e308
+            raise InvalidArgument(f"{name}: expected a real number within ±1.8e308, received {x!r}") from None
+    if not math.isfinite(value) and (finite or value != value):
         raise NonFiniteInput(f"{name}: expected a finite number, received {value}")
     if positive and not value > 0.0:
-        raise InvalidArgument(f"{name}: expected a positive number, received {value}")
+        raise InvalidArgument(f"{name}: expected a positive number (> 0), received {value}")
     if nonnegative and not value >= 0.0:
-        raise InvalidArgument(f"{name}: expected a number ≥ 0, received {value}")
+        raise InvalidArgument(f"{name}: expected a non-negative number (≥ 0), received {value}")
     return value
 
 
-def integer(x: Any, name: str = "n", *, minimum: int | None = None) -> int:
-    """An integer (int or numpy integer, not bool) as a Python int, optionally ≥ ``minimum``.
+def integer(x: Any, name: str = "n", *, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``x`` as a Python int: an ``int`` or numpy integer (not ``bool``, not a float such as ``3.0``, not a
+    string), optionally within [``minimum``, ``maximum``].
 
     Raises:
-        InvalidArgument: not an integer, or below ``minimum``.
+        InvalidArgument: not an integer, or outside the bounds (the message states them).
     """
-    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
-        raise InvalidArgument(f"{name}: expected an integer, received {x!r}")
-    if minimum is not None and x < minimum:
-        raise InvalidArgument(f"{name}: expected an integer ≥ {minimum}, received {x!r}")
-    return int(x)
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, _INTEGER_TYPES):
+        raise InvalidArgument(f"{name}: expected an integer, received {_describe(x)}")
+    value = int(x)
+    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
+        if maximum is None:
+            expected = f"≥ {minimum}"
+        elif minimum is None:
+            expected = f"≤ {maximum}"
+        else:
+            expected = f"in [{minimum}, {maximum}]"
+        raise InvalidArgument(f"{name}: expected an integer {expected}, received {value}")
+    return value
+
+
+def flag(x: Any, name: str) -> bool:
+    """``x`` as a bool; only ``bool`` and ``numpy.bool_`` are accepted (``"no"`` or ``0`` are not ``False``).
+
+    Raises:
+        InvalidArgument: anything else.
+    """
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    raise InvalidArgument(f"{name}: expected a bool (True or False), received {_describe(x)}")
+
+
+def choice(x: Any, choices: Iterable[Any], name: str) -> Any:
+    """``x`` if it is one of ``choices`` (e.g. the names of the methods an option accepts), else an error that
+    lists them (and, for a misspelt string, the closest). A bool never matches a number choice (``True`` is
+    not ``1`` here).
+
+    Raises:
+        InvalidArgument: ``x`` is not one of ``choices``.
+    """
+    valid = tuple(choices)
+    is_bool = isinstance(x, (bool, np.bool_))
+    for c in valid:
+        if is_bool != isinstance(c, (bool, np.bool_)) or isinstance(x, str) != isinstance(c, str):
+            continue
+        try:
+            if x == c:
+                return c
+        except (TypeError, ValueError):  # an array compared with a choice
+            continue
+    listed = ", ".join(map(repr, valid))
+    hint = ""
+    if isinstance(x, str):
+        close = difflib.get_close_matches(x, [c for c in valid if isinstance(c, str)], n=1, cutoff=0.6)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise InvalidArgument(f"{name}: expected one of {listed}, received {_describe(x)}{hint}")
 
 
 def vector(x: Any, size: int, name: str = "x") -> np.ndarray:
@@ -118,6 +204,17 @@ def vector(x: Any, size: int, name: str = "x") -> np.ndarray:
     if arr.shape != (size,):
         raise DimensionError(name, (size,), arr.shape)
     check_finite(arr, name)
+    return arr
+
+
+def bound_vector(x: Any, size: int, name: str = "x") -> np.ndarray:
+    """``x`` as a float64 vector of bounds of shape ``(size,)``: ±inf allowed (no bound there), NaN refused."""
+    arr = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else _as_float_array(x, name)
+    if arr.shape != (size,):
+        raise DimensionError(name, (size,), arr.shape)
+    bad = np.flatnonzero(np.isnan(arr))
+    if bad.size:
+        raise NonFiniteInput(f"{name}: NaN at indices {bad.tolist()}")
     return arr
 
 

@@ -2,7 +2,23 @@
 
 One root, :class:`RobokitError`; every subclass also inherits the built-in exception a Python user would
 catch (``ValueError``, ``KeyError``, ``FileNotFoundError``, ``RuntimeError``), and its message says what was
-expected, what came, and, for names, the closest valid choices.
+expected, what came, and, for names, the closest valid choices. Every exception class defined anywhere in
+robokit derives from :class:`RobokitError`.
+
+The tree::
+
+    RobokitError
+    ├── InvalidInput (ValueError)          a bad input value
+    │   ├── DimensionError                 wrong shape
+    │   ├── NonFiniteInput                 NaN or ±inf
+    │   ├── InvalidArgument                an option or number outside its valid set
+    │   ├── NotARotation                   a 3×3 matrix not in SO(3)
+    │   └── InvalidConfiguration           not a point of the configuration space (e.g. a unit quaternion)
+    ├── NameNotFound (KeyError)            FrameNotFound, JointNotFound, GeometryNotFound, ModelNotFound
+    ├── UnsupportedJoint (NotImplementedError), SingularMassMatrix (ValueError)
+    ├── ModelFileNotFound (FileNotFoundError), ModelLoadError (ValueError), OutputError (OSError)
+    ├── ViewerError (RuntimeError)         BrowserNotFound
+    └── robokit.errata.EmptySample (RuntimeError)   an errata check that measured nothing
 """
 
 from __future__ import annotations
@@ -18,7 +34,14 @@ class RobokitError(Exception):
         return str(self.args[0]) if self.args else ""
 
 
-class DimensionError(RobokitError, ValueError):
+class InvalidInput(RobokitError, ValueError):
+    """An input value that robokit cannot use: the parent of :class:`DimensionError` (wrong shape),
+    :class:`NonFiniteInput` (NaN or ±inf), :class:`InvalidArgument` (an option or number out of its valid set),
+    :class:`NotARotation` (a matrix not in SO(3)) and :class:`InvalidConfiguration` (not a point of the
+    configuration space). Catch it to catch any bad input; catch a subclass to catch one kind."""
+
+
+class DimensionError(InvalidInput):
     """An array has the wrong shape: ``expected`` and ``received`` hold both."""
 
     def __init__(self, name: str, expected: tuple[int, ...], received: tuple[int, ...]) -> None:
@@ -26,12 +49,13 @@ class DimensionError(RobokitError, ValueError):
         super().__init__(f"{name}: expected shape {expected}, received shape {received}")
 
 
-class InvalidConfiguration(RobokitError, ValueError):
+class InvalidConfiguration(InvalidInput):
     """A configuration (or velocity) of the right size is not a point of the configuration space."""
 
 
-class InvalidArgument(RobokitError, ValueError):
-    """An option or keyword has a value outside its valid choices (the message lists them)."""
+class InvalidArgument(InvalidInput):
+    """An option, keyword or number has a value outside its valid set: a string where a number goes, a bool
+    where a number goes, a negative step, an unknown choice (the message lists the valid choices)."""
 
 
 class UnsupportedJoint(RobokitError, NotImplementedError):
@@ -47,11 +71,13 @@ class SingularMassMatrix(RobokitError, ValueError):
         super().__init__(message)
 
 
-class NonFiniteInput(InvalidConfiguration):
-    """An input holds NaN or infinity (``indices`` says where)."""
+class NonFiniteInput(InvalidInput):
+    """An input holds NaN or ±infinity (the message gives the indices and the values).
+
+    Not an :class:`InvalidConfiguration`: a NaN in a torque or a step size is not a configuration."""
 
 
-class NotARotation(RobokitError, ValueError):
+class NotARotation(InvalidInput):
     """A 3×3 matrix is not in SO(3): ``orthogonality_defect`` is ‖RᵀR − I‖_F, ``determinant`` is det R."""
 
     def __init__(self, message: str, orthogonality_defect: float, determinant: float) -> None:

@@ -116,11 +116,12 @@ class Robot:
         model, data: ``pin.Model`` and its ``pin.Data``.
         collision_model, collision_data: ``pin.GeometryModel`` / ``pin.GeometryData`` for collisions.
         visual_model, visual_data: the same for display.
-        obstacle_names: geometries of the environment added with ``robokit.collision.obstacles.add_obstacle``.
-        obstacles_with_obstacles: the obstacles among them that are also paired with other obstacles.
         q0: reference posture ``(nq,)`` (the SRDF's "default"/"half_sitting"/... or ``pin.neutral``).
         reference_configurations: every named posture of the SRDF.
         urdf_path, srdf_path: the files the robot came from (``None`` when built in code).
+
+    A Robot holds what every chapter needs; the state of one chapter lives with that chapter (the obstacles
+    of Chapter 7: :func:`robokit.collision.obstacle_names`).
     """
 
     def __init__(
@@ -141,10 +142,6 @@ class Robot:
         self.collision_data = self.collision_model.createData()
         self.visual_model = visual_model if visual_model is not None else pin.GeometryModel()
         self.visual_data = self.visual_model.createData()
-        #: names of the environment geometries added by ``robokit.collision.obstacles.add_obstacle`` (§6.2)
-        self.obstacle_names: list[str] = []
-        #: the obstacles added with ``with_obstacles=True``: they are also paired with the other obstacles
-        self.obstacles_with_obstacles: set[str] = set()
         self.urdf_path, self.srdf_path = urdf_path, srdf_path
         self.q_shape: tuple[int] = (model.nq,)
         self.v_shape: tuple[int] = (model.nv,)

@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import cached_robot
 
 from robokit import _validate
-from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, NotARotation
+from robokit.errors import (
+    DimensionError,
+    InvalidArgument,
+    InvalidConfiguration,
+    InvalidInput,
+    NonFiniteInput,
+    NotARotation,
+)
 
 
 def test_rotation_accepts_rotations_and_returns_them(rng: np.random.Generator) -> None:
@@ -143,3 +152,108 @@ def test_all_finite_matches_numpy_on_every_kind_of_value() -> None:
     samples += [np.zeros(0), np.array([-0.0, 5e-324]), np.array([2.0**1010, -(2.0**1015)])]
     for x in samples:
         assert all_finite(x) == bool(np.isfinite(x).all()), x
+
+
+# -- numbers, flags and choices: the one definition every option check goes through ---------------------------
+
+
+@pytest.mark.parametrize(
+    "bad", [True, False, np.bool_(True), "0.5", "1", b"1", None, 1j, [0.5], (0.5,), object()]
+)
+def test_scalar_refuses_what_is_not_a_real_number(bad: object) -> None:
+    with pytest.raises(InvalidArgument, match=r"^dt: expected a real number, received ") as info:
+        _validate.scalar(bad, "dt")
+    assert type(bad).__name__ in str(info.value)
+
+
+def test_scalar_accepts_real_numbers_as_python_floats() -> None:
+    for x, expected in [
+        (0.5, 0.5),
+        (3, 3.0),
+        (np.float32(0.25), 0.25),
+        (np.int64(-2), -2.0),
+        (np.uint8(7), 7.0),
+        (np.array(1.5), 1.5),
+        (np.array(4), 4.0),
+    ]:
+        value = _validate.scalar(x, "x")
+        assert type(value) is float and value == expected
+    with pytest.raises(DimensionError, match=r"^angle: expected shape \(\)"):
+        _validate.scalar(np.zeros(2), "angle")
+    with pytest.raises(InvalidArgument, match="real number"):
+        _validate.scalar(np.array(True), "x")
+    with pytest.raises(InvalidArgument, match="within"):
+        _validate.scalar(10**400, "x")
+
+
+def test_scalar_sign_and_finiteness() -> None:
+    for x in (math.nan, math.inf, -math.inf, np.float64("nan")):
+        with pytest.raises(NonFiniteInput, match=r"^gain: expected a finite number"):
+            _validate.scalar(x, "gain")
+    assert _validate.scalar(math.inf, "time_budget", positive=True, finite=False) == math.inf
+    with pytest.raises(NonFiniteInput):  # NaN is never a value, even with finite=False
+        _validate.scalar(math.nan, "time_budget", finite=False)
+    with pytest.raises(InvalidArgument, match=r"^dt: expected a positive number \(> 0\), received 0.0"):
+        _validate.scalar(0.0, "dt", positive=True)
+    with pytest.raises(
+        InvalidArgument, match=r"^margin: expected a non-negative number \(≥ 0\), received -1e-09"
+    ):
+        _validate.scalar(-1e-9, "margin", nonnegative=True)
+    assert _validate.scalar(0, "margin", nonnegative=True) == 0.0
+    assert _validate.scalar(-0.0, "margin", nonnegative=True) == 0.0
+
+
+@pytest.mark.parametrize("bad", [True, np.bool_(False), 3.0, "3", None, np.array(3)])
+def test_integer_refuses_bools_floats_and_strings(bad: object) -> None:
+    with pytest.raises(InvalidArgument, match=r"^max_iterations: expected an integer, received "):
+        _validate.integer(bad, "max_iterations")
+
+
+def test_integer_bounds() -> None:
+    assert _validate.integer(np.int32(5), "n", minimum=1) == 5 and type(_validate.integer(np.int32(5))) is int
+    assert _validate.integer(0, "n", minimum=0, maximum=0) == 0
+    with pytest.raises(InvalidArgument, match=r"^n: expected an integer ≥ 1, received 0$"):
+        _validate.integer(0, "n", minimum=1)
+    with pytest.raises(InvalidArgument, match=r"^n: expected an integer ≤ 9, received 10$"):
+        _validate.integer(10, "n", maximum=9)
+    with pytest.raises(
+        InvalidArgument, match=r"^size\[0\]: expected an integer in \[1, 8192\], received 9000$"
+    ):
+        _validate.integer(9000, "size[0]", minimum=1, maximum=8192)
+
+
+def test_flag() -> None:
+    assert _validate.flag(True, "closed") is True and _validate.flag(np.bool_(False), "closed") is False
+    for bad in (0, 1, "yes", "False", None, np.array([True])):
+        with pytest.raises(InvalidArgument, match=r"^closed: expected a bool"):
+            _validate.flag(bad, "closed")
+
+
+def test_choice_lists_the_valid_values() -> None:
+    methods = ("naive", "sap", "coal")
+    assert _validate.choice("sap", methods, "method") == "sap"
+    with pytest.raises(
+        InvalidArgument, match=r"^method: expected one of 'naive', 'sap', 'coal', received str 'sapp'"
+    ):
+        _validate.choice("sapp", methods, "method")
+    with pytest.raises(InvalidArgument, match=r"did you mean 'sap'\?"):
+        _validate.choice("sapp", methods, "method")
+    for bad in (None, 0, np.zeros(3), ["sap"]):
+        with pytest.raises(InvalidArgument, match="expected one of"):
+            _validate.choice(bad, methods, "method")
+    axes = (0, 1, 2, None)
+    assert _validate.choice(np.int64(2), axes, "axis") == 2 and _validate.choice(None, axes, "axis") is None
+    for wrong in (True, np.bool_(True), "1", 1.5):  # True == 1 in Python, but it is not axis 1
+        with pytest.raises(InvalidArgument, match=r"^axis: expected one of 0, 1, 2, None"):
+            _validate.choice(wrong, axes, "axis")
+
+
+def test_error_types_of_the_shared_checks() -> None:
+    """NaN is a NonFiniteInput, not an InvalidConfiguration; all bad inputs are InvalidInput (ValueError)."""
+    panda = cached_robot("panda")
+    tau = np.zeros(panda.nv)
+    tau[2] = np.nan
+    with pytest.raises(NonFiniteInput) as info:
+        _validate.tangent(panda, tau, "tau")
+    assert not isinstance(info.value, InvalidConfiguration)
+    assert isinstance(info.value, InvalidInput) and isinstance(info.value, ValueError)

@@ -58,7 +58,7 @@ def main() -> None:
     collision.add_obstacle(robot, "post", collision.cylinder(0.04, 0.8), at(0.3, -0.4, 0.4), color=grey)
     cmodel = robot.collision_model
     print(
-        f"Panda (fingers locked, nq = {robot.nq}) and obstacles {robot.obstacle_names}: {cmodel.ngeoms} "
+        f"Panda (fingers locked, nq = {robot.nq}) and obstacles {collision.obstacle_names(robot)}: {cmodel.ngeoms} "
         f"geometries, {len(cmodel.collisionPairs)} collision pairs = {n_self} self-collision (SRDF) + "
         f"{len(cmodel.collisionPairs) - n_self} link–obstacle pairs"
     )

@@ -15,7 +15,8 @@ algorithms (support functions, Frank-Wolfe, GJK, naive and sweep-and-prune broad
 - :mod:`.managers`          §7.1.3–7.1.4: ``broad_phase(objects, method)``, incremental ``BroadPhase``
 - :mod:`.narrow_phase`      §7.2: ``distance(shape1, M1, shape2, M2, method)``, ``collide``
 - :mod:`.pairs`             §6.2: self-collision and environment pairs, filters by link name
-- :mod:`.obstacles`         ``add_obstacle`` (fixed to the world or to a link), ``remove_obstacle``
+- :mod:`.obstacles`         ``add_obstacle`` (fixed to the world or to a link), ``remove_obstacle``,
+  ``obstacle_names``: the obstacles of a robot (Chapter 7's registry, kept here rather than in the Robot)
 - :mod:`.convex`            ``convex_hulls(robot)``: a conservative, faster collision model
 - :mod:`.checking`          q ∈ C_obs: ``in_collision``, ``collisions``, ``distances``, ``distance_to_collision``
 - :mod:`.segment`           ``segment_in_collision(robot, q1, q2, resolution)``, ``check_segment``
@@ -59,6 +60,7 @@ from robokit.collision.narrow_phase import (
 from robokit.collision.narrow_phase import METHODS as DISTANCE_METHODS
 from robokit.collision.obstacles import (
     add_obstacle,
+    obstacle_names,
     obstacle_placement,
     remove_obstacle,
     set_obstacle_placement,
@@ -123,6 +125,7 @@ __all__ = [
     "in_collision",
     "load_mesh",
     "mesh",
+    "obstacle_names",
     "obstacle_placement",
     "pair_names",
     "plane",

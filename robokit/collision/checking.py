@@ -46,7 +46,6 @@ import pinocchio as pin
 from robokit import _validate
 from robokit.collision.narrow_phase import _frozen, coal_normal
 from robokit.collision.pairs import link_name
-from robokit.errors import InvalidArgument
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -152,13 +151,6 @@ def _use_margin(cdata: Any, margin: Any) -> None:
         _MARGINS.set(cdata, m)
 
 
-def _flag(x: Any, name: str) -> bool:
-    """``x`` as a bool; only ``bool`` and ``numpy.bool_`` are accepted (``"no"`` is not ``True``)."""
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    raise InvalidArgument(f"{name}: expected a bool, received {x!r} ({type(x).__name__})")
-
-
 def in_collision(robot: Robot, q: Any, *, margin: float = 0.0, stop_at_first: bool = True) -> bool:
     """Whether q ∈ C_obs (§6.2): some collision pair overlaps (or is closer than ``margin`` [m]).
 
@@ -179,7 +171,7 @@ def in_collision(robot: Robot, q: Any, *, margin: float = 0.0, stop_at_first: bo
     """
     q = _validate.configuration(robot, q)
     if type(stop_at_first) is not bool:  # the hot path pays one type test
-        stop_at_first = _flag(stop_at_first, "stop_at_first")
+        stop_at_first = _validate.flag(stop_at_first, "stop_at_first")
     cdata = robot.collision_data
     if type(margin) is not float or margin != _MARGINS.get(cdata, 0.0):  # validate and write on change only
         _use_margin(cdata, margin)

@@ -19,6 +19,7 @@ import contextlib
 import coal
 import numpy as np
 
+from robokit.collision.obstacles import _copy_obstacles, obstacle_names
 from robokit.collision.shapes import convex_hull_of
 from robokit.errors import InvalidArgument
 from robokit.robot import Robot
@@ -37,7 +38,8 @@ def convex_hulls(robot: Robot, *, obstacles: bool = False) -> Robot:
     The new robot shares ``robot.model`` (kinematics are not copied; give it no new joints or frames) and has
     its own collision model (same geometry names, order, placements and collision pairs: pair k is the same
     pair in both), its own visual model (a copy: obstacles added later to one robot do not appear in the
-    other), the same obstacles (and ``obstacles_with_obstacles``), ``q0`` and reference postures. Primitives
+    other), the same obstacles (:func:`~robokit.collision.obstacles.obstacle_names`, ``with_obstacles`` kept),
+    ``q0`` and reference postures. Primitives
     (boxes, spheres, ...) are kept, and so are flat meshes (all vertices on a plane: their hull has no volume).
 
     A hull is built from the mesh's vertices as Coal holds them, with the file's ``meshScale`` already applied
@@ -46,7 +48,7 @@ def convex_hulls(robot: Robot, *, obstacles: bool = False) -> Robot:
     scaling (mirroring) it a second time or loading the mesh file.
     """
     cmodel = robot.collision_model.copy()  # new GeometryObjects, shapes shared until replaced below
-    skip = set() if obstacles else set(robot.obstacle_names)
+    skip = set() if obstacles else set(obstacle_names(robot))
     for go in cmodel.geometryObjects:
         if isinstance(go.geometry, coal.BVHModelBase) and go.name not in skip:
             with contextlib.suppress(InvalidArgument):  # a flat mesh has no solid hull: it stays a mesh
@@ -62,7 +64,6 @@ def convex_hulls(robot: Robot, *, obstacles: bool = False) -> Robot:
         urdf_path=robot.urdf_path,
         srdf_path=robot.srdf_path,
     )
-    hull_robot.obstacle_names = list(robot.obstacle_names)
-    hull_robot.obstacles_with_obstacles = set(robot.obstacles_with_obstacles)
+    _copy_obstacles(robot, hull_robot)
     hull_robot.reference_configurations = dict(robot.reference_configurations)
     return hull_robot

@@ -58,7 +58,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import se3_arrays
+from robokit._validate import choice, se3_arrays
 from robokit.errors import DimensionError, InvalidArgument
 from robokit.textbook.collision import naive_pairs, sweep_and_prune
 
@@ -82,9 +82,7 @@ _PAD = 1e-100  # [m] minimum enlargement of the proxy boxes (keeps their volume 
 
 
 def _validate_method(method: Any) -> str:
-    if not isinstance(method, str) or method not in METHODS:
-        raise InvalidArgument(f"method: expected one of {', '.join(map(repr, METHODS))}; received {method!r}")
-    return method
+    return str(choice(method, METHODS, "method"))
 
 
 def _validate_objects(objects: Any) -> tuple[list[coal.CollisionGeometry], np.ndarray, np.ndarray]:

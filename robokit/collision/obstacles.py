@@ -5,9 +5,14 @@ to the world (``link=None``: joint 0, its placement is the world placement oM_ob
 any frame of the robot (a tool, a held object: its placement is given relative to that frame, fMobstacle).
 It goes into ``robot.collision_model`` (with the environment collision pairs of §6.2, see
 :func:`robokit.collision.pairs.environment_pairs`) and into ``robot.visual_model`` under the same name, so
-the viewer draws it. ``robot.obstacle_names`` lists the obstacles in the order they were added, and
-``robot.obstacles_with_obstacles`` those added with ``with_obstacles=True``, which are also paired with the
-other obstacles on other joints (the pairing rule does not depend on the order of the additions).
+the viewer draws it. :func:`obstacle_names` lists the obstacles in the order they were added;
+``obstacle_names(robot, with_obstacles=True)`` those added with ``with_obstacles=True``, which are also paired
+with the other obstacles on other joints (the pairing rule does not depend on the order of the additions).
+
+Which geometries are obstacles is Chapter 7's state, so it lives here, not in :class:`~robokit.Robot`: a
+registry keyed weakly by the robot (an entry goes with its robot). A robot built from another one's geometry
+models (``Robot(model, robot.collision_model.copy(), ...)``) starts with no obstacles registered: its copies
+of them count as robot geometries (:func:`robokit.collision.convex_hulls` carries the registry over).
 
 Adding or removing an obstacle rebuilds ``robot.collision_data`` and ``robot.visual_data`` (fresh requests);
 moving one (:func:`set_obstacle_placement`) does not need to.
@@ -15,6 +20,8 @@ moving one (:func:`set_obstacle_placement`) does not need to.
 
 from __future__ import annotations
 
+import weakref
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import coal
@@ -22,17 +29,99 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.collision.checking import _flag
-from robokit.collision.pairs import _obstacle_ids, _pairs_of, _with_obstacles_ids
 from robokit.errors import GeometryNotFound, InvalidArgument
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
-__all__ = ["DEFAULT_COLOR", "add_obstacle", "obstacle_placement", "remove_obstacle", "set_obstacle_placement"]
+__all__ = [
+    "DEFAULT_COLOR",
+    "add_obstacle",
+    "obstacle_names",
+    "obstacle_placement",
+    "remove_obstacle",
+    "set_obstacle_placement",
+]
 
 #: Colour (r, g, b, a in [0, 1]) given to obstacles in the viewer unless another is asked.
 DEFAULT_COLOR = (0.85, 0.3, 0.25, 0.7)
+
+
+# -- the registry ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Obstacles:
+    """The obstacles of one robot: their names in the order they were added, and those of them added with
+    ``with_obstacles=True``."""
+
+    names: list[str] = field(default_factory=list)
+    with_obstacles: set[str] = field(default_factory=set)
+
+
+#: Robot → its obstacles. Weak keys: an entry goes with its robot (a Robot hashes by identity).
+_REGISTRY: weakref.WeakKeyDictionary[Robot, _Obstacles] = weakref.WeakKeyDictionary()
+_NONE = _Obstacles()  # what a robot without an entry has (never modified)
+
+
+def _obstacles(robot: Robot) -> _Obstacles:
+    return _REGISTRY.get(robot, _NONE)
+
+
+def obstacle_names(robot: Robot, *, with_obstacles: bool | None = None) -> list[str]:
+    """Names of the obstacles :func:`add_obstacle` added to ``robot``, in the order they were added (a new list).
+
+    ``with_obstacles=True`` keeps those added with ``with_obstacles=True`` (also paired with the other
+    obstacles), ``False`` the others, ``None`` (default) all.
+    """
+    entry = _obstacles(robot)
+    if with_obstacles is None:
+        return list(entry.names)
+    wanted = _validate.flag(with_obstacles, "with_obstacles")
+    return [name for name in entry.names if (name in entry.with_obstacles) == wanted]
+
+
+def _copy_obstacles(source: Robot, target: Robot) -> None:
+    """Register in ``target`` the obstacles of ``source`` (``target``'s models hold copies of them)."""
+    entry = _obstacles(source)
+    if entry.names:
+        _REGISTRY[target] = _Obstacles(list(entry.names), set(entry.with_obstacles))
+    else:
+        _REGISTRY.pop(target, None)
+
+
+def _obstacle_ids(robot: Robot) -> set[int]:
+    """Indices of the obstacles in ``robot.collision_model``."""
+    cmodel = robot.collision_model
+    return {cmodel.getGeometryId(name) for name in _obstacles(robot).names}
+
+
+def _with_obstacles_ids(robot: Robot) -> set[int]:
+    """Indices of the obstacles added with ``with_obstacles=True``."""
+    cmodel = robot.collision_model
+    return {cmodel.getGeometryId(name) for name in _obstacles(robot).with_obstacles}
+
+
+def _pairs_of(
+    robot: Robot, geometry: int, *, obstacles: set[int], with_obstacles: set[int]
+) -> list[tuple[int, int]]:
+    """Environment pairs of the obstacle ``geometry`` (the rule of
+    :func:`~robokit.collision.pairs.environment_pairs`).
+
+    ``obstacles``: indices of all obstacles; ``with_obstacles``: those paired with other obstacles.
+    """
+    cmodel = robot.collision_model
+    joint = cmodel.geometryObjects[geometry].parentJoint
+    mine = geometry in with_obstacles
+    out = []
+    for k, go in enumerate(cmodel.geometryObjects):
+        if k == geometry or go.parentJoint == joint or (k in obstacles and not (mine or k in with_obstacles)):
+            continue
+        out.append((min(k, geometry), max(k, geometry)))
+    return out
+
+
+# -- adding, removing, moving -------------------------------------------------------------------------------
 
 
 def _color(color: Any) -> np.ndarray:
@@ -63,7 +152,7 @@ def add_obstacle(
 
     Args:
         robot: the robot; its ``collision_model``, ``visual_model``, ``collision_data``, ``visual_data`` and
-            ``obstacle_names`` change.
+            :func:`obstacle_names` change.
         name: a name no collision or visual geometry has yet.
         shape: a Coal geometry (``coal.Box``, ``coal.Sphere``, a ``coal.Convex``, a ``coal.BVHModelOBBRSS``...).
         placement: ``pin.SE3`` or 4×4 homogeneous matrix: the obstacle's placement in the world (``link=None``)
@@ -91,7 +180,7 @@ def add_obstacle(
     cmodel, vmodel = robot.collision_model, robot.visual_model
     if cmodel.existGeometryName(name) or vmodel.existGeometryName(name):
         raise InvalidArgument(
-            f"name: the robot already has a geometry named {name!r}; obstacles: {robot.obstacle_names}"
+            f"name: the robot already has a geometry named {name!r}; obstacles: {obstacle_names(robot)}"
         )
     if not isinstance(shape, coal.CollisionGeometry):
         raise InvalidArgument(
@@ -100,7 +189,7 @@ def add_obstacle(
         )
     M = _validate.se3(placement, "placement")
     rgba = _color(color)
-    with_obstacles = _flag(with_obstacles, "with_obstacles")
+    with_obstacles = _validate.flag(with_obstacles, "with_obstacles")
     joint, frame, M_joint = _attachment(robot, link, M)
 
     def make() -> pin.GeometryObject:
@@ -116,13 +205,15 @@ def add_obstacle(
         for i, j in _pairs_of(robot, gid, obstacles=obstacles, with_obstacles=others):
             cmodel.addCollisionPair(pin.CollisionPair(i, j))
         vmodel.addGeometryObject(make())
-        robot.obstacle_names.append(name)
+        entry = _REGISTRY.setdefault(robot, _Obstacles())
+        entry.names.append(name)
         if with_obstacles:
-            robot.obstacles_with_obstacles.add(name)
+            entry.with_obstacles.add(name)
     except BaseException:  # leave nothing half-added
-        if name in robot.obstacle_names:
-            robot.obstacle_names.remove(name)
-        robot.obstacles_with_obstacles.discard(name)
+        entry = _obstacles(robot)
+        if name in entry.names:
+            entry.names.remove(name)
+        entry.with_obstacles.discard(name)
         if gid >= 0 and cmodel.existGeometryName(name):
             cmodel.removeGeometryObject(name)
         if vmodel.existGeometryName(name):
@@ -133,8 +224,9 @@ def add_obstacle(
 
 
 def _check_obstacle(robot: Robot, name: Any) -> str:
-    if not isinstance(name, str) or name not in robot.obstacle_names:
-        raise GeometryNotFound(str(name), robot.obstacle_names)
+    names = _obstacles(robot).names
+    if not isinstance(name, str) or name not in names:
+        raise GeometryNotFound(str(name), names)
     return name
 
 
@@ -148,8 +240,9 @@ def remove_obstacle(robot: Robot, name: str) -> None:
     robot.collision_model.removeGeometryObject(name)  # also drops its pairs and renumbers the others
     if robot.visual_model.existGeometryName(name):
         robot.visual_model.removeGeometryObject(name)
-    robot.obstacle_names.remove(name)
-    robot.obstacles_with_obstacles.discard(name)
+    entry = _obstacles(robot)
+    entry.names.remove(name)
+    entry.with_obstacles.discard(name)
     robot.rebuild_geometry_data()
 
 

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from robokit.collision.obstacles import _obstacle_ids, _pairs_of, _with_obstacles_ids
 from robokit.errors import GeometryNotFound, InvalidArgument, ModelFileNotFound, ModelLoadError
 
 if TYPE_CHECKING:
@@ -57,11 +58,6 @@ def link_name(robot: Robot, geometry: int) -> str:
     if 0 <= go.parentFrame < model.nframes and (go.parentFrame > 0 or go.parentJoint == 0):
         return model.frames[go.parentFrame].name
     return model.names[go.parentJoint]
-
-
-def _obstacle_ids(robot: Robot) -> set[int]:
-    cmodel = robot.collision_model
-    return {cmodel.getGeometryId(name) for name in robot.obstacle_names}
 
 
 def _robot_ids(robot: Robot) -> list[int]:
@@ -140,30 +136,6 @@ def self_collision_pairs(
     return sorted((p.first, p.second) for p in scratch.collisionPairs)
 
 
-def _pairs_of(robot: Robot, geometry: int, *, obstacles: set[int], with_obstacles: set[int]) -> list[Pair]:
-    """Environment pairs of the obstacle ``geometry`` (the rule of :func:`environment_pairs`).
-
-    ``obstacles``: indices of all obstacles; ``with_obstacles``: those paired with other obstacles.
-    """
-    cmodel = robot.collision_model
-    joint = cmodel.geometryObjects[geometry].parentJoint
-    mine = geometry in with_obstacles
-    out = []
-    for k, go in enumerate(cmodel.geometryObjects):
-        if k == geometry or go.parentJoint == joint or (k in obstacles and not (mine or k in with_obstacles)):
-            continue
-        out.append((min(k, geometry), max(k, geometry)))
-    return out
-
-
-def _with_obstacles_ids(robot: Robot) -> set[int]:
-    """Indices of the obstacles added with ``with_obstacles=True``."""
-    cmodel = robot.collision_model
-    return {
-        cmodel.getGeometryId(name) for name in robot.obstacle_names if name in robot.obstacles_with_obstacles
-    }
-
-
 def environment_pairs(robot: Robot) -> list[Pair]:
     """Environment pairs of §6.2: the pairs :func:`~robokit.collision.obstacles.add_obstacle` installed.
 
@@ -173,7 +145,7 @@ def environment_pairs(robot: Robot) -> list[Pair]:
       (joint 0) is not paired with the geometries fixed to the world (a robot's base link), an obstacle fixed
       to a link is not paired with that link's own geometries;
     - two obstacles are paired when they are on different joints and at least one of them was added with
-      ``with_obstacles=True`` (listed in ``robot.obstacles_with_obstacles``): an object held by the hand and
+      ``with_obstacles=True`` (``obstacle_names(robot, with_obstacles=True)``): an object held by the hand and
       a table. Two world obstacles (both on joint 0) never are.
 
     Returns:

@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.collision.checking import PairResult, _flag, _result, _table, _use_margin
+from robokit.collision.checking import PairResult, _result, _table, _use_margin
 from robokit.errors import InvalidArgument
 
 if TYPE_CHECKING:
@@ -93,9 +93,7 @@ def check_order(n: int) -> tuple[int, ...]:
     Every index of 0..n appears once; after the first 2 + (2^j − 1) indices the largest unchecked gap is at
     most ⌈n / 2^j⌉ intervals.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise InvalidArgument(f"n: expected an integer ≥ 0, received {n!r}")
-    return tuple(_bisection(int(n)))
+    return tuple(_bisection(_validate.integer(n, "n", minimum=0)))
 
 
 def _intervals(robot: Robot, q1: np.ndarray, q2: np.ndarray, resolution: Any) -> tuple[int, float]:
@@ -175,7 +173,7 @@ def check_segment(
             :data:`MAX_CHECKS` samples, a bad margin, ``earliest`` not a bool. NonFiniteInput: NaN or
             infinite resolution.
     """
-    earliest = _flag(earliest, "earliest")
+    earliest = _validate.flag(earliest, "earliest")
     hit, q_hit, fresh, checks, n, length = _scan(robot, q1, q2, resolution, margin, earliest)
     step = length / n if n else 0.0
     if q_hit is None:

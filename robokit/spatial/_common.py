@@ -1,9 +1,9 @@
 """Checks and conventions shared by the fast path (``robokit.spatial``) and the textbook path.
 
 Plain numpy (no Pinocchio call), so that ``robokit.textbook.spatial`` can use it too. The array checks
-themselves (shapes, finiteness, SO(3) membership) are those of :mod:`robokit._validate`; this module only adds
-what Chapter 2 needs on top: scalar angles, unit axes and quaternions, 4×4 homogeneous matrices with the
-``project`` pass-through, point sets, and the canonical quaternion sign.
+themselves (shapes, finiteness, SO(3) membership, numbers) are those of :mod:`robokit._validate`; this module
+only adds what Chapter 2 needs on top: angles (named ``angle`` by default), unit axes and quaternions, 4×4
+homogeneous matrices with the ``project`` pass-through, point sets, and the canonical quaternion sign.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from robokit import _validate
-from robokit.errors import DimensionError, InvalidConfiguration, NonFiniteInput
+from robokit.errors import DimensionError, InvalidConfiguration
 
 #: Tolerance on |‖q‖ − 1| (quaternions) and |‖k‖ − 1| (rotation axes) without ``normalize=True``.
 UNIT_TOLERANCE = 1e-6
@@ -38,19 +38,9 @@ class AxisAngle(NamedTuple):
 
 
 def scalar(x: Any, name: str = "angle") -> float:
-    """``x`` as a finite Python float; a 0-d array is accepted, any other shape raises DimensionError."""
-    if type(x) is float:
-        value = x
-    else:
-        if isinstance(x, (bool, np.bool_, str, bytes)):
-            raise InvalidConfiguration(f"{name}: expected a number, received {type(x).__name__} {x!r}")
-        arr = _validate._as_float_array(x, name)
-        if arr.shape != ():
-            raise DimensionError(name, (), arr.shape)
-        value = float(arr)
-    if not math.isfinite(value):
-        raise NonFiniteInput(f"{name}: expected a finite number, received {value}")
-    return value
+    """``x`` as a finite Python float (:func:`robokit._validate.scalar`, named ``angle`` by default): a 0-d
+    array is accepted, another shape raises DimensionError; a bool or a string raises InvalidArgument."""
+    return _validate.scalar(x, name)
 
 
 def unit_vector(x: Any, size: int, name: str, normalize: bool) -> np.ndarray:

@@ -39,7 +39,7 @@ def cluttered_panda() -> Robot:
 
 def _colliding_configuration(robot: Robot, rng: np.random.Generator) -> np.ndarray:
     """A seeded random configuration that hits an obstacle (an environment pair, not a self-collision)."""
-    obstacles = set(robot.obstacle_names)
+    obstacles = set(collision.obstacle_names(robot))
     for _ in range(10_000):
         q = robot.random_configuration(rng)
         hits = collision.collisions(robot, q)
@@ -83,7 +83,7 @@ def build(quick: bool = False) -> Chapter:
     gjk_d = textbook.gjk(hulls[0], M1, hulls[1], M2)
     fw_d = textbook.frank_wolfe(hulls[0], M1, hulls[1], M2)
     lines = [
-        f"Panda (fingers locked) with {len(robot.obstacle_names)} obstacles: "
+        f"Panda (fingers locked) with {len(collision.obstacle_names(robot))} obstacles: "
         f"{cmodel.ngeoms} geometries, {len(cmodel.collisionPairs)} collision pairs (SRDF self-collision pairs "
         "and link-obstacle pairs, §6.2).",
         f"A seeded random configuration q in C_obs: {len(hits)} pairs collide there, all link–obstacle.",

@@ -30,6 +30,7 @@ import urllib.request
 from collections.abc import Sequence
 from typing import IO, Any
 
+from robokit import _validate
 from robokit.errors import BrowserNotFound, InvalidArgument, ViewerError
 
 #: Environment variable naming the Chromium executable to use (a path or a command name).
@@ -83,25 +84,21 @@ def require_chromium() -> str:
     return path
 
 
+#: Largest window side [px] accepted by :func:`screenshot_file` and :class:`HeadlessChromium`.
+MAX_WINDOW_SIDE = 8192
+
+
 def _check_size(size: Sequence[int]) -> tuple[int, int]:
+    """(width, height) [px]: two integers in [1, :data:`MAX_WINDOW_SIDE`] (a tuple, list or array)."""
     try:
-        w, h = (int(s) for s in size)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgument(f"size: expected (width, height) in pixels, received {size!r}") from exc
-    if not (0 < w <= 8192 and 0 < h <= 8192) or tuple(size) != (w, h):
-        raise InvalidArgument(f"size: expected two integers in [1, 8192], received {size!r}")
-    return w, h
-
-
-def _positive(x: Any, name: str, *, allow_zero: bool = False) -> float:
-    try:
-        value = float(x)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgument(f"{name}: expected a number, received {x!r}") from exc
-    if not (value >= 0.0 if allow_zero else value > 0.0) or value == float("inf"):
-        kind = "non-negative" if allow_zero else "positive"
-        raise InvalidArgument(f"{name}: expected a {kind} finite number, received {x!r}")
-    return value
+        if isinstance(size, (str, bytes)):
+            raise TypeError
+        w, h = size
+    except (TypeError, ValueError):
+        raise InvalidArgument(f"size: expected (width, height) in pixels, received {size!r}") from None
+    width = _validate.integer(w, "size[0] (width [px])", minimum=1, maximum=MAX_WINDOW_SIDE)
+    height = _validate.integer(h, "size[1] (height [px])", minimum=1, maximum=MAX_WINDOW_SIDE)
+    return width, height
 
 
 # -- the process --------------------------------------------------------------------------------------------
@@ -192,8 +189,10 @@ def screenshot_file(
         raise InvalidArgument(f"html_path: no such file {str(html)!r}")
     png = pathlib.Path(png_path).expanduser().resolve()
     w, h = _check_size(size)
-    budget = int(_positive(budget_ms, "budget_ms"))
-    limit = budget / 1000 + 30.0 if timeout_s is None else _positive(timeout_s, "timeout_s")
+    budget = _validate.integer(budget_ms, "budget_ms", minimum=1)
+    limit = (
+        budget / 1000 + 30.0 if timeout_s is None else _validate.scalar(timeout_s, "timeout_s", positive=True)
+    )
     chromium = require_chromium()
     png.unlink(missing_ok=True)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="robokit-chromium-"))
@@ -259,7 +258,7 @@ class HeadlessChromium:
         self._events: list[dict[str, Any]] = []
         self._next_id = 0
         try:
-            wh, limit = _check_size(size), _positive(timeout_s, "timeout_s")
+            wh, limit = _check_size(size), _validate.scalar(timeout_s, "timeout_s", positive=True)
             self._open(require_chromium(), wh, limit)
         except BaseException:
             self.close()
@@ -448,7 +447,7 @@ def screenshot_url(
     Returns:
         the absolute path of the PNG.
     """
-    wait = _positive(wait_s, "wait_s", allow_zero=True)
+    wait = _validate.scalar(wait_s, "wait_s", nonnegative=True)
     with HeadlessChromium(size=size) as browser:
         browser.navigate(url)
         time.sleep(wait)

@@ -36,6 +36,7 @@ import weakref
 from collections.abc import Sequence
 from typing import IO, Any
 
+from robokit import _validate
 from robokit.errors import ViewerError
 
 #: The only address the server listens on.
@@ -152,7 +153,9 @@ class MeshcatServer:
         Raises:
             ViewerError: the process could not start, exited early, printed no URLs in time, or printed URLs
                 that are not on 127.0.0.1.
+            InvalidArgument, NonFiniteInput: ``timeout_s`` is not a positive number.
         """
+        timeout_s = _validate.scalar(timeout_s, "timeout_s", positive=True)
         log = tempfile.TemporaryFile(prefix="robokit-meshcat-")  # noqa: SIM115 (owned by the server object)
         cmd = [sys.executable, "-u", "-c", _CHILD_CODE, "--parent-pid", str(os.getpid())]
         env = dict(os.environ)  # the child must import this robokit, even one put on sys.path by hand

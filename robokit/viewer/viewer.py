@@ -32,7 +32,6 @@ Example::
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import pathlib
 import warnings
@@ -151,16 +150,6 @@ def _check_name(name: Any, what: str) -> str:
     return name
 
 
-def _positive(x: Any, name: str) -> float:
-    try:
-        value = float(x)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgument(f"{name}: expected a positive number, received {x!r}") from exc
-    if not (math.isfinite(value) and value > 0.0):
-        raise InvalidArgument(f"{name}: expected a positive finite number, received {x!r}")
-    return value
-
-
 def _unpack(qs: Any, dt: Any) -> tuple[Any, Any]:
     """(configurations, step) from a :class:`~robokit.dynamics.Trajectory` (its ``q`` and, unless ``dt`` is
     given, its ``dt``) or from a plain sequence, whose ``dt`` is then required."""
@@ -174,9 +163,7 @@ def _unpack(qs: Any, dt: Any) -> tuple[Any, Any]:
 
 
 def _color(color: Any) -> int:
-    if isinstance(color, bool) or not isinstance(color, (int, np.integer)) or not 0 <= color <= 0xFFFFFF:
-        raise InvalidArgument(f"color: expected an integer 0xRRGGBB in [0, 0xffffff], received {color!r}")
-    return int(color)
+    return _validate.integer(color, "color (an integer 0xRRGGBB)", minimum=0, maximum=0xFFFFFF)
 
 
 def _placement(x: Any, name: str) -> np.ndarray:
@@ -341,7 +328,7 @@ class Viewer:
         if isinstance(frame_names, str):
             frame_names = [frame_names]
         ids = [self.robot.frame_id(name) for name in frame_names]
-        length = _positive(axis_length, "axis_length")
+        length = _validate.scalar(axis_length, "axis_length", positive=True)
         if not ids:
             self.viz.displayFrames(False)
             self._frames = None
@@ -360,7 +347,7 @@ class Viewer:
         self._check_open()
         qs, dt = _unpack(qs, dt)
         traj = self._trajectory(qs)
-        step = _positive(dt, "dt")
+        step = _validate.scalar(dt, "dt", positive=True)
         self.viz.play(traj, step)
         self.q = traj[-1].copy()
 
@@ -385,9 +372,9 @@ class Viewer:
         window = self._check_open()
         qs, dt = _unpack(qs, dt)
         traj = self._trajectory(qs)
-        fps = 1.0 / _positive(dt, "dt")
-        if isinstance(repetitions, bool) or not isinstance(repetitions, (int, np.integer)) or repetitions < 1:
-            raise InvalidArgument(f"repetitions: expected an integer ≥ 1, received {repetitions!r}")
+        fps = 1.0 / _validate.scalar(dt, "dt", positive=True)
+        repetitions = _validate.integer(repetitions, "repetitions", minimum=1)
+        play = _validate.flag(play, "play")
         viz, model = self.viz, self.robot.model
         data = viz.data
         groups = []
@@ -413,7 +400,7 @@ class Viewer:
                     frame[node].set_transform(data.oMf[fid].homogeneous)
         self.viz.display(traj[0])
         self.q = traj[0].copy()
-        window.send(_SetAnimationLast(anim, play=bool(play), repetitions=int(repetitions)))
+        window.send(_SetAnimationLast(anim, play=play, repetitions=repetitions))
         return anim
 
     def clear_animation(self) -> None:
@@ -445,7 +432,7 @@ class Viewer:
         self._check_open()
         path = f"{ROBOKIT_GROUP}/markers/{_check_name(name, 'name')}"
         T = _placement(placement_or_position, "placement_or_position")
-        r = _positive(radius, "radius")
+        r = _validate.scalar(radius, "radius", positive=True)
         node = self.vis[path]
         node.set_object(mg.Sphere(r), mg.MeshLambertMaterial(color=_color(color)))
         node.set_transform(T)
@@ -457,7 +444,7 @@ class Viewer:
         path = f"{ROBOKIT_GROUP}/triads/{_check_name(name, 'name')}"
         T = _placement(placement, "placement")
         node = self.vis[path]
-        node.set_object(mg.triad(_positive(scale, "scale")))
+        node.set_object(mg.triad(_validate.scalar(scale, "scale", positive=True)))
         node.set_transform(T)
 
     def add_path(self, name: str, points: Any, *, color: int = 0xFF8C00, closed: bool = False) -> None:
@@ -476,8 +463,7 @@ class Viewer:
         if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 2:
             raise DimensionError("points (N ≥ 2 world points, shape (N, 3))", (-1, 3), P.shape)
         _validate.check_finite(P, "points")
-        if not isinstance(closed, (bool, np.bool_)):
-            raise InvalidArgument(f"closed: expected a bool, received {closed!r}")
+        closed = _validate.flag(closed, "closed")
         rgb = _color(color)
         line = mg.LineLoop if closed else mg.Line
         node = self.vis[path]
@@ -498,7 +484,7 @@ class Viewer:
     def _draw_shape(self, path: str, shape: Any, T: np.ndarray, color: int, opacity: float) -> None:
         if not isinstance(shape, coal.CollisionGeometry):
             raise InvalidArgument(f"shape: expected a Coal shape, received {type(shape).__name__}")
-        alpha = _positive(opacity, "opacity")
+        alpha = _validate.scalar(opacity, "opacity", positive=True)
         if alpha > 1.0:
             raise InvalidArgument(f"opacity: expected a number in (0, 1], received {opacity!r}")
         shape, M = _drawable(shape, pin.SE3.Identity())
@@ -536,7 +522,8 @@ class Viewer:
             raise InvalidArgument(
                 f"pairs: expected a sequence of robokit.collision.PairResult, received {type(pairs).__name__}"
             )
-        length, radius = _positive(normal_length, "normal_length"), _positive(point_radius, "point_radius")
+        length = _validate.scalar(normal_length, "normal_length", positive=True)
+        radius = _validate.scalar(point_radius, "point_radius", positive=True)
         rgb = _color(color)
         cmodel = self.robot.collision_model
         checked: list[tuple[tuple[int, ...], np.ndarray, np.ndarray | None]] = []  # all validated first

@@ -41,8 +41,7 @@ def fresh(robot: robokit.Robot) -> robokit.Robot:
         q0=robot.q0,
         srdf_path=robot.srdf_path,
     )
-    out.obstacle_names = list(robot.obstacle_names)
-    out.obstacles_with_obstacles = set(robot.obstacles_with_obstacles)
+    assert not obstacles.obstacle_names(robot)  # a copy's obstacles would count as robot geometries
     return out
 
 
@@ -281,7 +280,7 @@ def test_world_obstacle_around_the_hand(panda: robokit.Robot) -> None:
     robot = fresh(panda)
     hand = world_placement(robot, "panda_hand", robot.q0)
     gid = obstacles.add_obstacle(robot, "ball", coal.Sphere(0.05), pin.SE3(np.eye(3), hand.translation))
-    assert gid == 17 and robot.obstacle_names == ["ball"]
+    assert gid == 17 and obstacles.obstacle_names(robot) == ["ball"]
     assert len(robot.collision_model.collisionPairs) == 44 + 16  # every geometry but the base (joint 0)
     assert robot.visual_model.existGeometryName("ball")
     assert checking.in_collision(robot, robot.q0)
@@ -291,7 +290,7 @@ def test_world_obstacle_around_the_hand(panda: robokit.Robot) -> None:
     assert not checking.in_collision(robot, robot.q0)
     assert np.allclose(obstacles.obstacle_placement(robot, "ball").translation, [1.5, 0, 0.5])
     obstacles.remove_obstacle(robot, "ball")
-    assert robot.obstacle_names == [] and pairs.pair_names(robot) == pairs.pair_names(panda)
+    assert obstacles.obstacle_names(robot) == [] and pairs.pair_names(robot) == pairs.pair_names(panda)
     assert not robot.visual_model.existGeometryName("ball")
 
 
@@ -340,7 +339,7 @@ def test_obstacle_errors_change_nothing(panda: robokit.Robot) -> None:
             robot.collision_model.ngeoms,
             robot.visual_model.ngeoms,
             tuple(pairs.pair_names(robot)),
-            tuple(robot.obstacle_names),
+            tuple(obstacles.obstacle_names(robot)),
         )
 
     before = state()
@@ -408,7 +407,7 @@ def test_obstacle_pairing_does_not_depend_on_the_order(panda: robokit.Robot, ord
     for name in order:
         shape, placement, keywords = PAIRING_SCENE[name]
         obstacles.add_obstacle(robot, name, shape, placement, **keywords)
-    assert robot.obstacles_with_obstacles == {"tool", "fixture"}
+    assert set(obstacles.obstacle_names(robot, with_obstacles=True)) == {"tool", "fixture"}
     names = {frozenset(p) for p in pairs.pair_names(robot)}
     between = {p for p in names if p <= set(PAIRING_SCENE)}
     assert between == PAIRING_EXPECTED
@@ -424,7 +423,7 @@ def test_obstacle_pairing_does_not_depend_on_the_order(panda: robokit.Robot, ord
     assert pairs.pair_names(robot, self_pairs) == pairs.pair_names(panda)
     # removing one keeps the rule for the others (indices are renumbered)
     obstacles.remove_obstacle(robot, "tool")
-    assert robot.obstacles_with_obstacles == {"fixture"}
+    assert obstacles.obstacle_names(robot, with_obstacles=True) == ["fixture"]
     assert sorted(set(pairs.self_collision_pairs(robot)) | set(pairs.environment_pairs(robot))) == installed(
         robot
     )
@@ -532,8 +531,9 @@ def test_convex_hulls_keep_obstacles(panda: robokit.Robot) -> None:
     )
     hulls = convex.convex_hulls(robot)
     cm = hulls.collision_model
-    assert hulls.obstacle_names == ["mesh_obstacle", "ball", "tool"]
-    assert hulls.obstacles_with_obstacles == {"tool"}
+    assert obstacles.obstacle_names(hulls) == ["mesh_obstacle", "ball", "tool"]
+    assert obstacles.obstacle_names(hulls, with_obstacles=True) == ["tool"]
+    assert obstacles.obstacle_names(hulls, with_obstacles=False) == ["mesh_obstacle", "ball"]
     assert pairs.pair_names(hulls) == pairs.pair_names(robot)
     assert pairs.environment_pairs(hulls) == pairs.environment_pairs(robot)
     assert isinstance(cm.geometryObjects[cm.getGeometryId("mesh_obstacle")].geometry, coal.BVHModelBase)

@@ -25,8 +25,7 @@ def fresh(robot: robokit.Robot) -> robokit.Robot:
     out = robokit.Robot(
         robot.model, robot.collision_model.copy(), robot.visual_model.copy(), name=robot.name, q0=robot.q0
     )
-    out.obstacle_names = list(robot.obstacle_names)
-    out.obstacles_with_obstacles = set(robot.obstacles_with_obstacles)
+    assert not obstacles.obstacle_names(robot)  # a copy's obstacles would count as robot geometries
     return out
 
 

@@ -11,7 +11,14 @@ import pytest
 import robokit.spatial as fast
 import robokit.textbook.spatial as textbook
 from robokit import _validate
-from robokit.errors import DimensionError, InvalidConfiguration, NonFiniteInput, NotARotation, RobokitError
+from robokit.errors import (
+    DimensionError,
+    InvalidArgument,
+    InvalidConfiguration,
+    NonFiniteInput,
+    NotARotation,
+    RobokitError,
+)
 
 IMPLS = [pytest.param(fast, id="fast"), pytest.param(textbook, id="textbook")]
 P = np.array([0.1, -0.2, 0.3])
@@ -144,8 +151,9 @@ def test_bad_vectors_and_scalars_raise(impl):
     ]:
         with pytest.raises(NonFiniteInput):
             function(*args)
-    with pytest.raises(InvalidConfiguration):
-        impl.rot_z("ninety degrees")
+    for angle in ("ninety degrees", "0.5", True, np.bool_(False), None, [0.5]):
+        with pytest.raises(InvalidArgument, match="angle: expected a real number"):
+            impl.rot_z(angle)
 
 
 @pytest.mark.parametrize("impl", IMPLS)

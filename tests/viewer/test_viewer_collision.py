@@ -208,9 +208,16 @@ def test_add_shape_rejects_what_is_not_a_coal_shape(light_viewer, shape) -> None
         light_viewer.add_shape("bad_shape", shape, pin.SE3.Identity())
 
 
-@pytest.mark.parametrize("opacity", [0.0, -0.2, 1.0001, 2, math.nan, math.inf, "half", None])
-def test_add_shape_rejects_opacity_outside_0_1(light_viewer, opacity) -> None:
-    with pytest.raises(InvalidArgument, match="opacity"):
+@pytest.mark.parametrize(
+    ("opacity", "error"),
+    [
+        *((x, InvalidArgument) for x in (0.0, -0.2, 1.0001, 2, "half", "0.5", True, None)),
+        (math.nan, NonFiniteInput),
+        (math.inf, NonFiniteInput),
+    ],
+)
+def test_add_shape_rejects_opacity_outside_0_1(light_viewer, opacity, error) -> None:
+    with pytest.raises(error, match="opacity"):
         light_viewer.add_shape("bad_opacity", shapes.sphere(0.1), pin.SE3.Identity(), opacity=opacity)
 
 

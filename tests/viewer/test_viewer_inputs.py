@@ -96,19 +96,38 @@ def test_nonfinite_row_is_named(viewer, panda):
         viewer.animate(qs, 0.1)
 
 
-@pytest.mark.parametrize("dt", [0.0, -0.1, np.nan, np.inf, "fast", None])
-def test_time_step_must_be_positive(viewer, panda, dt):
+@pytest.mark.parametrize(
+    ("dt", "error"),
+    [
+        (0.0, InvalidArgument),
+        (-0.1, InvalidArgument),
+        ("fast", InvalidArgument),
+        ("0.5", InvalidArgument),  # a string is not a number, even one that float() would read
+        (True, InvalidArgument),  # nor is a bool
+        (np.bool_(True), InvalidArgument),
+        (None, InvalidArgument),
+        (np.nan, NonFiniteInput),
+        (np.inf, NonFiniteInput),
+    ],
+)
+def test_time_step_must_be_positive(viewer, panda, dt, error):
     qs = np.tile(panda.q0, (2, 1))
-    with pytest.raises(InvalidArgument):
+    with pytest.raises(error, match="dt"):
         viewer.play(qs, dt)
-    with pytest.raises(InvalidArgument):
+    with pytest.raises(error, match="dt"):
         viewer.animate(qs, dt)
 
 
-@pytest.mark.parametrize("repetitions", [0, -1, 1.5, True])
+@pytest.mark.parametrize("repetitions", [0, -1, 1.5, True, "2"])
 def test_repetitions_must_be_a_positive_integer(viewer, panda, repetitions):
-    with pytest.raises(InvalidArgument):
+    with pytest.raises(InvalidArgument, match="repetitions"):
         viewer.animate(np.tile(panda.q0, (2, 1)), 0.1, repetitions=repetitions)
+
+
+@pytest.mark.parametrize("play", [1, "yes", None])
+def test_play_must_be_a_bool(viewer, panda, play):
+    with pytest.raises(InvalidArgument, match="play: expected a bool"):
+        viewer.animate(np.tile(panda.q0, (2, 1)), 0.1, play=play)
 
 
 def test_marker_and_triad_inputs(viewer):
@@ -125,14 +144,17 @@ def test_marker_and_triad_inputs(viewer):
     bad_last_row[3, 0] = 1.0
     with pytest.raises(InvalidConfiguration):
         viewer.add_triad("t", bad_last_row)
-    for radius in (0.0, -1.0, np.nan):
-        with pytest.raises(InvalidArgument):
+    for radius in (0.0, -1.0, "0.03", True):
+        with pytest.raises(InvalidArgument, match="radius"):
             viewer.add_marker("m", [0.0, 0.0, 0.0], radius=radius)
+    with pytest.raises(NonFiniteInput, match="radius"):
+        viewer.add_marker("m", [0.0, 0.0, 0.0], radius=np.nan)
     for color in (-1, 0x1000000, "red", 1.5, True):
-        with pytest.raises(InvalidArgument):
+        with pytest.raises(InvalidArgument, match="color"):
             viewer.add_marker("m", [0.0, 0.0, 0.0], color=color)
-    with pytest.raises(InvalidArgument):
-        viewer.add_triad("t", np.eye(4), scale=-0.1)
+    for scale in (-0.1, "0.1", np.bool_(True)):
+        with pytest.raises(InvalidArgument, match="scale"):
+            viewer.add_triad("t", np.eye(4), scale=scale)
     with pytest.raises(InvalidArgument):
         viewer.remove("")
 
@@ -193,11 +215,29 @@ def test_screenshot_arguments_are_checked(tmp_path):
         screenshot_file(tmp_path / "missing.html", tmp_path / "x.png")
     page = tmp_path / "page.html"
     page.write_text("<html></html>")
-    for size in ((0, 100), (100,), (10.5, 10), "big", (100, 100_000)):
-        with pytest.raises(InvalidArgument):
+    for size in ((0, 100), (100,), (10.5, 10), "big", (100, 100_000), (True, 100), ("100", 100), None):
+        with pytest.raises(InvalidArgument, match="size"):
             screenshot_file(page, tmp_path / "x.png", size=size)
-    for budget in (0, -5, "long"):
-        with pytest.raises(InvalidArgument):
+    for budget in (0, -5, "long", "30000", True, 1.5):
+        with pytest.raises(InvalidArgument, match="budget_ms"):
             screenshot_file(page, tmp_path / "x.png", budget_ms=budget)
-    with pytest.raises(InvalidArgument):
-        screenshot_url("http://127.0.0.1:1/", tmp_path / "x.png", wait_s=-1.0)
+    for timeout in (0.0, "10", False):
+        with pytest.raises(InvalidArgument, match="timeout_s"):
+            screenshot_file(page, tmp_path / "x.png", timeout_s=timeout)
+    with pytest.raises(NonFiniteInput, match="timeout_s"):
+        screenshot_file(page, tmp_path / "x.png", timeout_s=np.nan)
+    for wait in (-1.0, "1", True):
+        with pytest.raises(InvalidArgument, match="wait_s"):
+            screenshot_url("http://127.0.0.1:1/", tmp_path / "x.png", wait_s=wait)
+    with pytest.raises(NonFiniteInput, match="wait_s"):
+        screenshot_url("http://127.0.0.1:1/", tmp_path / "x.png", wait_s=np.inf)
+
+
+@pytest.mark.parametrize(
+    ("timeout", "error"), [(0.0, InvalidArgument), ("5", InvalidArgument), (np.nan, NonFiniteInput)]
+)
+def test_server_timeout_is_checked_before_anything_starts(timeout, error):
+    from robokit.viewer.server import MeshcatServer
+
+    with pytest.raises(error, match="timeout_s"):
+        MeshcatServer.start(timeout_s=timeout)
