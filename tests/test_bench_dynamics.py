@@ -19,6 +19,7 @@ from PIL import Image
 from scipy.linalg import cho_factor, cho_solve, lapack
 
 from robokit import bench, load, serial_chain
+from robokit.bench import peers
 from robokit.bench.dynamics import (
     FIT_MIN_N,
     QUICK_SIZES,
@@ -294,10 +295,16 @@ def test_scaling_plot_is_a_png(quick_run: Run) -> None:
 def test_peers_agree_with_pinocchio_or_are_skipped(quick_run: Run) -> None:
     records, lines, _ = quick_run
     text = "\n".join(lines)
-    for impl, package in (("mujoco", "mujoco"), ("rtb", "roboticstoolbox-python")):
+    for impl, peer, package in (
+        ("mujoco", "mujoco", "mujoco"),
+        ("rtb", "roboticstoolbox", "roboticstoolbox-python"),
+    ):
         ran = [r for r in records if r["impl"] == impl]
         if not ran:
             assert f"peer {package} skipped (" in text
+            reason = peers.available(peer)
+            if reason is not None:  # not installed: the line says so and how to install the peers
+                assert f"peer {package} skipped ({reason})" in text and peers.INSTALL_HINT in reason
             continue
         for r in ran:
             assert r["baseline"] == "pinocchio" and " vs peers" in str(r["name"])

@@ -2,8 +2,8 @@
 
 No timed assertion: speeds are what the benchmark reports. The tests check the measurements' presence and
 ranges, the verdict (a q outside the limits or off the tolerances is not counted, whatever the solver says),
-the DLS baseline on easy targets, the chain URDF given to the peers (same kinematics as Pinocchio's model),
-and how the summary turns the records into the issue's two targets.
+the DLS baseline on easy targets, and how the summary turns the records into the issue's two targets. The peer
+adapters themselves (discovery, missing peers, the chain URDF they read) are tested in test_bench_peers.py.
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,7 @@ import pinocchio as pin
 import pytest
 
 from robokit import bench
-from robokit.bench import ik
+from robokit.bench import ik, peers
 from robokit.bench.ik import (
     LIMIT_TOLERANCE,
     MAX_ITERATIONS,
@@ -28,13 +27,12 @@ from robokit.bench.ik import (
     ROBOTS,
     ROTATION_TOLERANCE,
     SOLVERS,
-    chain_urdf,
     check_solution,
-    dls_solve,
     limit_violation,
     make_problem,
     summary,
 )
+from robokit.bench.peers import dls
 
 Run = tuple[list[dict[str, object]], list[str], Path]
 RATES = ("success_rate", "within_limits_rate", "within_tolerance_rate", "claimed_rate")
@@ -114,9 +112,14 @@ def test_peers_ran_or_were_skipped(quick_run: Run) -> None:
     for solver in SOLVERS:
         ran = {str(r["robot"]) for r in records if r["impl"] == solver}
         if ran != set(ROBOTS):
-            kind = "peer" if solver in ik._PEERS else "solver"
+            kind = "peer" if solver in ik.PEER_SOLVERS else "solver"
             assert f"{kind} {solver} skipped" in text, solver
             assert text.count(f"{kind} {solver} skipped") <= len(ROBOTS) - len(ran)  # one line, not per robot
+            if solver in ik.PEER_SOLVERS:
+                reason = peers.available(ik.PEER_SOLVERS[solver][0])
+                if reason is not None:  # missing: the line says which and how to install the peers
+                    assert f"peer {solver} skipped ({reason})" in text
+                    assert peers.INSTALL_HINT in reason
         for r in records:
             if r["impl"] == solver and solver in ("mink", "rtb"):
                 assert _metrics(r)["fk_error"] <= 1e-9  # checked before it ran
@@ -241,7 +244,7 @@ def test_dls_solves_easy_targets(panda_problem: ik.Problem) -> None:
     iterations = []
     for T, goal in zip(p.targets, p.goals, strict=True):
         start = np.clip(goal + rng.uniform(-0.1, 0.1, 7), lo, hi)
-        out = dls_solve(model, data, p.frame_id, T, start)
+        out = dls.solve(model, data, p.frame_id, T, start)
         v = check_solution(model, p.frame_id, T, out.q)
         assert out.claimed and v.success, (v, out.iterations)
         assert out.restarts == 0 and out.iterations is not None and 0 < out.iterations <= MAX_ITERATIONS
@@ -253,7 +256,7 @@ def test_dls_fails_honestly_and_stays_in_the_limits(panda_problem: ik.Problem) -
     p = panda_problem
     model, data = p.robot.model, p.robot.model.createData()
     far = pin.SE3(np.eye(3), np.array([2.0, 0.0, 0.5]))  # 2 m away: out of the Panda's reach (~0.85 m)
-    out = dls_solve(model, data, p.frame_id, far, p.starts[0], p.restarts[0][:2], max_iterations=30)
+    out = dls.solve(model, data, p.frame_id, far, p.starts[0], p.restarts[0][:2], max_iterations=30)
     assert not out.claimed and out.iterations == 3 * 30 and out.restarts == 2
     assert limit_violation(model, out.q) == 0.0  # clamped: it pushes into the limits, never past them
     assert not check_solution(model, p.frame_id, far, out.q).success
@@ -263,7 +266,7 @@ def test_dls_budget_caps_the_total_iterations(panda_problem: ik.Problem) -> None
     p = panda_problem
     model, data = p.robot.model, p.robot.model.createData()
     far = pin.SE3(np.eye(3), np.array([0.0, 2.0, 0.5]))
-    out = dls_solve(
+    out = dls.solve(
         model, data, p.frame_id, far, p.starts[1], p.restarts[1], max_iterations=30, max_total_iterations=70
     )
     assert not out.claimed and out.iterations == 70 and out.restarts == 2  # 30 + 30 + 10 steps
@@ -273,33 +276,9 @@ def test_dls_restarts_when_an_attempt_fails(panda_problem: ik.Problem) -> None:
     p = panda_problem
     model, data = p.robot.model, p.robot.model.createData()
     # a first attempt with no step at all cannot converge from a far start; the restart at the goal does
-    out = dls_solve(model, data, p.frame_id, p.targets[3], p.starts[3], p.goals[3][None, :], max_iterations=0)
+    out = dls.solve(model, data, p.frame_id, p.targets[3], p.starts[3], p.goals[3][None, :], max_iterations=0)
     assert out.claimed and out.restarts == 1 and out.iterations == 0
     np.testing.assert_array_equal(out.q, p.goals[3])
-
-
-# -- the chain URDF of the peers ----------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("name", ["panda", "talos"])
-def test_chain_urdf_has_pinocchios_kinematics(name: str) -> None:
-    """The URDF the peers read (the chain to the frame, locked joints baked in) gives Pinocchio's FK."""
-    p = make_problem(name, 3, np.random.default_rng(5))
-    link = ROBOTS[name][1]
-    root = chain_urdf(p.urdf_path, link, p.locked)
-    assert not root.findall(".//visual") and not root.findall(".//collision")
-    movable = [j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"]
-    assert movable == list(p.robot.joint_names[1:])  # on the Panda no finger, on Talos the left arm only
-    chain = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
-    cdata, data = chain.createData(), p.robot.model.createData()
-    fid = chain.getFrameId(link)
-    np.testing.assert_array_equal(chain.lowerPositionLimit, p.robot.model.lowerPositionLimit)
-    for q in [*p.goals, *p.starts]:
-        pin.framesForwardKinematics(chain, cdata, q)
-        pin.framesForwardKinematics(p.robot.model, data, q)
-        assert np.max(np.abs(cdata.oMf[fid].homogeneous - data.oMf[p.frame_id].homogeneous)) < 1e-12
-    if name == "talos":  # the torso was locked off zero: the bake matters
-        assert p.locked["torso_2_joint"] != 0.0
 
 
 # -- the targets in the summary ----------------------------------------------------------------------------

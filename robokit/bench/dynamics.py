@@ -18,11 +18,12 @@ neutral one (the Panda stretched up, the axes of joints 1, 3 and 5 on one line; 
 kinematic singularities; M(q) stays positive definite there, metric ``cond_M_max`` says how well
 conditioned).
 
-**Peers** on the Panda, when importable (``pip install robokit[peers]``; each missing one is skipped with a
-line saying why): MuJoCo's ``mj_inverse`` and ``mj_forward`` on the example-robot-data Panda URDF with the
-meshes stripped (MuJoCo's compiler reads URDF: same masses and inertias; joint damping set to 0 — Pinocchio's
-RNEA and ABA have none —, armature and gravity Pinocchio's, constraints disabled because MuJoCo turns the
-fingers' ``<mimic>`` into an equality constraint that Pinocchio ignores), and roboticstoolbox-python's
+**Peers** on the Panda, when importable (``pip install -e ".[peers]"``; each missing one is skipped with a
+line saying why), through their adapters in :mod:`robokit.bench.peers`: MuJoCo's ``mj_inverse`` and
+``mj_forward`` on the example-robot-data Panda URDF with the meshes stripped (:mod:`~robokit.bench.peers.mujoco_`:
+MuJoCo's compiler reads URDF, same masses and inertias; joint damping set to 0 — Pinocchio's RNEA and ABA have
+none —, armature and gravity Pinocchio's, constraints disabled because MuJoCo turns the fingers' ``<mimic>``
+into an equality constraint that Pinocchio ignores), and roboticstoolbox-python's
 ``Robot.rne`` (pure Python) on the same URDF without the two finger joints: on the full Panda, rtb 1.5's
 ``rne`` mis-handles the fingers hung off the fixed hand link, so it is timed where it is right, against
 ``pin.rnea`` on the same 7-joint model, and its error on the full Panda is recorded (metric
@@ -75,8 +76,9 @@ from scipy.linalg import lapack  # imported with the topic, before robokit.bench
 
 from robokit import dynamics as fast
 from robokit import load, serial_chain
-from robokit.bench import Case, Target
+from robokit.bench import Case, Target, peers
 from robokit.bench.collision import _fit_exponent
+from robokit.bench.peers import urdf
 from robokit.robot import Robot
 
 __all__ = [
@@ -276,87 +278,24 @@ def _robot_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
 # -- peers: MuJoCo, roboticstoolbox-python ----------------------------------------------------------------------
 
 
-def _urdf_without_meshes(path: str) -> ET.Element:
-    """The URDF's tree with every ``<visual>`` and ``<collision>`` removed (the inertias stay)."""
-    root = ET.parse(path).getroot()
-    for link in root.iter("link"):
-        for tag in ("visual", "collision"):
-            for element in link.findall(tag):
-                link.remove(element)
-    return root
-
-
-def _without_joints(root: ET.Element, joints: Sequence[str]) -> ET.Element:
-    """A copy of the URDF tree without the named joints and their child links (leaves of the tree)."""
-    copy = ET.fromstring(ET.tostring(root))
-    for joint in [j for j in copy.findall("joint") if j.get("name") in joints]:
-        child = joint.find("child")
-        copy.remove(joint)
-        for link in [
-            x for x in copy.findall("link") if child is not None and x.get("name") == child.get("link")
-        ]:
-            copy.remove(link)
-    return copy
-
-
-def _mujoco_panda(xml: str, robot: Robot) -> tuple[Any, Any, Any]:
-    """(mujoco, MjModel, MjData) of the URDF ``xml``, set up to compute what Pinocchio computes for ``robot``."""
-    import mujoco
-
-    m = mujoco.MjModel.from_xml_string(xml)
-    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
-    if names != list(robot.model.names)[1:] or m.nv != robot.nv:
-        raise RuntimeError(f"MuJoCo's joints {names} are not Pinocchio's")
-    m.dof_damping[:] = 0.0  # the URDF's <dynamics damping>: a passive force Pinocchio's RNEA/ABA do not have
-    m.dof_frictionloss[:] = 0.0
-    m.dof_armature[:] = robot.model.armature  # 0 on the Panda
-    m.opt.gravity[:] = robot.model.gravity.linear  # both (0, 0, −9.81)
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT  # finger <mimic> → an equality constraint
-    return mujoco, m, mujoco.MjData(m)
-
-
-def _rtb_robot(root: ET.Element) -> Any:
-    """roboticstoolbox-python's ``Robot`` read from the URDF tree (through a temporary file)."""
-    import tempfile
-
-    import roboticstoolbox as rtb
-    from roboticstoolbox.models.URDF.URDFRobot import URDF_read
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "robot.urdf")
-        ET.ElementTree(root).write(path)
-        elinks, name, _ = URDF_read(path)
-    return rtb.Robot(elinks, name=name)
-
-
 def _skip(peer: str, exc: BaseException) -> None:
-    reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
-    hint = "; pip install robokit[peers] to compare" if isinstance(exc, ImportError) else ""
-    _run_state["skipped"].append(f"peer {peer} skipped ({reason}){hint}")
+    """Record that ``peer`` (a key of :data:`robokit.bench.peers.ADAPTERS`) was skipped, and why."""
+    _run_state["skipped"].append(f"peer {peers.distribution(peer)} skipped ({peers.skip_reason(exc)})")
 
 
 def _peer_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     robot = load("panda")
     model, data = robot.model, robot.model.createData()
-    root = _urdf_without_meshes(str(robot.urdf_path))  # example-robot-data's panda.urdf
+    root = urdf.without_meshes(str(robot.urdf_path))  # example-robot-data's panda.urdf
     states = _states(robot, 3 if quick else 10, rng)
     q, v, a, tau = states[-1]
     try:
-        mujoco, m, d = _mujoco_panda(ET.tostring(root, encoding="unicode"), robot)
+        mj_inverse, mj_forward = peers.adapter("mujoco").dynamics(
+            ET.tostring(root, encoding="unicode"), robot
+        )
     except Exception as exc:
         _skip("mujoco", exc)
     else:
-
-        def mj_inverse(q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-            d.qpos[:], d.qvel[:], d.qacc[:] = q, v, a
-            mujoco.mj_inverse(m, d)
-            return d.qfrc_inverse
-
-        def mj_forward(q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-            d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, tau
-            mujoco.mj_forward(m, d)
-            return d.qacc
-
         note = (
             f"the Panda (nv = {model.nv}); max_error = max |peer − Pinocchio| over {len(states)} seeded states; "
             "mujoco: the example-robot-data URDF without meshes, damping 0, constraints off (finger mimic); "
@@ -402,14 +341,15 @@ def _peer_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
 
 def _rtb_case(robot: Robot, root: ET.Element, states: list[tuple[np.ndarray, ...]]) -> Iterator[Case]:
     model, data = robot.model, robot.model.createData()
-    arm_root = _without_joints(root, _FINGER_JOINTS)
+    arm_root = urdf.without_joints(root, _FINGER_JOINTS)
     try:
-        full, arm = _rtb_robot(root), _rtb_robot(arm_root)
+        rtb = peers.adapter("roboticstoolbox")
+        full, arm = rtb.robot(root), rtb.robot(arm_root)
         arm_model = pin.buildModelFromXML(ET.tostring(arm_root, encoding="unicode"))
         if list(arm_model.names) != list(model.names)[: arm_model.njoints] or full.n != model.nv:
             raise RuntimeError("the joints read from the URDF are not the Panda's")
     except Exception as exc:
-        _skip("roboticstoolbox-python", exc)
+        _skip("roboticstoolbox", exc)
         return
     arm_data = arm_model.createData()
     full_error = _max_error(full.rne, functools.partial(pin.rnea, model, data), [x[:3] for x in states])

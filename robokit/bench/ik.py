@@ -18,32 +18,22 @@ target. What the solver claimed is recorded beside it (``claimed_rate``; ``false
 
 **Solvers**, each with a comparable budget. The loops written here get robokit's default one: an attempt is
 abandoned after :data:`MAX_ITERATIONS` steps, at most :data:`MAX_RESTARTS` restarts and
-:data:`MAX_TOTAL_ITERATIONS` steps in all, the tolerances above as their stopping rule. rtb keeps its own.
+:data:`MAX_TOTAL_ITERATIONS` steps in all, the tolerances above as their stopping rule (:func:`descend`,
+:func:`restarting`). rtb keeps its own.
 
-- ``robokit``: :func:`robokit.ik.solver.solve` with its default options (its own budget and seeded restarts,
-  ``rng`` seeded per target; the compiled core when it is built, see ``COMPILED_CORE`` in the note), imported
-  when the topic runs; skipped with a line when it cannot be.
-- ``robokit_python``: the same with ``backend="python"`` (the same steps in the Python loop), to show what
-  the compiled core buys.
-- ``dls``: the baseline the issue names, a plain damped-least-squares loop on raw Pinocchio —
-  δ = −Jᵀ(J Jᵀ + λ I)⁻¹ e with e = log₆(M*⁻¹ K(q)) (LOCAL), J = Jlog₆ · J_LOCAL, λ = :data:`DLS_DAMPING`, full
-  steps q ← clamp(q ⊕ δ) (its only limit handling is clamping each step into the limits, which stalls it
-  against a limit), restarts from the shared restart configurations.
-- ``pink_daqp`` / ``pink_proxqp`` (pin-pink, qpsolvers; when importable): pink's differential IK iterated to
-  convergence on the same Pinocchio model: one ``FrameTask`` (position and orientation costs 1), its
-  ``ConfigurationLimit`` (default gain 0.5) as the only limit, dt = 1 so a step is the QP's Δq, Tikhonov
-  damping :data:`PINK_DAMPING` (pink's default 1e-12 makes daqp fail on near-singular Hessians); ProxQP with
-  eps_abs = 1e-10, eps_rel = 0 (qpsolvers' default eps_abs 1e-3 lets each step cross a limit by ~1e-6 rad).
-- ``mink`` (mink + MuJoCo; when importable): the same loop in mink, on MuJoCo's model of the same URDF (the
-  kinematic chain from the root to the frame, meshes stripped, locked joints baked into fixed joints, the
-  static bodies kept: ``fusestatic="false"``), daqp, mink's ``ConfigurationLimit`` (default gain 0.95).
-- ``rtb`` (roboticstoolbox-python; when importable): the compiled ``ETS.ik_LM`` (Levenberg-Marquardt,
-  Chan's damping, k = 1) on an ERobot read from the same chain URDF (on the Panda: without the finger joints,
-  which rtb 1.5 mis-handles), ``joint_limits=True`` (it rejects out-of-limit solutions and searches again),
-  its own restart settings (the defaults ``ilimit`` = 30 steps per search, ``slimit`` = 100 searches: up to
-  3000 steps, more than the others' 1000; with ilimit 100, slimit 21 it missed 0.8 % of the Panda set),
-  ``tol`` = :data:`RTB_TOL` on its residual E = ½ eᵀe (‖e‖ < 1e-4 implies both tolerances; its default 1e-6
-  does not). Its restarts draw from its own unseeded generator: its numbers can change from run to run.
+- ``robokit``: :func:`robokit.ik.solve` with its default options (its own budget and seeded restarts,
+  ``rng`` seeded per target; the compiled core when it is built, the note says which ran), imported when the
+  topic runs; skipped with a line when it cannot be.
+- ``robokit_python``: the same with ``IKOptions(backend="python")`` (the same steps in the Python loop), to
+  show what the compiled core buys.
+- ``dls``: the baseline the issue names, a plain damped-least-squares loop on raw Pinocchio
+  (:mod:`robokit.bench.peers.dls`).
+- the peers, one adapter module each in :mod:`robokit.bench.peers` (:data:`PEER_SOLVERS`), when their
+  ``[peers]`` extra is installed: ``pink_daqp`` / ``pink_proxqp`` (:mod:`~robokit.bench.peers.pink_`: pink's
+  differential IK iterated to convergence on the same Pinocchio model), ``mink``
+  (:mod:`~robokit.bench.peers.mink_`: the same loop on MuJoCo's model of the same chain) and ``rtb``
+  (:mod:`~robokit.bench.peers.roboticstoolbox_`: the compiled ``ETS.ik_LM``); their docstrings state the
+  settings and why.
 
 Each peer's forward kinematics is checked against Pinocchio's on seeded configurations first (metric
 ``fk_error``); a peer that is missing, fails to build or disagrees is skipped with one line saying why.
@@ -67,7 +57,6 @@ import gc
 import math
 import random
 import time
-import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -76,32 +65,41 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import load
-from robokit.bench import Case
+from robokit.bench import Case, peers
+from robokit.ik.limits import UNBOUNDED
 from robokit.robot import Robot
 
 __all__ = [
-    "DLS_DAMPING",
+    "FK_TOLERANCE",
     "LIMIT_TOLERANCE",
     "MAX_ITERATIONS",
     "MAX_RESTARTS",
     "MAX_TOTAL_ITERATIONS",
     "N_TARGETS",
+    "PEER_SOLVERS",
     "PINK_DAMPING",
     "POSITION_TOLERANCE",
     "QUICK_TARGETS",
     "ROBOTS",
     "ROTATION_TOLERANCE",
     "SOLVERS",
+    "Attempt",
     "Outcome",
+    "Prepared",
     "Problem",
+    "Solver",
     "Verdict",
     "cases",
-    "chain_urdf",
     "check_solution",
-    "dls_solve",
+    "checked_fk_error",
+    "converged",
+    "descend",
     "limit_violation",
     "make_problem",
+    "pose_errors",
+    "restarting",
     "summary",
+    "with_restarts",
 ]
 
 TOPIC = "ik"
@@ -118,12 +116,10 @@ LIMIT_TOLERANCE = 1e-9
 MAX_ITERATIONS = 60
 MAX_TOTAL_ITERATIONS = 1000
 MAX_RESTARTS = 100
-#: λ of the DLS baseline, δ = −Jᵀ(J Jᵀ + λ I)⁻¹ e.
-DLS_DAMPING = 1e-6
 #: Tikhonov damping of pink's and mink's QP (pink's default 1e-12 makes daqp report no solution).
 PINK_DAMPING = 1e-8
-#: rtb's residual tolerance E = ½ eᵀe < RTB_TOL ⇔ ‖e‖ < 1e-4 (e = [Δp; angle·axis]).
-RTB_TOL = 0.5 * POSITION_TOLERANCE**2
+#: Largest |K_peer(q) − K_pin(q)| (entries of the 4 × 4 placement) with which a peer is timed.
+FK_TOLERANCE = 1e-9
 
 #: robot → (Pinocchio frame of the target, the URDF link it is); the models are built in :func:`_load`.
 ROBOTS: dict[str, tuple[str, str]] = {
@@ -133,9 +129,16 @@ ROBOTS: dict[str, tuple[str, str]] = {
 }
 _TALOS_ARM = tuple(f"arm_left_{i}_joint" for i in range(1, 8))
 _PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+#: The peers' solvers: name → (the peer, a key of :data:`robokit.bench.peers.ADAPTERS`; the keyword options
+#: of its adapter's ``make_solver``).
+PEER_SOLVERS: dict[str, tuple[str, dict[str, Any]]] = {
+    "pink_daqp": ("pink", {"qp_solver": "daqp"}),
+    "pink_proxqp": ("pink", {"qp_solver": "proxqp"}),
+    "mink": ("mink", {}),
+    "rtb": ("roboticstoolbox", {}),
+}
 #: Every solver, in display order (peers only when importable).
-SOLVERS = ("robokit", "robokit_python", "dls", "pink_daqp", "pink_proxqp", "mink", "rtb")
-_PEERS = ("pink_daqp", "pink_proxqp", "mink", "rtb")
+SOLVERS = ("robokit", "robokit_python", "dls", *PEER_SOLVERS)
 
 #: The solvers this run's :func:`cases` skipped: solver → why → on which robots (:func:`summary` reports them).
 _skipped: dict[str, dict[str, list[str]]] = {}
@@ -150,7 +153,7 @@ class Problem:
 
     name: str
     robot: Robot
-    frame: str  #: the Pinocchio frame (and the URDF link) whose pose is the target
+    frame: str  #: the Pinocchio frame whose pose is the target
     frame_id: int
     targets: tuple[pin.SE3, ...]  #: M* = K(q*), (N,)
     goals: np.ndarray  #: q* (N, nq), uniform within the limits
@@ -159,6 +162,7 @@ class Problem:
     seeds: tuple[int, ...]  #: per target, the seed of robokit's rng
     locked: Mapping[str, float]  #: joints of the URDF locked in ``robot``, at these values [rad or m]
     urdf_path: str
+    link: str  #: the URDF link that ``frame`` is (where the peers' chain URDF ends)
 
 
 def _load(name: str) -> tuple[Robot, dict[str, float]]:
@@ -195,7 +199,7 @@ def _uniform_configurations(robot: Robot, shape: tuple[int, ...], rng: np.random
 def make_problem(name: str, n: int, rng: np.random.Generator) -> Problem:
     """The problem set of robot ``name`` (a key of :data:`ROBOTS`) with ``n`` targets, from ``rng``."""
     robot, locked = _load(name)
-    frame = ROBOTS[name][0]
+    frame, link = ROBOTS[name]
     fid = robot.frame_id(frame)
     model, data = robot.model, robot.model.createData()
     goals = np.array([robot.random_configuration(rng) for _ in range(n)])
@@ -207,7 +211,18 @@ def make_problem(name: str, n: int, rng: np.random.Generator) -> Problem:
         targets.append(data.oMf[fid].copy())
     seeds = tuple(int(s) for s in rng.integers(0, 2**63, size=n))
     return Problem(
-        name, robot, frame, fid, tuple(targets), goals, starts, restarts, seeds, locked, str(robot.urdf_path)
+        name,
+        robot,
+        frame,
+        fid,
+        tuple(targets),
+        goals,
+        starts,
+        restarts,
+        seeds,
+        locked,
+        str(robot.urdf_path),
+        link,
     )
 
 
@@ -215,14 +230,15 @@ def make_problem(name: str, n: int, rng: np.random.Generator) -> Problem:
 
 
 def _bounded(model: pin.Model) -> np.ndarray:
-    """Indices of q with a position limit: coordinates of joints with nq = nv and limits below 1e10 in
-    magnitude (robokit.ik's cut-off: hand-built models carry ±DBL_MAX for "no limit")."""
+    """Indices of q with a position limit: coordinates of joints with nq = nv and limits below
+    :data:`robokit.ik.limits.UNBOUNDED` in magnitude (robokit.ik's definition of a limited coordinate, here
+    on a bare ``pin.Model``)."""
     idx = [
         i
         for j in model.joints[1:]
         if j.nq == j.nv
         for i in range(j.idx_q, j.idx_q + j.nq)
-        if abs(model.lowerPositionLimit[i]) < 1e10 and abs(model.upperPositionLimit[i]) < 1e10
+        if abs(model.lowerPositionLimit[i]) < UNBOUNDED and abs(model.upperPositionLimit[i]) < UNBOUNDED
     ]
     return np.array(idx, dtype=int)
 
@@ -269,9 +285,7 @@ def check_solution(
         return Verdict(False, False, False, violation, math.inf, math.inf)
     data = model.createData() if data is None else data
     pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
-    M = data.oMf[frame_id]
-    position_error = float(np.linalg.norm(M.translation - target.translation))
-    rotation_error = float(np.linalg.norm(pin.log3(target.rotation.T @ M.rotation)))
+    position_error, rotation_error = pose_errors(data.oMf[frame_id], target)
     within_limits = violation <= limit_tolerance
     within_tolerance = position_error <= position_tolerance and rotation_error <= rotation_tolerance
     return Verdict(
@@ -284,15 +298,21 @@ def check_solution(
     )
 
 
-def _converged(M: pin.SE3, target: pin.SE3) -> bool:
-    """The stopping rule of the loops written here: both tolerances hold at the frame pose M."""
-    return bool(
-        np.linalg.norm(M.translation - target.translation) <= POSITION_TOLERANCE
-        and np.linalg.norm(pin.log3(target.rotation.T @ M.rotation)) <= ROTATION_TOLERANCE
+def pose_errors(M: pin.SE3, target: pin.SE3) -> tuple[float, float]:
+    """(‖p − p*‖ [m], ‖log₃(R*ᵀ R)‖ [rad]) of the frame pose M = (R, p) against the target M* = (R*, p*)."""
+    return (
+        float(np.linalg.norm(M.translation - target.translation)),
+        float(np.linalg.norm(pin.log3(target.rotation.T @ M.rotation))),
     )
 
 
-# -- solvers -------------------------------------------------------------------------------------------------
+def converged(M: pin.SE3, target: pin.SE3) -> bool:
+    """The stopping rule of the loops written here: both tolerances of the verdict hold at the frame pose M."""
+    position_error, rotation_error = pose_errors(M, target)
+    return position_error <= POSITION_TOLERANCE and rotation_error <= ROTATION_TOLERANCE
+
+
+# -- solvers: what every loop written here shares ---------------------------------------------------------------
 
 
 class Outcome(NamedTuple):
@@ -305,11 +325,48 @@ class Outcome(NamedTuple):
     claimed: bool
 
 
+#: A prepared solver: target index → Outcome.
+Solver = Callable[[int], Outcome]
+
+
+class Prepared(NamedTuple):
+    """A solver made for one :class:`Problem`: what every adapter's ``make_solver`` returns."""
+
+    solve: Solver
+    note: str  #: one sentence on what it is and its settings, joined into the records' note
+    fk_error: float | None = None  #: a peer's :func:`checked_fk_error` (``None``: Pinocchio's own FK)
+
+
 #: One attempt of a loop on its target: (start, step budget) → (q, steps taken, converged).
 Attempt = Callable[[np.ndarray, int], tuple[np.ndarray, int, bool]]
 
 
-def _with_restarts(
+def descend(
+    pose: Callable[[], pin.SE3],
+    step: Callable[[], object],
+    current: Callable[[], np.ndarray],
+    target: pin.SE3,
+    budget: int,
+    *,
+    failures: tuple[type[Exception], ...] = (),
+) -> tuple[np.ndarray, int, bool]:
+    """One attempt of an iterative solver: ``step()`` until the frame pose ``pose()`` is within the
+    tolerances of ``target`` (:func:`converged`), at most ``budget`` steps; an exception of ``failures`` (a
+    peer's "no solution") ends the attempt as failed. Returns (``current()``, steps taken, converged)."""
+    k = 0
+    try:
+        for k in range(budget + 1):
+            if converged(pose(), target):
+                return current(), k, True
+            if k == budget:
+                break
+            step()
+    except failures:
+        return current(), k, False
+    return current(), budget, False
+
+
+def with_restarts(
     attempt: Attempt,
     q0: np.ndarray,
     restarts: np.ndarray,
@@ -324,61 +381,52 @@ def _with_restarts(
     total = MAX_TOTAL_ITERATIONS if total is None else total
     used, q, k = 0, q0, 0
     for k, start in enumerate([q0, *restarts]):
-        q, steps, converged = attempt(start.copy(), min(per_start, total - used))
+        q, steps, ok = attempt(start.copy(), min(per_start, total - used))
         used += steps
-        if converged:
+        if ok:
             return Outcome(q, used, k, True)
         if used >= total:
             break
     return Outcome(q, used, k, False)
 
 
-def dls_solve(
-    model: pin.Model,
-    data: pin.Data,
-    frame_id: int,
-    target: pin.SE3,
-    q0: np.ndarray,
-    restarts: np.ndarray | None = None,
-    *,
-    damping: float = DLS_DAMPING,
-    max_iterations: int | None = None,
-    max_total_iterations: int | None = None,
-) -> Outcome:
-    """The DLS baseline (§4.1 with damping): from q0 (nq,), then from each row of ``restarts`` (R, nq),
-    q ← clamp(q ⊕ δ), δ = −Jᵀ(J Jᵀ + λ I)⁻¹ e, e = log₆(M*⁻¹ K(q)) ∈ ℝ⁶ (LOCAL), J = Jlog₆ · J_LOCAL (6, nv),
-    λ = ``damping``, clamp = the box of the position limits (coordinates with finite limits), until both
-    tolerances hold, at most ``max_iterations`` steps per start (:data:`MAX_ITERATIONS`) and
-    ``max_total_iterations`` in all (:data:`MAX_TOTAL_ITERATIONS`). Raw Pinocchio calls only; no other
-    limit handling."""
-    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
-    eye = damping * np.eye(6)
+def restarting(
+    problem: Problem, attempt: Callable[[int, np.ndarray, int], tuple[np.ndarray, int, bool]]
+) -> Solver:
+    """The solver that runs ``attempt(i, start, budget)`` on target i from its start, then from its shared
+    restart configurations, within the budget of the loops written here (:func:`with_restarts`)."""
 
-    def attempt(q: np.ndarray, budget: int) -> tuple[np.ndarray, int, bool]:
-        for k in range(budget + 1):
-            pin.framesForwardKinematics(model, data, q)
-            dM = target.actInv(data.oMf[frame_id])
-            if _converged(data.oMf[frame_id], target):
-                return q, k, True
-            if k == budget:
-                break
-            J = pin.Jlog6(dM) @ pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL)
-            e = pin.log6(dM).vector
-            q = np.clip(pin.integrate(model, q, -J.T @ np.linalg.solve(J @ J.T + eye, e)), lo, hi)
-        return q, budget, False
+    def solve(i: int) -> Outcome:
+        return with_restarts(functools.partial(attempt, i), problem.starts[i], problem.restarts[i])
 
-    restarts = np.empty((0, model.nq)) if restarts is None else restarts
-    return _with_restarts(attempt, q0, restarts, per_start=max_iterations, total=max_total_iterations)
+    return solve
 
 
-#: A prepared solver: target index → Outcome.
-Solver = Callable[[int], Outcome]
+def checked_fk_error(
+    peer: str, problem: Problem, fk: Callable[[np.ndarray], np.ndarray], rng: np.random.Generator
+) -> float:
+    """max |K_peer(q) − K_pin(q)| (entries of the 4 × 4 placement of the target frame) over 5 seeded
+    configurations; raises ``RuntimeError`` (the peer is skipped) when it exceeds :data:`FK_TOLERANCE`."""
+    model, data = problem.robot.model, problem.robot.model.createData()
+    err = 0.0
+    for _ in range(5):
+        q = problem.robot.random_configuration(rng)
+        pin.framesForwardKinematics(model, data, q)
+        err = max(err, float(np.max(np.abs(fk(q) - data.oMf[problem.frame_id].homogeneous))))
+    if not err <= FK_TOLERANCE:
+        raise RuntimeError(f"{peer}'s forward kinematics differs from Pinocchio's by {err:.1e}")
+    return err
 
 
-def _robokit_solver(problem: Problem, backend: str) -> tuple[Solver, str]:
+# -- solvers: robokit, the baseline, the peers --------------------------------------------------------------------
+
+
+def _robokit_solver(problem: Problem, backend: str) -> Prepared:
+    """robokit.ik.solve through its public API only."""
     from dataclasses import asdict
 
-    from robokit.ik import solver as ik
+    from robokit import ik
+    from robokit.errors import RobokitError
 
     robot, frame = problem.robot, problem.frame
     options = ik.IKOptions(backend=backend)
@@ -391,278 +439,67 @@ def _robokit_solver(problem: Problem, backend: str) -> tuple[Solver, str]:
             problem.targets[i],
             frame,
             q0=problem.starts[i],
-            rng=problem.seeds[i],  # a seed: the restarts of these arms come from its SplitMix64 stream
+            rng=problem.seeds[i],  # a seed per target: robokit's restarts are reproducible
             options=options,
         )
         return Outcome(np.asarray(r.q), int(r.iterations), int(r.restarts), bool(r.success))
 
     name = "robokit" if backend == "auto" else f"robokit_{backend}"
     note = f"{name} = robokit.ik.solve with IKOptions({listed}), rng seeded per target; the starts ran {ran}"
-    if ran != "compiled":
-        note += f" (compiled core: {ik.COMPILED_CORE})"
-    return solve, note
-
-
-def _dls_solver(problem: Problem) -> tuple[Solver, str]:
-    model = problem.robot.model
-    data = model.createData()
-
-    def solve(i: int) -> Outcome:
-        return dls_solve(
-            model, data, problem.frame_id, problem.targets[i], problem.starts[i], problem.restarts[i]
-        )
-
-    return solve, f"dls = the DLS loop on raw Pinocchio (λ = {DLS_DAMPING:g}, steps clamped into the limits)"
-
-
-def _pink_solver(problem: Problem, qp_solver: str) -> tuple[Solver, str]:
-    import pink
-    import qpsolvers
-    from pink.exceptions import PinkError
-    from pink.limits import ConfigurationLimit
-
-    if qp_solver not in qpsolvers.available_solvers:
-        raise ImportError(f"qpsolvers has no {qp_solver!r} (available: {qpsolvers.available_solvers})")
-    model = problem.robot.model
-    data = model.createData()
-    frame = problem.frame
-    limits = [ConfigurationLimit(model)]
-    task = pink.FrameTask(frame, position_cost=1.0, orientation_cost=1.0)
-    options: dict[str, float] = {"eps_abs": 1e-10, "eps_rel": 0.0} if qp_solver == "proxqp" else {}
-
-    def attempt(i: int, q: np.ndarray, budget: int) -> tuple[np.ndarray, int, bool]:
-        target = problem.targets[i]
-        configuration = pink.Configuration(model, data, q, copy_data=False)
-        task.set_target(target)
-        k = 0
+    if ran != "compiled":  # why not, in robokit's own words: what backend="compiled" answers
         try:
-            for k in range(budget + 1):
-                if _converged(configuration.get_transform_frame_to_world(frame), target):
-                    return configuration.q.copy(), k, True
-                if k == budget:
-                    break
-                v = pink.solve_ik(
-                    configuration,
-                    [task],
-                    1.0,
-                    solver=qp_solver,
-                    damping=PINK_DAMPING,
-                    limits=limits,
-                    **options,
-                )
-                configuration.integrate_inplace(v, 1.0)
-        except PinkError:  # NoSolutionFound, NotWithinConfigurationLimits: this attempt failed
-            return configuration.q.copy(), k, False
-        return configuration.q.copy(), budget, False
-
-    def solve(i: int) -> Outcome:
-        return _with_restarts(functools.partial(attempt, i), problem.starts[i], problem.restarts[i])
-
-    extra = ", eps_abs 1e-10, eps_rel 0" if options else ""
-    return solve, (
-        f"pink_{qp_solver} = pink {pink.__version__} FrameTask + ConfigurationLimit (gain 0.5), dt 1, "
-        f"damping {PINK_DAMPING:g}, {qp_solver}{extra}"
-    )
+            ik.solve(
+                robot,
+                problem.targets[0],
+                frame,
+                q0=problem.starts[0],
+                options=ik.IKOptions(backend="compiled"),
+            )
+        except RobokitError as exc:
+            note += f" ({str(exc).splitlines()[0]})"
+    return Prepared(solve, note)
 
 
-def _fixed_origin(joint: ET.Element, value: float) -> None:
-    """Turn a 1-DoF URDF ``joint`` into a fixed joint at ``value`` [rad or m]: its origin becomes
-    origin · exp(value · axis)."""
-    origin = joint.find("origin")
-    xyz = np.array(
-        [float(x) for x in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
-    )
-    rpy = np.array(
-        [float(x) for x in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
-    )
-    axis_el = joint.find("axis")
-    axis = np.array(
-        [float(x) for x in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()]
-    )
-    axis = axis / np.linalg.norm(axis)
-    M = pin.SE3(pin.rpy.rpyToMatrix(rpy), xyz)
-    if joint.get("type") == "prismatic":
-        M = M * pin.SE3(np.eye(3), value * axis)
-    else:
-        M = M * pin.SE3(pin.AngleAxis(value, axis).matrix(), np.zeros(3))
-    for child in list(joint):
-        if child.tag not in ("parent", "child"):
-            joint.remove(child)
-    ET.SubElement(
-        joint,
-        "origin",
-        xyz=" ".join(repr(float(x)) for x in M.translation),
-        rpy=" ".join(repr(float(x)) for x in pin.rpy.matrixToRpy(M.rotation)),
-    )
-    joint.set("type", "fixed")
+def _prepare(name: str, problem: Problem, rng: np.random.Generator) -> Prepared:
+    """Solver ``name`` (of :data:`SOLVERS`) made for ``problem``; a peer's adapter is imported here."""
+    if name in ("robokit", "robokit_python"):
+        return _robokit_solver(problem, "auto" if name == "robokit" else "python")
+    if name == "dls":
+        from robokit.bench.peers import dls
 
-
-def chain_urdf(path: str, end_link: str, locked: Mapping[str, float]) -> ET.Element:
-    """The URDF of the kinematic chain from the root link to ``end_link``: only its links (without
-    ``<visual>`` and ``<collision>``) and joints, the ``locked`` joints made fixed at their value. On the Panda
-    the fingers, on Talos the legs, the other arm and the head fall off."""
-    from robokit.bench.dynamics import _urdf_without_meshes
-
-    root = _urdf_without_meshes(path)
-    joints = {j.find("child").get("link"): j for j in root.findall("joint")}  # type: ignore[union-attr]
-    links = {x.get("name"): x for x in root.findall("link")}
-    chain_links, chain_joints = [end_link], []
-    while chain_links[-1] in joints:
-        joint = joints[chain_links[-1]]
-        chain_joints.append(joint)
-        chain_links.append(joint.find("parent").get("link"))  # type: ignore[union-attr,arg-type]
-    out = ET.Element("robot", name=root.get("name", "robot"))
-    for name in reversed(chain_links):
-        out.append(links[name])
-    for joint in reversed(chain_joints):
-        out.append(joint)
-        if joint.get("name") in locked:
-            _fixed_origin(joint, locked[str(joint.get("name"))])
-    return out
-
-
-def _fk_error(problem: Problem, fk: Callable[[np.ndarray], np.ndarray], rng: np.random.Generator) -> float:
-    """max |K_peer(q) − K_pin(q)| (entries of the 4 × 4 placement) over 5 seeded configurations."""
-    model, data = problem.robot.model, problem.robot.model.createData()
-    err = 0.0
-    for _ in range(5):
-        q = problem.robot.random_configuration(rng)
-        pin.framesForwardKinematics(model, data, q)
-        err = max(err, float(np.max(np.abs(fk(q) - data.oMf[problem.frame_id].homogeneous))))
-    return err
-
-
-def _check_fk(name: str, error: float) -> None:
-    if not error <= 1e-9:
-        raise RuntimeError(f"{name}'s forward kinematics differs from Pinocchio's by {error:.1e}")
-
-
-def _mink_solver(problem: Problem, rng: np.random.Generator) -> tuple[Solver, str, float]:
-    import mink
-    from mink.exceptions import MinkError
-
-    from robokit.bench.dynamics import _mujoco_panda
-
-    root = chain_urdf(problem.urdf_path, ROBOTS[problem.name][1], problem.locked)
-    ET.SubElement(ET.SubElement(root, "mujoco"), "compiler", fusestatic="false")  # keep the frame's body
-    mujoco, m, _ = _mujoco_panda(ET.tostring(root, encoding="unicode"), problem.robot)
-    link = ROBOTS[problem.name][1]
-    configuration = mink.Configuration(m)
-
-    def fk(q: np.ndarray) -> np.ndarray:
-        configuration.update(q)
-        return np.asarray(configuration.get_transform_frame_to_world(link, "body").as_matrix())
-
-    fk_error = _fk_error(problem, fk, rng)
-    _check_fk("mink", fk_error)
-    qp_solver = "daqp"
-    task = mink.FrameTask(link, "body", position_cost=1.0, orientation_cost=1.0)
-    limits = [mink.ConfigurationLimit(m)]
-    targets = [mink.SE3.from_matrix(T.homogeneous) for T in problem.targets]
-
-    def attempt(i: int, q: np.ndarray, budget: int) -> tuple[np.ndarray, int, bool]:
-        target = problem.targets[i]
-        configuration.update(q)
-        task.set_target(targets[i])
-        k = 0
-        try:
-            for k in range(budget + 1):
-                M = configuration.get_transform_frame_to_world(link, "body")
-                if _converged(pin.SE3(M.rotation().as_matrix(), M.translation()), target):
-                    return configuration.q.copy(), k, True
-                if k == budget:
-                    break
-                v = mink.solve_ik(
-                    configuration,
-                    [task],
-                    1.0,
-                    qp_solver,
-                    damping=PINK_DAMPING,
-                    safety_break=True,
-                    limits=limits,
-                )
-                configuration.integrate_inplace(v, 1.0)
-        except MinkError:
-            return configuration.q.copy(), k, False
-        return configuration.q.copy(), budget, False
-
-    def solve(i: int) -> Outcome:
-        return _with_restarts(functools.partial(attempt, i), problem.starts[i], problem.restarts[i])
-
-    note = (
-        f"mink = mink FrameTask + ConfigurationLimit (gain 0.95), dt 1, damping {PINK_DAMPING:g}, {qp_solver}, "
-        f"on MuJoCo {mujoco.__version__}'s model of the chain URDF"
-    )
-    return solve, note, fk_error
-
-
-def _rtb_solver(problem: Problem, rng: np.random.Generator) -> tuple[Solver, str, float]:
-    from robokit.bench.dynamics import _rtb_robot
-
-    link = ROBOTS[problem.name][1]
-    robot = _rtb_robot(chain_urdf(problem.urdf_path, link, problem.locked))
-    ets = robot.ets(end=link)
-    if ets.n != problem.robot.nv:
-        raise RuntimeError(f"rtb's chain has {ets.n} joints, Pinocchio's model {problem.robot.nv}")
-    fk_error = _fk_error(problem, lambda q: np.asarray(ets.fkine(q).A), rng)
-    _check_fk("rtb", fk_error)
-    targets = [T.homogeneous for T in problem.targets]
-
-    def solve(i: int) -> Outcome:
-        s = ets.ik_LM(targets[i], q0=problem.starts[i], tol=RTB_TOL, joint_limits=True)  # its own budget
-        return Outcome(np.asarray(s.q, dtype=float), int(s.iterations), int(s.searches) - 1, bool(s.success))
-
-    note = (
-        f"rtb = ETS.ik_LM (C++, method chan, k 1, joint_limits, its default ilimit 30 and slimit 100, tol "
-        f"{RTB_TOL:g}) on an ERobot of the chain URDF"
-    )
-    return solve, note, fk_error
+        return dls.make_solver(problem, rng)
+    peer, options = PEER_SOLVERS[name]
+    prepared: Prepared = peers.adapter(peer).make_solver(problem, rng, **options)
+    return prepared
 
 
 def _skip(solver: str, robot: str, exc: BaseException) -> None:
-    reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
-    if isinstance(exc, ImportError) and solver in _PEERS:
-        reason += "; pip install robokit[peers] to compare"
-    _skipped.setdefault(solver, {}).setdefault(reason, []).append(robot)
+    _skipped.setdefault(solver, {}).setdefault(peers.skip_reason(exc), []).append(robot)
 
 
 def _skip_lines() -> list[str]:
     """One line per skipped solver and reason (the robots named unless it was skipped on all of them)."""
     lines = []
     for solver, reasons in _skipped.items():
-        kind = "peer" if solver in _PEERS else "solver"
+        kind = "peer" if solver in PEER_SOLVERS else "solver"
         for reason, robots in reasons.items():
             where = "" if set(robots) == set(ROBOTS) else f" on {', '.join(robots)}"
             lines.append(f"{kind} {solver} skipped{where} ({reason})")
     return lines
 
 
-def _solvers(
-    problem: Problem, rng: np.random.Generator
-) -> tuple[dict[str, Solver], dict[str, str], dict[str, float]]:
-    """The available solvers prepared for ``problem``, their notes and their FK errors (peers)."""
-    solvers: dict[str, Solver] = {}
-    notes: dict[str, str] = {}
-    fk_errors: dict[str, float] = {}
-    makers: dict[str, Callable[[], tuple[Any, ...]]] = {
-        "robokit": lambda: _robokit_solver(problem, "auto"),
-        "robokit_python": lambda: _robokit_solver(problem, "python"),
-        "dls": lambda: _dls_solver(problem),
-        "pink_daqp": lambda: _pink_solver(problem, "daqp"),
-        "pink_proxqp": lambda: _pink_solver(problem, "proxqp"),
-        "mink": lambda: _mink_solver(problem, rng),
-        "rtb": lambda: _rtb_solver(problem, rng),
-    }
-    for name in SOLVERS:
+def _solvers(problem: Problem, rng: np.random.Generator) -> dict[str, Prepared]:
+    """The solvers of :data:`SOLVERS` that could be made for ``problem``; the others are recorded as
+    skipped, with why. ``rng`` gives one seed, whatever is installed; each solver draws its checks from its
+    own generator of that seed, so that the next robot's problem set does not depend on which peers ran."""
+    seed = int(rng.integers(2**63))
+    solvers: dict[str, Prepared] = {}
+    for k, name in enumerate(SOLVERS):
         try:
-            made = makers[name]()
+            solvers[name] = _prepare(name, problem, np.random.default_rng([seed, k]))
         except Exception as exc:
             _skip(name, problem.name, exc)
-            continue
-        solvers[name], notes[name] = made[0], made[1]
-        if len(made) > 2:
-            fk_errors[name] = made[2]
-    return solvers, notes, fk_errors
+    return solvers
 
 
 # -- timing --------------------------------------------------------------------------------------------------
@@ -747,14 +584,16 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     n = QUICK_TARGETS if quick else N_TARGETS
     for name in ROBOTS:
         problem = make_problem(name, n, rng)
-        solvers, notes, fk_errors = _solvers(problem, rng)
+        prepared = _solvers(problem, rng)
+        solvers = {solver: p.solve for solver, p in prepared.items()}
         timed = _time_solvers(problem, solvers, rng)
         metrics: dict[str, dict[str, float]] = {}
         verdicts: dict[str, list[Verdict]] = {}
         for solver, (times, outcomes) in timed.items():
             metrics[solver], verdicts[solver] = _metrics(problem, times, outcomes)
-            if solver in fk_errors:
-                metrics[solver]["fk_error"] = fk_errors[solver]
+            fk_error = prepared[solver].fk_error
+            if fk_error is not None:
+                metrics[solver]["fk_error"] = fk_error
         k = _representative(timed, verdicts)
         yield Case(
             TOPIC,
@@ -774,7 +613,7 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
                 f"interleaved in a shuffled order per target; record median_s = harness timing of target {k}; "
                 f"max_error = max joint-limit violation [rad]; budget of the loops written here: "
                 f"{MAX_ITERATIONS} steps per start, {MAX_TOTAL_ITERATIONS} in all, {MAX_RESTARTS} restarts; "
-                + "; ".join(notes.values())
+                + "; ".join(p.note for p in prepared.values())
             ),
         )
 
@@ -838,7 +677,7 @@ def summary(records: list[dict[str, object]]) -> str:
         full = {
             impl: _m(r)["median_s"]
             for impl, r in panda.items()
-            if impl in _PEERS and _m(r)["success_rate"] == 1.0
+            if impl in PEER_SOLVERS and _m(r)["success_rate"] == 1.0
         }
         if full:
             fastest = min(full, key=full.__getitem__)
