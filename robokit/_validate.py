@@ -172,18 +172,27 @@ def flag(x: Any, name: str) -> bool:
     raise InvalidArgument(f"{name}: expected a bool (True or False), received {_describe(x)}")
 
 
+def _kind(x: Any) -> Any:
+    """What :func:`choice` compares before the values: bools, strings, integers and floats apart (numpy's
+    scalars with Python's), any other value by its type."""
+    for kind in ((bool, np.bool_), (str, np.str_), _INTEGER_TYPES, (float, np.floating)):
+        if isinstance(x, kind):
+            return kind
+    return type(x)
+
+
 def choice(x: Any, choices: Iterable[Any], name: str) -> Any:
-    """``x`` if it is one of ``choices`` (e.g. the names of the methods an option accepts), else an error that
-    lists them (and, for a misspelt string, the closest). A bool never matches a number choice (``True`` is
-    not ``1`` here).
+    """The one of ``choices`` equal to ``x`` (e.g. the names of the methods an option accepts), else an error
+    that lists them (and, for a misspelt string, the closest). Values of different kinds never match: ``True``
+    is not ``1``, ``1.0`` is not ``1``, ``"1"`` is not ``1``.
 
     Raises:
         InvalidArgument: ``x`` is not one of ``choices``.
     """
     valid = tuple(choices)
-    is_bool = isinstance(x, (bool, np.bool_))
+    kind = _kind(x)
     for c in valid:
-        if is_bool != isinstance(c, (bool, np.bool_)) or isinstance(x, str) != isinstance(c, str):
+        if _kind(c) != kind:
             continue
         try:
             if x == c:

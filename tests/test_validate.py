@@ -243,7 +243,7 @@ def test_choice_lists_the_valid_values() -> None:
             _validate.choice(bad, methods, "method")
     axes = (0, 1, 2, None)
     assert _validate.choice(np.int64(2), axes, "axis") == 2 and _validate.choice(None, axes, "axis") is None
-    for wrong in (True, np.bool_(True), "1", 1.5):  # True == 1 in Python, but it is not axis 1
+    for wrong in (True, np.bool_(True), "1", 1.0, 1.5):  # True == 1 == 1.0 in Python, but not axis 1
         with pytest.raises(InvalidArgument, match=r"^axis: expected one of 0, 1, 2, None"):
             _validate.choice(wrong, axes, "axis")
 
