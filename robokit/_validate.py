@@ -1,6 +1,11 @@
-"""The one place that checks inputs: shapes, finiteness, rotations, configurations.
+"""The one place that checks inputs: numbers, flags and choices, shapes, finiteness, rotations, configurations.
 
-Public robokit functions validate once at their boundary with these helpers and then call Pinocchio raw.
+Public robokit functions validate once at their boundary with these helpers and then call Pinocchio raw;
+no module re-implements them. Options (the fields of a frozen options dataclass, checked in its
+``__post_init__``) go through :func:`scalar` (a real number, optionally > 0 or ≥ 0), :func:`integer`
+(optionally within bounds), :func:`flag` (a bool) and :func:`choice` (one of a list of values, listed in the
+message); none of them takes ``True`` or ``"0.5"`` for a number. Every error raised here is an
+:class:`~robokit.errors.InvalidInput`.
 The checks on configurations are deliberately lean (one shape test, one finiteness test, Pinocchio's own
 ``isNormalized`` only where the model has quaternion or unit-complex joints): a Panda forward kinematics costs
 about half a microsecond, and the validation must not cost more.
