@@ -98,8 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the map as a JSON list of sections")
     p.set_defaults(func=_cmd_map)
 
-    p = sub.add_parser("errata", help="the notes' printed formulas vs the corrected ones, measured now")
-    p.add_argument("--json", metavar="FILE", help="write the table as a JSON list")
+    p = sub.add_parser(
+        "errata", help="the notes' errors, then remarks: printed vs corrected formulas, measured now"
+    )
+    p.add_argument("--json", metavar="FILE", help="write the table as a JSON list (each entry has a kind)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random inputs (default 0)")
     p.set_defaults(func=_cmd_errata)
 

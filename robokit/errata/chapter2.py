@@ -6,8 +6,10 @@ guard against division by zero, no clipping, no special case the notes do not pr
 wrong ones have an :class:`~robokit.errata.Erratum` in :data:`ERRATA`, whose check measures the printed
 formula and the textbook layer (:mod:`robokit.textbook.spatial`) against Pinocchio on the same inputs.
 
-A ``reading_*`` function is not a printed formula: it is what a printed statement says when read literally
-(here, "×" in SE(3) = ℝ³ × SO(3) read as the direct product of groups), and its erratum says so.
+Each entry is an error (the check runs the printed formula or claim itself, as printed, against the truth) or a
+remark (true as printed under a hypothesis it leaves unsaid, which the entry states). Withdrawn after a read
+under the notes' most natural reading: "SE(3) = ℝ³ × SO(3)" of §2.6.1, a set equality the notes print
+correctly (and give no group law for): its stray "x" is mentioned in the §2.6.1 error.
 
 Conventions: rotation vectors w ∈ ℝ³ (3,), rotations R (3, 3), homogeneous transforms M (4, 4), twists
 ν = [v; w] (6,), quaternions ε = (ε1, ε2, ε3, ε4) = (x, y, z, w), Euler angles (γ, β, α) = (roll, pitch, yaw).
@@ -47,7 +49,6 @@ __all__ = [
     "printed_se3_distance",
     "printed_se3_inverse",
     "printed_twist_of_curve",
-    "reading_direct_product",
 ]
 
 
@@ -161,17 +162,6 @@ def printed_is_rigid_motion(
     d_before = np.linalg.norm(points[0::2] - points[1::2], axis=1)
     d_after = np.linalg.norm(images[0::2] - images[1::2], axis=1)
     return bool(np.all(np.abs(d_after - d_before) <= tol * (1.0 + d_before)))
-
-
-def reading_direct_product(
-    t1: np.ndarray, R1: np.ndarray, t2: np.ndarray, R2: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """§2.6.1 "SE(3) = ℝ³ × SO(3)" with "×" read as the direct product of groups: (t₁ + t₂, R₁R₂).
-
-    Not printed: the notes print the set equality only, and no group law in §2.6.1; this is the law of the
-    direct product ℝ³ × SO(3), the group that "×" names when its factors are groups. t [m] (3,), R (3, 3).
-    """
-    return t1 + t2, R1 @ R2
 
 
 def printed_se3_inverse(M: np.ndarray) -> np.ndarray:
@@ -389,7 +379,7 @@ def _check_nilpotent(rng: np.random.Generator) -> tuple[float, float]:
     ws = _unit_vectors(rng, 200) * rng.uniform(0.1, 10.0, (200, 1))
     printed, corrected = [], []
     for w in ws:
-        W = tb.skew(w)
+        W = printed_hat(w)
         W3 = W @ W @ W
         n3 = np.linalg.norm(w) ** 3
         printed.append(np.linalg.norm(W3) / n3)
@@ -479,20 +469,6 @@ def _check_rigid_definition(rng: np.random.Generator) -> tuple[float, float]:
         max_error(printed, "maps the printed criterion accepts"),
         max_error(corrected, "maps that also keep the vector product"),
     )
-
-
-def _check_direct_product(rng: np.random.Generator) -> tuple[float, float]:
-    printed, corrected = [], []
-    for _ in range(200):
-        t1, t2 = rng.normal(size=(2, 3))
-        R1, R2 = (pin.exp3(w) for w in _rotation_vectors(rng, 2))
-        truth = pin.SE3(R1, t1) * pin.SE3(R2, t2)
-        t, R = reading_direct_product(t1, R1, t2, R2)
-        printed.append(np.linalg.norm(t - truth.translation) + np.linalg.norm(R - truth.rotation))
-        M1, M2 = np.eye(4), np.eye(4)
-        M1[:3, :3], M1[:3, 3], M2[:3, :3], M2[:3, 3] = R1, t1, R2, t2
-        corrected.append(np.linalg.norm(M1 @ M2 - truth.homogeneous))
-    return max_error(printed), max_error(corrected)
 
 
 def _check_twist_of_curve(rng: np.random.Generator) -> tuple[float, float]:
@@ -590,11 +566,24 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_so3_criterion,
         threshold=0.5,
         tolerance=1e-9,
+        kind="error",
+        evaluates=(
+            "printed_is_rotation(R): the six printed equations, on 100 rotations, 100 reflections −R and 100 "
+            "random 3×3 matrices"
+        ),
+        truth=(
+            "the Frobenius distance of R to SO(3) (nearest rotation by the SVD, det forced to +1): 0 exactly "
+            "for R ∈ SO(3)"
+        ),
     ),
     Erratum(
         section="2.3.1",
-        title="non-uniqueness of Euler angles is not gimbal lock",
-        printed="The Euler angles are not unique ... This is called gimbal lock",
+        title="“gimbal lock” names the singularity β = ±π/2, not the non-uniqueness",
+        printed=(
+            "The Euler angles are not unique, as the same rotation can be represented by different sets of "
+            "Euler angles. This is called gimbal lock, and is a major drawback of the Euler angles "
+            "representation."
+        ),
         corrected=(
             "every rotation has two angle triples, (γ, β, α) and (γ + π, π − β, α + π); gimbal lock is the "
             "singularity β = ±π/2, where the map from angle rates to angular velocity loses rank and only "
@@ -613,10 +602,16 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_gimbal_lock_claim,
         threshold=0.1,
         tolerance=1e-9,
+        kind="remark",
+        hypothesis=(
+            "terminology: “gimbal lock” is the loss of a degree of freedom at β = ±π/2 (the angle rates no "
+            "longer span the angular velocities); the non-uniqueness the sentence describes holds at every "
+            "rotation, where the angles are still locally unique and well conditioned"
+        ),
     ),
     Erratum(
         section="2.3.1",
-        title="Euler angles from R divide by cos β",
+        title="Euler angles from R: the division by cos β needs cos β ≠ 0",
         printed=(
             "β = atan2(−r31, √(r11² + r21²)), α = atan2(r21/cos β, r11/cos β), "
             "γ = atan2(r32/cos β, r33/cos β)"
@@ -636,10 +631,15 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_matrix_to_rpy,
         threshold=0.1,
         tolerance=1e-6,
+        kind="remark",
+        hypothesis=(
+            "cos β ≠ 0 (β ≠ ±π/2): there the printed formula is right (dividing by cos β > 0 changes nothing "
+            "in atan2); at gimbal lock its quotients are 0/0 or rounding noise"
+        ),
     ),
     Erratum(
         section="2.3.2",
-        title="quaternion from R divides by 4ε₄",
+        title="quaternion from R: the division by 4ε₄ needs ε₄ away from 0",
         printed=(
             "ε₄ = ½√(1 + r11 + r22 + r33), ε₁ = (r32 − r23)/(4ε₄), ε₂ = (r13 − r31)/(4ε₄), "
             "ε₃ = (r21 − r12)/(4ε₄)"
@@ -660,20 +660,30 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_matrix_to_quat,
         threshold=0.1,
         tolerance=1e-9,
+        kind="remark",
+        hypothesis=(
+            "ε₄ = cos(θ/2) away from 0, i.e. the angle θ away from π: the printed formula is right there; at "
+            "θ = π it is 0/0, and near π 1 + Tr R loses its digits"
+        ),
     ),
     Erratum(
         section="2.4",
-        title="Ṙ is not skew-symmetric; ṘRᵀ is",
+        title="the angular velocity is ṘRᵀ, and so(3) the tangent space at I, not Ṙ and T_R SO(3)",
         printed=(
-            "The angular velocity ... is defined as the derivative of the rotation matrix ... Angular "
-            "velocity matrices are skew-symmetric"
+            "The angular velocity of a body is a vector that describes the rotation of the body in space. It "
+            "is defined as the derivative of the rotation matrix with respect to time. Angular velocity "
+            "matrices are skew-symmetric matrices, i.e. matrices of the tangent space of SO(3), denoted so(3)"
         ),
         corrected=(
-            "Ṙ ∈ T_R SO(3) = so(3)·R; the angular velocity is W = ṘRᵀ ∈ so(3) (or RᵀṘ in the body frame)"
+            "the angular velocity w is defined from the derivative of the rotation: W = ŵ = ṘRᵀ ∈ so(3), as "
+            "the lines that follow derive (or RᵀṘ in the body frame); so(3) is the tangent space of SO(3) at "
+            "the identity, while Ṙ = WR lies in T_R SO(3) = so(3)·R"
         ),
         explanation=(
-            "Ṙ = WR is skew-symmetric only at R = I; the derivation that follows rightly shows that ṘRᵀ, not "
-            "Ṙ, is skew-symmetric."
+            "Read whole, the paragraph is right: the angular velocity is a vector w, its matrix W is "
+            "skew-symmetric, and the derivation below defines W := ṘRᵀ. Only “defined as the derivative of "
+            "the rotation matrix” and “the tangent space of SO(3)” are loose: Ṙ itself is skew-symmetric only"
+            " at R = I."
         ),
         metric=(
             "max relative symmetric part ‖X + Xᵀ‖_F / ‖X‖_F of X = Ṙ (printed) and X = ṘRᵀ (corrected), Ṙ by "
@@ -682,6 +692,11 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_angular_velocity,
         threshold=0.1,
         tolerance=1e-6,
+        kind="remark",
+        hypothesis=(
+            "“the derivative of the rotation matrix” read as Ṙ brought back to the identity, ṘRᵀ, and “the "
+            "tangent space” as the one at the identity: Ṙ itself is in so(3) only where R = I"
+        ),
     ),
     Erratum(
         section="2.4",
@@ -699,6 +714,12 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_rotation_ode,
         threshold=0.1,
         tolerance=1e-8,
+        kind="error",
+        evaluates=(
+            "printed_rotation_ode_solution(R₀, W, t) = R₀ exp(Wt) (scipy expm), on 20 random (w, R₀, t ∈ "
+            "[0.5, 2])"
+        ),
+        truth="the solution of Ṙ = WR, R(0) = R₀ by scipy solve_ivp (DOP853, rtol = atol = 1e-12)",
     ),
     Erratum(
         section="2.4",
@@ -716,11 +737,17 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_nilpotent,
         threshold=0.5,
         tolerance=1e-12,
+        kind="error",
+        evaluates=(
+            "the claim “Wⁿ = 0₃ for some n”, on W = printed_hat(w) for 200 random w: a nilpotent 3×3 matrix "
+            "has W³ = 0, so ‖W³‖_F/‖w‖³ would be 0"
+        ),
+        truth="W³ by matrix products (numpy), whose norm is √2‖w‖³ (the eigenvalues of ŵ are 0, ±i‖w‖)",
     ),
     Erratum(
         section="2.4",
-        title="ŵ² = wwᵀ − I₃ and ŵ³ = −ŵ hold only for unit w",
-        printed="ŵ² = wwᵀ − I₃, and ŵ³ = −ŵ",
+        title="ŵ² = wwᵀ − I₃ and ŵ³ = −ŵ need ‖w‖ = 1",
+        printed="Therefore, ŵ² = wwᵀ − I₃, and ŵ³ = −ŵ.",
         corrected="ŵ² = wwᵀ − ‖w‖²I₃ and ŵ³ = −‖w‖²ŵ (the printed forms are the case ‖w‖ = 1)",
         explanation="Both identities are stated for any w ∈ ℝ³ but hold only for ‖w‖ = 1.",
         metric=(
@@ -730,6 +757,11 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_hat_identities,
         threshold=0.1,
         tolerance=1e-12,
+        kind="remark",
+        hypothesis=(
+            "‖w‖ = 1 (w a unit axis, as in (2.4.2) where t is the angle); for any w, ŵ² = wwᵀ − ‖w‖²I₃ and ŵ³"
+            " = −‖w‖²ŵ"
+        ),
     ),
     Erratum(
         section="2.4",
@@ -750,10 +782,16 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_exp3,
         threshold=0.1,
         tolerance=1e-12,
+        kind="error",
+        evaluates=(
+            "printed_exp3(k, t) = I₃ + sin(t) k̂ + (1 − cos t)/t k̂² for unit axes k (where the identities it"
+            " is built from hold), t ∈ (0, 2π) and near 0 and π"
+        ),
+        truth="pin.exp3(t k)",
     ),
     Erratum(
         section="2.5",
-        title="log_SO(3) divides by 2 sin ‖w‖",
+        title="log_SO(3): the division by 2 sin ‖w‖ needs 0 < ‖w‖ < π, away from both",
         printed="‖w‖ = cos⁻¹((Tr R − 1)/2), w = ‖w‖/(2 sin ‖w‖) (r32 − r23, r13 − r31, r21 − r12)",
         corrected=(
             "θ = atan2(½‖(r32 − r23, r13 − r31, r21 − r12)‖, (Tr R − 1)/2); w = (θ/(2 sin θ))(...) with the "
@@ -771,11 +809,19 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_log3,
         threshold=1e-3,
         tolerance=1e-7,
+        kind="remark",
+        hypothesis=(
+            "the angle ‖w‖ away from 0 and π: the printed formula is right there; at 0 it is 0/0 (NaN), near "
+            "π sin ‖w‖ → 0 and the antisymmetric part is rounding noise"
+        ),
     ),
     Erratum(
         section="2.5",
-        title="log_SO(3) is not the inverse of exp",
-        printed="a reciprocal function, the logarithm map, that is the inverse of the exponential map",
+        title="log_SO(3) inverts exp only on ‖w‖ < π",
+        printed=(
+            "This function is surjective and 2π-periodic. We can define a reciprocal function, the logarithm "
+            "map, that is the inverse of the exponential map"
+        ),
         corrected=(
             "exp is 2π-periodic hence not injective: log is a right inverse, exp(log R) = R for every R, and "
             "log(exp w) = w only for ‖w‖ < π"
@@ -793,6 +839,11 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_log_inverse,
         threshold=0.1,
         tolerance=1e-7,
+        kind="remark",
+        hypothesis=(
+            "exp restricted to ‖w‖ < π (the principal logarithm): a 2π-periodic map has no inverse, and log "
+            "is a right inverse, exp(log R) = R"
+        ),
     ),
     Erratum(
         section="2.6.1",
@@ -802,8 +853,9 @@ ERRATA: tuple[Erratum, ...] = (
             "SE(3) = {g distance-preserving that also preserves the vector product} = {x ↦ Rx + t, R ∈ SO(3)}"
         ),
         explanation=(
-            "x ↦ −Rx + t preserves every distance but is a reflection; the vector-product condition stated "
-            "in the sentence above the definition is dropped from the set."
+            "x ↦ −Rx + t preserves every distance but is a reflection; the vector-product condition stated in"
+            " the sentence above the definition is dropped from the set. (The set equality SE(3) = ℝ³ × SO(3)"
+            " = {(t, R)} printed below it is right; its stray “x” before “×” is a typo.)"
         ),
         metric=(
             "max distance to SO(3) (‖A − Π_SO(3)(A)‖_F) of the linear part A of the maps g the criterion "
@@ -812,33 +864,15 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_rigid_definition,
         threshold=0.5,
         tolerance=1e-9,
-    ),
-    Erratum(
-        section="2.6.1",
-        title="SE(3) = ℝ³ × SO(3) holds as sets, not as groups (ℝ³ ⋊ SO(3))",
-        printed=(
-            "Note that the rotation matrices (SO(3)) form a subgroup of the rigid body transformations group. "
-            "Therefore, we also denote: SE(3) = ℝ³ x × SO(3) = {(t, R) | t ∈ ℝ³, R ∈ SO(3)}"
+        kind="error",
+        evaluates=(
+            "printed_is_rigid_motion(g, points): the printed condition ‖g(x) − g(y)‖ = ‖x − y‖ on 20 point "
+            "pairs, for 100 rigid motions and 100 maps x ↦ −Rx + t"
         ),
-        corrected=(
-            "as a set SE(3) = ℝ³ × SO(3), as printed; as a group SE(3) = ℝ³ ⋊ SO(3), the semidirect product: "
-            "(t₁, R₁)(t₂, R₂) = (t₁ + R₁t₂, R₁R₂), the law of §2.6.2"
+        truth=(
+            "the distance to SO(3) of the linear part of g (nearest rotation by the SVD): 0 for a rigid "
+            "motion, 2 for −R"
         ),
-        explanation=(
-            "As sets the printed equality holds, and §2.6.1 prints no group law. The erratum is the reading "
-            "of “×” as a product of groups, which the text invites by writing it right after “SO(3) form a "
-            "subgroup ... Therefore”: the direct product's law (t₁ + t₂, R₁R₂) is not the composition of "
-            "SE(3), which rotates the second translation before adding it (SO(3) is not a normal subgroup). "
-            "The stray “x” before “×” is a typo."
-        ),
-        metric=(
-            "max error (translation [m] + rotation, Frobenius) of the direct-product law (the reading, not a "
-            "printed formula) against pin.SE3 multiplication over 200 random pairs (t ~ N(0, I₃)); "
-            "corrected: the 4×4 product M₁M₂ of §2.6.2"
-        ),
-        check=_check_direct_product,
-        threshold=0.1,
-        tolerance=1e-12,
     ),
     Erratum(
         section="2.6.3",
@@ -856,6 +890,12 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_twist_of_curve,
         threshold=0.1,
         tolerance=1e-6,
+        kind="error",
+        evaluates=(
+            "printed_twist_of_curve(R, Ṙ, t, ṫ) = [[ṘRᵀ, t − ṘRᵀt], [0₃, 1]] along 100 curves M(s) = exp6(φ₀ "
+            "+ φ₁s), Ṙ by central differences"
+        ),
+        truth="the twist ν = Ad(exp6 φ) Jexp6(φ) φ₁ of the curve, by Pinocchio, as the 4×4 matrix ν̂",
     ),
     Erratum(
         section="2.6.3",
@@ -875,6 +915,12 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_exp6,
         threshold=0.1,
         tolerance=1e-9,
+        kind="error",
+        evaluates=(
+            "printed_exp6(v, w): the printed translation (1/‖w‖)(wwᵀv + (I₃ − exp_so(3)(w)) w × v), with the "
+            "rotation by pin.exp3 so that only the translation is the print's"
+        ),
+        truth="pin.exp6(v, w)",
     ),
     Erratum(
         section="2.6.3",
@@ -894,12 +940,16 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_log6,
         threshold=0.1,
         tolerance=1e-7,
+        kind="error",
+        evaluates="printed_log6(M): v = ‖w‖(wwᵀ + (I − R)W)⁻¹t, with w = pin.log3(R) so that only v is the print's",
+        truth="pin.log6(M)",
     ),
     Erratum(
         section="2.6.3",
-        title="d(M₁, M₂) = ‖log(M₁⁻¹M₂)‖ is not a metric",
+        title="d(M₁, M₂) = ‖log(M₁⁻¹M₂)‖ is a notion of distance, not a metric",
         printed=(
-            "a notion of distance between two rigid body transformations: d(M₁, M₂) = ‖log_SE(3)(M₁⁻¹M₂)‖"
+            "This allows once again to define a notion of distance between two rigid body transformations: "
+            "d(M₁, M₂) = ‖log_SE(3)(M₁⁻¹M₂)‖"
         ),
         corrected=(
             "d is symmetric and left-invariant but violates the triangle inequality; a left-invariant metric "
@@ -917,5 +967,10 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_se3_distance,
         threshold=1e-3,
         tolerance=1e-12,
+        kind="remark",
+        hypothesis=(
+            "“a notion of distance” in the loose sense of a cost (what (4.1.1) minimises): d is symmetric and"
+            " left-invariant, but not a metric, for it breaks the triangle inequality"
+        ),
     ),
 )

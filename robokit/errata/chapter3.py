@@ -6,8 +6,10 @@ measures the printed formula or claim, and the corrected one (the textbook layer
 :mod:`robokit.textbook.kinematics`, or Pinocchio's manifold operations), against Pinocchio on the same inputs.
 
 A ``reading_*`` function is not a printed formula: it is what a printed identification says when read
-literally (𝕊¹ ≃ ℝ of §3.1.1, Q ≃ ℝ^{Σnᵢ} of §3.2.1: angles and configurations as points of a vector space),
-and its erratum says so.
+literally (𝕊¹ ≃ ℝ of §3.1.1: angles as points of a line); the entry that uses it is a remark, not an error.
+Withdrawn after a read under the notes' most natural reading: §3.2.1's "Q = ⨉ Qᵢ ≃ ℝ^{Σnᵢ}", which follows
+from §3.1.1's stated convention (each joint parameterised by real numbers) and is mentioned in the §3.1.1
+remark.
 
 Robots: ``planar_3r`` (robokit's own, 3 revolute joints about y), ``panda`` (7 revolute joints and 2
 prismatic fingers) and ``talos`` (free-flyer root, nq = 39, nv = 38). Panda and Talos are built from the URDF
@@ -34,7 +36,6 @@ __all__ = [
     "printed_revolute_S",
     "printed_revolute_joint_speed",
     "reading_angle_distance",
-    "reading_configuration_step",
 ]
 
 
@@ -72,15 +73,6 @@ def reading_angle_distance(theta1: float, theta2: float) -> float:
     Not printed as a formula: it is what the identification 𝕊¹ ≃ ℝ makes of a distance. θ [rad]; returns [rad].
     """
     return abs(theta2 - theta1)
-
-
-def reading_configuration_step(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """§3.2.1 "Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σnᵢ}" read literally: Q a vector space, configurations move by addition q + dq.
-
-    Not printed as a formula: it is what the identification Q ≃ ℝ^{Σnᵢ} makes of a step. q, dq (nq,);
-    returns (nq,).
-    """
-    return q + dq
 
 
 def printed_jacobian(robot: robokit.Robot, q: np.ndarray, frame: str | int) -> np.ndarray:
@@ -176,21 +168,6 @@ def _check_joint_speed(rng: np.random.Generator) -> tuple[float, float]:
     return max_error(printed), max_error(corrected)
 
 
-def _check_configuration_space(rng: np.random.Generator) -> tuple[float, float]:
-    robot = _robot("talos")
-    model = robot.model
-    ff = model.joints[1]
-    quat = slice(ff.idx_q + 3, ff.idx_q + 7)
-    printed, corrected = [], []
-    for _ in range(100):
-        q = robot.random_configuration(rng)
-        dq = rng.normal(scale=0.1, size=model.nq)
-        v = rng.normal(scale=0.1, size=model.nv)
-        printed.append(abs(np.linalg.norm(reading_configuration_step(q, dq)[quat]) - 1.0))
-        corrected.append(abs(np.linalg.norm(pin.integrate(model, q, v)[quat]) - 1.0))
-    return max_error(printed), max_error(corrected)
-
-
 _REFERENCES = {"local": pin.LOCAL, "world": pin.WORLD, "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
 
 
@@ -220,10 +197,11 @@ def _check_jacobian(rng: np.random.Generator) -> tuple[float, float]:
 ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="3.1.1",
-        title="the circle 𝕊¹ is not the line ℝ",
+        title="𝕊¹ ≃ ℝ: the angle parameterises the circle, it does not make it a line",
         printed=(
-            "It is parameterized by the angle θ ∈ ℝ, therefore the configuration space is Qᵢ = 𝕊¹ ≃ ℝ (one "
-            "degree of freedom). ... Kᵢ : 𝕊¹ ≃ ℝ → SE(3)"
+            "Consider for instance the revolute joint, which constrains the motion of two bodies around a "
+            "fixed axis. It is parameterized by the angle θ ∈ ℝ, therefore the configuration space is Qᵢ = 𝕊¹"
+            " ≃ ℝ (one degree of freedom). ... Kᵢ : 𝕊¹ ≃ ℝ → SE(3)"
         ),
         corrected=(
             "Qᵢ = 𝕊¹ ≅ ℝ/2πℤ for a continuous joint (Pinocchio stores (cos θ, sin θ)): two configurations are "
@@ -244,6 +222,13 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_circle_is_not_line,
         threshold=1.0,
         tolerance=1e-9,
+        kind="remark",
+        hypothesis=(
+            "“≃” read as “is parameterised by”: θ ∈ ℝ covers the circle (Kᵢ(θ + 2π) = Kᵢ(θ)) and is a chart "
+            "of it only locally, or on an interval for a joint with limits; a distance, path or interpolation"
+            " must be taken on 𝕊¹. The same holds for Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σnᵢ} of §3.2.1, which follows from this "
+            "convention"
+        ),
     ),
     Erratum(
         section="3.1.2",
@@ -265,30 +250,15 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_joint_speed,
         threshold=0.5,
         tolerance=1e-12,
-    ),
-    Erratum(
-        section="3.2.1",
-        title="Q = ⨉ Qᵢ is a manifold, not ℝ^{Σnᵢ}",
-        printed="Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σᵢ nᵢ}",
-        corrected=(
-            "Q is a product of manifolds (ℝ, 𝕊¹, SO(3), SE(3), ...), stored with nq coordinates for nv = Σnᵢ "
-            "degrees of freedom (nq > nv with a free-flyer); configurations move by q ⊕ v = integrate(q, v), "
-            "not q + v"
+        kind="error",
+        evaluates=(
+            "printed_revolute_joint_speed(q, q̇): the printed (v, w), read as the twist of its second "
+            "6-vector (0, 0, 0, 0, 0, 1), on 100 random (q, q̇ ∈ [−10, 10])"
         ),
-        explanation=(
-            "Read literally, Q ≃ ℝ^{Σnᵢ} makes configurations vectors that move by addition (the notes print "
-            "no step formula: this is the reading). But a free-flyer or spherical joint stores a unit "
-            "quaternion (4 numbers, 3 DoF) and a continuous joint a unit complex number; adding vectors "
-            "leaves the unit sphere, i.e. leaves Q."
+        truth=(
+            "data.v[1] of a Pinocchio revolute joint about z (JointModelRZ) after forwardKinematics(q, q̇): "
+            "the twist (0, 0, 0, 0, 0, q̇)"
         ),
-        metric=(
-            "max unit-quaternion norm defect |‖q_quat‖ − 1| of the talos free-flyer after one step from 100 "
-            "random configurations: printed: the reading q + δ, δ ∈ ℝ^nq; corrected pin.integrate(q, v), "
-            "v ∈ ℝ^nv; every coordinate of δ and v ~ N(0, 0.1²)"
-        ),
-        check=_check_configuration_space,
-        threshold=1e-3,
-        tolerance=1e-12,
     ),
     Erratum(
         section="3.2.2",
@@ -310,5 +280,12 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_jacobian,
         threshold=0.1,
         tolerance=1e-9,
+        kind="error",
+        evaluates=(
+            "printed_jacobian(robot, q, frame): the columns S₁(q₁) ⋯ Sₙ(qₙ), each in its joint's own frame, "
+            "side by side as printed, on planar_3r ('ee') and panda ('panda_hand'); the best of its LOCAL / "
+            "WORLD / LOCAL_WORLD_ALIGNED readings"
+        ),
+        truth="pin.computeFrameJacobian in the same reference frame",
     ),
 )

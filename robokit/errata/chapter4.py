@@ -45,7 +45,12 @@ Checked and correct as printed (no erratum), by the tests of ``tests/errata/test
   orthogonal projector onto ker A, and the final formula x* = A₁⁺b₁ + (I − A₁⁺A₁)Ã₂⁺b̃₂ is the strict
   hierarchy's (minimum-norm) solution, against brute-force nested least squares.
 
-Remarks that no computation can check are folded into the erratum of the same formula and marked
+Two entries are errors (the missing transpose of §4.1, the sign of b in §4.2), the others remarks (true as
+printed under a hypothesis they state). Read under the notes' most natural reading, §4.1's "‖Jᵀf‖ ≤ ε*" is the
+standard first-order test (a remark on when it bounds ‖f‖, with the q_l → q_k slip) and §4.3.1's "α₁ ≫ α₂ …
+numerically unstable" is the ill-conditioning of the normal equations (a remark on how far it goes).
+
+Remarks that no computation can check are folded into the entry of the same formula and marked
 reading-based: §4.1's min_p ½‖f(x₀ + p)‖² "=" ½‖f(x) + J(x)p‖² (x₀ for x, and an approximation written as
 an equality) into the normal-equations erratum; §4.1's "q_{k+1} = q_l ⊕ α p_k" (q_l for q_k) into the
 stopping-test erratum; §4.3.1's ‖A₁x + b₁‖ (the sign of §4.2 and §4.3.2 is ‖Ax − b‖) into the §4.3.1 erratum;
@@ -168,11 +173,11 @@ def printed_newton_raphson(
     robot: robokit.Robot, target: Any, frame: str | int, q0: np.ndarray, epsilon: float, max_iterations: int
 ) -> tuple[np.ndarray, int, bool]:
     """§4.1's iteration q_{k+1} = q_k ⊕ p_k, p_k = −J⁺f (the corrected step, so that only the stopping test
-    differs from :func:`robokit.textbook.ik.inverse_kinematics`), stopped by the printed test
+    differs from :func:`robokit.textbook.ik.solve`), stopped by the printed test
     ‖Jᵀf‖ ≤ ε*. Returns (q_k, k, whether the printed test stopped it within ``max_iterations``)."""
     q = np.array(q0, dtype=float)
     for k in range(max_iterations + 1):
-        f, J = textbook.residual(robot, q, frame, target)
+        f, J = textbook.residual(robot, q, target, frame)
         if printed_converged(J, f, epsilon):
             return q, k, True
         if k < max_iterations:
@@ -206,7 +211,7 @@ def weighted_normal_equations(
 ) -> np.ndarray:
     """§4.3.1's weighted problem min Σ αᵢ‖Aᵢx − bᵢ‖² solved by its normal equations
     (Σ αᵢAᵢᵀAᵢ) x = Σ αᵢAᵢᵀbᵢ (LU): the way whose condition number grows like α₁/α₂ (what a QP solver
-    given the Hessian does); :func:`robokit.textbook.ik.weighted` solves the same problem by stacked least
+    given the Hessian does); :func:`robokit.textbook.ik.solve_weighted` solves the same problem by stacked least
     squares."""
     H = sum(w * A.T @ A for w, (A, _) in zip(weights, levels, strict=True))
     g = sum(w * A.T @ b for w, (A, b) in zip(weights, levels, strict=True))
@@ -335,10 +340,8 @@ def _check_stopping_test(rng: np.random.Generator) -> tuple[float, float]:
     for robot, frame, target, q0 in runs:
         q, _, stopped = printed_newton_raphson(robot, target, frame, q0, epsilon, budget)
         if stopped:  # the printed test says: precision ε* reached
-            printed.append(np.linalg.norm(textbook.residual(robot, q, frame, target)[0]))
-        result = textbook.inverse_kinematics(
-            robot, target, frame, q0, tolerance=epsilon, max_iterations=budget
-        )
+            printed.append(np.linalg.norm(textbook.residual(robot, q, target, frame)[0]))
+        result = textbook.solve(robot, target, frame, q0=q0, tolerance=epsilon, max_iterations=budget)
         if result.success:
             corrected.append(np.linalg.norm(_truth_residual(robot, result.q, frame, target)))
     return max_error(printed, "runs stopped by the printed test"), max_error(corrected, "successful runs")
@@ -385,7 +388,7 @@ def _check_error_rate(rng: np.random.Generator) -> tuple[float, float]:
             else:
                 vs = np.concatenate([M_star.rotation @ v_star[:3], M_star.rotation @ v_star[3:]])
             readings[name].append(np.linalg.norm(printed_error_rate(J, qdot, vs) - truth) / scale)
-        rate = textbook.error_rate(robot, q, qdot, fid, M_star, v_star)
+        rate = textbook.error_rate(robot, q, qdot, M_star, fid, velocity=v_star)
         corrected.append(np.linalg.norm(rate - truth) / scale)
     # the print says in which frame neither v nor v* is: it is given its best reading
     return min_error([max_error(errs) for errs in readings.values()]), max_error(corrected)
@@ -435,7 +438,7 @@ def _check_tracking_sign(rng: np.random.Generator) -> tuple[float, float]:
             return printed_tracking_velocity(J, e, v_star, lam)
 
         def corrected_law(q: np.ndarray, t: float, desired=desired, v_star=v_star, lam=lam) -> np.ndarray:
-            return textbook.tracking_velocity(robot, q, fid, desired(t), v_star, lam)
+            return textbook.tracking_velocity(robot, q, desired(t), fid, gain=lam, velocity=v_star)
 
         profile = math.exp(-lam * duration) * e0  # ė = −λe: e(T) = e^{−λT} e(0)
         for law, out in ((printed_law, printed), (corrected_law, corrected)):
@@ -453,7 +456,7 @@ def _check_weighted_claim(rng: np.random.Generator) -> tuple[float, float]:
         x_strict = nested_least_squares(levels)
         for ratio in (1e4, 1e6, 1e8, 1e10):  # α₁/α₂ ≫ 1, solved by the normal equations
             printed.append(reach_fraction(levels, weighted_normal_equations(levels, (ratio, 1.0)), x_strict))
-        x_weighted = textbook.weighted(levels, (1e12, 1.0))
+        x_weighted = textbook.solve_weighted(levels, (1e12, 1.0)).qdot
         corrected.append(np.linalg.norm(x_weighted - x_strict) / np.linalg.norm(x_strict))
     return min_error(printed), max_error(corrected)
 
@@ -517,10 +520,19 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_normal_equations,
         threshold=0.1,
         tolerance=1e-09,
+        kind="error",
+        evaluates=(
+            "printed_newton_step(J, f) = −(JᵀJ)⁻¹ J f on ur5 ('tool0', J_e 6 × 6: the only shape where J f is"
+            " defined), 12 random q and reachable targets"
+        ),
+        truth=(
+            "the normal equations Jᵀ(f + Jp*) = 0 of the line above, with f = log6(M*⁻¹M(q)) and J_e = "
+            "Jlog6·J_local by Pinocchio"
+        ),
     ),
     Erratum(
         section="4.1",
-        title="(JᵀJ)⁻¹Jᵀ = J⁺ only with full column rank: not for a redundant arm",
+        title="(JᵀJ)⁻¹Jᵀ = J⁺ needs full column rank, which a redundant arm's J lacks",
         printed=(
             "(§4.1) p* = −(J(x)ᵀJ(x))⁻¹ J(x) f(x) ⇔ p* = −J(x)⁺ f(x), where J(x)⁺ is the Moore-Penrose "
             "pseudoinverse of J(x). (§4.2) x* = A⁺b = (AᵀA)⁻¹Aᵀb"
@@ -547,26 +559,35 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_pseudo_inverse,
         threshold=0.001,
         tolerance=1e-08,
+        kind="remark",
+        hypothesis=(
+            "J of full column rank (no more joints than independent task rows): then JᵀJ is invertible and "
+            "(JᵀJ)⁻¹Jᵀ = J⁺; a redundant arm (J 6 × 7, the case §4.3 studies) has full row rank instead, J⁺ ="
+            " Jᵀ(JJᵀ)⁻¹"
+        ),
     ),
     Erratum(
         section="4.1",
-        title="‖Jᵀf‖ ≤ ε* stops at stationary points, not at the precision",
+        title="‖Jᵀf‖ ≤ ε* bounds ‖f‖ only where J has full row rank; and q_l is q_k",
         printed=(
-            "x_{k+1} = x_k + α p_k until we obtain ‖J(x)ᵀ f(x)‖ ≤ ε*, where ε* > 0 is a fixed precision we "
-            "aim at achieving … If we work on a differential manifold, we can use instead q_{k+1} = q_l ⊕ α "
-            "p_k"
+            "We can then iteratively update: x_{k+1} = x_k + α p_k until we obtain ‖J(x)ᵀ f(x)‖ ≤ ε*, where "
+            "ε* > 0 is a fixed precision we aim at achieving. This iterative method is known as the "
+            "Newton-Raphson method. If we work on a differential manifold, we can use instead: q_{k+1} = q_l "
+            "⊕ α p_k"
         ),
         corrected=(
-            "q_{k+1} = q_k ⊕ α p_k (q_k, not q_l: reading-based) until ‖f(q_k)‖ ≤ ε (the precision): "
-            "success. ‖J(q)ᵀf(q)‖ ≈ 0 with ‖f‖ > ε is a stationary point — a local minimum, an unreachable "
-            "target, a singular configuration with f ⊥ range J — and must be reported as a failure (or "
-            "restarted), not as convergence"
+            "‖J(x)ᵀf(x)‖ ≤ ε* is the first-order (stationarity) test of min ½‖f‖², right as a stopping test; "
+            "it bounds the residual, ‖f‖ ≤ ε*/σ_min(J), where J has full row rank. At a stationary point with"
+            " f ≠ 0 (a singular configuration with f ⊥ range J, an unreachable target) it stops with ‖f‖ "
+            "large, so success is ‖f(q_k)‖ ≤ ε, checked when it stops. And q_{k+1} = q_k ⊕ α p_k (q_k, not "
+            "q_l: reading-based)"
         ),
         explanation=(
-            "The gradient Jᵀf vanishes wherever f is orthogonal to the range of J, which happens with f far "
-            "from 0: a planar 2R arm stretched or folded with its target 0.1 m to 1.5 m away on the arm's "
-            "line, a UR5 in its singular zero posture with a target along the lost direction. The printed "
-            "test stops there at once and claims the precision."
+            "The gradient test is the standard one for least squares, and ε* is its precision on the "
+            "gradient. The gradient Jᵀf also vanishes wherever f is orthogonal to the range of J: a planar 2R"
+            " arm stretched or folded with its target on the arm's line, a UR5 in its singular zero posture "
+            "with a target along the lost direction. There the test stops at once with the target 0.05 m to "
+            "1.5 m away: alone, it cannot tell success from a stationary failure."
         ),
         metric=(
             "pose error ‖f‖ [m; rad] (by Pinocchio) where the test declares convergence, max over runs with "
@@ -574,16 +595,21 @@ ERRATA: tuple[Erratum, ...] = (
             "start, 2 ur5 pose targets ‖f‖ ∈ [0.05, 0.2] from q = 0 with J_eᵀf = 0 (f mapped by Jlog6ᵀ "
             "onto the left null vector of J_local), and 8 reachable targets from generic starts (2R, and ur5 "
             "from 0.2 rad away); printed: ‖Jᵀf‖ ≤ ε (steps −J⁺f); corrected: "
-            "robokit.textbook.ik.inverse_kinematics (success iff ‖f‖ ≤ ε, which reports the stationary "
+            "robokit.textbook.ik.solve (success iff ‖f‖ ≤ ε, which reports the stationary "
             "starts as failures)"
         ),
         check=_check_stopping_test,
         threshold=0.01,
         tolerance=1e-09,
+        kind="remark",
+        hypothesis=(
+            "J(q) of full row rank where the test fires (σ_min(J) > 0): then ‖f‖ ≤ ‖Jᵀf‖/σ_min(J) ≤ "
+            "ε*/σ_min(J), and the gradient's precision is a precision on the pose"
+        ),
     ),
     Erratum(
         section="4.2",
-        title="ė = J q̇ − v* only at e = 0: Jlog6 and the transport of v* are missing",
+        title="ė = J q̇ − v* holds to first order in e: Jlog6 and the transport of v* are dropped",
         printed=(
             "The error in velocity space is given by: ė(t, q(t), q̇(t)) = v(q(t), q̇(t)) − v*(t) = "
             "J(q(t))q̇(t) − v*(t)"
@@ -607,6 +633,11 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_error_rate,
         threshold=0.01,
         tolerance=1e-06,
+        kind="remark",
+        hypothesis=(
+            "a small error e: to first order in ‖e‖, Jlog6(M*⁻¹M) = I and the frames M and M* coincide, so v "
+            "− v* is ė when J and v* are both in local axes (exact at e = 0 only)"
+        ),
     ),
     Erratum(
         section="4.2",
@@ -634,14 +665,26 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_tracking_sign,
         threshold=0.5,
         tolerance=1e-05,
+        kind="error",
+        evaluates=(
+            "printed_tracking_velocity(J, e, v*, λ) = J_local⁺(v* + λe) (its local reading; the "
+            "pseudo-inverse by the SVD, so that only b is the print's), run in closed loop over T = 1/λ on "
+            "panda ('panda_hand')"
+        ),
+        truth=(
+            "the profile e(T) = e^{−λT}e(0) that ė = −λe prescribes, with e(T) = log6(M*(T)⁻¹M(q(T))) by "
+            "Pinocchio"
+        ),
     ),
     Erratum(
         section="4.3.1",
-        title="α₁ ≫ α₂ does reach the target: the weighted solution tends to the strict one",
+        title="α₁ ≫ α₂ ill-conditions only the normal equations: the target is still reached",
         printed=(
-            "min_x α₁‖A₁x + b₁‖² + α₂‖A₂x + b₂‖² … we need to strictly prioritize the first task, resulting "
-            "in a much higher α₁ than α₂. This would lead to a numerically unstable problem, and the robot "
-            "would likely not reach the target position."
+            "Given α₁ ≫ α₂ > 0, we might want to minimize: min_x α₁‖A₁x + b₁‖² + α₂‖A₂x + b₂‖² However, this "
+            "approach does not guarantee that the first task will be strictly prioritized over the second "
+            "one. … To ensure that the robot stays in a safe position, we need to strictly prioritize the "
+            "first task, resulting in a much higher α₁ than α₂. This would lead to a numerically unstable "
+            "problem, and the robot would likely not reach the target position."
         ),
         corrected=(
             "min_x α₁‖A₁x − b₁‖² + α₂‖A₂x − b₂‖² (the sign of §4.2 and §4.3.2, reading-based). As α₁/α₂ → ∞ "
@@ -652,26 +695,33 @@ ERRATA: tuple[Erratum, ...] = (
             "beyond α₁/α₂ ≈ 1e12"
         ),
         explanation=(
-            "The large weight does not make the problem unstable (its solution depends continuously on the "
-            "data, uniformly in the weights); it only makes the normal equations ill-conditioned, and even "
-            "solved that way up to α₁/α₂ = 1e10 the weighted solution gets as close to the target as the "
-            "strict hierarchy. What a finite weight does not give is the strict priority itself."
+            "The notes are right that a finite weight gives no strict priority, and that a large ratio makes "
+            "the normal equations ill-conditioned (what they call unstable). But the weighted solution tends "
+            "to the strict one as α₁/α₂ → ∞, and solved by the normal equations up to α₁/α₂ = 1e10 it gets as"
+            " close to the target as the strict hierarchy: “would likely not reach the target” holds only "
+            "beyond the ratios that double precision carries in the normal equations."
         ),
         metric=(
             "6 random conflicting task pairs (A₁ m₁ × 7, A₂ m₂ × 7, m₁ + m₂ > 7, Gaussian); printed: the "
             "fraction of the strict hierarchy's progress toward task 2 (from x₁ = A₁⁺b₁, which ignores it) "
             "that the weighted solution by the normal equations achieves, min over α₁/α₂ ∈ {1e4, 1e6, 1e8, "
             "1e10} and the samples (the claim says ≈ 0; 1 = as close as the strict one); corrected: "
-            "‖x_w − x*‖/‖x*‖ for robokit.textbook.ik.weighted at α₁/α₂ = 1e12 against nested least squares, "
+            "‖x_w − x*‖/‖x*‖ for robokit.textbook.ik.solve_weighted at α₁/α₂ = 1e12 against nested least squares, "
             "max"
         ),
         check=_check_weighted_claim,
         threshold=0.5,
         tolerance=1e-09,
+        kind="remark",
+        hypothesis=(
+            "“numerically unstable” read as the ill-conditioning of the normal equations Σ αᵢAᵢᵀAᵢ (condition"
+            " number ∝ α₁/α₂): it costs the target only beyond α₁/α₂ ≈ 1e12 in double precision, and never "
+            "with a stacked least-squares solve"
+        ),
     ),
     Erratum(
         section="4.3.2",
-        title="y = Ã₂⁺b̃₂ is a least-squares solution, not an equivalent of Ã₂y = b̃₂",
+        title="y = Ã₂⁺b̃₂ solves Ã₂y = b̃₂ only for compatible tasks: it is the least-squares solution",
         printed=(
             "min_x ‖A₂x + b₂‖² s.t. A₁x = b … A₂(A₁⁺b₁ + (I − A₁⁺A₁)y) = b₂ ⇔ A₂(I − A₁⁺A₁)y = b₂ − "
             "A₂A₁⁺b₁ ⇔ y = Ã₂⁺b̃₂"
@@ -698,5 +748,11 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_projector,
         threshold=0.05,
         tolerance=1e-09,
+        kind="remark",
+        hypothesis=(
+            "the second task compatible with the first (b̃₂ in the range of Ã₂), with the last “⇔” read as "
+            "“⇐” (one solution among Ã₂⁺b̃₂ + ker Ã₂); in general y = Ã₂⁺b̃₂ is the minimum-norm "
+            "least-squares solution, and the final x* is right either way"
+        ),
     ),
 )

@@ -5,7 +5,7 @@ The ``printed_*`` functions transcribe what §5–5.2 print, in plain numpy on P
 ``corrected_*`` functions are the corrections. Each erratum of :data:`ERRATA` measures both against a ground
 truth on the same random inputs: Pinocchio's dynamics (``pin.aba``, ``pin.rnea``, ``pin.crba``,
 ``pin.computeCoriolisMatrix``, ``pin.computeGeneralizedGravity``) or a closed form (the harmonic oscillator).
-The textbook layer enters once: §5.2's check runs :func:`robokit.textbook.dynamics.articulated_body`, which
+The textbook layer enters once: §5.2's check runs :func:`robokit.textbook.dynamics.forward_dynamics` (ABA), which
 keeps the corrected statement (an O(n) recursion that never forms M).
 
 Robots: a free rigid body (a free-flyer joint with one random inertia, built here), the
@@ -39,12 +39,14 @@ Checked and correct as printed (no erratum), by the tests of ``tests/errata/test
   is sparse (on Talos, only the joints that support the foot have non-zero columns). The naive direct
   dynamics (form M, then a dense Cholesky solve of n³/3 flops) is O(n³): right, not measured.
 
-One candidate was folded into another erratum rather than recorded alone: §5.2's "[inverse dynamics] can also
-be solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)". The RNEA
-integrates nothing (one pass over the bodies from the root for velocities and accelerations, one back for the
-forces, at one instant); no computation measures a wording fairly on its own, so the §5 erratum on inverse
-dynamics, whose check evaluates the RNEA from one instant's (q, q̇, q̈) only, quotes it in its ``printed``
-text and carries the correction.
+Withdrawn after a read under the notes' most natural reading: §5's "the goal of inverse dynamics is to minimize
+the gap between the position and speed of the end-effector and the desired trajectory, while taking into
+account the dynamics of the robot" (task-space inverse dynamics, as §5.6 develops it, not an error). Its
+check kept what is genuinely loose near it, §5.2's "[inverse dynamics] can also be solved by integrating the
+equations of motion over time (recursive Newton-Euler algorithm)", now a remark of its own: the RNEA
+integrates nothing (one pass over the bodies from the root for velocities and accelerations, one back for
+the forces, at one instant). §5.1's (5.1.3) is exact with C the Coriolis vector, as §5.2–5.6 use it: a
+remark on its two loose words ("Coriolis matrix", "F(q)"), no longer an error.
 """
 
 from __future__ import annotations
@@ -78,7 +80,6 @@ __all__ = [
     "oscillator_path",
     "printed_equation_of_motion_residual",
     "printed_gauss_minimiser",
-    "self_motion",
 ]
 
 _I3 = np.eye(3)
@@ -401,40 +402,6 @@ def corrected_equation_of_motion_residual(
 
 
 # ---------------------------------------------------------------------------------------------------------
-# §5: inverse dynamics
-# ---------------------------------------------------------------------------------------------------------
-
-
-def self_motion(
-    model: pin.Model,
-    data: pin.Data,
-    q: np.ndarray,
-    frame: int,
-    joints: slice,
-    speed: float,
-    acceleration: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """A joint motion (q̇, q̈) at q that leaves the frame's pose, twist and acceleration those of rest.
-
-    q̇ = speed · n with n a unit vector of the kernel of the frame Jacobian restricted to ``joints`` (the other
-    joints do not move); q̈ = −J⁺ (J̇ q̇) + acceleration · n, so that the frame's spatial acceleration J q̈ + J̇ q̇
-    is zero. Needs the restricted Jacobian (6, m) of rank 6 with m = 7 (a one-dimensional kernel), e.g.
-    panda's arm. speed [rad/s], acceleration [rad/s²]; returns (q̇, q̈) (nv,) each.
-    """
-    nv = model.nv
-    J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL)[:, joints]
-    _, _, Vt = np.linalg.svd(J)
-    n = np.zeros(nv)
-    n[joints] = Vt[-1]
-    qd = speed * n
-    pin.forwardKinematics(model, data, q, qd, np.zeros(nv))
-    drift = pin.getFrameAcceleration(model, data, frame, pin.LOCAL).vector  # J̇ q̇ (LOCAL spatial)
-    qdd = acceleration * n
-    qdd[joints] -= np.linalg.pinv(J) @ drift
-    return qd, qdd
-
-
-# ---------------------------------------------------------------------------------------------------------
 # §5.2: the articulated-body algorithm on a dense mass matrix
 # ---------------------------------------------------------------------------------------------------------
 
@@ -501,9 +468,8 @@ def _check_gauss(rng: np.random.Generator) -> tuple[float, float]:
 
 
 def _check_equation_of_motion(rng: np.random.Generator) -> tuple[float, float]:
-    fixed_tau: list[float] = []
-    fixed_q: list[float] = []
-    corrected = []
+    printed: list[float] = []
+    corrected: list[float] = []
     for robot in (_double_pendulum(), _panda()):
         model = robot.model
         data = model.createData()
@@ -517,50 +483,53 @@ def _check_equation_of_motion(rng: np.random.Generator) -> tuple[float, float]:
                 M = pin.crba(model, data, q)
                 Cv = pin.computeCoriolisMatrix(model, data, q, v) @ v
                 G = pin.computeGeneralizedGravity(model, data, q)
-                scale = sum(float(np.linalg.norm(x)) for x in (M @ a, Cv, G, tau))
-                scales.append(scale)
-                # reading 1: F = τ, the forces applied to the joints
-                fixed_tau.append(
-                    np.linalg.norm(printed_equation_of_motion_residual(model, data, q, v, a, tau)) / scale
-                )
+                scales.append(sum(float(np.linalg.norm(x)) for x in (M @ a, Cv, G, tau)))
+                # the F that the motion requires: F = M q̈ + C(q, q̇)q̇ (= τ − G, gravity's forces included)
                 required.append(printed_equation_of_motion_residual(model, data, q, v, a, np.zeros(model.nv)))
                 corrected.append(
-                    np.linalg.norm(corrected_equation_of_motion_residual(model, data, q, v, a, tau)) / scale
+                    np.linalg.norm(corrected_equation_of_motion_residual(model, data, q, v, a, tau))
+                    / scales[-1]
                 )
-            # reading 2: F = F(q), a function of q alone: the best one fits the four motions in least squares
+            # printed: F = F(q), a function of q alone: the best one fits the four motions in least squares
             F = np.mean(required, axis=0)
-            fixed_q += [np.linalg.norm(r - F) / s for r, s in zip(required, scales, strict=True)]
-    return min_error([max_error(fixed_tau), max_error(fixed_q)]), max_error(corrected)
+            printed += [np.linalg.norm(r - F) / s for r, s in zip(required, scales, strict=True)]
+    return max_error(printed), max_error(corrected)
 
 
-def _check_inverse_dynamics(rng: np.random.Generator) -> tuple[float, float]:
+def _check_rnea_one_instant(rng: np.random.Generator) -> tuple[float, float]:
     robot = _panda()
     model = robot.model
     data = model.createData()
-    frame = robot.frame_id("panda_hand")
-    joint = model.frames[frame].parentJoint
-    arm = slice(0, 7)
+    joint = model.frames[robot.frame_id("panda_hand")].parentJoint
+    nv, duration = model.nv, 0.5
+    times = 0.5 * duration * (_NODES + 1.0)  # Gauss–Legendre nodes on [0, T]
     printed, corrected = [], []
-    for _ in range(20):
+    for _ in range(10):
         q = robot.random_configuration(rng)
-        # printed: "minimise the gap between the end effector's position and speed and the desired
-        # trajectory" (here: stay where it is). Rest and a self-motion of the arm both leave the hand's
-        # pose, twist and acceleration exactly those of the desired trajectory, with different torques
-        speed = rng.choice([-1.0, 1.0]) * rng.uniform(1.0, 2.0)
-        acceleration = rng.choice([-1.0, 1.0]) * rng.uniform(5.0, 10.0)
-        qd, qdd = self_motion(model, data, q, frame, arm, speed, acceleration)
-        tau_rest = pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv))
-        tau_self = pin.rnea(model, data, q, qd, qdd)
-        printed.append(np.linalg.norm(tau_self - tau_rest) / np.linalg.norm(tau_rest))
-        # corrected: τ = InverseDynamics(q, q̇, q̈, λ_c) from the instant's (q, q̇, q̈) and contact force alone
-        # (RNEA) returns the torque that produced the motion (q̈ = ABA(q, q̇, τ, λ_c))
-        v = rng.normal(size=model.nv)
-        tau = rng.normal(scale=10.0, size=model.nv)
+        v, a = rng.normal(size=nv), rng.normal(size=nv)
+        # printed: "solved by integrating the equations of motion over time". Two motions that reach the same
+        # instant (q, q̇, q̈) at t = T from different pasts (their jerks differ): the time integral of the
+        # equations of motion, ∫₀ᵀ (M q̈ + C q̇ + G) dt = ∫₀ᵀ τ dt, depends on that past
+        integrals = []
+        for jerk in rng.normal(scale=4.0, size=(2, nv)):
+            d = times - duration
+            path = (
+                q + np.outer(d, v) + 0.5 * np.outer(d**2, a) + np.outer(d**3, jerk),
+                v + np.outer(d, a) + 3.0 * np.outer(d**2, jerk),
+                a + 6.0 * np.outer(d, jerk),
+            )
+            taus = np.array([pin.rnea(model, data, *state) for state in zip(*path, strict=True)])
+            integrals.append(0.5 * duration * (_WEIGHTS @ taus))
+        first, second = integrals
+        printed.append(np.linalg.norm(first - second) / max(np.linalg.norm(first), np.linalg.norm(second)))
+        # corrected: τ = InverseDynamics(q, q̇, q̈, λ_c) from that one instant alone (RNEA) is the torque that
+        # produced the motion (q̈ = ABA(q, q̇, τ, λ_c)), whatever came before
+        tau = rng.normal(scale=10.0, size=nv)
         fext = [pin.Force.Zero() for _ in range(model.njoints)]
         fext[joint] = pin.Force(rng.normal(scale=10.0, size=3), rng.normal(scale=1.0, size=3))
-        a = pin.aba(model, data, q, v, tau, fext)
-        corrected.append(np.linalg.norm(pin.rnea(model, data, q, v, a, fext) - tau) / np.linalg.norm(tau))
-    return max_error(printed), max_error(corrected)
+        qdd = pin.aba(model, data, q, v, tau, fext)
+        corrected.append(np.linalg.norm(pin.rnea(model, data, q, v, qdd, fext) - tau) / np.linalg.norm(tau))
+    return min_error(printed), max_error(corrected)
 
 
 def _check_aba_sparsity(rng: np.random.Generator) -> tuple[float, float]:
@@ -574,7 +543,7 @@ def _check_aba_sparsity(rng: np.random.Generator) -> tuple[float, float]:
         M = pin.crba(model, data, q)
         printed.append(mass_matrix_density(M))
         dense = np.linalg.solve(M, tau - pin.nonLinearEffects(model, data, q, v))  # the naive O(n³) solve
-        qdd = textbook.articulated_body(chain, q, v, tau)
+        qdd = textbook.forward_dynamics(chain, q, v, tau)
         scale = np.linalg.norm(dense)
         corrected.append(
             max(np.linalg.norm(qdd - dense), np.linalg.norm(qdd - pin.aba(model, data, q, v, tau))) / scale
@@ -588,50 +557,13 @@ def _check_aba_sparsity(rng: np.random.Generator) -> tuple[float, float]:
 
 ERRATA: tuple[Erratum, ...] = (
     Erratum(
-        section="5",
-        title=(
-            "inverse dynamics maps one instant's motion to torques: it tracks no end effector, integrates "
-            "nothing"
-        ),
-        printed=(
-            "(§5) Conversely, the goal of inverse dynamics is to minimize the gap between the position and "
-            "speed of the end-effector and the desired trajectory, while taking into account the dynamics of "
-            "the robot. (§5.2) τ = InverseDynamics(q, q̇, q̈, λ_c) … This is used in control, and can also be "
-            "solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)."
-        ),
-        corrected=(
-            "Conversely, inverse dynamics finds the forces that produce a given motion: τ = "
-            "InverseDynamics(q, q̇, q̈, λ_c) = M(q)q̈ + C(q, q̇)q̇ + G(q) − J_cᵀλ_c (§5.2), evaluated at one "
-            "instant by the RNEA (one pass over the bodies for velocities and accelerations, one back for "
-            "the forces; it integrates nothing over time, contrary to §5.2's “solved by integrating the "
-            "equations of motion over time”). Minimising the end effector's gap to a desired trajectory "
-            "under the dynamics is task-space inverse dynamics (§5.6), a controller built on it"
-        ),
-        explanation=(
-            "The converse of direct dynamics is a function of the motion, with no end effector in it; the "
-            "printed problem does not even determine τ: for a redundant arm, rest and a self-motion give the "
-            "hand exactly the same position, speed and acceleration with different torques. And nothing is "
-            "integrated over time: the RNEA returns τ from the one instant's (q, q̇, q̈, λ_c)."
-        ),
-        metric=(
-            "panda, hand frame 'panda_hand', 20 random q; printed: max ‖τ_self − τ_rest‖/‖τ_rest‖ for two "
-            "torques that both zero the gap to a hand at rest, τ_rest = pin.rnea(q, 0, 0) = G(q) and τ_self "
-            "= pin.rnea of an arm self-motion (|q̇| ∈ [1, 2] rad/s, null-space acceleration ∈ [5, 10] "
-            "rad/s², hand twist and acceleration zero); corrected: max ‖RNEA(q, q̇, q̈, f) − τ‖/‖τ‖ with q̈ "
-            "= pin.aba(q, q̇, τ, f), random q̇, τ and a random external force f on the hand's joint (pin.rnea "
-            "of that instant alone, no trajectory and no time integration)"
-        ),
-        check=_check_inverse_dynamics,
-        threshold=0.01,
-        tolerance=1e-09,
-    ),
-    Erratum(
         section="5.1",
-        title="the action is stationary, not minimal",
+        title="the action is least only over short durations: in general it is stationary",
         printed=(
-            "the actual motion of a system is the one that minimizes a certain quantity, called the action. "
-            "In mechanics, it corresponds to the minimization of the integral of the kinetic-potential "
-            "energies over time."
+            "Almost all physical problems, from mechanics to relativity, follow the least-action principle. "
+            "This principle states that the actual motion of a system is the one that minimizes a certain "
+            "quantity, called the action. In mechanics, it corresponds to the minimization of the integral of"
+            " the kinetic-potential energies over time."
         ),
         corrected=(
             "Hamilton's principle: the actual motion makes the action S = ∫(T − V)dt stationary, δS = 0 for "
@@ -653,6 +585,12 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_least_action,
         threshold=0.1,
         tolerance=1e-09,
+        kind="remark",
+        hypothesis=(
+            "a short enough duration, before the first conjugate point (T < π/ω₀ for an oscillator of "
+            "pulsation ω₀), where the stationary action is a minimum; in general the true motion makes the "
+            "action stationary (Hamilton's principle, still called “least action”)"
+        ),
     ),
     Erratum(
         section="5.1",
@@ -685,40 +623,61 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_gauss,
         threshold=0.1,
         tolerance=1e-09,
+        kind="error",
+        evaluates=(
+            "printed_gauss_minimiser: the minimiser of (5.1.2) as printed, min over ẍₖ, ω̇ₖ of 𝒟 with nothing"
+            " tying them to the joints (it returns the underlined accelerations, read as the free ones, "
+            "Gauss's), on planar_double_pendulum and panda"
+        ),
+        truth=(
+            "the body accelerations of the true motion q̈ = pin.aba(q, q̇, τ), by Pinocchio's forward "
+            "kinematics, in the kinetic metric of (5.1.1)"
+        ),
     ),
     Erratum(
         section="5.1",
-        title="(5.1.3): C(q, q̇) q̇, with gravity, and forces that are not F(q)",
+        title="(5.1.3): C(q, q̇) is the Coriolis vector, and F carries τ: it is not a function of q alone",
         printed=(
             "M(q)q̈ + C(q, q̇) − F(q) = 0 (5.1.3) where M(q) is the mass matrix, C(q, q̇) is the Coriolis "
             "matrix, and F(q) is the vector of forces applied to the joints."
         ),
         corrected=(
-            "M(q)q̈ + C(q, q̇)q̇ + G(q) = τ (+ J_cᵀλ_c with contacts, §5.2): the Coriolis matrix multiplies "
-            "q̇, gravity G(q) is a term of its own, and the applied joint forces τ are inputs, not a "
-            "function of q (F = τ − G(q) depends on τ)"
+            "M(q)q̈ + C(q, q̇) − F = 0 with C(q, q̇) the vector of Coriolis and centrifugal forces (the "
+            "Coriolis matrix times q̇, as §5.2–5.6 use it) and F = τ − G(q) the generalised forces applied to"
+            " the joints, gravity's included (+ J_cᵀλ_c with contacts, §5.2): F depends on the torques τ, it "
+            "is F(q, τ), not F(q)"
         ),
         explanation=(
-            "A matrix (nv × nv) cannot be added to the vectors M q̈ and F; read as C(q, q̇)q̇, the equation "
-            "misses gravity when F is the forces applied to the joints (τ), and no F(q) of the configuration "
-            "alone fits two motions through the same q with different torques."
+            "Read as §5.2–5.6 use it, with C the Coriolis vector and F the forces applied to the joints, "
+            "gravity's included, the equation is exact. Two words are loose: “the Coriolis matrix” (a matrix "
+            "cannot be added to the vectors M q̈ and F: it is the matrix times q̇), and “F(q)”: the applied "
+            "forces depend on the torques, and no function of q alone fits two motions through the same q "
+            "with different torques."
         ),
         metric=(
             "relative residual ‖M q̈ + C q̇ − F‖/(‖M q̈‖ + ‖C q̇‖ + ‖G‖ + ‖τ‖) on true motions q̈ = "
             "pin.aba(q, q̇, τ) (M = pin.crba, C = pin.computeCoriolisMatrix, G = "
             "pin.computeGeneralizedGravity), 8 random q × 4 random (q̇, τ) on planar_double_pendulum and on "
-            "panda; printed: the better of the readings F = τ and F = F(q) (per q, the least-squares F of "
-            "its 4 motions), max over the samples; corrected: M q̈ + C q̇ + G − τ"
+            "panda; printed: F = F(q), a function of q alone (per q, the least-squares F of its 4 motions), "
+            "max over the samples; corrected: F = τ − G(q), i.e. M q̈ + C q̇ + G − τ"
         ),
         check=_check_equation_of_motion,
         threshold=0.1,
         tolerance=1e-09,
+        kind="remark",
+        hypothesis=(
+            "C(q, q̇) the Coriolis and centrifugal vector (the Coriolis matrix times q̇) and F the "
+            "generalised forces applied to the joints with gravity's, F = τ − G(q): a function of q and of "
+            "the torques τ"
+        ),
     ),
     Erratum(
         section="5.2",
         title="the ABA is O(n) by recursion on the tree, not by a sparse M",
         printed=(
-            "the articulated body algorithm has a complexity of O(n) … Such improvements come from the "
+            "Note that naive algorithms for solving the direct dynamics problem have a complexity of O(n³), "
+            "which is prohibitive for large systems. However, the articulated body algorithm has a "
+            "complexity of O(n), which makes it tractable for large systems. Such improvements come from the "
             "structure of the mass matrix, which is often sparse since parts of the robots are not "
             "connected."
         ),
@@ -738,7 +697,7 @@ ERRATA: tuple[Erratum, ...] = (
             "random serial chains of n = 6, 12, 24 revolute joints (robokit.serial_chain, random axes); "
             "printed: the smallest density of M = pin.crba (fraction of entries above 1e-12·max|M|; a sparse "
             "matrix has density ≪ 1); corrected: max relative error of robokit.textbook.dynamics."
-            "articulated_body (numpy, M never formed) against the dense solve M⁻¹(τ − nle) and pin.aba — "
+            "forward_dynamics (ABA in numpy, M never formed) against the dense solve M⁻¹(τ − nle) and pin.aba — "
             "this shows the recursion is exact on a full M (it needs no sparsity), not its cost: the O(n) "
             "is measured by `robokit bench dynamics` (scaling section, pin.aba on serial chains, metric "
             "scaling_exponent)"
@@ -746,5 +705,52 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_aba_sparsity,
         threshold=0.5,
         tolerance=1e-09,
+        kind="error",
+        evaluates=(
+            "the claim that the O(n) “comes from the structure of the mass matrix, which is often sparse”, on"
+            " random serial chains (n = 6, 12, 24) where the ABA is O(n): the density of their M"
+        ),
+        truth=(
+            "M = pin.crba (density 1: no zero entry), and the ABA of robokit.textbook.dynamics.forward_dynamics "
+            "(M never formed) exact against the dense solve and pin.aba"
+        ),
+    ),
+    Erratum(
+        section="5.2",
+        title="the RNEA integrates nothing over time: it evaluates one instant's (q, q̇, q̈, λ_c)",
+        printed=(
+            "Conversely, the inverse dynamics problem consists in finding the forces applied to the robot "
+            "given its motion. Schematically, the problem can be written as: τ = InverseDynamics(q, q̇, q̈, "
+            "λ_c). This is used in control, and can also be solved by integrating the equations of motion "
+            "over time (recursive Newton-Euler algorithm)."
+        ),
+        corrected=(
+            "τ = InverseDynamics(q, q̇, q̈, λ_c) = M(q)q̈ + C(q, q̇)q̇ + G(q) − J_cᵀλ_c is evaluated at one "
+            "instant by the recursive Newton-Euler algorithm: one pass over the bodies from the root for "
+            "their velocities and accelerations, one back for the forces; nothing is integrated over time, "
+            "and no time history is needed"
+        ),
+        explanation=(
+            "The first two sentences are right. The last one names the right algorithm with the wrong word: a"
+            " time integral of the equations of motion depends on the whole past motion, while the torque at "
+            "an instant depends on that instant's (q, q̇, q̈, λ_c) alone, which is all the RNEA reads."
+        ),
+        metric=(
+            "panda ('panda_hand'), 10 random instants (q, q̇, q̈); printed: relative difference of ∫₀ᵀ τ dt, "
+            "the equations of motion M q̈ + C q̇ + G integrated over time (T = 0.5 s, 48-point "
+            "Gauss–Legendre, τ(t) by pin.rnea), along two motions that reach the same instant with different "
+            "pasts (cubic paths, jerks ~ N(0, 4²)): what is integrated over time depends on the past, min "
+            "over the instants; corrected: max ‖RNEA(q, q̇, q̈, f) − τ‖/‖τ‖ from the one instant, q̈ = "
+            "pin.aba(q, q̇, τ, f) with random τ and a random external force f on the hand's joint (no time "
+            "integration)"
+        ),
+        check=_check_rnea_one_instant,
+        threshold=0.01,
+        tolerance=1e-09,
+        kind="remark",
+        hypothesis=(
+            "terminology: “integrating the equations of motion over time” read as “evaluating them "
+            "recursively over the bodies”: the RNEA is a recursion over the kinematic tree at one instant"
+        ),
     ),
 )

@@ -12,6 +12,10 @@ of :data:`ERRATA` measures both against the ground truth on the same random inpu
   of an axis-aligned box to a union of boxes), scipy (``ConvexHull``) for polygons and hulls;
 - ProxSuite (``proxqp.dense``) to solve the printed quadratic programs as printed.
 
+Four entries are errors (§6.2.2's SE(2) and K_r + K_o, §7.1.3's "same node", §7.2.2's missing ½), the
+others remarks, right as printed under a hypothesis they state: ideal links (§6.2.1), touching, not
+penetrating shapes (§7.2.1, where "in contact" means intersecting), convex shapes (§7.2.1's meshes, §7.2.3).
+
 A remark that no computation can check (the index typo of §6.2.1's S_q) is folded into the erratum of the same
 formula and says that it is reading-based. Everything is built at run time from the seeded generator; the
 only model read from disk is Panda's collision geometry (example-robot-data, collision meshes only, cached),
@@ -38,6 +42,7 @@ import proxsuite
 from scipy.spatial import ConvexHull
 
 from robokit.errata import EmptySample, Erratum, max_error
+from robokit.errors import InvalidArgument
 
 __all__ = [
     "ERRATA",
@@ -381,7 +386,7 @@ class TreeNode:
     def children(self) -> tuple[TreeNode, TreeNode]:
         """(left, right) of an inner node (a node is a leaf or has both)."""
         if self.left is None or self.right is None:
-            raise ValueError("a leaf has no children")
+            raise InvalidArgument("TreeNode.children: a leaf has no children")
         return self.left, self.right
 
 
@@ -688,7 +693,7 @@ def _check_nonconvex_difference(rng: np.random.Generator) -> tuple[float, float]
 ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="6.2.1",
-        title="𝒞_obs over every pair i ≠ j: bodies joined by a joint always touch",
+        title="𝒞_obs over every pair i ≠ j: real bodies joined by a joint overlap at every q",
         printed=(
             "Given a physical state S_q of the form S_q = φ₁(K₁°), …, φ(M_K°), K_{M+1}°, …, K_N° we can "
             "define the space of configurations 𝒞_obs that are in collision with the obstacles: 𝒞_obs = {q ∈ "
@@ -702,10 +707,11 @@ ERRATA: tuple[Erratum, ...] = (
             "always in contact)"
         ),
         explanation=(
-            "Two bodies joined by a joint meet along it (a parent link and its child share the joint's "
-            "points, and real collision meshes overlap there), so the printed auto-collision term holds at "
-            "every q: 𝒞_obs = 𝒞 and 𝒞_free = ∅, the robot's reference posture included. The index typo "
-            "φ(M_K°) for φ_M(K_M°) is a reading-based remark: no computation checks it."
+            "For ideal links whose interiors stay apart at the joints the definition is right. But real "
+            "collision meshes of a parent link and its child overlap along the joint that joins them, so, "
+            "taken over every pair i ≠ j, the auto-collision term holds at every q: 𝒞_obs = 𝒞 and 𝒞_free = "
+            "∅, the robot's reference posture included. The index typo φ(M_K°) for φ_M(K_M°) is a "
+            "reading-based remark: no computation checks it."
         ),
         metric=(
             "fraction of 30 Panda configurations (its SRDF posture 'default' and 29 uniform within the joint "
@@ -717,6 +723,12 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_c_obs_adjacent_bodies,
         threshold=0.5,
         tolerance=1e-9,
+        kind="remark",
+        hypothesis=(
+            "ideal bodies whose interiors Kᵢ° do not meet where they are joined (the ° of the print allows "
+            "links that touch on their boundaries only); with real collision meshes, which overlap at the "
+            "joints, the pairs of adjacent bodies are left out of the auto-collision term"
+        ),
     ),
     Erratum(
         section="6.2.2",
@@ -743,6 +755,15 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_translation_space,
         threshold=0.5,
         tolerance=1e-9,
+        kind="error",
+        evaluates=(
+            "printed_configuration_space() = SE(2): its dimension, pin.liegroups.SE2().nv = 3, for a body "
+            "translated and never rotated"
+        ),
+        truth=(
+            "the numerical rank of the SE(2) tangents SE2().difference(q₀, q_k) from one placement of the "
+            "body to 29 translated ones: 2"
+        ),
     ),
     Erratum(
         section="6.2.2",
@@ -775,6 +796,13 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_minkowski,
         threshold=0.02,
         tolerance=1e-9,
+        kind="error",
+        evaluates=(
+            "printed_minkowski_obstacle(K_r, K_o) = K_r + K_o (hull of the vertex sums) as the set of "
+            "translations t for which t + K_r collides, on 8 scenes of random convex polygons, 150 "
+            "translations each"
+        ),
+        truth="Coal's signed distance between the prisms t + K_r and K_o (they collide iff it is < 0)",
     ),
     Erratum(
         section="7.1.3",
@@ -805,24 +833,36 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_dynamic_tree,
         threshold=0.05,
         tolerance=1e-9,
+        kind="error",
+        evaluates=(
+            "printed_tree_candidate_pairs(tree): the pairs of objects that are children of the same node (one"
+            " leaf) of a median-split AABB tree, on 3 scenes of 40 randomly rotated boxes"
+        ),
+        truth="coal.collide on every pair of boxes",
     ),
     Erratum(
         section="7.2.1",
-        title="under penetration the minimum is 0 at every depth and is no contact point",
+        title=(
+            "the zero minimum and its solution carry no penetration depth: a contact point needs touching "
+            "shapes"
+        ),
         printed=(
-            "If the minimum is zero, then the two objects are in contact. The solution to this problem is "
-            "the contact point."
+            "Formally, given two objects 𝒜₁ and 𝒜₂ we want to solve the following optimization problem: "
+            "min_{x₁∈𝒜₁, x₂∈𝒜₂} ½‖x₁ − x₂‖². If the minimum is zero, then the two objects are in contact. The"
+            " solution to this problem is the contact point."
         ),
         corrected=(
-            "the minimum is zero if and only if the objects meet; then every p ∈ 𝒜₁ ∩ 𝒜₂ gives a minimiser "
-            "x₁ = x₂ = p, so the solution is not unique, is no contact point and carries no depth. Contact "
-            "needs the signed distance: minus the penetration depth min{‖t‖ | (𝒜₁ + t) ∩ 𝒜₂ = ∅} (EPA after "
-            "GJK), with its normal and witness points"
+            "the minimum is zero if and only if the objects meet (“in contact”: touching or intersecting), "
+            "and when they just touch the solution x₁ = x₂ is the contact point. When they penetrate, every "
+            "point of 𝒜₁ ∩ 𝒜₂ is a solution and the value is 0 at every depth: contact then needs the signed "
+            "distance, minus the penetration depth min{‖t‖ | (𝒜₁ + t) ∩ 𝒜₂ = ∅} (EPA after GJK), with its "
+            "normal and witness points"
         ),
         explanation=(
-            "Penetrating shapes (the normal case after a time step of a simulator) share a whole volume: the "
-            "printed problem returns 0 and an arbitrary point of it whether they overlap by a micrometre or "
-            "by a metre, while collision resolution needs how deep and along which normal."
+            "With “in contact” meaning “intersecting”, both sentences are right for shapes that touch. They "
+            "leave out penetration, the normal case after a simulator's time step: there the problem returns "
+            "0 and an arbitrary point of the shared volume whether the shapes overlap by a micrometre or by a"
+            " metre, while contact resolution needs the depth and the normal."
         ),
         metric=(
             "max |d − sd| [m] over 60 penetrating pairs of axis-aligned boxes (half sides U(0.2, 1) [m]), sd "
@@ -833,10 +873,16 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_contact_under_penetration,
         threshold=0.05,
         tolerance=1e-6,
+        kind="remark",
+        hypothesis=(
+            "the shapes touch without penetrating (they meet on their boundaries only): then the zero minimum"
+            " is the contact and its solution the contact point; penetrating shapes need the signed distance "
+            "(depth, normal, witness points)"
+        ),
     ),
     Erratum(
         section="7.2.1",
-        title="the face half-spaces of a non-convex mesh are not the solid",
+        title="the face half-spaces of a mesh are the solid only for a convex mesh",
         printed=(
             "If the shapes are meshes, we can rewrite the problem as: min_{x₁, x₂} ½‖x₁ − x₂‖² s.t. A₁x₁ ≤ "
             "b₁, A₂x₂ ≤ b₂ where the sizes of the matrix A₁ (respectively A₂) is the number of faces of the "
@@ -862,6 +908,11 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_mesh_halfspaces,
         threshold=0.1,
         tolerance=1e-6,
+        kind="remark",
+        hypothesis=(
+            "convex meshes (the boundaries of convex polytopes): only then is {x | Ax ≤ b}, one row per face,"
+            " the solid; a non-convex mesh is split into convex parts"
+        ),
     ),
     Erratum(
         section="7.2.2",
@@ -881,10 +932,16 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_mnp_half,
         threshold=0.5,
         tolerance=1e-6,
+        kind="error",
+        evaluates=(
+            "printed_mnp_value(𝒟) = min_{x∈𝒟} ‖x‖² (the right side as printed) on the explicit 𝒟 = conv{vᵢ − "
+            "wⱼ} by ProxSuite, for 20 separated pairs of random convex hulls"
+        ),
+        truth="the left side ½d², d the distance of the pair by Coal (GJK)",
     ),
     Erratum(
         section="7.2.3",
-        title="𝒟 = 𝒜₁ − 𝒜₂ is convex only for convex shapes",
+        title="Frank-Wolfe needs 𝒟 convex: 𝒜₁ − 𝒜₂ is, for convex shapes",
         printed=(
             "The Frank-Wolfe algorithm solves a problem of the form: min_{x∈𝒟} f(x) where both f and 𝒟 are "
             "convex. In the case of collision detection: f(x) = ½‖x‖² and 𝒟 = 𝒜₁ − 𝒜₂"
@@ -910,5 +967,10 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_nonconvex_difference,
         threshold=0.1,
         tolerance=1e-6,
+        kind="remark",
+        hypothesis=(
+            "𝒜₁ and 𝒜₂ convex (then 𝒟 = 𝒜₁ − 𝒜₂ is convex, as the algorithm requires); on a non-convex shape "
+            "the support points see only its convex hull"
+        ),
     ),
 )

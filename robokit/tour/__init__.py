@@ -63,18 +63,23 @@ def errata_chapter() -> Chapter:
     """The notes' mistakes in the chapters above, recomputed now (``robokit errata`` has the details)."""
     from robokit import errata
 
-    results = errata.compute(0)
+    results = errata.compute(0)  # the errors first, then the remarks
     lines = [
-        f"{sum(r.confirmed for r in results)} of {len(results)} errata confirmed by computation in this run:"
+        f"{sum(r.confirmed for r in results)} of {len(results)} errata confirmed by computation in this run: "
+        + errata.summary_line(results)
     ]
     width = max(len(r.title) for r in results)
-    lines += [
-        f"  §{r.section:<6} {r.title:<{width}}  printed {r.printed_error:9.2e}   corrected {r.corrected_error:9.2e}"
-        for r in results
-    ]
+    for kind in errata.KINDS:
+        group = [r for r in results if r.kind == kind]
+        lines.append(f"{len(group)} {errata.GROUP_TITLES[kind]}:")
+        lines += [
+            f"  §{r.section:<6} {r.title:<{width}}  printed {r.printed_error:9.2e}   corrected {r.corrected_error:9.2e}"
+            for r in group
+        ]
     lines.append(
-        "Each printed formula is run as printed and compared with a ground truth (Pinocchio, Coal, scipy or "
-        "finite differences); `robokit errata` explains each."
+        "Each error runs the printed formula or claim as printed against a ground truth (Pinocchio, Coal, "
+        "scipy or finite differences); each remark states the hypothesis the print leaves unsaid and measures "
+        "what goes wrong without it. `robokit errata` explains each."
     )
     return Chapter("", "Errata found by computation", lines)
 

@@ -20,6 +20,7 @@ from robokit.errata import chapter3 as ch3
 from robokit.errata import chapter4 as ch4
 from robokit.errata import chapter5 as ch5
 from robokit.errata import chapter7 as ch7
+from robokit.errors import RobokitError
 from robokit.textbook import kinematics as tbk
 
 SEEDS = (0, 20241119)
@@ -52,9 +53,13 @@ def test_each_erratum_is_confirmed(results: list[errata.ErratumResult], index: i
 
 
 def test_errata_cover_every_chapter_and_are_sorted() -> None:
+    # the errors first, then the remarks, each group sorted by section
+    kinds = [e.kind for e in errata.ERRATA]
+    assert kinds == sorted(kinds, key=errata.KINDS.index) and set(kinds) == set(errata.KINDS)
+    for kind in errata.KINDS:
+        keys = [tuple(int(p) for p in e.section.split(".")) for e in errata.ERRATA if e.kind == kind]
+        assert keys == sorted(keys)
     sections = [e.section for e in errata.ERRATA]
-    keys = [tuple(int(p) for p in s.split(".")) for s in sections]
-    assert keys == sorted(keys)
     assert {s.split(".")[0] for s in sections} == {"2", "3", "4", "5", "6", "7"}
     assert len(errata.ERRATA) == (
         len(ch2.ERRATA) + len(ch3.ERRATA) + len(ch4.ERRATA) + len(ch5.ERRATA) + len(ch7.ERRATA)
@@ -127,7 +132,18 @@ def test_format_table_lists_every_erratum(results: list[errata.ErratumResult]) -
 def test_confirmation_rule(monkeypatch: pytest.MonkeyPatch) -> None:
     def make(title: str, errors: tuple[float, float]) -> errata.Erratum:
         return errata.Erratum(
-            "2.4", title, "p", "c", "e", "m", lambda _rng: errors, threshold=0.1, tolerance=1e-9
+            "2.4",
+            title,
+            "p",
+            "c",
+            "e",
+            "m",
+            lambda _rng: errors,
+            threshold=0.1,
+            tolerance=1e-9,
+            kind="error",
+            evaluates="printed_thing(x)",
+            truth="pin.thing(x)",
         )
 
     fake = (
@@ -153,7 +169,7 @@ def test_max_and_min_error() -> None:
     for reduce in (errata.max_error, errata.min_error):
         with pytest.raises(errata.EmptySample, match="accepted maps"):
             reduce([], "accepted maps")
-    assert issubclass(errata.EmptySample, RuntimeError)
+    assert issubclass(errata.EmptySample, RuntimeError) and issubclass(errata.EmptySample, RobokitError)
 
 
 def test_an_empty_sample_is_never_confirmed(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -162,7 +178,17 @@ def test_an_empty_sample_is_never_confirmed(monkeypatch: pytest.MonkeyPatch) -> 
         return errata.max_error([], "no input passed the filter"), 0.0
 
     fake = errata.Erratum(
-        "2.4", "tests nothing", "p", "c", "e", "m", empty_check, threshold=0.1, tolerance=1e-9
+        "2.4",
+        "tests nothing",
+        "p",
+        "c",
+        "e",
+        "m",
+        empty_check,
+        threshold=0.1,
+        tolerance=1e-9,
+        kind="remark",
+        hypothesis="h",
     )
     with monkeypatch.context() as m:
         m.setattr(errata, "ERRATA", (fake,))
@@ -264,33 +290,32 @@ def test_printed_rigid_motion_criterion_accepts_isometries_only(rng: np.random.G
     assert not ch2.printed_is_rigid_motion(lambda x: 1.1 * R @ x + t, points)
 
 
-def test_direct_product_reading_is_right_when_r1_is_identity(rng: np.random.Generator) -> None:
-    t1, t2 = rng.normal(size=(2, 3))
-    R2 = pin.exp3(rng.normal(size=3))
-    t, R = ch2.reading_direct_product(t1, np.eye(3), t2, R2)
-    truth = pin.SE3(np.eye(3), t1) * pin.SE3(R2, t2)
-    np.testing.assert_allclose(t, truth.translation, atol=1e-14)
-    np.testing.assert_allclose(R, truth.rotation, atol=1e-14)
-
-
-def test_semidirect_erratum_quotes_the_set_equality_and_says_it_holds_as_sets() -> None:
-    (e,) = [e for e in errata.ERRATA if "⋊" in e.title]
-    assert "SE(3) = ℝ³ x × SO(3) = {(t, R) | t ∈ ℝ³, R ∈ SO(3)}" in e.printed  # as printed, stray x included
-    assert "form a subgroup" in e.printed
-    assert "As sets the printed equality holds" in e.explanation and "reading" in e.explanation
-    assert "(t₁ + t₂, R₁R₂)" not in e.printed  # the notes print no group law in §2.6.1
+def test_the_set_equality_of_2_6_1_is_withdrawn_and_its_typo_noted() -> None:
+    # SE(3) = ℝ³ × SO(3) = {(t, R)} is a set equality the notes print correctly: no entry scores it as a group
+    # law; its stray "x" is mentioned in the §2.6.1 error beside it
+    assert not [e for e in errata.ERRATA if "⋊" in e.title or "ℝ³ × SO(3)" in e.title]
+    assert not hasattr(ch2, "reading_direct_product")
+    (e,) = [e for e in errata.ERRATA if e.section == "2.6.1"]
+    assert e.kind == "error" and "typo" in e.explanation and "ℝ³ × SO(3)" in e.explanation
 
 
 @pytest.mark.skipif(not NOTES.exists(), reason=f"course notes not found at {NOTES} (set ROBOKIT_NOTES)")
-def test_semidirect_erratum_quote_is_in_the_notes() -> None:
+def test_the_withdrawn_set_equality_is_printed_as_a_set() -> None:
     text = NOTES.read_text(encoding="utf-8")
     section = text[text.index("2.6.1 Definition\n") : text.index("2.6.2 Homogeneous transformations\n")]
-    assert "form a subgroup of the rigid body transformations group. Therefore, we also denote:" in section
     assert (
         r"SE(3) = \mathbb{R}^3 x \times SO(3) = \left\{ (t, R) \mid t \in \mathbb{R}^3, R \in SO(3)"
         in section
     )
-    assert "t_1 + t_2" not in section
+    assert "t_1 + t_2" not in section  # no group law is printed in §2.6.1
+
+
+def test_the_angular_velocity_remark_quotes_the_whole_paragraph() -> None:
+    (e,) = [e for e in errata.ERRATA if e.section == "2.4" and "ṘRᵀ" in e.title]
+    assert e.kind == "remark"
+    assert "The angular velocity of a body is a vector that describes the rotation" in e.printed
+    assert "…" not in e.printed and "..." not in e.printed
+    assert "R = I" in e.hypothesis
 
 
 def test_printed_se3_inverse_agrees_with_pinocchio() -> None:
@@ -355,11 +380,12 @@ def test_printed_joint_speed_is_right_only_for_unit_speed() -> None:
     assert np.linalg.norm(twist - ch3.printed_revolute_S(0.3) @ [2.0]) == pytest.approx(1.0)
 
 
-def test_configuration_step_reading_is_right_on_a_vector_space(panda, rng: np.random.Generator) -> None:
-    q, v = panda.random_configuration(rng), 0.1 * rng.normal(size=panda.nv)
-    np.testing.assert_allclose(
-        ch3.reading_configuration_step(q, v), pin.integrate(panda.model, q, v), atol=1e-15
-    )
+def test_configuration_space_product_is_withdrawn_and_folded_into_the_circle_remark() -> None:
+    # Q = ⨉ Qᵢ ≃ ℝ^{Σnᵢ} follows from §3.1.1's convention (joints parameterised by reals): no entry of its own
+    assert [e.section for e in ch3.ERRATA] == ["3.1.1", "3.1.2", "3.2.2"]
+    assert not hasattr(ch3, "reading_configuration_step")
+    (circle,) = [e for e in ch3.ERRATA if e.section == "3.1.1"]
+    assert circle.kind == "remark" and "Q = ⨉ᵢ Qᵢ ≃ ℝ^{Σnᵢ}" in circle.hypothesis
 
 
 def test_angle_distance_reading_is_right_unless_the_pair_is_more_than_pi_apart(

@@ -48,7 +48,8 @@ def test_each_chapter5_erratum_is_confirmed(erratum: errata.Erratum, seed: int) 
 
 def test_chapter5_errata_sections() -> None:
     """The merged table (order, counts, fields, sections in the notes) is checked in test_errata_ch2_ch3.py."""
-    assert [e.section for e in ch5.ERRATA] == ["5", "5.1", "5.1", "5.1", "5.2"]
+    assert [e.section for e in ch5.ERRATA] == ["5.1", "5.1", "5.1", "5.2", "5.2"]
+    assert [e.kind for e in ch5.ERRATA] == ["remark", "error", "remark", "error", "remark"]
 
 
 @pytest.mark.parametrize("erratum", ch5.ERRATA, ids=[f"{e.section} {e.title}" for e in ch5.ERRATA])
@@ -100,12 +101,25 @@ def test_quotes_are_in_the_notes() -> None:
         assert quote in text, quote
 
 
-def test_the_folded_rnea_sentence_is_quoted_in_the_inverse_dynamics_erratum() -> None:
-    (erratum,) = [e for e in ch5.ERRATA if e.section == "5"]
-    sentence = "can also be solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)"
-    assert sentence in erratum.printed and "§5.2" in erratum.printed
-    assert "integrates nothing" in erratum.title and "integrates nothing" in erratum.corrected
-    assert "no time integration" in erratum.metric
+def test_inverse_dynamics_of_5_is_withdrawn_and_the_rnea_sentence_is_a_remark() -> None:
+    # §5's "minimize the gap ... desired trajectory" is task-space inverse dynamics (§5.6): no entry; the §5.2
+    # sentence on the RNEA is kept, whole, as a terminology remark
+    assert not [e for e in ch5.ERRATA if e.section == "5"]
+    assert "the goal of inverse dynamics" in ch5.__doc__ and "§5.6" in ch5.__doc__
+    (remark,) = [e for e in ch5.ERRATA if "RNEA" in e.title]
+    assert remark.kind == "remark" and remark.section == "5.2"
+    sentence = "can also be solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)."
+    assert sentence in remark.printed and remark.printed.startswith(
+        "Conversely, the inverse dynamics problem"
+    )
+    assert "integrates nothing" in remark.title and "terminology" in remark.hypothesis
+    assert "no time integration" in remark.metric
+
+
+def test_equation_of_motion_is_exact_with_c_the_vector_and_is_a_remark() -> None:
+    (e,) = [e for e in ch5.ERRATA if "(5.1.3)" in e.title]
+    assert e.kind == "remark" and "Coriolis" in e.hypothesis and "τ − G(q)" in e.hypothesis
+    assert "F = τ − G(q)" in e.metric  # the corrected reading, exact; F = τ (no gravity) is not measured
 
 
 def test_newton_body_frame_is_no_erratum() -> None:
@@ -386,28 +400,22 @@ def test_contact_jacobian_is_sparse_on_a_tree() -> None:
     assert ch5.mass_matrix_density(pin.crba(chain.model, chain.data, np.zeros(8))) == 1.0
 
 
-# -- §5 inverse dynamics -------------------------------------------------------------------------------------
+# -- §5.2 the RNEA at one instant --------------------------------------------------------------------------
 
 
-def test_self_motion_keeps_the_hand_at_rest_with_other_torques(rng: np.random.Generator) -> None:
+def test_rnea_reads_one_instant_while_a_time_integral_depends_on_the_past(rng: np.random.Generator) -> None:
+    (e,) = [e for e in ch5.ERRATA if "RNEA" in e.title]
+    printed, corrected = e.check(rng)
+    assert printed > e.threshold and corrected < e.tolerance
+    # the RNEA at one instant is M q̈ + C q̇ + G, nothing integrated
     robot = ch5._panda()
     model, data = robot.model, robot.model.createData()
-    fid = robot.frame_id("panda_hand")
-    for _ in range(5):
-        q = robot.random_configuration(rng)
-        qd, qdd = ch5.self_motion(model, data, q, fid, slice(0, 7), 1.5, 7.0)
-        assert np.linalg.norm(qd) == pytest.approx(1.5) and not qd[7:].any() and not qdd[7:].any()
-        pin.forwardKinematics(model, data, q, qd, qdd)
-        assert np.linalg.norm(pin.getFrameVelocity(model, data, fid, pin.LOCAL).vector) < 1e-12
-        assert np.linalg.norm(pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector) < 1e-10
-        acc = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-        assert np.linalg.norm(acc.vector) < 1e-10
-        tau_self = pin.rnea(model, data, q, qd, qdd)
-        tau_rest = pin.computeGeneralizedGravity(model, data, q)
-        assert np.linalg.norm(tau_self - tau_rest) > 0.1  # [N·m]: the same hand motion, other torques
-        # RNEA at one instant is M q̈ + C q̇ + G, nothing integrated
-        M = pin.crba(model, data, q)
-        np.testing.assert_allclose(tau_self, M @ qdd + pin.nonLinearEffects(model, data, q, qd), atol=1e-10)
+    q, v, tau = _random_state(robot, rng)
+    a = pin.aba(model, data, q, v, tau)
+    M = pin.crba(model, data, q)
+    np.testing.assert_allclose(
+        pin.rnea(model, data, q, v, a), M @ a + pin.nonLinearEffects(model, data, q, v), atol=1e-9
+    )
 
 
 # -- §5.2 the articulated-body algorithm ---------------------------------------------------------------------

@@ -72,12 +72,18 @@ def test_chapter7_errata_are_merged_and_sorted() -> None:
     merged = errata.ERRATA
     for e in ch7.ERRATA:
         assert sum(x is e for x in merged) == 1, e.title
-    keys = [tuple(int(p) for p in e.section.split(".")) for e in merged]
-    assert keys == sorted(keys)
+    for kind in errata.KINDS:  # the errors first, then the remarks, each group sorted by section
+        keys = [tuple(int(p) for p in e.section.split(".")) for e in merged if e.kind == kind]
+        assert keys == sorted(keys)
     assert {e.section.split(".")[0] for e in ch7.ERRATA} == {"6", "7"}
-    # stable sort: within a section the errata keep the module's order
+    # stable sort: within a kind and a section the errata keep the module's order
     order = [e.title for e in merged if e in ch7.ERRATA]
-    assert order == [e.title for e in sorted(ch7.ERRATA, key=lambda e: tuple(map(int, e.section.split("."))))]
+    assert order == [
+        e.title
+        for e in sorted(
+            ch7.ERRATA, key=lambda e: (errata.KINDS.index(e.kind), tuple(map(int, e.section.split("."))))
+        )
+    ]
     toc = {number for number, _ in SECTIONS}
     for e in ch7.ERRATA:
         assert e.section in toc, e.section
@@ -96,7 +102,7 @@ def test_each_check_is_deterministic_for_a_seed(erratum: errata.Erratum) -> None
 def test_errors_come_out_of_the_data() -> None:
     # the measured (not structural) errata: their printed error changes with the inputs
     sampled = [e for e in ch7.ERRATA if e.section in {"6.2.1", "7.1.3"} or "K_o − K_r" in e.title]
-    sampled += [e for e in ch7.ERRATA if "penetration" in e.title or "convex only" in e.title]
+    sampled += [e for e in ch7.ERRATA if "penetration" in e.title or "Frank-Wolfe" in e.title]
     assert len(sampled) == 5
     for e in sampled:
         printed = {e.check(np.random.default_rng(seed))[0] for seed in range(3)}
