@@ -6,6 +6,7 @@ leak into the reference), on seeded random Panda configurations.
 
 from __future__ import annotations
 
+import gc
 import itertools
 
 import coal
@@ -274,6 +275,32 @@ def test_robot_without_pairs() -> None:
 
 
 # -- obstacles --------------------------------------------------------------------------------------------
+
+
+def test_the_obstacle_registry_lives_with_chapter_7(panda: robokit.Robot) -> None:
+    robot = fresh(panda)
+    assert not hasattr(robot, "obstacle_names") and not hasattr(robot, "obstacles_with_obstacles")
+    assert (
+        obstacles.obstacle_names(robot) == [] and robokit.collision.obstacle_names is obstacles.obstacle_names
+    )
+    obstacles.add_obstacle(robot, "table", coal.Box(0.5, 1.0, 0.05), translation(0.6, 0, 0.2))
+    obstacles.add_obstacle(
+        robot, "cup", coal.Sphere(0.03), translation(0, 0, 0.1), link="panda_hand", with_obstacles=True
+    )
+    names = obstacles.obstacle_names(robot)
+    assert names == ["table", "cup"]
+    names.append("not an obstacle")  # a new list each time: the registry is not changed through it
+    assert obstacles.obstacle_names(robot) == ["table", "cup"]
+    assert obstacles.obstacle_names(robot, with_obstacles=True) == ["cup"]
+    assert obstacles.obstacle_names(robot, with_obstacles=False) == ["table"]
+    with pytest.raises(InvalidArgument, match="with_obstacles: expected a bool"):
+        obstacles.obstacle_names(robot, with_obstacles=1)  # type: ignore[arg-type]
+    assert obstacles.obstacle_names(fresh(panda)) == []  # another robot has its own registry
+    # the registry holds its robots weakly: a robot that goes leaves no entry behind
+    entries = len(obstacles._REGISTRY)
+    del robot
+    gc.collect()
+    assert len(obstacles._REGISTRY) == entries - 1
 
 
 def test_world_obstacle_around_the_hand(panda: robokit.Robot) -> None:
