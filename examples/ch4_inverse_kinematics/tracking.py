@@ -21,7 +21,7 @@ from _common import parse_args, show
 
 import robokit
 from robokit import kinematics
-from robokit.ik.tracking import TrackingResult, circle, straight_line, track
+from robokit.ik.tracking import TrackingOptions, TrackingResult, circle, straight_line, track
 
 FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND = "panda_hand"
@@ -72,7 +72,9 @@ def main() -> None:
     print(f"  ‖a*‖Δt/(2λ) = {a * DT / (2 * GAIN):.1e} m: the error left by the Euler step")
 
     # the feed-forward term matters: without it the hand lags behind the target
-    lagging = track(robot, path, HAND, gain=GAIN, dt=DT, q0=robot.q0, feedforward=False)
+    lagging = track(
+        robot, path, HAND, q0=robot.q0, options=TrackingOptions(gain=GAIN, dt=DT, feedforward=False)
+    )
     v = np.linalg.norm(path.velocity(1.0)[:3])
     print(
         f"  without v*: median error {np.median(lagging.position_error[run.t >= 1.0]):.1e} m, "

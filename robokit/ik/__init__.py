@@ -4,14 +4,15 @@
   damped least squares / Levenberg–Marquardt on the SE(3) log error, steps on the manifold, joint limits held
   in every iterate, seeded restarts, budgets; an :class:`IKResult` that claims success only when the
   tolerances and the limits hold.
-- :func:`track`  closed-loop IK along an SE(3) trajectory (§4.2): q̇ from the feed-forward velocity and the
-  error correction ė = −λe; :func:`straight_line` and :func:`circle` make trajectories.
+- :func:`track`  closed-loop IK along an SE(3) trajectory (§4.2): q̇ from the :class:`FrameTask` of the moving
+  target, its velocity as feed-forward and the error correction ė = −λe (:class:`TrackingOptions`);
+  :func:`straight_line` and :func:`circle` make trajectories (:mod:`robokit.ik.trajectory`).
 - Tasks (§4.3) — :class:`FrameTask`, :class:`PositionTask`, :class:`OrientationTask`, :class:`PostureTask`,
   :class:`ComTask`, :class:`JointLimitTask` — hold the only definition of each error e(q) and its Jacobian,
-  evaluated on a :class:`Configuration` (the kinematics computed once), and give (A, b) with A q̇ = b; :func:`weighted` (§4.3.1),
-  :func:`strict` (§4.3.2, null-space projection, any number of levels) and :func:`hierarchical_qp`
-  (level by level with ProxSuite, with joint position and velocity limits) combine them;
-  :func:`priority_demonstration` measures the argument of §4.3.1.
+  evaluated on a :class:`Configuration` (the kinematics computed once), and give (A, b) with A q̇ = b;
+  :func:`weighted` (§4.3.1), :func:`strict` (§4.3.2, null-space projection, any number of levels) and
+  :func:`hierarchical_qp` (level by level with ProxSuite, with joint position and velocity limits) combine
+  them; :func:`priority_demonstration` measures the argument of §4.3.1.
 
 The same formulas in numpy, as the notes print them once corrected, are in :mod:`robokit.textbook.ik`.
 """
@@ -30,7 +31,8 @@ from robokit.ik.tasks import (
     Task,
     TaskTerms,
 )
-from robokit.ik.tracking import Circle, StraightLine, TrackingResult, circle, straight_line, track
+from robokit.ik.tracking import TrackingOptions, TrackingResult, track
+from robokit.ik.trajectory import Circle, SE3Trajectory, StraightLine, circle, straight_line
 
 __all__ = [
     "Circle",
@@ -45,9 +47,11 @@ __all__ = [
     "PositionTask",
     "PostureTask",
     "PriorityDemonstration",
+    "SE3Trajectory",
     "StraightLine",
     "Task",
     "TaskTerms",
+    "TrackingOptions",
     "TrackingResult",
     "circle",
     "hierarchical_qp",

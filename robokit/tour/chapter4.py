@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from robokit import kinematics, load
 from robokit.ik import priority, solver, tracking
-from robokit.ik.tasks import limited_coordinates
+from robokit.ik.limits import limited_coordinates
 from robokit.textbook import ik as textbook
 from robokit.tour import Chapter, Image, Scene
 from robokit.viewer import Viewer
@@ -226,12 +226,14 @@ def build(quick: bool = False) -> Chapter:
             robot,
             path,
             HAND,
-            gain=CIRCLE_GAIN,
-            dt=CIRCLE_DT,
             q0=q0,
-            feedforward=feedforward,
-            position_tolerance=tol_p,
-            rotation_tolerance=tol_r,
+            options=tracking.TrackingOptions(
+                gain=CIRCLE_GAIN,
+                dt=CIRCLE_DT,
+                feedforward=feedforward,
+                position_tolerance=tol_p,
+                rotation_tolerance=tol_r,
+            ),
         )
         for feedforward in (True, False)
     )

@@ -525,3 +525,33 @@ def test_bad_inputs_raise_typed_errors(case: str) -> None:
     call, error = bad_calls(panda())[case]
     with pytest.raises(error):
         call()
+
+
+@pytest.mark.parametrize("method", ["weighted", "strict", "hqp"])
+def test_the_kinematics_run_once_per_q_however_many_tasks(method: str, rng, monkeypatch) -> None:
+    """Every task of every level is evaluated on one Configuration: one forward kinematics, one pass of
+    joint Jacobians for a call."""
+    robot = panda()
+    q = robot.random_configuration(rng)
+    p = frame_placement(robot, q, "panda_hand").translation
+    tasks = [PositionTask(p, "panda_hand"), PositionTask(p, "panda_link4"), PostureTask(robot.q0)]
+    calls = {"fk": 0, "jacobians": 0}
+    fk, jj = pin.forwardKinematics, pin.computeJointJacobians
+
+    def counted_fk(*args):
+        calls["fk"] += 1
+        return fk(*args)
+
+    def counted_jj(*args):
+        calls["jacobians"] += 1
+        return jj(*args)
+
+    monkeypatch.setattr(pin, "forwardKinematics", counted_fk)
+    monkeypatch.setattr(pin, "computeJointJacobians", counted_jj)
+    if method == "weighted":
+        weighted(robot, q, tasks, [1.0, 1.0, 1.0])
+    elif method == "strict":
+        strict(robot, q, [tasks[0], tasks[1:]])
+    else:
+        hierarchical_qp(robot, q, [tasks[0], tasks[1:]], dt=0.01)
+    assert calls == {"fk": 1, "jacobians": 1}

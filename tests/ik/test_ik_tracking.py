@@ -4,6 +4,7 @@ exact vs first-order law), joint limits, singular configurations, and typed erro
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -21,7 +22,7 @@ from robokit.errors import (
     NotARotation,
 )
 from robokit.ik import tracking
-from robokit.ik.tracking import circle, straight_line, track
+from robokit.ik.tracking import TrackingOptions, circle, straight_line, track
 
 PANDA_LOCKED = ("panda_finger_joint1", "panda_finger_joint2")
 #: A bent, well-conditioned UR5 posture (σ_min(J_e) ≈ 0.2; the UR5's q0 = 0 is the stretched singular arm).
@@ -259,7 +260,7 @@ def test_first_order_law_of_the_notes_deviates_from_the_profile_on_a_moving_targ
     q0 = offset_start(rob, q, 0.6, rng)
     deviation = {}
     for law in tracking.LAWS:
-        result = track(rob, line, "panda_hand", gain=lam, dt=dt, q0=q0, law=law)
+        result = track(rob, line, "panda_hand", gain=lam, dt=dt, q0=q0, options=TrackingOptions(law=law))
         ideal = np.outer((1.0 - lam * dt) ** np.arange(len(result.t)), result.error[0])
         deviation[law] = np.linalg.norm(result.error - ideal, axis=1).max() / np.linalg.norm(result.error[0])
         assert result.success  # both converge: the difference is in the transient
@@ -273,7 +274,9 @@ def test_both_laws_coincide_for_a_fixed_target(rng):
     still = straight_line(M0, M0, 1.0)
     q0 = offset_start(rob, q, 0.5, rng)
     a, b = (
-        track(rob, still, "panda_hand", gain=5.0, dt=2e-3, q0=q0, law=law, damping=0.0)
+        track(
+            rob, still, "panda_hand", gain=5.0, dt=2e-3, q0=q0, options=TrackingOptions(law=law, damping=0.0)
+        )
         for law in tracking.LAWS
     )
     assert np.linalg.norm(a.error[0]) > 0.1
@@ -286,7 +289,9 @@ def test_lag_without_feedforward_is_speed_over_gain(lam, rotating):
     rob, q0, M0 = start("panda")
     M1 = line_target(M0) if rotating else pin.SE3(M0.rotation, M0.translation + np.array([0.1, -0.15, 0.1]))
     line = straight_line(M0, M1, 2.0, profile="constant")
-    result = track(rob, line, "panda_hand", gain=lam, dt=1e-3, q0=q0, feedforward=False)
+    result = track(
+        rob, line, "panda_hand", gain=lam, dt=1e-3, q0=q0, options=TrackingOptions(feedforward=False)
+    )
     k = 1500  # steady state: 1.5 s ≫ 1/λ
     # e_(k+1) = (1 − λΔt) e_k − ν* Δt: e → −ν*/λ (measured ratio 1.0000 ± 1e-3)
     assert np.linalg.norm(result.error[k]) == pytest.approx(
@@ -335,24 +340,36 @@ def test_velocity_limit_inf_means_no_bound():
     free = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0)
     vmax = np.full(7, np.inf)
     vmax[0] = 0.05  # joint 1 only: it binds
-    limited = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=vmax)
+    limited = track(
+        rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, options=TrackingOptions(velocity_limit=vmax)
+    )
     assert np.abs(limited.v[:, 0]).max() <= 0.05 * (1 + 1e-12) < np.abs(free.v[:, 0]).max()
-    unbounded = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=np.full(7, np.inf))
+    unbounded = track(
+        rob,
+        path,
+        "panda_hand",
+        gain=10.0,
+        dt=2e-3,
+        q0=q0,
+        options=TrackingOptions(velocity_limit=np.full(7, np.inf)),
+    )
     np.testing.assert_array_equal(unbounded.q, free.q)
     vmax[1] = np.nan
     with pytest.raises(NonFiniteInput):
-        track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=vmax)
+        track(
+            rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, options=TrackingOptions(velocity_limit=vmax)
+        )
 
 
 def test_box_step_is_the_bounded_least_squares_solution(rng):
     rob = robot("panda")
-    stepper = tracking._Stepper(rob, 1e-3)
+    stepper = tracking._BoxStep(rob, 1e-3)
     lo, hi = rob.model.lowerPositionLimit, rob.model.upperPositionLimit
     checked = 0
     for _ in range(20):
         q = rng.uniform(lo, hi)
         A, b, dt = rng.normal(size=(6, 7)), 5.0 * rng.normal(size=6), 0.1
-        x, _, active = stepper.step(A, b, q, dt)
+        x, _, active = stepper(A, b, q, dt)
         l_box, u_box = (lo - q) / dt, (hi - q) / dt
         aug = np.vstack([A, np.sqrt(1e-3) * np.eye(7)])
         ref = scipy.optimize.lsq_linear(
@@ -371,7 +388,15 @@ def test_singular_configuration_is_reported():
     M0 = placement(rob, q0, "tool0")
     away = pin.SE3(M0.rotation, M0.translation + 0.2 * M0.translation / np.linalg.norm(M0.translation))
     for damping in (1e-6, 0.0):
-        result = track(rob, straight_line(M0, away, 1.0), "tool0", gain=10.0, dt=2e-3, q0=q0, damping=damping)
+        result = track(
+            rob,
+            straight_line(M0, away, 1.0),
+            "tool0",
+            gain=10.0,
+            dt=2e-3,
+            q0=q0,
+            options=TrackingOptions(damping=damping),
+        )
         assert np.isfinite(result.q).all() and np.isfinite(result.v).all()
         assert not result.success and "singular" in result.reason
         assert result.position_error[-1] > 0.1
@@ -385,17 +410,27 @@ def test_velocity_limits_bound_the_joint_speeds_near_a_singularity():
     line = straight_line(M0, away, 1.0)
     free = track(rob, line, "tool0", gain=10.0, dt=2e-3, q0=q0)
     assert np.abs(free.v).max() > 100.0  # damped least squares at the stretched arm (measured 347 rad/s)
-    limited = track(rob, line, "tool0", gain=10.0, dt=2e-3, q0=q0, velocity_limit="model")
+    limited = track(
+        rob, line, "tool0", gain=10.0, dt=2e-3, q0=q0, options=TrackingOptions(velocity_limit="model")
+    )
     assert np.all(np.abs(limited.v) <= rob.model.velocityLimit * (1 + 1e-12))
     assert limited.at_limit.any() and not limited.success and "joint limit reached by" in limited.reason
     # a reachable motion within the speeds is tracked as without the bound
     rob, q0, M0 = start("panda")
     path = circle_through(M0)
     a = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0)
-    b = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=np.full(7, 10.0))
+    b = track(
+        rob,
+        path,
+        "panda_hand",
+        gain=10.0,
+        dt=2e-3,
+        q0=q0,
+        options=TrackingOptions(velocity_limit=np.full(7, 10.0)),
+    )
     assert np.abs(a.v).max() < 10.0 and not b.at_limit.any()
     np.testing.assert_array_equal(a.q, b.q)
-    c = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, velocity_limit=0.2)
+    c = track(rob, path, "panda_hand", gain=10.0, dt=2e-3, q0=q0, options=TrackingOptions(velocity_limit=0.2))
     assert np.abs(c.v).max() <= 0.2 * (1 + 1e-12) and not c.success
 
 
@@ -456,9 +491,33 @@ def test_bad_tracking_arguments_raise():
         track(rob, M0, "panda_hand", **ok)
     with pytest.raises(FrameNotFound):
         track(rob, line, "panda_hnd", **ok)
-    for key, value in [
+    for key, value in [("gain", 0.0), ("gain", 300.0), ("dt", -1.0), ("gain", True), ("dt", "0.01")]:
+        with pytest.raises(InvalidArgument):  # the shortcuts are validated as the options' fields
+            track(rob, line, "panda_hand", **{**ok, key: value})
+    with pytest.raises(InvalidArgument, match="TrackingOptions"):
+        track(rob, line, "panda_hand", q0=q0, options={"gain": 10.0})  # type: ignore[arg-type]
+    with pytest.raises(TypeError):  # the loose keywords are fields of TrackingOptions now
+        track(rob, line, "panda_hand", **ok, law="exact")  # type: ignore[call-arg]
+    with pytest.raises(DimensionError):
+        track(rob, line, "panda_hand", **{**ok, "q0": q0[:5]})
+    with pytest.raises(DimensionError):
+        track(rob, line, "panda_hand", **ok, options=TrackingOptions(velocity_limit=np.ones(6)))
+    with pytest.raises(NonFiniteInput):
+        track(rob, line, "panda_hand", **{**ok, "q0": np.full(7, np.nan)})
+    outside = q0.copy()
+    outside[3] = 0.5  # panda_joint4 ∈ [−3.07, −0.07]
+    with pytest.raises(InvalidConfiguration, match="panda_joint4"):
+        track(rob, line, "panda_hand", **{**ok, "q0": outside})
+    with pytest.raises(DimensionError, match="velocity"):
+        track(rob, _Broken(), "panda_hand", **ok)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
         ("gain", 0.0),
-        ("gain", 300.0),  # λΔt = 3 ≥ 2
+        ("gain", True),
+        ("gain", "10"),
         ("dt", -1.0),
         ("duration", -1.0),
         ("damping", -1e-3),
@@ -469,19 +528,54 @@ def test_bad_tracking_arguments_raise():
         ("settling_time", -0.1),
         ("velocity_limit", "urdf"),
         ("velocity_limit", 0.0),
+        ("velocity_limit", True),
         ("velocity_limit", np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1.0])),
-    ]:
-        with pytest.raises(InvalidArgument):
-            track(rob, line, "panda_hand", **{**ok, key: value})
-    with pytest.raises(DimensionError):
-        track(rob, line, "panda_hand", **{**ok, "q0": q0[:5]})
-    with pytest.raises(DimensionError):
-        track(rob, line, "panda_hand", **{**ok, "velocity_limit": np.ones(6)})
+    ],
+)
+def test_tracking_options_are_validated(key, value):
+    with pytest.raises(InvalidArgument):
+        TrackingOptions(**{key: value})
+
+
+def test_tracking_options_are_frozen_keyword_only_and_checked_together():
+    options = TrackingOptions(gain=20.0, dt=0.01, velocity_limit=[1.0, np.inf])
+    assert options.velocity_limit == (1.0, np.inf) and options.law == "exact"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.gain = 1.0  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        TrackingOptions(10.0)  # type: ignore[misc]
+    with pytest.raises(InvalidArgument, match="gain·dt"):
+        TrackingOptions(gain=150.0, dt=0.02)  # λΔt = 3
     with pytest.raises(NonFiniteInput):
-        track(rob, line, "panda_hand", **{**ok, "q0": np.full(7, np.nan)})
-    outside = q0.copy()
-    outside[3] = 0.5  # panda_joint4 ∈ [−3.07, −0.07]
-    with pytest.raises(InvalidConfiguration, match="panda_joint4"):
-        track(rob, line, "panda_hand", **{**ok, "q0": outside})
-    with pytest.raises(DimensionError, match="velocity"):
-        track(rob, _Broken(), "panda_hand", **ok)
+        TrackingOptions(velocity_limit=[1.0, np.nan])
+    with pytest.raises(NonFiniteInput):
+        TrackingOptions(damping=np.inf)
+
+
+def test_gain_and_dt_shortcuts_override_the_options():
+    rob, q0, M0 = start("panda")
+    line = straight_line(M0, line_target(M0), 0.1)
+    a = track(rob, line, "panda_hand", gain=10.0, dt=0.01, q0=q0)
+    b = track(rob, line, "panda_hand", q0=q0, options=TrackingOptions(gain=10.0, dt=0.01))
+    c = track(rob, line, "panda_hand", q0=q0, options=TrackingOptions(gain=3.0, dt=0.05), gain=10.0, dt=0.01)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.q, c.q)
+    assert a.dt == c.dt == 0.01
+
+
+def test_the_exact_law_is_the_frame_task_with_the_target_velocity_as_feed_forward(rng):
+    """v[k] solves the A q̇ = b of FrameTask(M*(t_k), frame, gain=λ, velocity=ν*(t_k)) at q[k] (no limit binds)."""
+    from robokit.ik.configuration import Configuration
+    from robokit.ik.tasks import FrameTask
+
+    rob, q0, M0 = start("panda")
+    line = straight_line(M0, line_target(M0), 0.5)
+    options = TrackingOptions(gain=10.0, dt=0.01, damping=0.0)  # undamped: A q̇ = b exactly
+    result = track(rob, line, "panda_hand", q0=offset_start(rob, q0, 0.2, rng), options=options)
+    for k in (0, 17, 40):
+        c = Configuration(rob, result.q[k])
+        task = FrameTask(line.pose(result.t[k]), "panda_hand", gain=10.0, velocity=line.velocity(result.t[k]))
+        A, b = task.compute_terms(c)
+        np.testing.assert_allclose(A @ result.v[k], b, atol=1e-10)
+        np.testing.assert_allclose(result.error[k], task.compute_error(c), atol=1e-15)
+        assert (result.position_error[k], result.rotation_error[k]) == task.measure(c)

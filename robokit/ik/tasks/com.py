@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import KW_ONLY, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -28,7 +29,7 @@ class ComTask(Task):
     _: KW_ONLY
     gain: float = 1.0
     velocity: np.ndarray | None = None
-    weights: np.ndarray | None = None
+    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
         target_first("ComTask", self.target, "ComTask(target, *, gain=…)")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import KW_ONLY, dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -67,7 +68,7 @@ class FrameTask(Task):
     _: KW_ONLY
     gain: float = 1.0
     velocity: np.ndarray | None = None
-    weights: np.ndarray | None = None
+    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
     decoupled: bool = field(init=False)
 
     def __post_init__(self) -> None:
@@ -140,7 +141,7 @@ class PositionTask(Task):
     _: KW_ONLY
     gain: float = 1.0
     velocity: np.ndarray | None = None
-    weights: np.ndarray | None = None
+    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
         target_first("PositionTask", self.target, "PositionTask(target, frame, *, gain=…)")
@@ -155,7 +156,9 @@ class PositionTask(Task):
         return configuration._placement(configuration.frame_id(self.frame)).translation - self.target
 
     def compute_jacobian(self, configuration: Configuration) -> np.ndarray:
-        return configuration.jacobian(self.frame, "local_world_aligned")[:3]
+        # rows 0:3 of the LOCAL_WORLD_ALIGNED Jacobian, R ᶠJ_lin (R ᶠv is ṗ: the origin's velocity, world axes)
+        fid = configuration.frame_id(self.frame)
+        return configuration._placement(fid).rotation @ configuration.jacobian(fid, "local")[:3]
 
     def compute_feedforward(self, configuration: Configuration) -> np.ndarray | None:
         return self.velocity
@@ -185,7 +188,7 @@ class OrientationTask(Task):
     _: KW_ONLY
     gain: float = 1.0
     angular_velocity: np.ndarray | None = None
-    weights: np.ndarray | None = None
+    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
         target_first("OrientationTask", self.target, "OrientationTask(target, frame, *, gain=…)")

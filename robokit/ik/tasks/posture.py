@@ -8,7 +8,7 @@
 from __future__ import annotations
 
 from dataclasses import KW_ONLY, dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -42,7 +42,7 @@ class PostureTask(Task):
     target: np.ndarray
     _: KW_ONLY
     gain: float = 1.0
-    weights: np.ndarray | None = None
+    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
         target_first("PostureTask", self.target, "PostureTask(target, *, gain=…)")
