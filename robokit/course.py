@@ -95,6 +95,8 @@ class Coverage:
     benchmark: tuple[str, ...] = ()
     example: tuple[str, ...] = ()
     planned: str = ""  #: for planned sections: what will bring them
+    #: for done sections without a textbook twin where the reader would expect one: why none is needed
+    no_textbook: str = ""
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,7 @@ class Entry:
             "tests": list(c.tests),
             "benchmark": list(c.benchmark),
             "example": list(c.example),
+            "no_textbook": c.no_textbook,
         }
 
 
@@ -161,7 +164,12 @@ def _chapter(package: str, topic: str, examples: str) -> Callable[..., Coverage]
     twins, benchmark ``topic``, examples in ``examples/``."""
 
     def cover(
-        fast: tuple[str, ...], textbook: tuple[str, ...], *, tests: tuple[str, ...], example: str
+        fast: tuple[str, ...],
+        textbook: tuple[str, ...],
+        *,
+        tests: tuple[str, ...],
+        example: str,
+        no_textbook: str = "",
     ) -> Coverage:
         return Coverage(
             tuple(f"robokit.{package}.{n}" for n in fast),
@@ -169,6 +177,7 @@ def _chapter(package: str, topic: str, examples: str) -> Callable[..., Coverage]
             tests,
             (topic,),
             (f"{examples}/{example}",),
+            no_textbook=no_textbook,
         )
 
     return cover
@@ -179,6 +188,19 @@ _T_ROBOT = ("tests/collision/test_collision_robot.py", "tests/collision/test_col
 _T_SHAPES = ("tests/collision/test_collision_shapes.py",)
 _T_BV = ("tests/collision/test_collision_bounding_volumes.py",)
 _T_BROAD = ("tests/collision/test_collision_broad_phase.py",)
+#: §7.1.1–7.1.2 have no textbook twin, and this is why.
+_BV_IS_TEXTBOOK = (
+    "no textbook twin is needed: robokit.collision.bounding_volumes is itself plain numpy on the textbook "
+    "support function h_A(d) of robokit.textbook.collision.support (AABB = [−h_A(−eₖ), h_A(eₖ)] on each "
+    "axis, OBB the same along PCA axes, sphere from the vertices or the primitive's closed form; only "
+    "ConvexHullBV's overlap test calls Coal's GJK), so a second copy would repeat it line for line"
+)
+#: §6.2–6.2.1 have no textbook twin, and this is why.
+_OBSTACLES_ARE_DATA = (
+    "no textbook twin is needed: obstacles and the robot's collision model are data (Coal shapes on "
+    "Pinocchio's GeometryModel, placed by forward kinematics), and the two algorithms that q ∈ C_obs runs "
+    "on them have their numpy twins under §7 (broad phase: sweep_and_prune; narrow phase: gjk)"
+)
 _T_NARROW = (
     "tests/collision/test_collision_narrow_phase.py",
     "tests/collision/test_collision_textbook_narrow.py",
@@ -266,6 +288,7 @@ _DONE: dict[str, Coverage] = {
         (),
         tests=_T_ROBOT,
         example="robot_collision.py",
+        no_textbook=_OBSTACLES_ARE_DATA,
     ),
     "6.2.1": _collision(
         (
@@ -282,35 +305,36 @@ _DONE: dict[str, Coverage] = {
         (),
         tests=(*_T_SHAPES, *_T_ROBOT),
         example="robot_collision.py",
+        no_textbook=_OBSTACLES_ARE_DATA,
     ),
     "4": _ik(
         ("solve", "track", "strict"),
-        ("inverse_kinematics",),
+        ("solve",),
         tests=(*_T_SOLVE, *_T_TRACK, *_T_TASKS),
         example="solve.py",
     ),
-    "4.1": _ik(("solve",), ("inverse_kinematics", "residual"), tests=_T_SOLVE, example="solve.py"),
+    "4.1": _ik(("solve",), ("solve", "residual"), tests=_T_SOLVE, example="solve.py"),
     "4.2": _ik(
         ("track", "straight_line", "circle"), ("tracking_velocity",), tests=_T_TRACK, example="tracking.py"
     ),
     "4.3": _ik(
         ("FrameTask", "PositionTask", "OrientationTask", "PostureTask", "ComTask", "JointLimitTask"),
-        ("prioritized_levels",),
+        ("solve_strict",),
         tests=_T_TASKS,
         example="priority.py",
     ),
     "4.3.1": _ik(
-        ("weighted", "priority_demonstration"), ("weighted",), tests=_T_TASKS, example="priority.py"
+        ("weighted", "priority_demonstration"), ("solve_weighted",), tests=_T_TASKS, example="priority.py"
     ),
     "4.3.2": _ik(
         ("strict", "hierarchical_qp"),
-        ("prioritized", "prioritized_levels"),
+        ("prioritized", "solve_strict"),
         tests=_T_TASKS,
         example="priority.py",
     ),
     "5": _dynamics(
         ("inverse_dynamics", "forward_dynamics", "simulate", "rk4", "semi_implicit_euler"),
-        ("inverse_dynamics", "forward_dynamics", "articulated_body"),
+        ("inverse_dynamics", "forward_dynamics", "forward_dynamics_naive"),
         tests=(*_T_DYN, *_T_SIM),
         example="simulation.py",
     ),
@@ -350,7 +374,7 @@ _DONE: dict[str, Coverage] = {
             "inverse_dynamics_derivatives",
             "forward_dynamics_derivatives",
         ),
-        ("inverse_dynamics", "forward_dynamics", "articulated_body"),
+        ("inverse_dynamics", "forward_dynamics", "forward_dynamics_naive", "joint_forces"),
         tests=(*_T_DYN, "tests/dynamics/test_dynamics_derivatives.py"),
         example="forward_dynamics.py",
     ),
@@ -367,13 +391,18 @@ _DONE: dict[str, Coverage] = {
         example="broad_phase.py",
     ),
     "7.1.1": _collision(
-        ("BoundingSphere", "AABB", "OBB", "ConvexHullBV"), (), tests=_T_BV, example="bounding_volumes.py"
+        ("BoundingSphere", "AABB", "OBB", "ConvexHullBV"),
+        (),
+        tests=_T_BV,
+        example="bounding_volumes.py",
+        no_textbook=_BV_IS_TEXTBOOK,
     ),
     "7.1.2": _collision(
         ("BoundingSphere", "AABB", "OBB", "ConvexHullBV", "convex_hull_of", "convex_hulls"),
         (),
         tests=(*_T_BV, *_T_SHAPES, *_T_ROBOT),
         example="bounding_volumes.py",
+        no_textbook=_BV_IS_TEXTBOOK,
     ),
     "7.1.3": _collision(
         ("broad_phase", "BroadPhase"), ("naive_pairs",), tests=_T_BROAD, example="broad_phase.py"
@@ -437,6 +466,8 @@ def format_map(entries: list[Entry]) -> str:
         what = ", ".join(n.rsplit(".", 1)[1] for n in c.fast) if e.status == "done" else c.planned
         if c.textbook and {n.rsplit(".", 1)[1] for n in c.textbook} != {n.rsplit(".", 1)[1] for n in c.fast}:
             what += "; textbook: " + ", ".join(n.rsplit(".", 1)[1] for n in c.textbook)
+        if c.no_textbook:
+            what += "; textbook: none, see `robokit map --json`"
         lines.append(f"{e.section:<8} {e.status:<8} {e.title[:58]:<58} {what}")
     done = sum(e.status == "done" for e in entries)
     lines.append(

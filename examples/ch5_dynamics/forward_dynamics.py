@@ -28,7 +28,6 @@ import robokit
 from robokit import dynamics, kinematics
 from robokit.bench.dynamics import SIZES as BENCH_SIZES
 from robokit.bench.timing import Timing, compare, ratio
-from robokit.dynamics.forces import joint_forces
 from robokit.textbook import dynamics as textbook
 
 FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
@@ -85,8 +84,8 @@ def main() -> None:
     print(f"q̈ = ABA(q, q̇, τ) = {a} rad/s²")
     for name, other in (
         ("naive M⁻¹(τ − nle), Pinocchio's M and nle", naive(robot, q, v, tau)),
-        ("textbook ABA (numpy, three passes)", textbook.articulated_body(robot, q, v, tau)),
-        ("textbook naive (numpy CRBA + Cholesky)", textbook.forward_dynamics(robot, q, v, tau)),
+        ("textbook ABA (numpy, three passes)", textbook.forward_dynamics(robot, q, v, tau)),
+        ("textbook naive (numpy CRBA + Cholesky)", textbook.forward_dynamics_naive(robot, q, v, tau)),
     ):
         print(f"  {name:44s} differs by {np.max(np.abs(other - a)):.1e}")
     back = dynamics.inverse_dynamics(robot, q, v, a)
@@ -106,9 +105,8 @@ def main() -> None:
     for reference, wrench in (("world", as_world), ("local", as_local)):
         other = dynamics.forward_dynamics(robot, q, v, tau, forces={HAND: wrench}, reference=reference)
         print(f"  given as reference={reference!r:8s} {wrench}: differs by {np.max(np.abs(other - a_f)):.1e}")
-    fext = joint_forces(robot, q, {HAND: f}, "local_world_aligned")  # one force per joint, what pin.aba takes
-    a_tb = textbook.forward_dynamics(robot, q, v, tau, fext=fext)
-    print(f"  textbook naive with the same joint forces: {np.max(np.abs(a_tb - a_f)):.1e}")
+    a_tb = textbook.forward_dynamics(robot, q, v, tau, forces={HAND: f}, reference="local_world_aligned")
+    print(f"  textbook ABA, the same call:               {np.max(np.abs(a_tb - a_f)):.1e}")
     wrong = dynamics.forward_dynamics(robot, q, v, tau, forces={HAND: f}, reference="world")
     print(
         f"  [f; 0] with reference='world' is a force through the world origin instead: q̈ moves by "

@@ -49,7 +49,7 @@ def main() -> None:
     for integrator in ("rk4", "semi_implicit_euler"):
         for dt in (0.01, 0.005, 0.002):
             t0 = time.perf_counter()
-            traj = dynamics.simulate(robot, q0, v0, None, dt, duration, integrator=integrator)
+            traj = dynamics.simulate(robot, q0, v0, None, dt=dt, duration=duration, integrator=integrator)
             seconds = time.perf_counter() - t0
             runs[integrator, dt], drift[integrator, dt] = traj, _drift(robot, traj, E0)
             print(

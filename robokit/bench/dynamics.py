@@ -11,8 +11,9 @@ Three groups of cases, every number measured in the run that prints it:
 timings are the public functions with their input validation. Targets (issue 4): robokit within
 :data:`TARGETS` × raw for RNEA and ABA (2.5× on the Panda, 1.5× on Talos). The textbook path
 (:mod:`robokit.textbook.dynamics`, numpy) is timed beside them where it has the concept:
-``forward_dynamics`` against the textbook ABA (``articulated_body``, the same O(n) algorithm), and a second
-line ``forward_dynamics[naive dense]`` against the textbook naive route (CRBA, bias, dense Cholesky solve).
+``forward_dynamics`` against the textbook ABA (``forward_dynamics``, the same O(n) algorithm), and a second
+line ``forward_dynamics[naive dense]`` against the textbook naive route (``forward_dynamics_naive``: CRBA,
+bias, dense Cholesky solve).
 Its ``max_error`` is max |textbook − fast| over a seeded sample of states whose first configuration is the
 neutral one (the Panda stretched up, the axes of joints 1, 3 and 5 on one line; Talos with straight knees:
 kinematic singularities; M(q) stays positive definite there, metric ``cond_M_max`` says how well
@@ -35,11 +36,11 @@ links, n in :data:`SIZES` (``--quick``: :data:`QUICK_SIZES`): ``aba`` (``pin.aba
 ``crba`` (M alone; O(n²) on a chain, where every joint moves every body after it), ``crba_cholesky`` (M by
 CRBA, nle, then LAPACK ``dpotrf`` + ``dpotrs`` on τ − nle), ``crba_inverse`` (the naive dense inverse, M⁻¹ by
 ``dgetrf`` + ``dgetri``, then M⁻¹ (τ − nle)) and the O(n³) parts on their own — ``cholesky_factor``
-(``dpotrf`` of a fixed M) and ``inverse`` (``dgetrf`` + ``dgetri``) —, then the textbook ``articulated_body``
-and naive ``forward_dynamics`` (numpy, n ≤ :data:`TEXTBOOK_MAX_N`). The LAPACK routines are called directly
-(``scipy.linalg.lapack``): ``scipy.linalg.cho_factor`` adds about 4 µs of argument checks per call (4.5 µs at
-n = 2 against 0.6 µs for ``dpotrf`` alone), which was 80 % of its time at n = 20 and flattened its fitted
-exponent. Each chain's case checks LAPACK's ``info`` and records, as metrics ``rel_diff_scipy`` and
+(``dpotrf`` of a fixed M) and ``inverse`` (``dgetrf`` + ``dgetri``) —, then the textbook ``forward_dynamics``
+(ABA) and ``forward_dynamics_naive`` (numpy, n ≤ :data:`TEXTBOOK_MAX_N`). The LAPACK routines are called
+directly (``scipy.linalg.lapack``): ``scipy.linalg.cho_factor`` adds about 4 µs of argument checks per call
+(4.5 µs at n = 2 against 0.6 µs for ``dpotrf`` alone), which was 80 % of its time at n = 20 and flattened its
+fitted exponent. Each chain's case checks LAPACK's ``info`` and records, as metrics ``rel_diff_scipy`` and
 ``rel_diff_numpy``, max |Δ| / max |·| of the raw calls against ``cho_factor`` / ``cho_solve`` and
 ``np.linalg.inv`` on the state timed. ``max_error`` is max |q̈ − q̈_aba| on that state. The BLAS runs on one
 thread (:func:`robokit.bench.run` sets it for every topic, as Pinocchio is single-threaded, and records the
@@ -198,16 +199,16 @@ def _robot_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
                 "forward_dynamics",
                 fast.forward_dynamics,
                 functools.partial(pin.aba, model, data, q, v, tau),
-                textbook.articulated_body,
+                textbook.forward_dynamics,
                 qvt,
                 target,
-                "ABA; textbook: articulated_body, the same O(n) algorithm in numpy",
+                "ABA; textbook: forward_dynamics, the same O(n) algorithm in numpy",
             ),
             (
                 "forward_dynamics[naive dense]",
                 fast.forward_dynamics,
                 functools.partial(pin.aba, model, data, q, v, tau),
-                textbook.forward_dynamics,
+                textbook.forward_dynamics_naive,
                 qvt,
                 (),
                 "ABA; textbook: the naive route, CRBA + bias + dense Cholesky solve of M q̈ = τ − nle",
@@ -467,8 +468,8 @@ def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
             "inverse": functools.partial(_inverse, M, lwork),
         }
         if n <= TEXTBOOK_MAX_N:
-            impls["textbook_aba"] = functools.partial(textbook.articulated_body, robot, q, v, tau)
-            impls["textbook_naive"] = functools.partial(textbook.forward_dynamics, robot, q, v, tau)
+            impls["textbook_aba"] = functools.partial(textbook.forward_dynamics, robot, q, v, tau)
+            impls["textbook_naive"] = functools.partial(textbook.forward_dynamics_naive, robot, q, v, tau)
         reference = pin.aba(model, data, q, v, tau)
         max_error: dict[str, float] = {
             impl: float(np.max(np.abs(np.asarray(impls[impl]()) - reference)))

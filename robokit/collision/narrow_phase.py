@@ -17,10 +17,10 @@ the world frame, ``normal`` is the unit vector from shape 1 towards shape 2, and
 (so for d < 0 the witness points are the two ends of the penetration segment, and moving shape 2 by −d·normal
 brings the shapes into contact).
 
-GJK variants (``gjk_variant``): ``"default"`` (Gilbert-Johnson-Keerthi), ``"polyak"`` and ``"nesterov"`` (the
-momentum accelerations of GJK, in which the support direction averages the past iterates, the way Frank-Wolfe
-can be accelerated). Coal's own documentation pairs the accelerated variants with the duality-gap convergence
-criterion; on Coal 3.0.3 we measured that this is not needed (300 random pairs of boxes, ellipsoids, cylinders,
+GJK variants (``gjk_variant``): ``"default"`` ([Gilbert, Johnson, Keerthi 1988]), ``"polyak"`` and
+``"nesterov"`` (the momentum accelerations of GJK of [Montaut et al. 2022], in which the support direction
+averages the past iterates, the way Frank-Wolfe can be accelerated). Coal's own documentation pairs the
+accelerated variants with the duality-gap convergence criterion; on Coal 3.0.3 we measured that this is not needed (300 random pairs of boxes, ellipsoids, cylinders,
 cones, capsules and 30-point polytopes, tolerance 1e-6): with Coal's default criterion, which stops once
 ‖x_k‖ − max_j ⟨d_j, w_j⟩/‖d_j‖ ≤ ε(1 + ‖x_k‖) (the best separating plane found so far, a valid lower bound on
 ‖x*‖ whichever directions the momentum picks), all three variants agree with each other to 1.2e-6, while the
@@ -46,6 +46,7 @@ from robokit import _validate
 from robokit.collision.shapes import is_bounded, is_convex
 from robokit.errors import InvalidArgument
 from robokit.textbook import collision as textbook
+from robokit.textbook.collision import DistanceResult
 
 __all__ = [
     "GJK_VARIANTS",
@@ -89,31 +90,6 @@ _CLOSED_FORM_PAIRS = frozenset(
     ]
 )
 _FLAT_TYPES = frozenset({_G.GEOM_PLANE, _G.GEOM_HALFSPACE})
-
-
-@dataclass(frozen=True, eq=False)
-class DistanceResult:
-    """Result of :func:`distance` (read-only arrays).
-
-    Attributes:
-        distance: signed distance [m]: > 0 separated, < 0 penetration depth (EPA), 0 touching.
-        points: (2, 3) witness points [m] in the world frame, ``points[0]`` on shape 1, ``points[1]`` on shape 2.
-        normal: (3,) unit vector from shape 1 towards shape 2 (``points[1] − points[0] = distance · normal``).
-        iterations: GJK iterations (see :func:`distance` for exactly what is counted).
-        in_collision: ``distance <= 0`` (closed sets: touching shapes are in contact).
-        converged: False if GJK stopped at ``max_iterations`` before its convergence test passed (Coal then
-            reports a distance of 0), or if Coal's EPA failed (distance −max(double); not seen with the
-            default tolerances in 10 000 random pairs).
-        method: ``"coal"``, ``"gjk"`` or ``"frank_wolfe"``.
-    """
-
-    distance: float
-    points: np.ndarray
-    normal: np.ndarray
-    iterations: int
-    in_collision: bool
-    converged: bool
-    method: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,8 +231,9 @@ def distance(
         max_iterations: GJK iteration budget (Coal default 128; EPA keeps its own budget of 64).
 
     Returns:
-        :class:`DistanceResult`. With ``method="coal"``, ``iterations`` is the value of Coal's GJK iteration
-        counter (``GJK.getNumIterations``) for the run ``coal.distance`` makes on this pair: a GJK with the same
+        :class:`DistanceResult` (defined in :mod:`robokit.textbook.collision`: the one result type of the
+        textbook ``gjk``/``frank_wolfe`` and of this function; ``method`` says which ran). With
+        ``method="coal"``, ``iterations`` is the value of Coal's GJK iteration counter (``GJK.getNumIterations``) for the run ``coal.distance`` makes on this pair: a GJK with the same
         Minkowski difference (the cores of spheres and capsules, radii added at the end), initial direction
         (1, 0, 0), variant, tolerance and budget is re-run on the side (about 1.5 µs) and its counter read.
         One iteration is one support call on D followed by one simplex projection; the last support call, in
@@ -336,9 +313,7 @@ def _coal_distance(
     if not -_FAILED < d < _FAILED:  # coal's sentinel ∓max(double): GJK did not run or EPA failed
         converged = False
     points = np.array((res.getNearestPoint1(), res.getNearestPoint2()))
-    return DistanceResult(
-        float(d), _frozen(points), _frozen(coal_normal(res, points)), iterations, d <= 0.0, converged, "coal"
-    )
+    return DistanceResult(float(d), points, coal_normal(res, points), iterations, d <= 0.0, converged, "coal")
 
 
 def _textbook_distance(
@@ -373,16 +348,7 @@ def _textbook_distance(
     if max_it is not None:
         kwargs["max_iterations"] = max_it
     fn = textbook.gjk if method == "gjk" else textbook.frank_wolfe
-    r = fn(shape1, M1, shape2, M2, **kwargs)
-    return DistanceResult(
-        float(r.distance),
-        _frozen(np.array(r.points, dtype=float)),
-        _frozen(np.array(r.normal, dtype=float)),
-        int(r.iterations),
-        bool(r.in_collision),
-        bool(r.converged),
-        method,
-    )
+    return fn(shape1, M1, shape2, M2, **kwargs)
 
 
 def collide(

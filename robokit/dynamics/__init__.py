@@ -15,9 +15,11 @@ Each function computes one side or one term, validates its inputs once and calls
 - :func:`semi_implicit_euler`, :func:`rk4`: one step on the manifold; :func:`simulate` the loop, returning a
   :class:`Trajectory`.
 
-External forces f_k are ``{frame: force}`` mappings (:mod:`robokit.dynamics.forces`). The same names with
-plain-numpy recursions (RNEA, CRBA, ABA, the naive dense solve, Lagrange's equations) live in
-:mod:`robokit.textbook.dynamics`.
+External forces f_k are ``{frame: force}`` mappings (:mod:`robokit.dynamics.forces`). The same names and
+signatures with plain-numpy recursions (``inverse_dynamics`` = RNEA, ``mass_matrix`` = CRBA,
+``forward_dynamics`` = ABA, ``forces=``/``reference=`` alike) live in :mod:`robokit.textbook.dynamics`, with
+what only the textbook has: ``forward_dynamics_naive`` (M⁻¹(τ − C − G), O(n³)) and Lagrange's equations.
+Time steps and durations are keyword-only: ``simulate(robot, q0, v0, controller, dt=…, duration=…)``.
 """
 
 from robokit.dynamics.derivatives import forward_dynamics_derivatives, inverse_dynamics_derivatives

@@ -1,11 +1,13 @@
-"""Direct (forward) dynamics (§5.2): q̈ = ForwardDynamics(q, q̇, τ, f), the articulated-body algorithm.
+"""Direct (forward) dynamics (§5.2): q̈ = ForwardDynamics(q, q̇, τ, f), the articulated-body algorithm (ABA,
+[Featherstone 1983]).
 
     q̈ = M(q)⁻¹ (τ + Σ_k J_kᵀ(q) f_k − C(q, q̇) q̇ − G(q))
 
 ABA never forms M: three passes over the tree (velocities; articulated-body inertias and bias forces from the
 leaves; accelerations from the root), O(n) — against O(n³) for the naive route of forming M and solving,
-:func:`robokit.textbook.dynamics.forward_dynamics`. Without contacts; contact models plug in through
-``simulate(..., acceleration=...)``.
+:func:`robokit.textbook.dynamics.forward_dynamics_naive`. The numpy version of the three passes is
+:func:`robokit.textbook.dynamics.forward_dynamics` (same name, same arguments). Without contacts; contact
+models plug in through ``simulate(..., acceleration=...)``.
 """
 
 from __future__ import annotations

@@ -8,8 +8,8 @@ does), and q̈ = f(t, q, q̇, τ) is by default the articulated-body algorithm (
 - :func:`semi_implicit_euler`  q̇' = q̇ + Δt f(q, q̇),  q' = q ⊕ Δt q̇'  (first order). With a constant M
   (a single pendulum) it is symplectic Euler and the energy error stays bounded; with M(q) (the double
   pendulum) this velocity form is not symplectic and the energy drifts slowly, at a rate ∝ Δt.
-- :func:`rk4`  the classical fourth-order Runge–Kutta scheme carried onto the manifold (Munthe-Kaas): every
-  stage is q₀ ⊕ Θ, and the stage velocities are pulled back to the tangent space at q₀ by the Jacobian of
+- :func:`rk4`  the classical fourth-order Runge–Kutta scheme carried onto the manifold [Munthe-Kaas 1999]:
+  every stage is q₀ ⊕ Θ, and the stage velocities are pulled back to the tangent space at q₀ by the Jacobian of
   the difference, Θ̇ = ∂(q₁ ⊖ q₀)/∂q₁ · q̇ (``pin.dDifference``, the inverse of the right Jacobian of exp), so
   the order stays 4 for free-flyers and spherical joints too. For models whose joints are all vector spaces
   or S¹ this Jacobian is the identity and is skipped. Pinocchio 4.1's ``dDifference`` on SO(3)/SE(3) is
@@ -17,6 +17,9 @@ does), and q̈ = f(t, q, q̇, τ) is by default the articulated-body algorithm (
   off near 1e-11 (relative) below steps of a few ms instead of decreasing as Δt⁴.
 - :func:`simulate`  the loop without contacts: a controller τ = u(t, q, q̇), fixed steps Δt, a
   :class:`Trajectory` that ``Viewer.animate(traj)`` plays.
+
+Time steps and durations are keyword-only everywhere: ``rk4(robot, q, v, tau, dt=1e-3)``,
+``simulate(robot, q0, v0, controller, dt=1e-3, duration=1.0)``.
 
 Contact models plug in through ``simulate(..., acceleration=f)``: any ``f(t, q, q̇, τ) -> q̈`` replaces ABA.
 """
@@ -181,14 +184,14 @@ def semi_implicit_euler(
     q: Any,
     v: Any,
     tau: Any,
-    dt: Any,
     *,
+    dt: Any,
     forces: Forces | Callable[..., Any] | None = None,
     reference: Any = "local",
     t: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One step q̇' = q̇ + Δt·ABA(q, q̇, τ), q' = q ⊕ Δt·q̇' (``dt`` [s] > 0) at time ``t`` [s] (read by
-    time-varying ``forces(t, q, v)``); returns (q', q̇')."""
+    """One step q̇' = q̇ + Δt·ABA(q, q̇, τ), q' = q ⊕ Δt·q̇' (``dt`` [s] > 0, keyword-only) at time ``t`` [s]
+    (read by time-varying ``forces(t, q, v)``); returns (q', q̇')."""
     return _one_step("semi_implicit_euler", robot, q, v, tau, dt, forces, reference, t)
 
 
@@ -197,14 +200,14 @@ def rk4(
     q: Any,
     v: Any,
     tau: Any,
-    dt: Any,
     *,
+    dt: Any,
     forces: Forces | Callable[..., Any] | None = None,
     reference: Any = "local",
     t: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One fourth-order Runge–Kutta step on the manifold with τ held (``dt`` [s] > 0), from time ``t`` [s]
-    (read by time-varying ``forces(t, q, v)``); returns (q', q̇')."""
+    """One fourth-order Runge–Kutta step on the manifold [Munthe-Kaas 1999] with τ held (``dt`` [s] > 0,
+    keyword-only), from time ``t`` [s] (read by time-varying ``forces(t, q, v)``); returns (q', q̇')."""
     return _one_step("rk4", robot, q, v, tau, dt, forces, reference, t)
 
 
@@ -238,9 +241,9 @@ def simulate(
     q0: Any,
     v0: Any,
     controller: Controller | Any | None = None,
-    dt: float = 1e-3,
-    duration: float = 1.0,
     *,
+    dt: float,
+    duration: float,
     integrator: str = "rk4",
     forces: Forces | Callable[..., Any] | None = None,
     reference: Any = "local",
@@ -258,7 +261,9 @@ def simulate(
         q0: initial configuration ``(nq,)``; v0: initial velocity ``(nv,)``.
         controller: ``u(t, q, v) -> τ (nv,)`` called once per step (τ held over the step), a constant
             ``(nv,)`` torque, or ``None`` for zero torque (the passive motion).
-        dt: step [s] > 0. duration: [s] > 0; the trajectory has ⌈duration/dt⌉ + 1 samples.
+        dt: step [s] > 0. duration: [s] > 0; the trajectory has ⌈duration/dt⌉ + 1 samples. Both are
+            keyword-only (``simulate(robot, q0, v0, controller, dt=1e-3, duration=1.0)``), as every time step
+            and duration in robokit.
         integrator: ``"rk4"`` (default) or ``"semi_implicit_euler"``.
         forces: external forces ``{frame: force}`` held during the simulation (see
             :mod:`robokit.dynamics.forces`), or ``forces(t, q, v) -> mapping | None`` for time-varying ones.

@@ -1,11 +1,12 @@
-"""Inverse dynamics (§5.2): τ = InverseDynamics(q, q̇, q̈, f), the recursive Newton–Euler algorithm.
+"""Inverse dynamics (§5.2): τ = InverseDynamics(q, q̇, q̈, f), the recursive Newton–Euler algorithm (RNEA,
+[Luh, Walker, Paul 1980]).
 
     τ = M(q) q̈ + C(q, q̇) q̇ + G(q) − Σ_k J_kᵀ(q) f_k
 
 RNEA evaluates this at one instant in two passes over the kinematic tree, O(n): forward, each body's
 velocity and acceleration from its parent's and its joint's; backward, each body's Newton–Euler force
 (§5.1) from its children's, projected on its joint's motion subspace. The numpy version of the two passes
-is :func:`robokit.textbook.dynamics.inverse_dynamics`.
+is :func:`robokit.textbook.dynamics.inverse_dynamics` (same name, same arguments).
 """
 
 from __future__ import annotations

@@ -7,8 +7,9 @@ closed intervals [a, b] and [c, d] overlap iff a ≤ d and c ≤ b: boxes that o
 (a broad phase may report a pair too many, never one too few, §7.1.1).
 
 - :func:`naive_pairs` tests all N(N − 1)/2 pairs: O(N²), the reference every other method is checked against.
-- :func:`sweep_and_prune` (§7.1.4) sorts the intervals along one axis and sweeps them, testing the other two
-  axes only for the pairs whose intervals overlap on the sweep axis.
+- :func:`sweep_and_prune` (§7.1.4; [Baraff 1992], [Cohen, Lin, Manocha, Ponamgi 1995]) sorts the intervals
+  along one axis and sweeps them, testing the other two axes only for the pairs whose intervals overlap on
+  the sweep axis.
 
 Both return the pairs (i, j), i < j, as a set of tuples of Python ints.
 
@@ -21,8 +22,11 @@ never built: every algorithm here only asks for *support points* (§7.2.3)
 
 which :func:`support` (local frame of one shape), :func:`support_world` and :func:`minkowski_support` compute
 for every bounded convex Coal shape, reading the parameters off the ``coal`` objects (nothing here calls a
-Coal algorithm). On these, :func:`frank_wolfe` (§7.2.3) and :func:`gjk` (§7.2.4, with EPA for the penetration)
-solve the narrow phase and return a :class:`NarrowPhaseResult`.
+Coal algorithm). On these, :func:`frank_wolfe` (§7.2.3, [Frank, Wolfe 1956]) and :func:`gjk` (§7.2.4,
+[Gilbert, Johnson, Keerthi 1988], with EPA [van den Bergen 2001] for the penetration) solve the narrow phase
+and return a :class:`DistanceResult`, the type that ``robokit.collision.distance(..., method=)`` returns too.
+Chapter 7 of the notes numbers no equation: the functions cite their sections; references are in
+``docs/references.md``.
 
 Convention of the result (the same as ``coal.distance`` with ``DistanceRequest.enable_signed_distance = True``,
 checked against Coal 3.0.3 on separated and penetrating spheres, boxes and polytopes):
@@ -31,8 +35,8 @@ checked against Coal 3.0.3 on separated and penetrating spheres, boxes and polyt
   The penetration depth is the length of the shortest translation of A₂ that brings the shapes into contact.
 - ``points = [p₁; p₂]`` (2, 3) [m], world frame: p₁ ∈ A₁ and p₂ ∈ A₂ (``getNearestPoint1/2``). Apart: the
   closest pair. Overlapping: p₁ is the deepest point of A₁ along the normal, p₂ that of A₂ against it.
-- ``normal`` (3,) unit, world frame, from shape 1 towards shape 2 (``DistanceResult.normal``). In both cases
-  **p₂ − p₁ = distance · normal**: apart, normal = (p₂ − p₁)/‖p₂ − p₁‖; overlapping, translating A₂ by
+- ``normal`` (3,) unit, world frame, from shape 1 towards shape 2 (Coal's ``DistanceResult.normal``). In
+  both cases **p₂ − p₁ = distance · normal**: apart, normal = (p₂ − p₁)/‖p₂ − p₁‖; overlapping, translating A₂ by
   −distance · normal = depth · normal brings the shapes into contact.
 - In terms of D, with x* = p₁ − p₂: apart, x* is the point of D closest to the origin and normal = −x*/‖x*‖;
   overlapping, x* is the point of the boundary ∂D closest to the origin and normal = +x*/‖x*‖.
@@ -47,7 +51,8 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from dataclasses import dataclass
+from typing import Any
 
 import coal
 import numpy as np
@@ -58,7 +63,7 @@ from robokit._validate import se3, vector
 from robokit.errors import DimensionError, InvalidArgument
 
 __all__ = [
-    "NarrowPhaseResult",
+    "DistanceResult",
     "SupportFunction",
     "closest_point_on_simplex",
     "frank_wolfe",
@@ -276,17 +281,24 @@ class _MinkowskiDifference:
 # -- result ------------------------------------------------------------------------------------------------
 
 
-class NarrowPhaseResult(NamedTuple):
-    """Result of a narrow-phase query; conventions of ``coal.distance`` (module docstring).
+@dataclass(frozen=True, eq=False)
+class DistanceResult:
+    """Result of a narrow-phase query, the one type of both layers: :func:`gjk` and :func:`frank_wolfe` here,
+    ``robokit.collision.distance(..., method=)`` in the fast path (which returns this class). Conventions of
+    ``coal.distance`` (module docstring); read-only arrays.
 
-    - ``distance``: signed distance [m], > 0 apart, < 0 overlapping (−penetration depth, EPA); p₂ − p₁ =
-      distance · normal.
-    - ``points``: (2, 3) [m], world frame, [witness p₁ ∈ A₁; witness p₂ ∈ A₂].
-    - ``normal``: (3,) unit, world frame, from shape 1 towards shape 2 (zero where an algorithm has none:
-      Frank-Wolfe under contact).
-    - ``iterations``: support-point evaluations of the main loop (GJK: GJK + EPA iterations).
-    - ``in_collision``: 0 ∈ D was decided (or separation could not be certified, see ``converged``).
-    - ``converged``: the stopping test was met within the budget.
+    Attributes:
+        distance: signed distance [m]: > 0 apart, < 0 overlapping (−penetration depth, EPA), 0 touching;
+            ``points[1] − points[0] = distance · normal``.
+        points: (2, 3) [m], world frame, [witness p₁ ∈ A₁; witness p₂ ∈ A₂].
+        normal: (3,) unit, world frame, from shape 1 towards shape 2 (zero where an algorithm has none:
+            Frank-Wolfe under contact; NaN where Coal gives none: meshes whose witness points coincide).
+        iterations: the algorithm's own count — here, support-point evaluations of the main loop (GJK: GJK +
+            EPA); with ``method="coal"``, Coal's GJK iteration counter (see ``robokit.collision.distance``).
+        in_collision: the shapes touch or overlap (0 ∈ D was decided, or separation could not be certified,
+            see ``converged``; for Coal, ``distance <= 0``).
+        converged: the stopping test was met within the budget.
+        method: the algorithm that produced it: ``"gjk"``, ``"frank_wolfe"`` or ``"coal"``.
     """
 
     distance: float
@@ -295,12 +307,19 @@ class NarrowPhaseResult(NamedTuple):
     iterations: int
     in_collision: bool
     converged: bool
+    method: str
+
+    def __post_init__(self) -> None:
+        self.points.setflags(write=False)
+        self.normal.setflags(write=False)
 
 
-def _separated(p1: np.ndarray, p2: np.ndarray, iterations: int, converged: bool) -> NarrowPhaseResult:
+def _separated(
+    p1: np.ndarray, p2: np.ndarray, iterations: int, converged: bool, method: str
+) -> DistanceResult:
     x = p1 - p2  # the point of D found, x* ≈ argmin ‖x‖
     dist = float(np.linalg.norm(x))
-    return NarrowPhaseResult(dist, np.array([p1, p2]), -x / dist, iterations, False, converged)
+    return DistanceResult(dist, np.array([p1, p2]), -x / dist, iterations, False, converged, method)
 
 
 # -- §7.2.3 Frank-Wolfe ------------------------------------------------------------------------------------
@@ -367,8 +386,9 @@ def frank_wolfe(
     tolerance: float = 1e-6,
     max_iterations: int = 10_000,
     away_steps: bool = False,
-) -> NarrowPhaseResult:
-    """Distance between two convex shapes by the Frank-Wolfe algorithm of §7.2.3 on min_{x ∈ D} f(x) = ½‖x‖².
+) -> DistanceResult:
+    """Distance between two convex shapes by the Frank-Wolfe algorithm of §7.2.3 [Frank, Wolfe 1956] on
+    min_{x ∈ D} f(x) = ½‖x‖²; returns a :class:`DistanceResult` (``method="frank_wolfe"``).
 
     Iteration k, from x_k ∈ D (x₀ = s_D(p₂ − p₁), a support point facing the origin):
 
@@ -401,8 +421,8 @@ def frank_wolfe(
     distance it returns is an upper bound that may still be ~1e-3 m too large — read ``converged`` before
     trusting the digits. That slowness, against GJK's few iterations, is what §7.2.4's "acceleration" buys.
 
-    ``away_steps=True`` (not in the notes: Wolfe's away-step variant) cures the zig-zag: when moving *away*
-    from the active atom v_a most aligned with ∇f, d = x_k − v_a, descends faster than the Frank-Wolfe
+    ``away_steps=True`` (not in the notes: the away-step variant of [Wolfe 1970]) cures the zig-zag: when
+    moving *away* from the active atom v_a most aligned with ∇f, d = x_k − v_a, descends faster than the Frank-Wolfe
     direction (⟨x_k, v_a⟩ − ‖x_k‖² > g_k), the step goes that way, γ ≤ λₐ/(1 − λₐ) so the weights stay ≥ 0
     (γ at its bound drops the atom). On polytopes it converges linearly; GJK goes further and re-solves the
     whole active simplex exactly at every iteration.
@@ -445,8 +465,10 @@ def frank_wolfe(
 
     p1, p2 = atoms.witnesses()
     if status == "separated" or (status == "budget" and best_lower > 0.0):
-        return _separated(p1, p2, iterations, status == "separated")
-    return NarrowPhaseResult(0.0, np.array([p1, p2]), np.zeros(3), iterations, True, status == "contact")
+        return _separated(p1, p2, iterations, status == "separated", "frank_wolfe")
+    return DistanceResult(
+        0.0, np.array([p1, p2]), np.zeros(3), iterations, True, status == "contact", "frank_wolfe"
+    )
 
 
 # -- §7.2.4 GJK: the simplex subroutine ----------------------------------------------------------------------
@@ -524,8 +546,9 @@ def gjk(
     tolerance: float = 1e-10,
     max_iterations: int = 128,
     epa_max_iterations: int = 256,
-) -> NarrowPhaseResult:
-    """Signed distance by GJK (§7.2.4), with EPA for the penetration depth when 0 ∈ D.
+) -> DistanceResult:
+    """Signed distance by GJK (§7.2.4, [Gilbert, Johnson, Keerthi 1988]), with EPA [van den Bergen 2001] for
+    the penetration depth when 0 ∈ D; returns a :class:`DistanceResult` (``method="gjk"``).
 
     GJK is Frank-Wolfe (§7.2.3) on min_{x ∈ D} ½‖x‖² where the line search over [x_k, s_k] is replaced by the
     exact minimisation over the simplex W_k spanned by the last support points (a *fully corrective* step):
@@ -565,13 +588,13 @@ def gjk(
         gap = x @ (x - s)
         best_lower = max(best_lower, (x @ s) / norm_x)
         if gap <= tol * norm_x:
-            return _separated(lam @ W1, lam @ W2, k + 1, True)
+            return _separated(lam @ W1, lam @ W2, k + 1, True, "gjk")
         if np.any(np.all(s == W, axis=1)):  # no new vertex: the rounding limit is reached
             if best_lower <= 0.0:
                 break
             scale = max(norm_x, math.sqrt(s @ s))
             return _separated(
-                lam @ W1, lam @ W2, k + 1, bool(gap <= 1e3 * np.finfo(float).eps * scale * scale)
+                lam @ W1, lam @ W2, k + 1, bool(gap <= 1e3 * np.finfo(float).eps * scale * scale), "gjk"
             )
         W, W1, W2 = np.vstack([W, s]), np.vstack([W1, s1]), np.vstack([W2, s2])
         x, lam, idx = _closest_point_on_simplex(W)
@@ -581,8 +604,8 @@ def gjk(
     else:
         k = budget
     if best_lower > 0.0:
-        return _separated(lam @ W1, lam @ W2, k, False)
-    return NarrowPhaseResult(0.0, np.array([lam @ W1, lam @ W2]), np.zeros(3), k, True, False)
+        return _separated(lam @ W1, lam @ W2, k, False, "gjk")
+    return DistanceResult(0.0, np.array([lam @ W1, lam @ W2]), np.zeros(3), k, True, False, "gjk")
 
 
 def _orthonormal_complement(W: np.ndarray) -> np.ndarray:
@@ -686,8 +709,9 @@ def _epa(
     tol: float,
     budget: int,
     gjk_iterations: int,
-) -> NarrowPhaseResult:
-    """Expanding Polytope Algorithm: penetration depth, normal and witness points when 0 ∈ D.
+) -> DistanceResult:
+    """Expanding Polytope Algorithm [van den Bergen 2001]: penetration depth, normal and witness points when
+    0 ∈ D (not in the notes, which stop at §7.2.4's distance).
 
     1. Blow the final GJK simplex W (origin ≈ Σ λᵢ wᵢ) up to a tetrahedron: add support points s_D(±n) along
        directions n orthogonal to its affine hull until it is 3-dimensional. If D has no extent there (D is
@@ -722,7 +746,9 @@ def _epa(
         else:  # D is flat through the origin (up to τ): touching, depth 0
             n = _orthonormal_complement(np.array(V))[0]
             p1, p2 = lam @ W1, lam @ W2
-            return NarrowPhaseResult(0.0, np.array([p1, p2]), n, gjk_iterations + evaluations, True, True)
+            return DistanceResult(
+                0.0, np.array([p1, p2]), n.copy(), gjk_iterations + evaluations, True, True, "gjk"
+            )
 
     P = _Polytope(V)
     converged = broken = False
@@ -749,8 +775,8 @@ def _epa(
         n, d = P.planes[face]
         weights, idx = P.barycentric(face)
     p1, p2 = weights @ np.array([V1[i] for i in idx]), weights @ np.array([V2[i] for i in idx])
-    return NarrowPhaseResult(
-        -max(d, 0.0), np.array([p1, p2]), n, gjk_iterations + evaluations, True, converged
+    return DistanceResult(
+        -max(d, 0.0), np.array([p1, p2]), n.copy(), gjk_iterations + evaluations, True, converged, "gjk"
     )
 
 
@@ -819,7 +845,8 @@ def _permutation(order: Any, n: int) -> np.ndarray:
 def sweep_and_prune(
     lower: Any, upper: Any, *, axis: int | None = None, order: Any = None
 ) -> tuple[set[tuple[int, int]], np.ndarray]:
-    """Sweep and Prune (§7.1.4): the pairs (i, j), i < j, whose closed boxes overlap.
+    """Sweep and Prune (§7.1.4; [Baraff 1992], [Cohen, Lin, Manocha, Ponamgi 1995]): the pairs (i, j), i < j,
+    whose closed boxes overlap.
 
     Args:
         lower, upper: (N, 3) corners of the world AABBs [m], lower ≤ upper.
@@ -858,11 +885,7 @@ def sweep_and_prune(
     """
     lo, hi = _boxes(lower, upper)
     n = len(lo)
-    if axis is None:
-        axis = _sweep_axis(lo, hi)
-    elif isinstance(axis, bool) or not isinstance(axis, (int, np.integer)) or axis not in (0, 1, 2):
-        raise InvalidArgument(f"axis: expected 0, 1, 2 or None, received {axis!r}")
-    axis = int(axis)
+    axis = _sweep_axis(lo, hi) if axis is None else int(_validate.choice(axis, (0, 1, 2, None), "axis"))
     order = np.arange(n) if order is None else _permutation(order, n)
 
     # 1. Sort the starts along the axis, from the previous order (a stable sort of nearly sorted data).

@@ -1,15 +1,23 @@
 """Chapter 5 (§5.1–5.2) in plain numpy: Newton–Euler, RNEA, CRBA, ABA, Coriolis, energies, Lagrange.
 
-Same names as :mod:`robokit.dynamics` where both exist, and the same (robot, q, v, a / τ) arguments, with
-two differences: external forces are ``fext=`` — one ``(6,)`` force [f; τ] per joint in the joint's LOCAL
-frame, universe included, as ``pin.rnea``/``pin.aba`` take them — where the fast path takes ``forces=`` (a
-mapping frame → force) and ``reference=``; and :func:`forward_dynamics` here is the naive route (CRBA, then
-a dense Cholesky solve, O(n³)) while the fast one is the ABA, which is :func:`articulated_body` here. The
-Lagrange route and the closed-form double pendulum exist only here. Nothing here calls a Pinocchio
-algorithm: the ``pin.Model`` is only *read* — each body's mass mᵢ, centre of mass cᵢ (``inertias[i].lever``,
-joint frame) and rotational inertia I_cᵢ about it (``inertias[i].inertia``), the joint placements ⁱ⁻¹Pᵢ, the
-parents λ(i), the gravity g and the joints' types and index ranges. The joint models Kᵢ(qᵢ), Sᵢ come from
-:mod:`robokit.textbook.kinematics`.
+Same names and signatures as :mod:`robokit.dynamics` for every concept both have — (robot, q, v, a / τ, *,
+forces=, reference=) — and the same meaning: external forces are ``forces={frame: force}``, each a
+``pin.Force`` or a ``(6,)`` [f; τ] applied at a frame of the model and expressed in ``reference``
+(``"local"``, ``"world"``, ``"local_world_aligned"``; see :func:`joint_forces`). :func:`forward_dynamics` is
+the articulated body algorithm (ABA, O(n)) as in the fast path; the naive route, CRBA then a dense Cholesky
+solve (O(n³)), is :func:`forward_dynamics_naive`. The Lagrange route and the closed-form double pendulum
+exist only here. Nothing here calls a Pinocchio algorithm: the ``pin.Model`` is only *read* — each body's
+mass mᵢ, centre of mass cᵢ (``inertias[i].lever``, joint frame) and rotational inertia I_cᵢ about it
+(``inertias[i].inertia``), the joint placements ⁱ⁻¹Pᵢ, the frames' placements on their joints, the parents
+λ(i), the gravity g (``model.gravity``, Pinocchio's default (0, 0, −9.81) m/s²) and the joints' types and
+index ranges. The joint models Kᵢ(qᵢ), Sᵢ come from :mod:`robokit.textbook.kinematics`.
+
+The equation of motion is the notes' (5.1.3), M(q) q̈ + C(q, q̇) − F(q) = 0, written with the terms of §5.2:
+M(q) q̈ + C(q, q̇) q̇ + G(q) = τ + Σ_k J_kᵀ(q) f_k (the notes' C is the Coriolis vector C(q, q̇) q̇ and
+F = τ + Σ Jᵀ f − G). The recursive algorithms are the ones the notes name in §5.2 and cite by their original
+papers (``docs/references.md``): RNEA [Luh, Walker, Paul 1980], CRBA [Walker, Orin 1982], ABA
+[Featherstone 1983], all three in the spatial-vector form of [Featherstone 2008]; the Coriolis matrix is
+that of [Echeandia, Wensing 2021].
 
 Notation (Pinocchio's, Featherstone's algebra written for it):
 
@@ -32,12 +40,12 @@ M += diag(Iₐ), Dᵢ += Iₐᵢ in the ABA, T += ½ q̇ᵀ diag(Iₐ) q̇.
 
 Cost: every function first reads the model at q (Kᵢ, ⁱX_λ, Iᵢ per joint, a Python loop); RNEA, ABA and the
 kinetic energy are then O(n), the CRBA O(n d) (d the depth of the tree), the Coriolis matrix O(n d) blocks,
-:func:`forward_dynamics` O(n d) + the O(n³) Cholesky solve.
+:func:`forward_dynamics_naive` O(n d) + the O(n³) Cholesky solve.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -45,15 +53,16 @@ import pinocchio as pin
 from scipy.linalg import cho_factor, cho_solve
 
 from robokit._validate import configuration, scalar, tangent, vector
-from robokit.errors import DimensionError, InvalidArgument, SingularMassMatrix, UnsupportedJoint
-from robokit.textbook.kinematics import _adjoint, _inverse, _joint_kinematics, _placements, _skew
+from robokit.errors import InvalidArgument, SingularMassMatrix, UnsupportedJoint
+from robokit.kinematics.jacobian import reference_frame
+from robokit.textbook.kinematics import _joint_kinematics, _placements
+from robokit.textbook.spatial import _adjoint, _se3_inverse, _skew
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
 __all__ = [
     "DoublePendulum",
-    "articulated_body",
     "center_of_mass",
     "coriolis_matrix",
     "double_pendulum_angles",
@@ -61,8 +70,10 @@ __all__ = [
     "double_pendulum_configuration",
     "double_pendulum_parameters",
     "forward_dynamics",
+    "forward_dynamics_naive",
     "gravity",
     "inverse_dynamics",
+    "joint_forces",
     "kinetic_energy",
     "lagrange_equations",
     "mass_matrix",
@@ -195,7 +206,7 @@ def _tree(robot: Robot, q: np.ndarray) -> _Tree:
         lMi = model.jointPlacements[i].homogeneous @ K
         tree.cols[i] = slice(jm.idx_v, jm.idx_v + jm.nv)
         tree.lMi[i] = lMi
-        tree.X[i] = _adjoint(_inverse(lMi))
+        tree.X[i] = _adjoint(_se3_inverse(lMi))
         tree.S[i] = S
         tree.I[i] = _spatial_inertia(model.inertias[i])
     return tree
@@ -217,21 +228,87 @@ def _velocities(tree: _Tree, v: np.ndarray) -> list[np.ndarray]:
     return vel
 
 
-def _external_forces(model: pin.Model, fext: Sequence[Any] | np.ndarray | None) -> list[np.ndarray] | None:
-    """``fext`` checked: one force [f; τ] per joint (index 0, the universe, included and ignored), each a
-    ``(6,)`` array or a ``pin.Force``, in the joint's LOCAL frame (Pinocchio's fext)."""
-    if fext is None:
-        return None
-    try:
-        n = len(fext)
-    except TypeError as exc:
+def _force_vector(x: Any, name: str) -> np.ndarray:
+    return vector(getattr(x, "vector", x), 6, name)  # a pin.Force is read through its (6,) vector
+
+
+def _resolve(robot: Robot, forces: Mapping[Any, Any] | None, reference: Any) -> list[tuple[int, np.ndarray]]:
+    """``forces`` checked once: (frame index, (6,) force) pairs; ``reference`` is checked even without
+    forces."""
+    reference_frame(reference)
+    if forces is None:
+        return []
+    if not isinstance(forces, Mapping):
         raise InvalidArgument(
-            f"fext: expected a sequence of {model.njoints} forces (one per joint, universe included), "
-            f"received {type(fext).__name__}"
-        ) from exc
-    if n != model.njoints:
-        raise DimensionError("fext (one force per joint, universe included)", (model.njoints,), (n,))
-    return [vector(getattr(f, "vector", f), 6, f"fext[{i}]") for i, f in enumerate(fext)]
+            f"forces: expected a mapping {{frame name or index: pin.Force or (6,) [f; τ]}}, "
+            f"received {type(forces).__name__}"
+        )
+    return [(robot.frame_id(key), _force_vector(f, f"forces[{key!r}]")) for key, f in forces.items()]
+
+
+def _joint_forces(
+    model: pin.Model, resolved: list[tuple[int, np.ndarray]], rf: pin.ReferenceFrame, oMi: Any
+) -> list[np.ndarray] | None:
+    """The forces of :func:`_resolve` as one force per joint in its LOCAL frame (see :func:`joint_forces`),
+    ``oMi`` the joints' world placements ⁰Mⱼ (4×4, indexed by joint; unread for ``"local"``); None when there
+    are none."""
+    if not resolved:
+        return None
+    fext = [np.zeros(6) for _ in range(model.njoints)]
+    for fid, f in resolved:
+        frame = model.frames[fid]
+        j = frame.parentJoint
+        jMf = frame.placement.homogeneous
+        if rf == pin.ReferenceFrame.LOCAL:  # about and along the frame: ᴬMⱼ = ʲM_f⁻¹
+            aMj = _se3_inverse(jMf)
+        elif rf == pin.ReferenceFrame.WORLD:  # world axes, about the world origin: ᴬMⱼ = ⁰Mⱼ
+            aMj = oMi[j]
+        else:  # world axes, about the frame's origin ⁰p_f: ᴬMⱼ = (1, ⁰p_f)⁻¹ ⁰Mⱼ
+            aMj = oMi[j].copy()
+            aMj[:3, 3] -= (oMi[j] @ jMf)[:3, 3]
+        fext[j] = fext[j] + _adjoint(aMj).T @ f
+    return fext
+
+
+def _tree_forces(
+    robot: Robot, tree: _Tree, forces: Mapping[Any, Any] | None, reference: Any
+) -> list[np.ndarray] | None:
+    """``forces`` in ``reference`` as joint forces, the world placements read off the tree at q."""
+    resolved = _resolve(robot, forces, reference)
+    rf = reference_frame(reference)
+    oMi = _world_placements(tree) if resolved and rf != pin.ReferenceFrame.LOCAL else None
+    return _joint_forces(robot.model, resolved, rf, oMi)
+
+
+def joint_forces(
+    robot: Robot, q: Any, forces: Mapping[Any, Any], reference: Any = "local"
+) -> list[np.ndarray]:
+    """The ``njoints`` forces fⱼᵉˣᵗ, each ``(6,)`` [f; τ] in joint j's LOCAL frame (index 0, the universe,
+    zero), that ``forces`` amount to: what the recursions below subtract from each body's Newton–Euler force
+    (§5.2).
+
+    ``forces`` = ``{frame name or index: pin.Force or (6,) [f [N]; τ [N·m]]}``, expressed in ``reference`` A:
+    ``"local"`` (the frame's axes, moment about its origin), ``"world"`` (world axes, moment about the world
+    origin) or ``"local_world_aligned"`` (world axes, moment about the frame's origin). A force f given in a
+    frame A acts on joint j's body as the dual transform fⱼ = Ad(ᴬMⱼ)ᵀ f, where ᴬMⱼ is the placement of
+    joint j in A (power is frame-independent: fⱼ · νⱼ = f · Ad(ᴬMⱼ) νⱼ); forces on frames of the same joint add up.
+    Applying f at a frame is the same as adding Jᵀ f to the joint torques, J the frame Jacobian in the same
+    reference. The same as :func:`robokit.dynamics.joint_forces`, which returns ``pin.Force`` objects.
+
+    Raises:
+        InvalidArgument: ``forces`` is not a mapping, or a bad ``reference``. FrameNotFound: unknown frame.
+        DimensionError, NonFiniteInput: a force that is not 6 finite numbers. DimensionError,
+        NonFiniteInput, InvalidConfiguration: a bad q.
+    """
+    q = configuration(robot, q)
+    if forces is None:
+        raise InvalidArgument("forces: expected a mapping {frame name or index: pin.Force or (6,) [f; τ]}")
+    resolved = _resolve(robot, forces, reference)
+    rf = reference_frame(reference)
+    model = robot.model
+    oMi = _placements(model, q, list(range(1, model.njoints))) if rf != pin.ReferenceFrame.LOCAL else None
+    fext = _joint_forces(model, resolved, rf, oMi)
+    return fext if fext is not None else [np.zeros(6) for _ in range(model.njoints)]
 
 
 def _rnea(tree: _Tree, v: np.ndarray, a: np.ndarray, fext: list[np.ndarray] | None) -> np.ndarray:
@@ -258,9 +335,11 @@ def _rnea(tree: _Tree, v: np.ndarray, a: np.ndarray, fext: list[np.ndarray] | No
 
 
 def inverse_dynamics(
-    robot: Robot, q: Any, v: Any, a: Any, *, fext: Sequence[Any] | np.ndarray | None = None
+    robot: Robot, q: Any, v: Any, a: Any, *, forces: Mapping[Any, Any] | None = None, reference: Any = "local"
 ) -> np.ndarray:
-    """τ = RNEA(q, q̇, q̈) [N·m or N], shape ``(nv,)``: the recursive Newton–Euler algorithm (§5.1–5.2).
+    """τ = M(q) q̈ + C(q, q̇) q̇ + G(q) − Σ Jᵀ f [N·m or N], shape ``(nv,)``: the recursive Newton–Euler
+    algorithm (RNEA) of [Luh, Walker, Paul 1980], in the spatial form of [Featherstone 2008, ch. 5] (§5.1–5.2:
+    τ = InverseDynamics(q, q̇, q̈, λ_c); (5.1.3) solved for the joint torques).
 
     Each body k obeys Newton's and Euler's equations of §5.1, m_k ẍ_k = f_k and
     I_k ω̇_k + ω_k × I_k ω_k = τ_k, written at its centre of mass in the body frame (the only frame where
@@ -270,7 +349,8 @@ def inverse_dynamics(
     Moved to the joint origin, both equations become one spatial equation, f = I a + ν ×* I ν, which is what
     the recursion below uses, in two passes over the tree (λ = λ(i) the parent, q̇ᵢ, q̈ᵢ joint i's slices):
 
-    forward, i = 1 … n (v₀ = 0, a₀ = −g: gravity enters as a fictitious upward base acceleration)::
+    forward, i = 1 … n (v₀ = 0, a₀ = −g with g = ``robot.model.gravity``: gravity enters as a fictitious
+    upward base acceleration)::
 
         vᵢ = ⁱX_λ v_λ + Sᵢ q̇ᵢ
         aᵢ = ⁱX_λ a_λ + Sᵢ q̈ᵢ + vᵢ × Sᵢ q̇ᵢ          (Ṡᵢ q̇ᵢ = 0: Sᵢ constant here)
@@ -287,28 +367,31 @@ def inverse_dynamics(
         q: configuration ``(nq,)``.
         v: velocity q̇ ``(nv,)`` (Pinocchio's tangent convention; free-flyer: body twist).
         a: acceleration q̈ ``(nv,)``.
-        fext: optional external forces, one ``(6,)`` [f [N]; τ [N·m]] (or ``pin.Force``) per joint, in the
-            joint's LOCAL frame, the universe's entry (index 0) ignored — Pinocchio's ``fext``.
+        forces: external forces on links, ``{frame: pin.Force or (6,) [f [N]; τ [N·m]]}``; ``None`` for none.
+            fᵢᵉˣᵗ above is their sum on body i in its LOCAL frame (:func:`joint_forces`).
+        reference: frame the forces are expressed in: ``"local"``, ``"world"``, ``"local_world_aligned"``.
 
     Raises:
-        DimensionError, NonFiniteInput, InvalidConfiguration: bad q, v, a or fext.
-        InvalidArgument: fext is not a sequence of forces.
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad q, v, a or force. FrameNotFound: a force on
+        an unknown frame. InvalidArgument: bad ``forces`` or ``reference``.
         UnsupportedJoint: a joint with a q-dependent Sᵢ.
     """
     q = configuration(robot, q)
     v, a = tangent(robot, v), tangent(robot, a, "a")
-    forces = _external_forces(robot.model, fext)
-    return _rnea(_tree(robot, q), v, a, forces)
+    tree = _tree(robot, q)
+    return _rnea(tree, v, a, _tree_forces(robot, tree, forces, reference))
 
 
 def nonlinear_effects(robot: Robot, q: Any, v: Any) -> np.ndarray:
-    """nle(q, q̇) = C(q, q̇) q̇ + G(q) = RNEA(q, q̇, 0), shape ``(nv,)`` (§5.2)."""
+    """nle(q, q̇) = C(q, q̇) q̇ + G(q) = RNEA(q, q̇, 0), shape ``(nv,)`` (§5.2; the C of (5.1.3) plus
+    gravity)."""
     q, v = configuration(robot, q), tangent(robot, v)
     return _rnea(_tree(robot, q), v, np.zeros(robot.model.nv), None)
 
 
 def gravity(robot: Robot, q: Any) -> np.ndarray:
-    """G(q) = RNEA(q, 0, 0), shape ``(nv,)`` (§5.2): the torques that hold the robot still."""
+    """G(q) = RNEA(q, 0, 0), shape ``(nv,)`` (§5.2): the torques that hold the robot still, for the gravity
+    g = ``robot.model.gravity`` (Pinocchio's default (0, 0, −9.81) m/s²)."""
     q = configuration(robot, q)
     zero = np.zeros(robot.model.nv)
     return _rnea(_tree(robot, q), zero, zero, None)
@@ -338,7 +421,8 @@ def _crba(tree: _Tree, nv: int) -> np.ndarray:
 
 
 def mass_matrix(robot: Robot, q: Any) -> np.ndarray:
-    """M(q), shape ``(nv, nv)``, full symmetric positive definite: the composite rigid body algorithm (§5.2).
+    """M(q), shape ``(nv, nv)``, full symmetric positive definite: the mass matrix of (5.1.3) and §5.2, by the
+    composite rigid body algorithm (CRBA) of [Walker, Orin 1982] in the form of [Featherstone 2008, ch. 6].
 
     Backward pass, the inertia of the subtree rooted at i in frame i:  Iᶜᵢ = Iᵢ + Σ_{children c} ᶜX_iᵀ Iᶜ_c ᶜX_i.
     Then M_ii = Sᵢᵀ Iᶜᵢ Sᵢ and, walking from i down to the root with F ← ʲX_λᵀ F (F = Iᶜᵢ Sᵢ first),
@@ -349,10 +433,11 @@ def mass_matrix(robot: Robot, q: Any) -> np.ndarray:
 
 
 def coriolis_matrix(robot: Robot, q: Any, v: Any) -> np.ndarray:
-    """C(q, q̇), shape ``(nv, nv)``, with C q̇ = nle − G and Ṁ − 2C skew-symmetric (§5.2).
+    """C(q, q̇), shape ``(nv, nv)``, with C q̇ = nle − G and Ṁ − 2C skew-symmetric (§5.2; C q̇ is the Coriolis
+    vector that (5.1.3) writes C(q, q̇)).
 
     Exact construction (no finite differences; equal to Pinocchio's ``computeCoriolisMatrix`` to rounding,
-    ~1e-13 relative), from the factorisation of Echeandia & Wensing (2021). Where every joint has v = q̇
+    ~1e-13 relative), from the factorisation of [Echeandia, Wensing 2021]. Where every joint has v = q̇
     (vector-space joints: revolute, prismatic, helical, ...; and continuous joints, v = θ̇) this C is the
     matrix of the Christoffel symbols of M, C_kj = Σᵢ Γᵢⱼₖ q̇ᵢ with Γᵢⱼₖ = ½(∂ᵢM_kj + ∂ⱼM_ki − ∂ₖM_ij).
     With quasi-velocities (free-flyer, spherical, planar joints: v is a body twist, not a coordinate rate)
@@ -380,7 +465,7 @@ def coriolis_matrix(robot: Robot, q: Any, v: Any) -> np.ndarray:
     Ic, Bc = [np.zeros((6, 6)) for _ in range(n)], [np.zeros((6, 6)) for _ in range(n)]
     for i in range(1, n):
         Ad = _adjoint(oMi[i])
-        Xo = _adjoint(_inverse(oMi[i]))
+        Xo = _adjoint(_se3_inverse(oMi[i]))
         nu = Ad @ vel[i]  # spatial (world) twist of body i
         S0[i] = Ad @ tree.S[i]
         dS0[i] = _motion_cross(nu) @ S0[i]
@@ -451,40 +536,19 @@ def _singular_mass_matrix(robot: Robot, M: np.ndarray, where: str) -> SingularMa
 
 
 def forward_dynamics(
-    robot: Robot, q: Any, v: Any, tau: Any, *, fext: Sequence[Any] | np.ndarray | None = None
+    robot: Robot,
+    q: Any,
+    v: Any,
+    tau: Any,
+    *,
+    forces: Mapping[Any, Any] | None = None,
+    reference: Any = "local",
 ) -> np.ndarray:
-    """q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) + Σ Jᵀ fᵉˣᵗ), shape ``(nv,)`` [rad/s² or m/s²]: the naive route of §5.2.
-
-    Builds M with the CRBA and the bias τ₀ = RNEA(q, q̇, 0, fᵉˣᵗ), then solves the dense system
-    M q̈ = τ − τ₀ by a Cholesky factorisation (M is symmetric positive definite): O(n³) for the solve, the
-    cost the notes contrast with the O(n) articulated body algorithm (:func:`articulated_body`).
-
-    Raises:
-        DimensionError, NonFiniteInput, InvalidConfiguration, InvalidArgument: bad q, v, τ or fext.
-        UnsupportedJoint: a joint with a q-dependent Sᵢ.
-        SingularMassMatrix: M(q) is singular (a Cholesky pivot Uₖₖ² ≤ ``SINGULAR_PIVOT`` · Mₖₖ): some
-            joint moves no mass and has no armature; the message and ``.joints`` name the joints.
-    """
-    q, v, tau = configuration(robot, q), tangent(robot, v), tangent(robot, tau, "tau")
-    forces = _external_forces(robot.model, fext)
-    tree = _tree(robot, q)
-    nv = robot.model.nv
-    bias = _rnea(tree, v, np.zeros(nv), forces)
-    M = _crba(tree, nv)
-    try:
-        factor = cho_factor(M)
-    except np.linalg.LinAlgError:
-        raise _singular_mass_matrix(robot, M, "forward_dynamics") from None
-    pivots = np.diag(factor[0]) ** 2
-    if np.any(pivots <= SINGULAR_PIVOT * np.diag(M)):
-        raise _singular_mass_matrix(robot, M, "forward_dynamics")
-    return np.asarray(cho_solve(factor, tau - bias))
-
-
-def articulated_body(
-    robot: Robot, q: Any, v: Any, tau: Any, *, fext: Sequence[Any] | np.ndarray | None = None
-) -> np.ndarray:
-    """q̈ = ABA(q, q̇, τ), shape ``(nv,)``: Featherstone's articulated body algorithm, O(n) (§5.2).
+    """q̈ = M(q)⁻¹ (τ + Σ Jᵀ f − C(q, q̇) q̇ − G(q)), shape ``(nv,)`` [rad/s² or m/s²]: the articulated body
+    algorithm (ABA) of [Featherstone 1983], O(n), in the form of [Featherstone 2008, ch. 7] (§5.2:
+    q̈ = ForwardDynamics(q, q̇, τ, λ_c), "solved using the articulated body algorithm"; (5.1.3) solved for
+    q̈).
+    The naive O(n³) route to the same q̈ is :func:`forward_dynamics_naive`.
 
     Three passes over the tree (λ the parent, Sᵢ constant):
 
@@ -493,23 +557,26 @@ def articulated_body(
     2. backward — articulated inertias: Uᵢ = Iᴬᵢ Sᵢ, Dᵢ = Sᵢᵀ Uᵢ + diag(Iₐᵢ), uᵢ = τᵢ − Sᵢᵀ pᴬᵢ, and the
        parent receives Iᴬ_λ += ⁱX_λᵀ (Iᴬᵢ − Uᵢ Dᵢ⁻¹ Uᵢᵀ) ⁱX_λ,  pᴬ_λ += ⁱX_λᵀ (pᴬᵢ + Iᵃᵢ cᵢ + Uᵢ Dᵢ⁻¹ uᵢ)
        (Iᵃᵢ the bracket);
-    3. forward — accelerations (a₀ = −g):  a′ = ⁱX_λ a_λ + cᵢ,  q̈ᵢ = Dᵢ⁻¹ (uᵢ − Uᵢᵀ a′),  aᵢ = a′ + Sᵢ q̈ᵢ.
+    3. forward — accelerations (a₀ = −g, g = ``robot.model.gravity``):  a′ = ⁱX_λ a_λ + cᵢ,
+       q̈ᵢ = Dᵢ⁻¹ (uᵢ − Uᵢᵀ a′),  aᵢ = a′ + Sᵢ q̈ᵢ.
 
     Iₐᵢ are joint i's entries of the armature Iₐ (``model.armature``, rotor inertias). Dᵢ is nvᵢ × nvᵢ
     (6 × 6 for a free-flyer): each joint costs a constant, whatever the size of the robot. Dᵢ is the pivot
     of M(q) with the subtree of i eliminated first, so M is singular exactly when some
     Dᵢ is: tested against Mᵢᵢ = Sᵢᵀ Iᶜᵢ Sᵢ + diag(Iₐᵢ) (Iᶜᵢ the rigid composite inertia of the subtree,
-    accumulated alongside), as in :func:`forward_dynamics`.
+    accumulated alongside), as in :func:`forward_dynamics_naive`. ``forces`` and ``reference`` are those of
+    :func:`inverse_dynamics`; fᵢᵉˣᵗ above is their sum on body i (:func:`joint_forces`).
 
     Raises:
-        DimensionError, NonFiniteInput, InvalidConfiguration, InvalidArgument: bad q, v, τ or fext.
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad q, v, τ or force. FrameNotFound: a force on
+        an unknown frame. InvalidArgument: bad ``forces`` or ``reference``.
         UnsupportedJoint: a joint with a q-dependent Sᵢ.
         SingularMassMatrix: a pivot Dᵢ has a Cholesky pivot ≤ ``SINGULAR_PIVOT`` · Mᵢᵢ (M(q) singular: some
             joint moves no mass and has no armature); the message and ``.joints`` name the joints.
     """
     q, v, tau = configuration(robot, q), tangent(robot, v), tangent(robot, tau, "tau")
-    forces = _external_forces(robot.model, fext)
     tree = _tree(robot, q)
+    fext = _tree_forces(robot, tree, forces, reference)
     parents, n = tree.parents, len(tree.parents)
     vel, c = [np.zeros(6)] * n, [np.zeros(6)] * n
     IA = [I.copy() for I in tree.I]
@@ -519,8 +586,8 @@ def articulated_body(
         vel[i] = tree.X[i] @ vel[parents[i]] + vJ
         c[i] = _motion_cross(vel[i]) @ vJ
         pA[i] = _force_cross(vel[i]) @ tree.I[i] @ vel[i]
-        if forces is not None:
-            pA[i] = pA[i] - forces[i]
+        if fext is not None:
+            pA[i] = pA[i] - fext[i]
     U, Dinv, u = [np.zeros((6, 0))] * n, [np.zeros((0, 0))] * n, [np.zeros(0)] * n
     Ic = [I.copy() for I in tree.I]  # rigid composite inertias, only to scale the pivot test
     for i in range(n - 1, 0, -1):
@@ -528,7 +595,7 @@ def articulated_body(
         U[i] = IA[i] @ S
         D = S.T @ U[i] + Ia_i
         if not _positive_pivots(D, S, Ic[i], Ia_i):
-            raise _singular_mass_matrix(robot, _crba(tree, robot.model.nv), "articulated_body")
+            raise _singular_mass_matrix(robot, _crba(tree, robot.model.nv), "forward_dynamics")
         Dinv[i] = np.linalg.inv(D)
         u[i] = tau[tree.cols[i]] - S.T @ pA[i]
         lam = parents[i]
@@ -546,6 +613,45 @@ def articulated_body(
         ddq[tree.cols[i]] = Dinv[i] @ (u[i] - U[i].T @ a_prime)
         acc[i] = a_prime + tree.S[i] @ ddq[tree.cols[i]]
     return ddq
+
+
+def forward_dynamics_naive(
+    robot: Robot,
+    q: Any,
+    v: Any,
+    tau: Any,
+    *,
+    forces: Mapping[Any, Any] | None = None,
+    reference: Any = "local",
+) -> np.ndarray:
+    """q̈ = M(q)⁻¹ (τ + Σ Jᵀ f − C(q, q̇) q̇ − G(q)), shape ``(nv,)`` [rad/s² or m/s²]: the naive O(n³) route
+    of §5.2, the same q̈ as :func:`forward_dynamics` (ABA, O(n)) by another algorithm.
+
+    Builds M with the CRBA and the bias τ₀ = RNEA(q, q̇, 0, f), then solves the dense system
+    M q̈ = τ − τ₀ by a Cholesky factorisation (M is symmetric positive definite): O(n³) for the solve, the
+    cost the notes contrast with the O(n) articulated body algorithm. Same arguments as
+    :func:`forward_dynamics` (``forces``, ``reference`` as in :func:`inverse_dynamics`).
+
+    Raises:
+        DimensionError, NonFiniteInput, InvalidConfiguration: bad q, v, τ or force. FrameNotFound: a force on
+        an unknown frame. InvalidArgument: bad ``forces`` or ``reference``.
+        UnsupportedJoint: a joint with a q-dependent Sᵢ.
+        SingularMassMatrix: M(q) is singular (a Cholesky pivot Uₖₖ² ≤ ``SINGULAR_PIVOT`` · Mₖₖ): some
+            joint moves no mass and has no armature; the message and ``.joints`` name the joints.
+    """
+    q, v, tau = configuration(robot, q), tangent(robot, v), tangent(robot, tau, "tau")
+    tree = _tree(robot, q)
+    nv = robot.model.nv
+    bias = _rnea(tree, v, np.zeros(nv), _tree_forces(robot, tree, forces, reference))
+    M = _crba(tree, nv)
+    try:
+        factor = cho_factor(M)
+    except np.linalg.LinAlgError:
+        raise _singular_mass_matrix(robot, M, "forward_dynamics_naive") from None
+    pivots = np.diag(factor[0]) ** 2
+    if np.any(pivots <= SINGULAR_PIVOT * np.diag(M)):
+        raise _singular_mass_matrix(robot, M, "forward_dynamics_naive")
+    return np.asarray(cho_solve(factor, tau - bias))
 
 
 # -- energies and centre of mass ---------------------------------------------------------------------------

@@ -45,7 +45,9 @@ def timed_simulation(
 ) -> tuple[Trajectory, float]:
     """The passive motion (τ = 0) from rest at ``q0``, and the wall-clock time it took [s]."""
     t0 = time.perf_counter()
-    traj = dynamics.simulate(robot, q0, np.zeros(robot.nv), None, dt, duration, integrator=integrator)
+    traj = dynamics.simulate(
+        robot, q0, np.zeros(robot.nv), None, dt=dt, duration=duration, integrator=integrator
+    )
     return traj, time.perf_counter() - t0
 
 
@@ -96,7 +98,7 @@ def _round_trip(robot: Robot, rng: np.random.Generator, samples: int) -> tuple[f
         M, nle = dynamics.mass_matrix(robot, q), dynamics.nonlinear_effects(robot, q, v)
         identity = max(identity, float(np.max(np.abs(M @ a + nle - tau))))
         d_tau = max(d_tau, float(np.max(np.abs(textbook.inverse_dynamics(robot, q, v, a) - back))))
-        d_acc = max(d_acc, float(np.max(np.abs(textbook.forward_dynamics(robot, q, v, tau) - a))))
+        d_acc = max(d_acc, float(np.max(np.abs(textbook.forward_dynamics_naive(robot, q, v, tau) - a))))
     return residual, identity, d_tau, d_acc
 
 

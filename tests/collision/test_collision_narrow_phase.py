@@ -12,9 +12,10 @@ import pinocchio as pin
 import pytest
 from conftest import random_convex_shape
 
-from robokit.collision import shapes
+from robokit.collision import DistanceResult, shapes
 from robokit.collision.narrow_phase import GJK_VARIANTS, collide, distance
 from robokit.errors import DimensionError, InvalidArgument, NonFiniteInput, NotARotation
+from robokit.textbook import collision as textbook
 from robokit.textbook.collision import support_world
 
 I3 = np.eye(3)
@@ -317,6 +318,59 @@ def test_results_are_frozen() -> None:
     c = collide(shapes.sphere(0.1), pin.SE3.Identity(), shapes.sphere(0.1), at([0.1, 0, 0]))
     with pytest.raises(ValueError):
         c.contacts[0].normal[0] = 0.0
+
+
+NARROW_PHASE = {
+    "coal": lambda s1, M1, s2, M2: distance(s1, M1, s2, M2),
+    "fast_gjk": lambda s1, M1, s2, M2: distance(s1, M1, s2, M2, method="gjk"),
+    "fast_frank_wolfe": lambda s1, M1, s2, M2: distance(s1, M1, s2, M2, method="frank_wolfe"),
+    "textbook_gjk": textbook.gjk,
+    "textbook_frank_wolfe": textbook.frank_wolfe,
+}
+
+
+@pytest.mark.parametrize("impl", list(NARROW_PHASE))
+def test_one_result_type_for_both_layers(impl: str) -> None:
+    """The fast ``distance(..., method=)`` and the textbook ``gjk``/``frank_wolfe`` return the same frozen
+    class (defined once, in robokit.textbook.collision), with the same fields and read-only arrays."""
+    assert DistanceResult is textbook.DistanceResult
+    r = NARROW_PHASE[impl](shapes.sphere(0.1), pin.SE3.Identity(), shapes.box(0.1, 0.1, 0.1), at([1, 0, 0]))
+    assert type(r) is DistanceResult
+    assert [f.name for f in dataclasses.fields(r)] == [
+        "distance",
+        "points",
+        "normal",
+        "iterations",
+        "in_collision",
+        "converged",
+        "method",
+    ]
+    assert r.method == impl.removeprefix("fast_").removeprefix("textbook_")
+    assert r.distance == pytest.approx(0.85, abs=1e-5)
+    assert r.points.shape == (2, 3) and r.normal.shape == (3,)
+    np.testing.assert_allclose(r.points[1] - r.points[0], r.distance * r.normal, atol=1e-6)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.distance = 0.0  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        r.normal[0] = 1.0
+    with pytest.raises(ValueError):
+        r.points[0, 0] = 1.0
+
+
+def test_textbook_method_returns_the_textbook_result_itself() -> None:
+    """``distance(..., method="gjk")`` is the textbook call: the same numbers, field by field."""
+    for s1, M1, s2, M2 in random_pairs(9, 10):
+        for method, fn in (("gjk", textbook.gjk), ("frank_wolfe", textbook.frank_wolfe)):
+            a, b = distance(s1, M1, s2, M2, method=method), fn(s1, M1, s2, M2)
+            assert (a.distance, a.iterations, a.in_collision, a.converged, a.method) == (
+                b.distance,
+                b.iterations,
+                b.in_collision,
+                b.converged,
+                b.method,
+            )
+            np.testing.assert_array_equal(a.points, b.points)
+            np.testing.assert_array_equal(a.normal, b.normal)
 
 
 def test_homogeneous_matrices_are_placements() -> None:

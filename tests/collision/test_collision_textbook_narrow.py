@@ -434,7 +434,7 @@ def test_coplanar_triangles_flat_minkowski_difference() -> None:
 # -- random pairs of every shape kind against Coal ----------------------------------------------------------
 
 
-def check_witnesses(case: Case, res: tc.NarrowPhaseResult) -> None:
+def check_witnesses(case: Case, res: tc.DistanceResult) -> None:
     assert res.points.shape == (2, 3) and res.normal.shape == (3,)
     assert np.linalg.norm(res.normal) == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(res.points[1] - res.points[0], res.distance * res.normal, atol=1e-9)

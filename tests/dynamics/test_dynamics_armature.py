@@ -51,7 +51,7 @@ def test_kinetic_energy_includes_every_armature() -> None:
 def test_energy_with_armature_is_conserved_by_the_passive_motion() -> None:
     robot = _arm_with_armature()
     q0 = robot.random_configuration(np.random.default_rng(5))
-    traj = dynamics.simulate(robot, q0, np.zeros(robot.nv), None, 1e-3, 1.0)
+    traj = dynamics.simulate(robot, q0, np.zeros(robot.nv), None, dt=1e-3, duration=1.0)
     E = np.array([dynamics.mechanical_energy(robot, q, v) for q, v in zip(traj.q, traj.v, strict=True)])
     assert traj.success and np.ptp(E) < 1e-7 * max(1.0, abs(E[0]))
 

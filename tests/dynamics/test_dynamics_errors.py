@@ -50,13 +50,13 @@ def _calls(robot: robokit.Robot) -> dict[str, tuple[Callable[..., object], tuple
             lambda q, v, x: dyn.forward_dynamics_derivatives(robot, q, v, x),
             ("q", "v", "tau"),
         ),
-        "rk4": (lambda q, v, x: dyn.rk4(robot, q, v, x, 1e-3), ("q", "v", "tau")),
+        "rk4": (lambda q, v, x: dyn.rk4(robot, q, v, x, dt=1e-3), ("q", "v", "tau")),
         "semi_implicit_euler": (
-            lambda q, v, x: dyn.semi_implicit_euler(robot, q, v, x, 1e-3),
+            lambda q, v, x: dyn.semi_implicit_euler(robot, q, v, x, dt=1e-3),
             ("q", "v", "tau"),
         ),
         "simulate": (
-            lambda q, v, x: dyn.simulate(robot, q, v, x, 1e-3, 2e-3),
+            lambda q, v, x: dyn.simulate(robot, q, v, x, dt=1e-3, duration=2e-3),
             ("q0", "v0", "controller (a constant torque)"),
         ),
     }
@@ -128,13 +128,15 @@ def _force_calls(robot: robokit.Robot) -> dict[str, Callable[[Any, Any], object]
         "inverse_dynamics": lambda f, r: dyn.inverse_dynamics(robot, q, v, x, forces=f, reference=r),
         "forward_dynamics": lambda f, r: dyn.forward_dynamics(robot, q, v, x, forces=f, reference=r),
         "joint_forces": lambda f, r: dyn.joint_forces(robot, q, f, r),
-        "rk4": lambda f, r: dyn.rk4(robot, q, v, x, 1e-3, forces=f, reference=r),
+        "rk4": lambda f, r: dyn.rk4(robot, q, v, x, dt=1e-3, forces=f, reference=r),
         "semi_implicit_euler": lambda f, r: dyn.semi_implicit_euler(
-            robot, q, v, x, 1e-3, forces=f, reference=r
+            robot, q, v, x, dt=1e-3, forces=f, reference=r
         ),
-        "simulate": lambda f, r: dyn.simulate(robot, q, v, None, 1e-3, 2e-3, forces=f, reference=r),
+        "simulate": lambda f, r: dyn.simulate(
+            robot, q, v, None, dt=1e-3, duration=2e-3, forces=f, reference=r
+        ),
         "simulate_callable": lambda f, r: dyn.simulate(
-            robot, q, v, None, 1e-3, 2e-3, forces=lambda t, q, v: f, reference=r
+            robot, q, v, None, dt=1e-3, duration=2e-3, forces=lambda t, q, v: f, reference=r
         ),
         "inverse_dynamics_derivatives": lambda f, r: dyn.inverse_dynamics_derivatives(
             robot, q, v, x, forces=f, reference=r
@@ -227,9 +229,9 @@ def test_bad_time_step_raises(dt: Any, error: type[Exception], message: str) -> 
     robot = cached_robot("free_cube")
     q, v = robot.q0, np.zeros(robot.nv)
     for fn in (
-        lambda: dyn.simulate(robot, q, v, None, dt, 0.01),
-        lambda: dyn.rk4(robot, q, v, v, dt),
-        lambda: dyn.semi_implicit_euler(robot, q, v, v, dt),
+        lambda: dyn.simulate(robot, q, v, None, dt=dt, duration=0.01),
+        lambda: dyn.rk4(robot, q, v, v, dt=dt),
+        lambda: dyn.semi_implicit_euler(robot, q, v, v, dt=dt),
     ):
         with pytest.raises(error, match=message):
             fn()
@@ -242,7 +244,7 @@ def test_bad_time_step_raises(dt: Any, error: type[Exception], message: str) -> 
 def test_bad_duration_raises(duration: Any, error: type[Exception]) -> None:
     robot = cached_robot("free_cube")
     with pytest.raises(error, match="duration: expected"):
-        dyn.simulate(robot, robot.q0, np.zeros(6), None, 1e-3, duration)
+        dyn.simulate(robot, robot.q0, np.zeros(6), None, dt=1e-3, duration=duration)
 
 
 @pytest.mark.parametrize("integrator", ["euler", "RK4", "", None, 4])
@@ -251,7 +253,7 @@ def test_bad_integrator_raises_and_lists_the_choices(integrator: Any) -> None:
     with pytest.raises(
         InvalidArgument, match=r"integrator: expected one of \('rk4', 'semi_implicit_euler'\)"
     ):
-        dyn.simulate(robot, robot.q0, np.zeros(6), None, 1e-3, 0.01, integrator=integrator)
+        dyn.simulate(robot, robot.q0, np.zeros(6), None, dt=1e-3, duration=0.01, integrator=integrator)
 
 
 def test_bad_controller_output_raises() -> None:
@@ -260,36 +262,54 @@ def test_bad_controller_output_raises() -> None:
     with pytest.raises(
         DimensionError, match=r"controller output at t = 0 s: expected shape \(9,\), received shape \(7,\)"
     ):
-        dyn.simulate(robot, q, v, lambda t, q, v: np.zeros(7), 1e-3, 0.01)
+        dyn.simulate(robot, q, v, lambda t, q, v: np.zeros(7), dt=1e-3, duration=0.01)
     # wrong only later: the message gives the time
     late = lambda t, q, v: np.zeros(9) if t < 4.5e-3 else np.zeros(3)  # noqa: E731
     with pytest.raises(DimensionError, match=r"controller output at t = 0.005 s"):
-        dyn.simulate(robot, q, v, late, 1e-3, 0.01)
+        dyn.simulate(robot, q, v, late, dt=1e-3, duration=0.01)
     with pytest.raises(
         NonFiniteInput, match=r"controller output at t = 0 s: non-finite values at indices \[2\]"
     ):
-        dyn.simulate(robot, q, v, lambda t, q, v: np.r_[0.0, 0.0, np.nan, np.zeros(6)], 1e-3, 0.01)
+        dyn.simulate(
+            robot, q, v, lambda t, q, v: np.r_[0.0, 0.0, np.nan, np.zeros(6)], dt=1e-3, duration=0.01
+        )
     with pytest.raises(InvalidConfiguration, match="controller output at t = 0 s: expected real numbers"):
-        dyn.simulate(robot, q, v, lambda t, q, v: "torque", 1e-3, 0.01)
+        dyn.simulate(robot, q, v, lambda t, q, v: "torque", dt=1e-3, duration=0.01)
     with pytest.raises(DimensionError, match=r"controller \(a constant torque\): expected shape \(9,\)"):
-        dyn.simulate(robot, q, v, np.zeros(8), 1e-3, 0.01)
+        dyn.simulate(robot, q, v, np.zeros(8), dt=1e-3, duration=0.01)
 
 
 def test_bad_simulate_options_raise() -> None:
     robot = cached_robot("free_cube")
     q, v = robot.q0, np.zeros(6)
     with pytest.raises(InvalidArgument, match="forces: expected a mapping or a callable, received list"):
-        dyn.simulate(robot, q, v, None, 1e-3, 0.01, forces=[np.zeros(6)])
+        dyn.simulate(robot, q, v, None, dt=1e-3, duration=0.01, forces=[np.zeros(6)])
     with pytest.raises(InvalidArgument, match="acceleration: expected f"):
-        dyn.simulate(robot, q, v, None, 1e-3, 0.01, acceleration=np.zeros(6))
+        dyn.simulate(robot, q, v, None, dt=1e-3, duration=0.01, acceleration=np.zeros(6))
     with pytest.raises(InvalidArgument, match="not both"):
-        dyn.simulate(robot, q, v, None, 1e-3, 0.01, forces={}, acceleration=lambda t, q, v, tau: np.zeros(6))
+        dyn.simulate(
+            robot,
+            q,
+            v,
+            None,
+            dt=1e-3,
+            duration=0.01,
+            forces={},
+            acceleration=lambda t, q, v, tau: np.zeros(6),
+        )
     with pytest.raises(InvalidConfiguration, match=r"^q0: .*not normalised"):
-        dyn.simulate(robot, np.r_[q[:6], 2.0], v, None, 1e-3, 0.01)
+        dyn.simulate(robot, np.r_[q[:6], 2.0], v, None, dt=1e-3, duration=0.01)
     for integrator in ("rk4", "semi_implicit_euler"):  # an acceleration hook of the wrong size
         with pytest.raises(DimensionError, match="acceleration output at t = 0 s"):
             dyn.simulate(
-                robot, q, v, None, 1e-3, 0.01, integrator=integrator, acceleration=lambda *_: np.zeros(1)
+                robot,
+                q,
+                v,
+                None,
+                dt=1e-3,
+                duration=0.01,
+                integrator=integrator,
+                acceleration=lambda *_: np.zeros(1),
             )
 
 
@@ -300,7 +320,7 @@ def test_every_error_is_a_robokit_error_and_a_builtin_one() -> None:
         (lambda: dyn.mass_matrix(robot, q[:3]), ValueError),
         (lambda: dyn.gravity(robot, np.full(9, np.nan)), ValueError),
         (lambda: dyn.inverse_dynamics(robot, q, q, q, forces={"nope": np.zeros(6)}), KeyError),
-        (lambda: dyn.simulate(robot, q, np.zeros(9), None, 0.0, 1.0), ValueError),
+        (lambda: dyn.simulate(robot, q, np.zeros(9), None, dt=0.0, duration=1.0), ValueError),
     ]
     for fn, builtin in cases:
         with pytest.raises(RobokitError) as err:
@@ -347,8 +367,8 @@ def test_failed_calls_do_not_corrupt_robot_data() -> None:
         ),
         lambda: dyn.mass_matrix(robot, bad_q),
         lambda: dyn.inverse_dynamics_derivatives(robot, q, v, a, forces=forces, reference="world"),
-        lambda: dyn.simulate(robot, q, v, lambda t, q, v: np.zeros(3), 1e-3, 0.01),
-        lambda: dyn.simulate(robot, q, v, None, 1e-3, 0.01, integrator="euler"),
+        lambda: dyn.simulate(robot, q, v, lambda t, q, v: np.zeros(3), dt=1e-3, duration=0.01),
+        lambda: dyn.simulate(robot, q, v, None, dt=1e-3, duration=0.01, integrator="euler"),
     ]
     for fn in failing:
         with pytest.raises(RobokitError):
@@ -356,7 +376,7 @@ def test_failed_calls_do_not_corrupt_robot_data() -> None:
         other = robot.random_configuration(rng)  # and valid calls at other states in between
         dyn.forward_dynamics(robot, other, v, a, forces=forces, reference="world")
         dyn.inverse_dynamics_derivatives(robot, other, v, a)
-    dyn.simulate(robot, q, v, None, 1e-3, 3e-3, forces=forces, reference="world")
+    dyn.simulate(robot, q, v, None, dt=1e-3, duration=3e-3, forces=forces, reference="world")
     after = everything()
     for x, y in zip(before, after, strict=True):
         np.testing.assert_array_equal(x, y)
@@ -388,7 +408,7 @@ def test_a_singular_mass_matrix_raises_naming_the_joint() -> None:
         with pytest.raises(SingularMassMatrix, match=r"joints \['empty_elbow'\] move no mass") as info:
             call()
         assert info.value.joints == ["empty_elbow"] and isinstance(info.value, ValueError)
-    traj = dyn.simulate(robot, q, zero, None, 1e-3, 0.01)
+    traj = dyn.simulate(robot, q, zero, None, dt=1e-3, duration=0.01)
     assert not traj.success and "singular" in traj.reason and np.isfinite(traj.q).all()
     robot.model.armature[1] = 0.01  # a rotor inertia makes M regular again
     assert np.isfinite(dyn.forward_dynamics(robot, q, zero, zero)).all()
@@ -417,8 +437,8 @@ def test_mimic_joints_raise_unsupported_joint_where_pinocchio_lacks_them() -> No
         lambda: dyn.kinetic_energy(robot, q, v),
         lambda: dyn.potential_energy(robot, q),
         lambda: dyn.forward_dynamics_derivatives(robot, q, v, v),
-        lambda: dyn.rk4(robot, q, v, v, 1e-3),
-        lambda: dyn.simulate(robot, q, v, None, 1e-3, 0.01),
+        lambda: dyn.rk4(robot, q, v, v, dt=1e-3),
+        lambda: dyn.simulate(robot, q, v, None, dt=1e-3, duration=0.01),
     ):
         with pytest.raises(UnsupportedJoint, match="Mimic"):
             call()

@@ -6,6 +6,8 @@ Jacobian in the same reference (power: fᵀ J q̇). Measured |difference| ≤ 5e
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -14,9 +16,17 @@ from conftest import DYNAMICS_ROBOTS, cached_robot, dynamics_robot
 import robokit
 from robokit import dynamics as dyn
 from robokit.kinematics import frame_jacobian
+from robokit.textbook import dynamics as td
 
 ROBOTS = DYNAMICS_ROBOTS
 REFERENCES = ["local", "world", "local_world_aligned"]
+#: Each test below runs the same calls on both layers: robokit.dynamics and robokit.textbook.dynamics.
+IMPLS = pytest.mark.parametrize("impl", [dyn, td], ids=["fast", "textbook"])
+
+
+def _vector(f: Any) -> np.ndarray:
+    """A joint force of either layer (``pin.Force`` in the fast one, a (6,) array in the textbook) as (6,)."""
+    return np.asarray(getattr(f, "vector", f))
 
 
 _robot = dynamics_robot
@@ -34,9 +44,10 @@ def _jt_f(robot: robokit.Robot, q: np.ndarray, forces: dict, reference: str) -> 
     )
 
 
+@IMPLS
 @pytest.mark.parametrize("reference", REFERENCES)
 @pytest.mark.parametrize("name", ROBOTS)
-def test_forces_act_through_the_transposed_jacobian(name: str, reference: str) -> None:
+def test_forces_act_through_the_transposed_jacobian(impl: Any, name: str, reference: str) -> None:
     """RNEA(q, q̇, q̈, f) = RNEA(q, q̇, q̈) − Σ Jᵀ f and ABA(q, q̇, τ, f) = M⁻¹(τ + Σ Jᵀ f − nle)."""
     robot = _robot(name)
     rng = np.random.default_rng(21)
@@ -45,19 +56,20 @@ def test_forces_act_through_the_transposed_jacobian(name: str, reference: str) -
         frames = rng.choice(robot.model.nframes - 1, size=min(3, robot.model.nframes - 1), replace=False) + 1
         forces = {robot.frame_names[int(i)]: 10 * rng.standard_normal(6) for i in frames}
         JTf = _jt_f(robot, q, forces, reference)
-        tau_f = dyn.inverse_dynamics(robot, q, v, a, forces=forces, reference=reference)
-        expected = dyn.inverse_dynamics(robot, q, v, a) - JTf
+        tau_f = impl.inverse_dynamics(robot, q, v, a, forces=forces, reference=reference)
+        expected = impl.inverse_dynamics(robot, q, v, a) - JTf
         np.testing.assert_allclose(tau_f, expected, rtol=0, atol=1e-13 * (1 + np.abs(expected).max()))
-        ddq_f = dyn.forward_dynamics(robot, q, v, tau, forces=forces, reference=reference)
+        ddq_f = impl.forward_dynamics(robot, q, v, tau, forces=forces, reference=reference)
         naive = np.linalg.solve(dyn.mass_matrix(robot, q), tau + JTf - dyn.nonlinear_effects(robot, q, v))
         np.testing.assert_allclose(ddq_f, naive, rtol=0, atol=1e-9 * (1 + np.abs(naive).max()))
         # and the two are inverse of each other with the same forces
-        back = dyn.inverse_dynamics(robot, q, v, ddq_f, forces=forces, reference=reference)
+        back = impl.inverse_dynamics(robot, q, v, ddq_f, forces=forces, reference=reference)
         np.testing.assert_allclose(back, tau, rtol=0, atol=1e-11 * (1 + np.abs(ddq_f).max()))
 
 
+@IMPLS
 @pytest.mark.parametrize("reference", REFERENCES)
-def test_forces_on_frames_of_one_joint_add_up(reference: str) -> None:
+def test_forces_on_frames_of_one_joint_add_up(impl: Any, reference: str) -> None:
     """panda_link7, panda_hand and panda_hand_tcp all hang on joint 7: their forces add up into one fext."""
     robot = _robot("panda")
     rng = np.random.default_rng(22)
@@ -65,23 +77,28 @@ def test_forces_on_frames_of_one_joint_add_up(reference: str) -> None:
     frames = ["panda_link7", "panda_hand", "panda_hand_tcp"]
     assert {robot.model.frames[robot.frame_id(f)].parentJoint for f in frames} == {7}
     forces = {f: 5 * rng.standard_normal(6) for f in frames}
-    tau0 = dyn.inverse_dynamics(robot, q, v, a)
-    together = dyn.inverse_dynamics(robot, q, v, a, forces=forces, reference=reference)
+    tau0 = impl.inverse_dynamics(robot, q, v, a)
+    together = impl.inverse_dynamics(robot, q, v, a, forces=forces, reference=reference)
     one_by_one = tau0 + sum(
-        dyn.inverse_dynamics(robot, q, v, a, forces={f: x}, reference=reference) - tau0
+        impl.inverse_dynamics(robot, q, v, a, forces={f: x}, reference=reference) - tau0
         for f, x in forces.items()
     )
     np.testing.assert_allclose(together, one_by_one, rtol=0, atol=1e-12)
-    fext = dyn.joint_forces(robot, q, forces, reference)
+    fext = impl.joint_forces(robot, q, forces, reference)
     assert len(fext) == robot.model.njoints
-    assert all(np.all(f.vector == 0.0) for j, f in enumerate(fext) if j != 7)
+    assert all(np.all(_vector(f) == 0.0) for j, f in enumerate(fext) if j != 7)
     summed = sum(
-        (dyn.joint_forces(robot, q, {f: x}, reference)[7].vector for f, x in forces.items()), np.zeros(6)
+        (_vector(impl.joint_forces(robot, q, {f: x}, reference)[7]) for f, x in forces.items()), np.zeros(6)
     )
-    np.testing.assert_allclose(fext[7].vector, summed, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(_vector(fext[7]), summed, rtol=0, atol=1e-12)
+    # and both layers agree on the conversion itself
+    other = (td if impl is dyn else dyn).joint_forces(robot, q, forces, reference)
+    for mine, theirs in zip(fext, other, strict=True):
+        np.testing.assert_allclose(_vector(mine), _vector(theirs), rtol=0, atol=1e-12)
 
 
-def test_a_force_on_a_joint_name_is_pinocchios_fext_of_that_joint() -> None:
+@IMPLS
+def test_a_force_on_a_joint_name_is_pinocchios_fext_of_that_joint(impl: Any) -> None:
     """URDF joints are also frames (type JOINT, at the joint): a local force there is fext[joint] itself, and
     a world one is that joint's oMi⁻¹ · f."""
     robot = _robot("talos")
@@ -94,21 +111,22 @@ def test_a_force_on_a_joint_name_is_pinocchios_fext_of_that_joint() -> None:
     fext = [pin.Force.Zero() for _ in range(model.njoints)]
     fext[jid] = pin.Force(f)
     np.testing.assert_allclose(
-        dyn.inverse_dynamics(robot, q, v, a, forces={name: f}),
+        impl.inverse_dynamics(robot, q, v, a, forces={name: f}),
         pin.rnea(model, data, q, v, a, fext),
         atol=1e-12,
     )
     pin.forwardKinematics(model, data, q)
     fext[jid] = data.oMi[jid].actInv(pin.Force(f))
     np.testing.assert_allclose(
-        dyn.inverse_dynamics(robot, q, v, a, forces={name: f}, reference="world"),
+        impl.inverse_dynamics(robot, q, v, a, forces={name: f}, reference="world"),
         pin.rnea(model, data, q, v, a, fext),
         atol=1e-12,
     )
 
 
+@IMPLS
 @pytest.mark.parametrize("reference", [*REFERENCES, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED])
-def test_force_types_and_frame_keys_are_interchangeable(reference: object) -> None:
+def test_force_types_and_frame_keys_are_interchangeable(impl: Any, reference: object) -> None:
     """pin.Force, a numpy (6,) array, a list or tuple of six numbers; a frame name or its index: same torques."""
     robot = _robot("ur5")
     rng = np.random.default_rng(24)
@@ -125,32 +143,34 @@ def test_force_types_and_frame_keys_are_interchangeable(reference: object) -> No
         {fid: f},
         {np.int64(fid): pin.Force(f)},
     ]
-    results = [dyn.inverse_dynamics(robot, q, v, a, forces=x, reference=reference) for x in variants]
+    results = [impl.inverse_dynamics(robot, q, v, a, forces=x, reference=reference) for x in variants]
     for r in results[1:]:
         np.testing.assert_array_equal(r, results[0])
-    accelerations = [dyn.forward_dynamics(robot, q, v, tau, forces=x, reference=reference) for x in variants]
+    accelerations = [impl.forward_dynamics(robot, q, v, tau, forces=x, reference=reference) for x in variants]
     for r in accelerations[1:]:
         np.testing.assert_array_equal(r, accelerations[0])
-    assert not np.allclose(results[0], dyn.inverse_dynamics(robot, q, v, a))  # the force does act
+    assert not np.allclose(results[0], impl.inverse_dynamics(robot, q, v, a))  # the force does act
 
 
-def test_no_forces_zero_forces_and_an_empty_mapping_agree() -> None:
+@IMPLS
+def test_no_forces_zero_forces_and_an_empty_mapping_agree(impl: Any) -> None:
     robot = _robot("solo12")
     q, v, a, tau = _state(robot, np.random.default_rng(25))
-    base = dyn.inverse_dynamics(robot, q, v, a)
+    base = impl.inverse_dynamics(robot, q, v, a)
     for forces in ({}, {"FL_FOOT": np.zeros(6), "HR_FOOT": pin.Force.Zero()}):
         for reference in REFERENCES:
             np.testing.assert_allclose(
-                dyn.inverse_dynamics(robot, q, v, a, forces=forces, reference=reference), base, atol=1e-12
+                impl.inverse_dynamics(robot, q, v, a, forces=forces, reference=reference), base, atol=1e-12
             )
             np.testing.assert_allclose(
-                dyn.forward_dynamics(robot, q, v, tau, forces=forces, reference=reference),
-                dyn.forward_dynamics(robot, q, v, tau),
+                impl.forward_dynamics(robot, q, v, tau, forces=forces, reference=reference),
+                impl.forward_dynamics(robot, q, v, tau),
                 atol=1e-9,
             )
 
 
-def test_the_three_references_describe_the_same_physical_force() -> None:
+@IMPLS
+def test_the_three_references_describe_the_same_physical_force(impl: Any) -> None:
     """One push, described three ways: in the frame's axes (local: Rᵀf, Rᵀτ), with world axes at the frame's
     origin (local_world_aligned: f, τ), with world axes about the world origin (world: f, τ + p × f)."""
     robot = _robot("panda")
@@ -168,13 +188,14 @@ def test_the_three_references_describe_the_same_physical_force() -> None:
         "world": np.r_[f, m + np.cross(p, f)],
     }
     taus = [
-        dyn.inverse_dynamics(robot, q, v, a, forces={frame: x}, reference=r) for r, x in described.items()
+        impl.inverse_dynamics(robot, q, v, a, forces={frame: x}, reference=r) for r, x in described.items()
     ]
     for t in taus[1:]:
         np.testing.assert_allclose(t, taus[0], rtol=0, atol=1e-12)
 
 
-def test_the_weight_applied_at_the_centre_of_mass_cancels_gravity() -> None:
+@IMPLS
+def test_the_weight_applied_at_the_centre_of_mass_cancels_gravity(impl: Any) -> None:
     """A free body held by an upward force m g at its centre of mass (world axes) does not accelerate, whatever
     its orientation and spin (the cube's frame is at its centre of mass, and its inertia is isotropic)."""
     robot = _robot("free_cube")
@@ -184,9 +205,9 @@ def test_the_weight_applied_at_the_centre_of_mass_cancels_gravity() -> None:
         q = robot.random_configuration(rng)
         v = np.r_[np.zeros(3), rng.standard_normal(3)]  # spinning in place
         lift = {"cube": np.r_[0.0, 0.0, weight, 0.0, 0.0, 0.0]}
-        ddq = dyn.forward_dynamics(robot, q, v, np.zeros(6), forces=lift, reference="local_world_aligned")
+        ddq = impl.forward_dynamics(robot, q, v, np.zeros(6), forces=lift, reference="local_world_aligned")
         np.testing.assert_allclose(ddq, 0.0, atol=1e-12)
-        free = dyn.forward_dynamics(robot, q, v, np.zeros(6))
+        free = impl.forward_dynamics(robot, q, v, np.zeros(6))
         R = pin.Quaternion(q[3:]).matrix()
         np.testing.assert_allclose(
             R @ free[:3], [0.0, 0.0, -9.81], atol=1e-12
@@ -200,7 +221,9 @@ def test_simulate_reads_a_force_mapping_once() -> None:
     q0, v0 = robot.q0, np.array([0.1, 0.0, 0.0, 0.0, 0.3, 0.2])
     for reference in ("local", "world", "local_world_aligned"):
         forces = {"root_joint": np.array([0.0, 0.0, 5.0, 0.1, 0.0, 0.0])}
-        before = dyn.simulate(robot, q0, v0, None, 1e-3, 0.05, forces=dict(forces), reference=reference)
+        before = dyn.simulate(
+            robot, q0, v0, None, dt=1e-3, duration=0.05, forces=dict(forces), reference=reference
+        )
 
         def mutate(
             t: float, q: np.ndarray, v: np.ndarray, forces: dict[str, np.ndarray] = forces
@@ -208,7 +231,9 @@ def test_simulate_reads_a_force_mapping_once() -> None:
             forces["root_joint"] *= 2.0  # in place: the snapshot must not share the array
             return np.zeros(6)
 
-        during = dyn.simulate(robot, q0, v0, mutate, 1e-3, 0.05, forces=forces, reference=reference)
+        during = dyn.simulate(
+            robot, q0, v0, mutate, dt=1e-3, duration=0.05, forces=forces, reference=reference
+        )
         np.testing.assert_array_equal(during.q, before.q)
 
 
@@ -221,8 +246,8 @@ def test_step_functions_pass_their_time_to_time_varying_forces() -> None:
         return {"root_joint": np.array([0.0, 0.0, t, 0.0, 0.0, 0.0])}
 
     zero = np.zeros(6)
-    dyn.rk4(robot, robot.q0, zero, zero, 0.1, forces=push, t=2.0)
+    dyn.rk4(robot, robot.q0, zero, zero, dt=0.1, forces=push, t=2.0)
     assert seen == pytest.approx([2.0, 2.05, 2.05, 2.1])
     seen.clear()
-    dyn.semi_implicit_euler(robot, robot.q0, zero, zero, 0.1, forces=push, t=3.0)
+    dyn.semi_implicit_euler(robot, robot.q0, zero, zero, dt=0.1, forces=push, t=3.0)
     assert seen == [3.0]

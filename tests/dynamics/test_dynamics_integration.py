@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
 
 import numpy as np
 import pinocchio as pin
@@ -78,9 +79,11 @@ def _convergence_ratios(name: str, integrator: str, dts: tuple[float, ...], dura
         q0, v0 = _pendulum_state(robot, (1.0, -0.5), (0.0, 0.0))
     else:
         q0, v0 = _tumbling(robot, 3)
-    ref = dyn.simulate(robot, q0, v0, None, dts[-1] / 8, duration, integrator="rk4")
+    ref = dyn.simulate(robot, q0, v0, None, dt=dts[-1] / 8, duration=duration, integrator="rk4")
     errors = [
-        _max_error(robot, dyn.simulate(robot, q0, v0, None, dt, duration, integrator=integrator), ref)
+        _max_error(
+            robot, dyn.simulate(robot, q0, v0, None, dt=dt, duration=duration, integrator=integrator), ref
+        )
         for dt in dts
     ]
     return [errors[i] / errors[i + 1] for i in range(len(errors) - 1)]
@@ -122,12 +125,12 @@ def test_one_step_functions_are_the_steps_of_simulate(name: str) -> None:
     q, v, tau = robot.random_configuration(rng), rng.standard_normal(robot.nv), rng.standard_normal(robot.nv)
     dt = 1e-3
     for step, integrator in ((dyn.rk4, "rk4"), (dyn.semi_implicit_euler, "semi_implicit_euler")):
-        q1, v1 = step(robot, q, v, tau, dt)
-        traj = dyn.simulate(robot, q, v, tau, dt, dt, integrator=integrator)
+        q1, v1 = step(robot, q, v, tau, dt=dt)
+        traj = dyn.simulate(robot, q, v, tau, dt=dt, duration=dt, integrator=integrator)
         np.testing.assert_allclose(traj.q[1], pin.normalize(robot.model, q1), atol=1e-15)
         np.testing.assert_array_equal(traj.v[1], v1)
     # semi-implicit Euler by hand: q̇' = q̇ + Δt ABA(q, q̇, τ), q' = q ⊕ Δt q̇'
-    q1, v1 = dyn.semi_implicit_euler(robot, q, v, tau, dt)
+    q1, v1 = dyn.semi_implicit_euler(robot, q, v, tau, dt=dt)
     v_expected = v + dt * dyn.forward_dynamics(robot, q, v, tau)
     np.testing.assert_allclose(v1, v_expected, atol=1e-13)
     np.testing.assert_allclose(q1, pin.integrate(robot.model, q, dt * v_expected), atol=1e-15)
@@ -140,21 +143,21 @@ def test_step_functions_take_external_forces(reference: str) -> None:
     q, v, tau = robot.random_configuration(rng), rng.standard_normal(9), rng.standard_normal(9)
     forces = {"panda_hand": 10 * rng.standard_normal(6), "panda_link3": 10 * rng.standard_normal(6)}
     dt = 1e-3
-    _, v1 = dyn.semi_implicit_euler(robot, q, v, tau, dt, forces=forces, reference=reference)
+    _, v1 = dyn.semi_implicit_euler(robot, q, v, tau, dt=dt, forces=forces, reference=reference)
     ddq = dyn.forward_dynamics(robot, q, v, tau, forces=forces, reference=reference)
     np.testing.assert_allclose(v1, v + dt * ddq, atol=1e-12)
     # RK4 with the forces differs from RK4 without, and agrees with simulate given the same forces
-    _, v4 = dyn.rk4(robot, q, v, tau, dt, forces=forces, reference=reference)
-    traj = dyn.simulate(robot, q, v, tau, dt, dt, forces=forces, reference=reference)
+    _, v4 = dyn.rk4(robot, q, v, tau, dt=dt, forces=forces, reference=reference)
+    traj = dyn.simulate(robot, q, v, tau, dt=dt, duration=dt, forces=forces, reference=reference)
     np.testing.assert_allclose(traj.v[1], v4, atol=1e-12)
-    assert not np.allclose(v4, dyn.rk4(robot, q, v, tau, dt)[1], atol=1e-6)
+    assert not np.allclose(v4, dyn.rk4(robot, q, v, tau, dt=dt)[1], atol=1e-6)
 
 
 def test_double_pendulum_conserves_energy_under_rk4() -> None:
     """Passive double pendulum, 10 s at dt = 1e-3: measured max |E − E₀| = 7.7e-10 J (E₀ = −6.78 J)."""
     robot = _robot("planar_double_pendulum")
     q0, v0 = _pendulum_state(robot, (1.2, 0.0), (0.5, 0.0))
-    traj = dyn.simulate(robot, q0, v0, None, 1e-3, 10.0)
+    traj = dyn.simulate(robot, q0, v0, None, dt=1e-3, duration=10.0)
     assert traj.success
     E = _energies(robot, traj)
     assert E[0] == pytest.approx(-6.7761, abs=1e-4)
@@ -168,7 +171,7 @@ def test_panda_passive_fall_conserves_energy() -> None:
     rng = np.random.default_rng(31)
     for _ in range(2):
         q0, v0 = robot.random_configuration(rng), 0.5 * rng.standard_normal(robot.nv)
-        traj = dyn.simulate(robot, q0, v0, None, 1e-3, 1.0)
+        traj = dyn.simulate(robot, q0, v0, None, dt=1e-3, duration=1.0)
         E = _energies(robot, traj)
         assert np.abs(E - E[0]).max() < 4e-5
         assert np.abs(traj.v).max() > 10.0  # a real fall, not a robot at rest
@@ -181,7 +184,7 @@ def test_free_body_centre_of_mass_falls_at_g_and_angular_momentum_is_conserved(n
     robot = _robot(name)
     model, data = robot.model, robot.model.createData()
     q0, v0 = _tumbling(robot, 7)
-    traj = dyn.simulate(robot, q0, v0, None, 1e-3, 2.0)
+    traj = dyn.simulate(robot, q0, v0, None, dt=1e-3, duration=2.0)
     pin.centerOfMass(model, data, q0, v0)
     c0, cdot0 = data.com[0].copy(), data.vcom[0].copy()
     Y = model.inertias[1]
@@ -206,7 +209,7 @@ def test_semi_implicit_euler_energy_error_stays_bounded_on_a_pendulum() -> None:
     robot = _robot("single_pendulum")
     assert robot.nv == 1
     q0, v0 = _pendulum_state(robot, (2.5,), (0.0,))
-    traj = dyn.simulate(robot, q0, v0, None, 1e-2, 100.0, integrator="semi_implicit_euler")
+    traj = dyn.simulate(robot, q0, v0, None, dt=1e-2, duration=100.0, integrator="semi_implicit_euler")
     error = _energies(robot, traj) - dyn.mechanical_energy(robot, q0, v0)
     windows = np.array_split(error, 5)
     peaks = [np.abs(w).max() for w in windows]
@@ -223,7 +226,10 @@ def test_semi_implicit_euler_energy_drift_on_the_double_pendulum_is_first_order(
     drifts = []
     for dt in (4e-3, 2e-3):
         error = (
-            _energies(robot, dyn.simulate(robot, q0, v0, None, dt, 40.0, integrator="semi_implicit_euler"))
+            _energies(
+                robot,
+                dyn.simulate(robot, q0, v0, None, dt=dt, duration=40.0, integrator="semi_implicit_euler"),
+            )
             - E0
         )
         first, *_, last = np.array_split(error, 4)
@@ -244,7 +250,7 @@ def test_pd_controller_with_gravity_compensation_converges() -> None:
     def controller(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         return Kp * pin.difference(model, q, target) - Kd * v + dyn.gravity(robot, q)
 
-    traj = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), controller, 2e-3, 3.0)
+    traj = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), controller, dt=2e-3, duration=3.0)
     assert traj.success
     errors = [np.abs(pin.difference(model, q, target)).max() for q in traj.q]
     assert errors[0] > 0.5
@@ -258,7 +264,7 @@ def test_pd_controller_with_gravity_compensation_converges() -> None:
 def test_trajectory_shape_times_and_read_only_arrays() -> None:
     robot = _robot("solo12")
     dt = 1e-3
-    traj = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), None, dt, 0.05)
+    traj = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), None, dt=dt, duration=0.05)
     assert traj.success and "50 steps" in traj.reason
     assert traj.integrator == "rk4" and traj.dt == dt
     assert len(traj) == 51
@@ -277,12 +283,12 @@ def test_trajectory_shape_times_and_read_only_arrays() -> None:
         traj.success = False  # type: ignore[misc]
     # a duration that is not a multiple of dt: ⌈duration/dt⌉ steps, the last sample after the duration
     odd = dyn.simulate(
-        robot, robot.q0, np.zeros(robot.nv), None, dt, 0.0105, integrator="semi_implicit_euler"
+        robot, robot.q0, np.zeros(robot.nv), None, dt=dt, duration=0.0105, integrator="semi_implicit_euler"
     )
     assert len(odd) == 12 and odd.t[-1] == pytest.approx(0.011) and odd.integrator == "semi_implicit_euler"
     # a duration shorter than dt still takes one step; the constant-torque controller form
     tau = np.full(robot.nv, 0.1)
-    short = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), tau, dt, 1e-4)
+    short = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), tau, dt=dt, duration=1e-4)
     assert len(short) == 2
     np.testing.assert_array_equal(short.tau, np.tile(tau, (2, 1)))
 
@@ -298,7 +304,9 @@ def test_a_diverging_simulation_stops_with_success_false(integrator: str) -> Non
     def stiff(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         return 1e6 * pin.difference(model, q, target) - 1e3 * v
 
-    traj = dyn.simulate(robot, robot.q0, np.zeros(robot.nv), stiff, 0.05, 5.0, integrator=integrator)
+    traj = dyn.simulate(
+        robot, robot.q0, np.zeros(robot.nv), stiff, dt=0.05, duration=5.0, integrator=integrator
+    )
     assert not traj.success
     assert "diverged" in traj.reason and "max_speed" in traj.reason and "step too large" in traj.reason
     assert 1 <= len(traj) < 101 and np.abs(traj.v).max() <= 1e4
@@ -323,7 +331,9 @@ def test_time_varying_forces_through_a_callable() -> None:
         return None if t == 0.0 else {"cube": np.array([0.0, 0.0, m * G * t, 0.0, 0.0, 0.0])}
 
     dt = 0.01
-    traj = dyn.simulate(robot, q0, v0, None, dt, 1.0, forces=push, reference="local_world_aligned")
+    traj = dyn.simulate(
+        robot, q0, v0, None, dt=dt, duration=1.0, forces=push, reference="local_world_aligned"
+    )
     c0 = dyn.center_of_mass(robot, q0)
     cdot0 = pin.XYZQUATToSE3(q0).rotation @ v0[:3]  # the cube's frame is at its centre of mass
     for t, q in zip(traj.t, traj.q, strict=True):
@@ -343,7 +353,9 @@ def test_constant_forces_in_simulate() -> None:
     brick = _robot("brick")
     q0, v0 = _tumbling(brick, 42)
     lift = {"cube": np.array([0.0, 0.0, dyn.total_mass(brick) * G, 0.0, 0.0, 0.0])}
-    traj = dyn.simulate(brick, q0, v0, None, 1e-3, 1.0, forces=lift, reference="local_world_aligned")
+    traj = dyn.simulate(
+        brick, q0, v0, None, dt=1e-3, duration=1.0, forces=lift, reference="local_world_aligned"
+    )
     c0, cdot0 = dyn.center_of_mass(brick, q0), pin.XYZQUATToSE3(q0).rotation @ v0[:3]
     for t, q in zip(traj.t, traj.q, strict=True):
         np.testing.assert_allclose(
@@ -354,7 +366,7 @@ def test_constant_forces_in_simulate() -> None:
     R0 = pin.XYZQUATToSE3(q0).rotation
     v0 = np.r_[R0.T @ np.array([0.3, 0.0, 0.0]), np.zeros(3)]  # translating, not turning
     body_lift = {"cube": np.r_[R0.T @ lift["cube"][:3], np.zeros(3)]}
-    traj = dyn.simulate(cube, q0, v0, None, 1e-3, 1.0, forces=body_lift, reference="local")
+    traj = dyn.simulate(cube, q0, v0, None, dt=1e-3, duration=1.0, forces=body_lift, reference="local")
     for t, q in zip(traj.t, traj.q, strict=True):
         np.testing.assert_allclose(
             q[:3], q0[:3] + np.array([0.3, 0.0, 0.0]) * t, rtol=0, atol=2e-13
@@ -375,17 +387,17 @@ def test_the_acceleration_hook_replaces_aba() -> None:
         return dyn.forward_dynamics(robot, q, v, tau - c * v)
 
     hooked = dyn.simulate(
-        robot, q0, v0, None, 1e-3, 2.0, integrator="semi_implicit_euler", acceleration=damped
+        robot, q0, v0, None, dt=1e-3, duration=2.0, integrator="semi_implicit_euler", acceleration=damped
     )
     assert len(calls) == 2000 and calls[1][0] == pytest.approx(1e-3)
     assert all(np.all(tau == 0.0) for _, tau in calls)
     controlled = dyn.simulate(
-        robot, q0, v0, lambda t, q, v: -c * v, 1e-3, 2.0, integrator="semi_implicit_euler"
+        robot, q0, v0, lambda t, q, v: -c * v, dt=1e-3, duration=2.0, integrator="semi_implicit_euler"
     )
     np.testing.assert_allclose(hooked.q, controlled.q, atol=1e-14)
     np.testing.assert_allclose(hooked.v, controlled.v, atol=1e-14)
     calls.clear()
-    traj = dyn.simulate(robot, q0, v0, None, 1e-3, 5.0, acceleration=damped)
+    traj = dyn.simulate(robot, q0, v0, None, dt=1e-3, duration=5.0, acceleration=damped)
     assert len(calls) == 4 * 5000
     E = _energies(robot, traj)
     assert np.all(np.diff(E) < 1e-12)
@@ -400,8 +412,8 @@ def test_the_acceleration_hook_and_forces_conflict() -> None:
             robot.q0,
             np.zeros(6),
             None,
-            1e-3,
-            0.01,
+            dt=1e-3,
+            duration=0.01,
             forces={"cube": np.zeros(6)},
             acceleration=lambda t, q, v, tau: np.zeros(6),
         )
@@ -416,13 +428,15 @@ def test_the_speed_bound_stops_a_divergence_before_overflow() -> None:
     def stiff(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         return 1e6 * (target - q) - 1e3 * v
 
-    tight = dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, 0.05, 1.0, integrator="semi_implicit_euler")
+    tight = dyn.simulate(
+        robot, np.zeros(2), np.zeros(2), stiff, dt=0.05, duration=1.0, integrator="semi_implicit_euler"
+    )
     assert not tight.success and len(tight) == 1 and "max_speed = 10000" in tight.reason
     # the same controller with a fine step is stable and converges
-    fine = dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, 1e-5, 0.05)
+    fine = dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, dt=1e-5, duration=0.05)
     assert fine.success and np.abs(fine.q[-1] - target).max() < 1e-2
     with pytest.raises(InvalidArgument, match="max_speed"):
-        dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, 0.05, 1.0, max_speed=0.0)
+        dyn.simulate(robot, np.zeros(2), np.zeros(2), stiff, dt=0.05, duration=1.0, max_speed=0.0)
 
 
 def test_an_acceleration_hook_that_reuses_its_buffer_is_integrated_right() -> None:
@@ -436,6 +450,36 @@ def test_an_acceleration_hook_that_reuses_its_buffer_is_integrated_right() -> No
         buffer[:] = pin.aba(robot.model, robot.data, q, v, tau)
         return buffer
 
-    plain = dyn.simulate(robot, q0, np.zeros(2), None, 1e-3, 0.5)
-    hooked = dyn.simulate(robot, q0, np.zeros(2), None, 1e-3, 0.5, acceleration=reusing)
+    plain = dyn.simulate(robot, q0, np.zeros(2), None, dt=1e-3, duration=0.5)
+    hooked = dyn.simulate(robot, q0, np.zeros(2), None, dt=1e-3, duration=0.5, acceleration=reusing)
     np.testing.assert_array_equal(hooked.q, plain.q)
+
+
+def test_time_steps_and_durations_are_keyword_only() -> None:
+    """``dt`` and ``duration`` are keyword-only (and required) in simulate and in the one-step integrators: the
+    old positional calls raise TypeError instead of silently reading a step as a duration."""
+    robot = cached_robot("planar_2r")
+    q, zero = robot.q0, np.zeros(robot.nv)
+    with pytest.raises(TypeError):
+        dyn.simulate(robot, q, zero, None, 1e-3, 0.01)  # type: ignore[call-arg]
+    with pytest.raises(TypeError):
+        dyn.simulate(robot, q, zero, None, 1e-3, duration=0.01)  # type: ignore[call-arg]
+    with pytest.raises(TypeError):
+        dyn.simulate(robot, q, zero, None, duration=0.01)  # type: ignore[call-arg]
+    with pytest.raises(TypeError):
+        dyn.simulate(robot, q, zero, None, dt=1e-3)  # type: ignore[call-arg]
+    for step in (dyn.rk4, dyn.semi_implicit_euler):
+        with pytest.raises(TypeError):
+            step(robot, q, zero, zero, 1e-3)  # type: ignore[call-arg]
+        with pytest.raises(TypeError):
+            step(robot, q, zero, zero)  # type: ignore[call-arg]
+    keyword_only = inspect.Parameter.KEYWORD_ONLY
+    params = inspect.signature(dyn.simulate).parameters
+    assert list(params)[:4] == ["robot", "q0", "v0", "controller"]
+    assert params["dt"].kind == params["duration"].kind == keyword_only
+    for step in (dyn.rk4, dyn.semi_implicit_euler):
+        assert list(inspect.signature(step).parameters)[:4] == ["robot", "q", "v", "tau"]
+        assert inspect.signature(step).parameters["dt"].kind == keyword_only
+    traj = dyn.simulate(robot, q, zero, None, dt=1e-3, duration=0.01)
+    assert len(traj) == 11 and traj.dt == 1e-3
+    np.testing.assert_array_equal(dyn.rk4(robot, q, zero, zero, dt=1e-3)[0], traj.q[1])

@@ -9,6 +9,7 @@ seeds (or more, as stated) of the fixture's sampling, not only on the fixture's 
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import Any
 
@@ -18,8 +19,10 @@ import pytest
 from conftest import AXIS, cached_robot, every_joint_kind
 
 import robokit
+from robokit import dynamics as dyn
 from robokit.errors import (
     DimensionError,
+    FrameNotFound,
     InvalidArgument,
     NonFiniteInput,
     SingularMassMatrix,
@@ -61,10 +64,26 @@ def derivative(robot: robokit.Robot, f: Callable[[np.ndarray], Any], q: np.ndarr
     return (4 * central(h / 2) - central(h)) / 3
 
 
-def forces(robot: robokit.Robot, rng: np.random.Generator) -> tuple[list[np.ndarray], list[pin.Force]]:
-    """Random external forces, one per joint (LOCAL frames), as arrays and as pin.Force."""
-    f = [rng.normal(size=6) * 5 for _ in range(robot.model.njoints)]
-    return f, [pin.Force(x) for x in f]
+REFERENCES = ["local", "world", "local_world_aligned"]
+
+
+def joint_frames(robot: robokit.Robot) -> dict[int, int]:
+    """joint → index of its own frame (type JOINT, at the joint: placement identity)."""
+    out: dict[int, int] = {}
+    for fid, frame in enumerate(robot.model.frames):
+        if frame.type == pin.FrameType.JOINT and frame.parentJoint > 0:
+            out.setdefault(frame.parentJoint, fid)
+    assert len(out) == robot.model.njoints - 1
+    assert all(robot.model.frames[fid].placement == pin.SE3.Identity() for fid in out.values())
+    return out
+
+
+def forces(robot: robokit.Robot, rng: np.random.Generator) -> tuple[dict[int, np.ndarray], list[pin.Force]]:
+    """Random external forces, one on each joint's own frame: as the ``{frame index: (6,)}`` mapping that both
+    layers take, and as Pinocchio's fext (the same forces, LOCAL joint frames, universe zero)."""
+    frames = joint_frames(robot)
+    f = {j: rng.normal(size=6) * 5 for j in range(1, robot.model.njoints)}
+    return {frames[j]: x for j, x in f.items()}, [pin.Force.Zero()] + [pin.Force(f[j]) for j in sorted(f)]
 
 
 def samples(name: str, rng: np.random.Generator) -> list[tuple[np.ndarray, ...]]:
@@ -89,6 +108,7 @@ def build_tree(kinds: list[pin.JointModel], seed: int = 7) -> robokit.Robot:
         branch = branch[: branch.index(parent) + 1]
         placement = pin.SE3(pin.exp3(gen.normal(size=3)), gen.normal(size=3) * 0.3)
         jid = model.addJoint(parent, jm, placement, f"j{i}")
+        model.addJointFrame(jid)  # a frame at the joint, to apply forces on (as a URDF's joints have)
         branch.append(jid)
         A = gen.normal(size=(3, 3))
         inertia = pin.Inertia(
@@ -118,18 +138,24 @@ def check_against_pinocchio(robot: robokit.Robot, cases: list[tuple[np.ndarray, 
     for q, v, a, tau in cases:
         f, F = forces(robot, rng)
         assert rel_err(td.inverse_dynamics(robot, q, v, a), pin.rnea(model, data, q, v, a)) < EXACT
-        assert rel_err(td.inverse_dynamics(robot, q, v, a, fext=f), pin.rnea(model, data, q, v, a, F)) < EXACT
-        assert rel_err(td.inverse_dynamics(robot, q, v, a, fext=F), pin.rnea(model, data, q, v, a, F)) < EXACT
+        tau_f = pin.rnea(model, data, q, v, a, F)
+        assert rel_err(td.inverse_dynamics(robot, q, v, a, forces=f), tau_f) < EXACT
+        as_pin = {k: pin.Force(x) for k, x in f.items()}
+        assert rel_err(td.inverse_dynamics(robot, q, v, a, forces=as_pin), tau_f) < EXACT
+        for reference in REFERENCES:  # the frame → joint conversion, against Pinocchio's rnea with its fext
+            fext = dyn.joint_forces(robot, q, f, reference)
+            got = td.inverse_dynamics(robot, q, v, a, forces=f, reference=reference)
+            assert rel_err(got, pin.rnea(model, data, q, v, a, fext)) < EXACT
         assert rel_err(td.mass_matrix(robot, q), pin.crba(model, data, q)) < EXACT
         assert rel_err(td.nonlinear_effects(robot, q, v), pin.nonLinearEffects(model, data, q, v)) < EXACT
         assert rel_err(td.gravity(robot, q), pin.computeGeneralizedGravity(model, data, q)) < EXACT
         assert rel_err(td.coriolis_matrix(robot, q, v), pin.computeCoriolisMatrix(model, data, q, v)) < EXACT
         ddq = pin.aba(model, data, q, v, tau, F)
-        assert rel_err(td.articulated_body(robot, q, v, tau, fext=f), ddq) < EXACT
-        assert rel_err(td.forward_dynamics(robot, q, v, tau, fext=f), ddq) < EXACT
+        assert rel_err(td.forward_dynamics(robot, q, v, tau, forces=f), ddq) < EXACT
+        assert rel_err(td.forward_dynamics_naive(robot, q, v, tau, forces=f), ddq) < EXACT
         ddq0 = pin.aba(model, data, q, v, tau)
-        assert rel_err(td.articulated_body(robot, q, v, tau), ddq0) < EXACT
         assert rel_err(td.forward_dynamics(robot, q, v, tau), ddq0) < EXACT
+        assert rel_err(td.forward_dynamics_naive(robot, q, v, tau), ddq0) < EXACT
         assert rel_err(td.potential_energy(robot, q), pin.computePotentialEnergy(model, data, q)) < EXACT
         assert rel_err(td.center_of_mass(robot, q), pin.centerOfMass(model, data, q)) < EXACT
         # ½ q̇ᵀ M q̇ rather than pin.computeKineticEnergy: see test_kinetic_energy_armature_quirk
@@ -284,32 +310,32 @@ def test_aba_inverts_rnea(name: str, rng: np.random.Generator) -> None:
     robot = cached_robot(name)
     for q, v, _, tau in samples(name, rng):
         f, _ = forces(robot, rng)
-        ddq = td.articulated_body(robot, q, v, tau, fext=f)
-        assert rel_err(td.inverse_dynamics(robot, q, v, ddq, fext=f), tau) < ROUND_TRIP
-        assert rel_err(td.forward_dynamics(robot, q, v, tau, fext=f), ddq) < EXACT
+        ddq = td.forward_dynamics(robot, q, v, tau, forces=f)
+        assert rel_err(td.inverse_dynamics(robot, q, v, ddq, forces=f), tau) < ROUND_TRIP
+        assert rel_err(td.forward_dynamics_naive(robot, q, v, tau, forces=f), ddq) < EXACT
         M = td.mass_matrix(robot, q)
-        bias = td.inverse_dynamics(robot, q, v, np.zeros(robot.model.nv), fext=f)
+        bias = td.inverse_dynamics(robot, q, v, np.zeros(robot.model.nv), forces=f)
         assert rel_err(M @ ddq + bias, tau) < ROUND_TRIP
 
 
-def test_fext_is_minus_jacobian_transpose_force(rng: np.random.Generator) -> None:
-    """A force fᵢ in joint i's LOCAL frame enters τ as −Jᵢᵀ fᵢ (Jᵢ the LOCAL joint Jacobian)."""
+def test_forces_are_minus_jacobian_transpose_force(rng: np.random.Generator) -> None:
+    """A force fᵢ on joint i's own frame (LOCAL) enters τ as −Jᵢᵀ fᵢ (Jᵢ the LOCAL joint Jacobian)."""
     robot = cached_robot("talos")
     model, data = robot.model, robot.model.createData()
     q, v, a = robot.random_configuration(rng), rng.normal(size=model.nv), rng.normal(size=model.nv)
-    f, _ = forces(robot, rng)
+    f, F = forces(robot, rng)
     pin.computeJointJacobians(model, data, q)
     expected = td.inverse_dynamics(robot, q, v, a) - sum(
-        pin.getJointJacobian(model, data, i, pin.LOCAL).T @ f[i] for i in range(1, model.njoints)
+        pin.getJointJacobian(model, data, i, pin.LOCAL).T @ F[i].vector for i in range(1, model.njoints)
     )
-    assert rel_err(td.inverse_dynamics(robot, q, v, a, fext=f), expected) < EXACT
-    f_universe = [x.copy() for x in f]
-    f_universe[0] = rng.normal(size=6) * 100  # the universe's entry is ignored
+    assert rel_err(td.inverse_dynamics(robot, q, v, a, forces=f), expected) < EXACT
+    on_universe = {**f, 0: rng.normal(size=6) * 100}  # frame 0 is the universe's: it does not move
     np.testing.assert_array_equal(
-        td.inverse_dynamics(robot, q, v, a, fext=f_universe), td.inverse_dynamics(robot, q, v, a, fext=f)
+        td.inverse_dynamics(robot, q, v, a, forces=on_universe), td.inverse_dynamics(robot, q, v, a, forces=f)
     )
+    by_name = {model.frames[k].name: x.tolist() for k, x in f.items()}  # names and lists work as well
     np.testing.assert_array_equal(
-        td.inverse_dynamics(robot, q, v, a, fext=np.array(f)), td.inverse_dynamics(robot, q, v, a, fext=f)
+        td.inverse_dynamics(robot, q, v, a, forces=by_name), td.inverse_dynamics(robot, q, v, a, forces=f)
     )
 
 
@@ -491,8 +517,8 @@ def test_q_dependent_subspace_unsupported(joint: pin.JointModel) -> None:
         lambda: td.nonlinear_effects(robot, q, v),
         lambda: td.gravity(robot, q),
         lambda: td.coriolis_matrix(robot, q, v),
+        lambda: td.forward_dynamics_naive(robot, q, v, v),
         lambda: td.forward_dynamics(robot, q, v, v),
-        lambda: td.articulated_body(robot, q, v, v),
         lambda: td.kinetic_energy(robot, q, v),
     ]
     for call in calls:
@@ -514,8 +540,8 @@ def _all_calls(robot: robokit.Robot) -> dict[str, Callable[..., object]]:
         "inverse_dynamics": lambda q, v, a: td.inverse_dynamics(robot, q, v, a),
         "nonlinear_effects": lambda q, v, a: td.nonlinear_effects(robot, q, v),
         "coriolis_matrix": lambda q, v, a: td.coriolis_matrix(robot, q, v),
+        "forward_dynamics_naive": lambda q, v, a: td.forward_dynamics_naive(robot, q, v, a),
         "forward_dynamics": lambda q, v, a: td.forward_dynamics(robot, q, v, a),
-        "articulated_body": lambda q, v, a: td.articulated_body(robot, q, v, a),
         "kinetic_energy": lambda q, v, a: td.kinetic_energy(robot, q, v),
         "mass_matrix": lambda q, v, a: td.mass_matrix(robot, q),
         "gravity": lambda q, v, a: td.gravity(robot, q),
@@ -533,11 +559,11 @@ def test_bad_sizes_and_non_finite(name: str) -> None:
         "inverse_dynamics",
         "nonlinear_effects",
         "coriolis_matrix",
+        "forward_dynamics_naive",
         "forward_dynamics",
-        "articulated_body",
         "kinetic_energy",
     }
-    takes_a = {"inverse_dynamics", "forward_dynamics", "articulated_body"}
+    takes_a = {"inverse_dynamics", "forward_dynamics_naive", "forward_dynamics"}
     for fname, call in _all_calls(robot).items():
         with pytest.raises(DimensionError) as err:
             call(np.zeros(nq + 1), v, v)
@@ -562,25 +588,35 @@ def test_bad_sizes_and_non_finite(name: str) -> None:
 
 
 @pytest.mark.parametrize(
-    "fn", [td.inverse_dynamics, td.forward_dynamics, td.articulated_body], ids=lambda f: f.__name__
+    "fn",
+    [
+        dyn.inverse_dynamics,
+        dyn.forward_dynamics,
+        td.inverse_dynamics,
+        td.forward_dynamics_naive,
+        td.forward_dynamics,
+    ],
+    ids=lambda f: f"{f.__module__.split('.')[1]}.{f.__name__}",
 )
-def test_bad_fext(fn: Callable[..., np.ndarray]) -> None:
+def test_bad_forces(fn: Callable[..., np.ndarray]) -> None:
+    """The same errors from both layers: ``forces`` must be a mapping frame → six finite numbers."""
     robot = cached_robot("panda")
-    q, v, nj = robot.q0, np.zeros(robot.model.nv), robot.model.njoints
-    good = [np.zeros(6) for _ in range(nj)]
-    with pytest.raises(DimensionError) as err:
-        fn(robot, q, v, v, fext=good[:-1])  # the universe's entry forgotten
-    assert (err.value.expected, err.value.received) == ((nj,), (nj - 1,))
-    with pytest.raises(DimensionError, match=r"fext\[3\]"):
-        fn(robot, q, v, v, fext=[*good[:3], np.zeros(3), *good[4:]])
-    with pytest.raises(DimensionError):
-        fn(robot, q, v, v, fext=np.zeros((nj, 7)))
-    bad = [x.copy() for x in good]
-    bad[2][4] = np.nan
-    with pytest.raises(NonFiniteInput, match=r"fext\[2\]"):
-        fn(robot, q, v, v, fext=bad)
-    with pytest.raises(InvalidArgument, match="one per joint"):
-        fn(robot, q, v, v, fext=3.0)
+    q, v = robot.q0, np.zeros(robot.model.nv)
+    with pytest.raises(InvalidArgument, match="forces: expected a mapping"):
+        fn(robot, q, v, v, forces=[np.zeros(6)] * robot.model.njoints)  # the old per-joint list
+    with pytest.raises(InvalidArgument, match="forces: expected a mapping"):
+        fn(robot, q, v, v, forces=3.0)
+    with pytest.raises(DimensionError, match=r"forces\['panda_hand'\]"):
+        fn(robot, q, v, v, forces={"panda_hand": np.zeros(3)})
+    with pytest.raises(NonFiniteInput, match=r"forces\['panda_hand'\]"):
+        fn(robot, q, v, v, forces={"panda_hand": [0, 0, np.nan, 0, 0, 0]})
+    with pytest.raises(FrameNotFound):
+        fn(robot, q, v, v, forces={"panda_handle": np.zeros(6)})
+    for bad in ("global", "LOCAL", None):
+        with pytest.raises(InvalidArgument, match="reference: expected one of"):
+            fn(robot, q, v, v, forces=None, reference=bad)  # checked even without forces
+    with pytest.raises(TypeError):
+        fn(robot, q, v, v, fext=[np.zeros(6)] * robot.model.njoints)  # the old keyword is gone
 
 
 def test_bad_closed_form_and_parameters() -> None:
@@ -662,7 +698,7 @@ def test_singular_mass_matrix_raises(
     q, v, tau = robot.random_configuration(rng), rng.normal(size=nv), rng.normal(size=nv)
     M = td.mass_matrix(robot, q)
     assert np.linalg.eigvalsh(M).min() < 1e-14 * np.abs(M).max()  # singular indeed
-    for fn in (td.forward_dynamics, td.articulated_body):
+    for fn in (td.forward_dynamics_naive, td.forward_dynamics):
         with pytest.raises(SingularMassMatrix, match=reason) as err:
             fn(robot, q, v, tau)
         assert err.value.joints == joints
@@ -685,8 +721,76 @@ def test_nearly_singular_mass_matrix_is_solved(
     for _ in range(3):
         q, v, tau = robot.random_configuration(rng), rng.normal(size=2), rng.normal(size=2)
         ddq = pin.aba(model, data, q, v, tau)
-        for fn in (td.forward_dynamics, td.articulated_body):
+        for fn in (td.forward_dynamics_naive, td.forward_dynamics):
             got = fn(robot, q, v, tau)
             # measured over 300 samples: ≤ 6e-16 against pin.aba, ≤ 3.1e-15 through RNEA (relative)
             assert rel_err(got, ddq) < EXACT
             assert rel_err(td.inverse_dynamics(robot, q, v, got), tau) < EXACT
+
+
+# -- one naming rule: the same concept has the same name and signature in both layers -----------------------
+
+#: The concepts that robokit.dynamics and robokit.textbook.dynamics both have.
+SHARED = [
+    "inverse_dynamics",
+    "forward_dynamics",
+    "mass_matrix",
+    "coriolis_matrix",
+    "gravity",
+    "nonlinear_effects",
+    "kinetic_energy",
+    "potential_energy",
+    "mechanical_energy",
+    "center_of_mass",
+    "total_mass",
+    "joint_forces",
+]
+
+
+def test_same_names_and_signatures_in_both_layers() -> None:
+    """Every public name the two layers share takes the same parameters (names, kinds, defaults, order);
+    ``forward_dynamics`` is ABA in both, the naive route has a name of its own."""
+    assert set(dyn.__all__) & set(td.__all__) == set(SHARED)
+    for name in SHARED:
+        fast, textbook = inspect.signature(getattr(dyn, name)), inspect.signature(getattr(td, name))
+        shape = [(p.name, p.kind, p.default) for p in fast.parameters.values()]
+        assert shape == [(p.name, p.kind, p.default) for p in textbook.parameters.values()], name
+    naive = inspect.signature(td.forward_dynamics_naive)
+    assert list(naive.parameters) == list(inspect.signature(td.forward_dynamics).parameters)
+    assert not hasattr(td, "articulated_body")
+
+
+def _shared_call(impl: Any, name: str, robot: robokit.Robot, state: tuple[np.ndarray, ...], f: dict) -> Any:
+    q, v, a, tau = state
+    calls: dict[str, Callable[[], Any]] = {
+        "inverse_dynamics": lambda: impl.inverse_dynamics(robot, q, v, a, forces=f, reference="world"),
+        "forward_dynamics": lambda: impl.forward_dynamics(
+            robot, q, v, tau, forces=f, reference="local_world_aligned"
+        ),
+        "mass_matrix": lambda: impl.mass_matrix(robot, q),
+        "coriolis_matrix": lambda: impl.coriolis_matrix(robot, q, v),
+        "gravity": lambda: impl.gravity(robot, q),
+        "nonlinear_effects": lambda: impl.nonlinear_effects(robot, q, v),
+        "kinetic_energy": lambda: impl.kinetic_energy(robot, q, v),
+        "potential_energy": lambda: impl.potential_energy(robot, q),
+        "mechanical_energy": lambda: impl.mechanical_energy(robot, q, v),
+        "center_of_mass": lambda: impl.center_of_mass(robot, q),
+        "total_mass": lambda: impl.total_mass(robot),
+        "joint_forces": lambda: [
+            np.asarray(getattr(x, "vector", x)) for x in impl.joint_forces(robot, q, f, "world")
+        ],
+    }
+    return calls[name]()
+
+
+@pytest.mark.parametrize("name", SHARED)
+@pytest.mark.parametrize("robot_name", ["panda", "solo12"])
+def test_both_layers_agree_through_the_same_call(
+    name: str, robot_name: str, rng: np.random.Generator
+) -> None:
+    """The same call, word for word, on robokit.dynamics and robokit.textbook.dynamics gives the same numbers."""
+    robot = cached_robot(robot_name)
+    state = samples(robot_name, rng)[-1]
+    f = {robot.frame_names[-1]: rng.normal(size=6) * 5, robot.frame_names[3]: rng.normal(size=6)}
+    fast, textbook = (_shared_call(impl, name, robot, state, f) for impl in (dyn, td))
+    assert rel_err(textbook, fast) < 1e-12
