@@ -71,7 +71,7 @@ def main() -> None:
     # the textbook Newton-Raphson (§4.1 as corrected) knows no joint limits
     starts = [robot.random_configuration(rng) for _ in range(10)]
     ours = [solve(robot, target, HAND, q0=q, rng=k) for k, q in enumerate(starts)]
-    plain = [textbook.inverse_kinematics(robot, target, HAND, q) for q in starts]
+    plain = [textbook.solve(robot, target, HAND, q0=q) for q in starts]
     beyond = [float(np.max(np.maximum(lower - r.q, r.q - upper))) for r in plain]
     # the Panda's joints are revolute: an angle beyond a limit may still be allowed modulo 2π
     wrapped = [lower + np.mod(r.q - lower, 2 * np.pi) for r in plain]

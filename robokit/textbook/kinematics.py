@@ -7,7 +7,14 @@ frames' parents and placements.
 
 Convention for Sᵢ (as in Pinocchio): Kᵢ(qᵢ)⁻¹ K̇ᵢ(qᵢ) = Sᵢ(qᵢ) vᵢ, the relative twist of the child expressed in
 the child joint frame; the notes write the parent-frame form K̇ᵢ Kᵢ⁻¹ (§3.2.2), equal for the revolute,
-prismatic and helical joints, different for the others. See :mod:`robokit.kinematics.joints`.
+prismatic and helical joints, different for the others. See :mod:`robokit.kinematics.joints`. The joint
+models and their motion subspaces per joint type are those of [Featherstone 2008], ch. 4 (Pinocchio's
+convention); the numbering of the tree, λ(i) the parent of joint i, is his too.
+
+Every formula of Chapter 2 used here (exp3 of (2.4.2), corrected, in Rodrigues' form; the quaternion's R_ε
+of §2.3.2; the homogeneous matrix, its inverse and composition of §2.6.2; the skew matrix and the adjoint
+[Murray, Li, Sastry 1994]) is the one of :mod:`robokit.textbook.spatial`, imported, not written again.
+Chapter 3 of the notes numbers no equation.
 """
 
 from __future__ import annotations
@@ -21,58 +28,13 @@ from robokit._validate import configuration, tangent
 from robokit.errors import UnsupportedJoint
 from robokit.kinematics.jacobian import reference_frame
 from robokit.kinematics.joints import joint_configuration, joint_model
+from robokit.textbook.spatial import _adjoint, _homogeneous, _quat_to_matrix, _rodrigues, _se3_inverse
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
 _E = np.eye(3)
 _AXES = {"X": _E[0], "Y": _E[1], "Z": _E[2]}
-
-
-# -- SO(3) / SE(3) helpers (Chapter 2) ----------------------------------------------------------------------
-
-
-def _skew(a: np.ndarray) -> np.ndarray:
-    """[a]ₓ, the 3×3 matrix with [a]ₓ b = a × b (§2.2)."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
-def _rodrigues(axis: np.ndarray, c: float, s: float) -> np.ndarray:
-    """Rotation of angle θ about the unit ``axis`` from c = cos θ, s = sin θ (Rodrigues, exp_so(3) of §2):
-    R = c I + s [a]ₓ + (1 − c) a aᵀ."""
-    return c * _E + s * _skew(axis) + (1.0 - c) * np.outer(axis, axis)
-
-
-def _quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """Rotation matrix of the unit quaternion w + x i + y j + z k (stored (x, y, z, w) in q)."""
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def _homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
-    M = np.eye(4)
-    M[:3, :3], M[:3, 3] = R, p
-    return M
-
-
-def _inverse(M: np.ndarray) -> np.ndarray:
-    """M⁻¹ = [Rᵀ, −Rᵀp; 0, 1]."""
-    R, p = M[:3, :3], M[:3, 3]
-    return _homogeneous(R.T, -R.T @ p)
-
-
-def _adjoint(M: np.ndarray) -> np.ndarray:
-    """The 6×6 adjoint Ad(M) = [R, [p]ₓR; 0, R] acting on twists [linear; angular] (§2.6)."""
-    R, p = M[:3, :3], M[:3, 3]
-    Ad = np.zeros((6, 6))
-    Ad[:3, :3] = Ad[3:, 3:] = R
-    Ad[:3, 3:] = _skew(p) @ R
-    return Ad
 
 
 def _revolute_subspace(axis: np.ndarray, pitch: float = 0.0) -> np.ndarray:
@@ -115,7 +77,7 @@ def _joint_kinematics(jm: pin.JointModel, qj: np.ndarray) -> tuple[np.ndarray, n
     if kind == "Spherical":  # SO(3) as a unit quaternion (x, y, z, w); vᵢ = angular velocity, child axes
         S = np.zeros((6, 3))
         S[3:] = _E
-        return _homogeneous(_quaternion_matrix(*qj), zero), S
+        return _homogeneous(_quat_to_matrix(qj), zero), S
     if kind == "SphericalZYX":  # R = Rz(q₀) Ry(q₁) Rx(q₂); vᵢ = (q̇₀, q̇₁, q̇₂)
         Rz, Ry, Rx = (_rodrigues(_E[k], np.cos(t), np.sin(t)) for k, t in zip((2, 1, 0), qj, strict=True))
         S = np.zeros((6, 3))
@@ -128,7 +90,7 @@ def _joint_kinematics(jm: pin.JointModel, qj: np.ndarray) -> tuple[np.ndarray, n
     if kind == "Translation":  # ℝ³
         return _homogeneous(_E, qj.copy()), np.vstack([_E, np.zeros((3, 3))])
     if kind == "FreeFlyer":  # SE(3) as (p, quaternion); vᵢ = body twist, so Sᵢ = I₆
-        return _homogeneous(_quaternion_matrix(*qj[3:]), qj[:3].copy()), np.eye(6)
+        return _homogeneous(_quat_to_matrix(qj[3:]), qj[:3].copy()), np.eye(6)
     if kind == "Universal":  # R = R(a₁, q₀) R(a₂, q₁); ω = R(a₂, q₁)ᵀ a₁ q̇₀ + a₂ q̇₁
         ext = jm.extract()
         a1, a2 = np.asarray(ext.axis1, dtype=float), np.asarray(ext.axis2, dtype=float)
@@ -156,7 +118,7 @@ def _joint_kinematics(jm: pin.JointModel, qj: np.ndarray) -> tuple[np.ndarray, n
             iq += sub.nq
             M = M @ placement.homogeneous @ Kk
             blocks.append((M, Sk))
-        S = np.hstack([_adjoint(_inverse(M) @ Mk) @ Sk for Mk, Sk in blocks])
+        S = np.hstack([_adjoint(_se3_inverse(M) @ Mk) @ Sk for Mk, Sk in blocks])
         return M, S
     raise UnsupportedJoint(
         f"robokit.textbook has no closed form for {jm.shortname()} joints "
@@ -169,9 +131,10 @@ def _joint_kinematics(jm: pin.JointModel, qj: np.ndarray) -> tuple[np.ndarray, n
 def joint_transform(robot: Robot, joint: str | int, q_joint: Any) -> np.ndarray:
     """Kᵢ(qᵢ) of §3.1.1 as a 4×4 homogeneous matrix, without the placement ⁱ⁻¹Pᵢ.
 
-    Closed forms: Rodrigues R = cos qᵢ I + sin qᵢ [a]ₓ + (1 − cos qᵢ) a aᵀ for a revolute joint (the notes'
-    matrix for a = e_z), a translation qᵢ a for a prismatic joint, exp_se(3)(qᵢ (h a, a)) for a helical one,
-    the quaternion's rotation matrix for spherical and free-flyer joints, and so on per joint type.
+    Closed forms: R = exp3(qᵢ a) = cos qᵢ I + sin qᵢ [a]ₓ + (1 − cos qᵢ) a aᵀ ((2.4.2) corrected, for a unit
+    axis a: Rodrigues' formula) for a revolute joint (the notes' matrix for a = e_z), a translation qᵢ a for
+    a prismatic joint, exp_se(3)(qᵢ (h a, a)) for a helical one, the quaternion's R_ε (§2.3.2) for spherical
+    and free-flyer joints, and so on per joint type [Featherstone 2008, ch. 4].
 
     Args:
         robot: the robot owning the joint.
@@ -189,7 +152,7 @@ def joint_motion_subspace(robot: Robot, joint: str | int, q_joint: Any) -> np.nd
     """Sᵢ(qᵢ) of §3.1.2, shape ``(6, nvᵢ)``: Kᵢ⁻¹ K̇ᵢ = Sᵢ vᵢ (child-frame twist [linear; angular]).
 
     Revolute: Sᵢ = [0; a] (the notes' (0, 0, 0, 0, 0, 1) for a = e_z); prismatic: [a; 0]; helical: [h a; a];
-    spherical: [0; I₃]; free-flyer: I₆; spherical ZYX and universal depend on qᵢ.
+    spherical: [0; I₃]; free-flyer: I₆; spherical ZYX and universal depend on qᵢ [Featherstone 2008, ch. 4].
     """
     _, jm = joint_model(robot, joint)
     return _joint_kinematics(jm, joint_configuration(jm, q_joint))[1]
@@ -245,7 +208,8 @@ def frame_jacobian(
 
     Correction of the notes: they print J(q) = [S₁(q₁) … Sₙ(qₙ)], but each Sⱼ is a twist in joint j's own
     frame, and twists in different frames cannot be added. Each block must first be transported into one
-    common frame by the adjoint of the joint placement:
+    common frame by the adjoint of the joint placement (the spatial manipulator Jacobian of
+    [Murray, Li, Sastry 1994], §3.4, with Sⱼ in place of the twists ξⱼ):
 
         ⁰J = [ Ad(⁰Mⱼ(q)) Sⱼ(qⱼ) ]_{j ∈ chain(f)}   (WORLD: spatial twist at the world origin),
         ᶠJ = Ad(⁰M_f)⁻¹ ⁰J                         (LOCAL),
@@ -268,7 +232,7 @@ def frame_jacobian(
     if rf == pin.WORLD:
         return J0
     oMf = oMi[fr.parentJoint] @ fr.placement.homogeneous
-    J_local = _adjoint(_inverse(oMf)) @ J0
+    J_local = _adjoint(_se3_inverse(oMf)) @ J0
     if rf == pin.LOCAL:
         return J_local
     R = oMf[:3, :3]

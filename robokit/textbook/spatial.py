@@ -3,7 +3,13 @@
 Same names and signatures as :mod:`robokit.spatial` (the fast path), but every SE(3) value is a 4×4 numpy
 homogeneous matrix (a ``pin.SE3`` argument is read through its ``homogeneous`` attribute). Conventions are
 those of the :mod:`robokit.spatial` docstring: quaternions (x, y, z, w), rpy = (roll γ, pitch β, yaw α),
-twists [v; w].
+twists [v; w]. A rotation argument is checked to lie in SO(3) as (2.2.1) defines it (RRᵀ = I₃, det R = +1,
+by :func:`robokit._validate.rotation`).
+
+Each formula of the textbook layer is written once, here: every public function checks its input and calls
+an unchecked core (``_skew``, ``_exp3``, ``_log3``, ``_homogeneous``, ``_se3_inverse``, ``_adjoint``,
+``_quat_to_matrix``, …) that :mod:`robokit.textbook.kinematics`, :mod:`robokit.textbook.ik` and
+:mod:`robokit.textbook.dynamics` reuse on arrays they have already checked.
 
 Where the notes' printed formula is wrong or breaks down numerically, this file keeps the corrected version
 and says so at the function (the printed versions, evaluated, live in ``robokit.errata``):
@@ -14,12 +20,14 @@ and says so at the function (the printed versions, evaluated, live in ``robokit.
   :func:`log3` uses a Taylor series near 0 and the symmetric part of R near π.
 - §2.6.3, exp: 1/‖w‖ must be 1/‖w‖²; log: ‖w‖ must be ‖w‖² (:func:`exp6`, :func:`log6`).
 - §2.3.1, rpy from R: the division by cos β fails at gimbal lock (:func:`matrix_to_rpy`).
-- §2.3.2, quaternion from R: the division by 4ε4 fails at angle π (:func:`matrix_to_quat`).
+- §2.3.2, quaternion from R: the division by 4ε4 fails at angle π (:func:`matrix_to_quat`, by Shepperd's
+  method [Shepperd 1978]).
 
 Near θ = 0 every coefficient such as sin θ/θ or (θ − sin θ)/θ³ is evaluated by its Taylor series (below
 θ = 1, where ten terms reach rounding error) instead of the closed form, which cancels catastrophically there.
 The Jacobians (:func:`jexp3`, …) are not in the notes; they are the standard closed-form right Jacobians of
-SO(3) and SE(3), in the convention Pinocchio uses (see :mod:`robokit.spatial.exp_log`).
+SO(3) and SE(3) [Barfoot 2017; Solà, Deray, Atchuthan 2018], in the convention Pinocchio uses (see
+:mod:`robokit.spatial.exp_log`). The adjoint is not in the notes either [Murray, Li, Sastry 1994].
 """
 
 from __future__ import annotations
@@ -265,7 +273,8 @@ def matrix_to_quat(R: Any, *, project: bool = False) -> np.ndarray:
     The notes print ε4 = ½√(1 + r11 + r22 + r33) and ε1 = (r32 − r23)/(4ε4), …, which divides by 0 at angle π
     (ε4 = 0) and loses precision near it. Shepperd's method computes first the largest of the four
     components from the diagonal (4ε_i² = 1 + 2 r_ii − tr R, 4ε4² = 1 + tr R) and the others from sums and
-    differences of off-diagonal pairs divided by it; the printed formula is the branch where ε4 is largest.
+    differences of off-diagonal pairs divided by it; the printed formula is the branch where ε4 is largest
+    [Shepperd 1978].
     """
     R = _validate.rotation(R, project=project)
     r11, r22, r33 = R[0, 0], R[1, 1], R[2, 2]
@@ -341,8 +350,16 @@ def _exp3(w: np.ndarray) -> np.ndarray:
     return np.eye(3) + _A(t) * W + _B(t) * (W @ W)
 
 
+def _rodrigues(k: np.ndarray, c: float, s: float) -> np.ndarray:
+    """exp3(θ k) for a unit axis ``k`` from c = cos θ and s = sin θ: R = c I + s [k]× + (1 − c) k kᵀ, i.e.
+    (2.4.2) corrected, I + sin θ k̂ + (1 − cos θ) k̂² with k̂² = k kᵀ − I (Rodrigues' formula). The form for
+    callers that hold (cos θ, sin θ) rather than θ — continuous and planar joints store them — or a fixed unit
+    axis (:mod:`robokit.textbook.kinematics`)."""
+    return c * np.eye(3) + s * _skew(k) + (1.0 - c) * np.outer(k, k)
+
+
 def exp3(w: Any) -> np.ndarray:
-    """exp(ŵ) (3, 3) of the rotation vector ``w`` (3,) [rad] (§2.4, eq. 2.4.1–2.4.2, corrected).
+    """exp(ŵ) (3, 3) of the rotation vector ``w`` (3,) [rad] (§2.4, (2.4.1)–(2.4.2), corrected).
 
     exp(ŵ) = I + (sin θ/θ) ŵ + ((1 − cos θ)/θ²) ŵ², θ = ‖w‖. For a unit axis and angle t this is
     I + sin t ŵ + (1 − cos t) ŵ²: the printed (2.4.2) has (1 − cos t)/t, which is wrong.
@@ -383,7 +400,8 @@ def _jexp3(w: np.ndarray) -> np.ndarray:
 
 
 def jexp3(w: Any) -> np.ndarray:
-    """Right Jacobian (3, 3) of exp3: I − ((1 − cos θ)/θ²) ŵ + ((θ − sin θ)/θ³) ŵ² (not in the notes)."""
+    """Right Jacobian (3, 3) of exp3: I − ((1 − cos θ)/θ²) ŵ + ((θ − sin θ)/θ³) ŵ² (not in the notes;
+    [Barfoot 2017], [Solà, Deray, Atchuthan 2018])."""
     return _jexp3(rotation_vector(w, 3, "w"))
 
 
@@ -393,7 +411,7 @@ def _jlog3_of(w: np.ndarray) -> np.ndarray:
 
 
 def jlog3(R: Any, *, project: bool = False) -> np.ndarray:
-    """Right Jacobian (3, 3) of log3, the inverse of jexp3(log3 R) (not in the notes):
+    """Right Jacobian (3, 3) of log3, the inverse of jexp3(log3 R) (not in the notes; [Barfoot 2017]):
     I + ½ ŵ + (1/θ² − (1 + cos θ)/(2θ sin θ)) ŵ², the last factor = (1 − (θ/2) cot(θ/2))/θ², finite at π.
     """
     return _jlog3_of(_log3(_validate.rotation(R, project=project)))
@@ -421,10 +439,14 @@ def homogeneous(R: Any, p: Any, *, project: bool = False) -> np.ndarray:
     return _homogeneous(_validate.rotation(R, project=project), _validate.vector(p, 3, "p"))
 
 
+def _se3_inverse(M: np.ndarray) -> np.ndarray:
+    R, t = M[:3, :3], M[:3, 3]
+    return _homogeneous(R.T, -R.T @ t)
+
+
 def se3_inverse(M: Any, *, project: bool = False) -> np.ndarray:
     """M⁻¹ = [[Rᵀ, −Rᵀ t], [0₃, 1]] (4, 4) (§2.6.2)."""
-    R, t = _pose(M, "M", project)
-    return _homogeneous(R.T, -R.T @ t)
+    return _se3_inverse(pose_matrix(M, "M", project=project))
 
 
 def compose(M1: Any, M2: Any, *, project: bool = False) -> np.ndarray:
@@ -441,15 +463,19 @@ def act(M: Any, pts: Any, *, project: bool = False) -> np.ndarray:
     return R @ pts + t if pts.ndim == 1 else pts @ R.T + t
 
 
-def adjoint(M: Any, *, project: bool = False) -> np.ndarray:
-    """Ad_M = [[R, [t]× R], [0, R]] (6, 6) on twists [v; w] (not in the notes): the twist ν of {B} seen in
-    {A} for M = ᴬM_B, from M [ŵ v; 0 0] M⁻¹ with the velocities of §2.6.3.
-    """
-    R, t = _pose(M, "M", project)
+def _adjoint(M: np.ndarray) -> np.ndarray:
+    R, t = M[:3, :3], M[:3, 3]
     out = np.zeros((6, 6))
     out[:3, :3] = out[3:, 3:] = R
     out[:3, 3:] = _skew(t) @ R
     return out
+
+
+def adjoint(M: Any, *, project: bool = False) -> np.ndarray:
+    """Ad_M = [[R, [t]× R], [0, R]] (6, 6) on twists [v; w] (not in the notes; [Murray, Li, Sastry 1994],
+    §2.4): the twist ν of {B} seen in {A} for M = ᴬM_B, from M [ŵ v; 0 0] M⁻¹ with the velocities of §2.6.3.
+    """
+    return _adjoint(pose_matrix(M, "M", project=project))
 
 
 def _exp6(nu: np.ndarray) -> np.ndarray:
@@ -509,8 +535,8 @@ def _Q(rho: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 def jexp6(nu: Any) -> np.ndarray:
     """Right Jacobian (6, 6) of exp6 at ``nu`` = [v; w] (not in the notes): [[J, Q], [0, J]] with
-    J = jexp3(w) and Q the closed-form coupling block evaluated at −ν (the right Jacobian at ν is the left
-    Jacobian at −ν).
+    J = jexp3(w) and Q the closed-form coupling block of [Barfoot 2017] evaluated at −ν (the right Jacobian
+    at ν is the left Jacobian at −ν).
     """
     nu = rotation_vector(nu, 6, "nu")
     out = np.zeros((6, 6))
@@ -520,8 +546,8 @@ def jexp6(nu: Any) -> np.ndarray:
 
 
 def jlog6(M: Any, *, project: bool = False) -> np.ndarray:
-    """Right Jacobian (6, 6) of log6 at ``M`` (not in the notes), the block inverse of jexp6(log6 M):
-    [[J⁻¹, −J⁻¹ Q J⁻¹], [0, J⁻¹]] with J⁻¹ = jlog3(R).
+    """Right Jacobian (6, 6) of log6 at ``M`` (not in the notes; [Barfoot 2017]), the block inverse of
+    jexp6(log6 M): [[J⁻¹, −J⁻¹ Q J⁻¹], [0, J⁻¹]] with J⁻¹ = jlog3(R).
     """
     nu = _log6(*_pose(M, "M", project))
     Jinv = _jlog3_of(nu[3:])

@@ -199,7 +199,7 @@ def build(quick: bool = False) -> Chapter:
     start_rng = np.random.default_rng(4)
     starts = [robot.random_configuration(start_rng) for _ in range(RANDOM_STARTS)]
     robust = [solver.solve(robot, M_star, HAND, q0=q, rng=k) for k, q in enumerate(starts)]
-    plain = [textbook.inverse_kinematics(robot, M_star, HAND, q) for q in starts]
+    plain = [textbook.solve(robot, M_star, HAND, q0=q) for q in starts]
     robust_within = sum(r.success and limit_excess(robot, r.q).max() <= 0.0 for r in robust)
     plain_excess = np.array([limit_excess(robot, r.q).max() for r in plain])
     plain_converged = sum(r.success for r in plain)

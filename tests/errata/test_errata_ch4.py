@@ -163,7 +163,7 @@ def test_on_the_panda_jtj_is_singular_and_the_printed_inverse_is_not_j_plus(rng:
 def test_normal_equations_step_is_the_newton_step_for_a_square_j(rng: np.random.Generator) -> None:
     robot = ch4._ur5()
     q = robot.random_configuration(rng)
-    f, J = ik.residual(robot, q, "tool0", _placement(robot, robot.random_configuration(rng), "tool0"))
+    f, J = ik.residual(robot, q, _placement(robot, robot.random_configuration(rng), "tool0"), "tool0")
     np.testing.assert_allclose(-np.linalg.solve(J.T @ J, J.T @ f), -np.linalg.solve(J, f), atol=1e-9)
     np.testing.assert_allclose(-np.linalg.solve(J, f), ik._step(J, f, 0.0), atol=1e-9)
 
@@ -179,7 +179,7 @@ def test_stationary_targets_of_the_stopping_check(rng: np.random.Generator) -> N
     for _ in range(40):
         xi = pin.Jexp6(xi).T @ (s * u)
     target = _placement(ur5, q0, "tool0") * pin.exp6(-xi)
-    f, J_e = ik.residual(ur5, q0, "tool0", target)
+    f, J_e = ik.residual(ur5, q0, target, "tool0")
     np.testing.assert_allclose(f, xi, atol=1e-12)
     assert np.linalg.norm(J_e.T @ f) < 1e-14 and np.linalg.norm(f) > 0.1
     assert ch4.printed_converged(J_e, f, 1e-10)
@@ -187,7 +187,7 @@ def test_stationary_targets_of_the_stopping_check(rng: np.random.Generator) -> N
     # the printed test at those starts, and the textbook's verdict
     _, k, stopped = ch4.printed_newton_raphson(ur5, target, "tool0", q0, 1e-10, 10)
     assert stopped and k == 0
-    assert ik.inverse_kinematics(ur5, target, "tool0", q0).reason == "stationary point"
+    assert ik.solve(ur5, target, "tool0", q0=q0).reason == "stationary point"
 
 
 def test_printed_newton_raphson_agrees_with_the_textbook_on_regular_targets(rng: np.random.Generator) -> None:
@@ -196,7 +196,7 @@ def test_printed_newton_raphson_agrees_with_the_textbook_on_regular_targets(rng:
     target = _placement(robot, q_goal, "tool0")
     q0 = q_goal + rng.normal(scale=0.1, size=6)
     q, k, stopped = ch4.printed_newton_raphson(robot, target, "tool0", q0, 1e-12, 50)
-    result = ik.inverse_kinematics(robot, target, "tool0", q0, tolerance=1e-12)
+    result = ik.solve(robot, target, "tool0", q0=q0, tolerance=1e-12)
     assert stopped and result.success and abs(k - result.iterations) <= 1
     np.testing.assert_allclose(q, result.q, atol=1e-9)
 
@@ -230,7 +230,7 @@ def test_printed_error_rate_readings(rng: np.random.Generator) -> None:
     M = _placement(robot, q, "panda_hand")
     qd, vs = rng.normal(size=7), rng.normal(size=6)
     J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
-    exact = ik.error_rate(robot, q, qd, fid, M, vs)
+    exact = ik.error_rate(robot, q, qd, M, fid, velocity=vs)
     # at e = 0 the local reading is exact, the world one is not (twists at the world origin)
     np.testing.assert_allclose(ch4.printed_error_rate(J, qd, vs), exact, atol=1e-10)
     Jw = pin.computeFrameJacobian(model, data, q, fid, pin.WORLD)
@@ -254,7 +254,9 @@ def test_weighted_normal_equations_and_where_they_fail(rng: np.random.Generator)
     strict = ch4.nested_least_squares(levels)
     for ratio in (1.0, 1e2, 1e6):
         np.testing.assert_allclose(
-            ch4.weighted_normal_equations(levels, (ratio, 1.0)), ik.weighted(levels, (ratio, 1.0)), atol=1e-8
+            ch4.weighted_normal_equations(levels, (ratio, 1.0)),
+            ik.solve_weighted(levels, (ratio, 1.0)).qdot,
+            atol=1e-8,
         )
     # the part of the claim that holds: the normal equations' conditioning grows as α₁/α₂, and far enough
     # (1e16) they lose every digit, while the stacked least squares stays on the strict solution
@@ -262,7 +264,8 @@ def test_weighted_normal_equations_and_where_they_fail(rng: np.random.Generator)
     assert np.linalg.cond(H[1]) / np.linalg.cond(H[0]) == pytest.approx(1e4, rel=0.05)
     far = ch4.weighted_normal_equations(levels, (1e16, 1.0))
     assert np.linalg.norm(far - strict) > 1e-3 * np.linalg.norm(strict)
-    assert np.linalg.norm(ik.weighted(levels, (1e16, 1.0)) - strict) < 1e-12 * np.linalg.norm(strict)
+    stacked = ik.solve_weighted(levels, (1e16, 1.0)).qdot
+    assert np.linalg.norm(stacked - strict) < 1e-12 * np.linalg.norm(strict)
 
 
 def test_reach_fraction_bounds(rng: np.random.Generator) -> None:
@@ -272,7 +275,7 @@ def test_reach_fraction_bounds(rng: np.random.Generator) -> None:
     assert ch4.reach_fraction(levels, first_only, strict) == pytest.approx(0.0, abs=1e-12)
     assert ch4.reach_fraction(levels, strict, strict) == pytest.approx(1.0, abs=1e-12)
     # a small weight on the first task reaches further than the strict hierarchy (it gives up task 1)
-    assert ch4.reach_fraction(levels, ik.weighted(levels, (1e-2, 1.0)), strict) > 1.0
+    assert ch4.reach_fraction(levels, ik.solve_weighted(levels, (1e-2, 1.0)).qdot, strict) > 1.0
 
 
 def test_nested_least_squares_is_the_lexicographic_solution(rng: np.random.Generator) -> None:
