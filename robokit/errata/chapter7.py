@@ -761,8 +761,8 @@ ERRATA: tuple[Erratum, ...] = (
             "translated and never rotated"
         ),
         truth=(
-            "the numerical rank of the SE(2) tangents SE2().difference(q₀, q_k) from one placement of the "
-            "body to 29 translated ones: 2"
+            "the numerical rank of the SE(2) tangents pin.liegroups.SE2().difference(q₀, q_k) from one "
+            "placement of the body to 29 translated ones: 2"
         ),
     ),
     Erratum(

@@ -57,9 +57,13 @@ def test_each_error_evaluates_the_print_itself_against_an_independent_truth(erra
     names = re.findall(r"\b(printed_\w+)\b", erratum.evaluates)
     assert names or erratum.evaluates.startswith("the claim"), erratum.evaluates
     assert all(callable(getattr(module, name, None)) for name in names), names
+    source = inspect.getsource(erratum.check)
+    assert all(name in source for name in names), names  # the check runs the transcription it names
     assert "reading_" not in erratum.evaluates and "reading_" not in inspect.getsource(erratum.check)
     # the truth is independent of the print: it names no transcription of it
     assert erratum.truth.strip() and "printed_" not in erratum.truth
+    sources = ("pin.", "Pinocchio", "Coal", "coal.", "scipy", "numpy", "SVD")
+    assert any(source in erratum.truth for source in sources), erratum.truth
     assert not erratum.hypothesis
 
 
