@@ -5,8 +5,8 @@ The ``printed_*`` functions transcribe what §5–5.2 print, in plain numpy on P
 ``corrected_*`` functions are the corrections. Each erratum of :data:`ERRATA` measures both against a ground
 truth on the same random inputs: Pinocchio's dynamics (``pin.aba``, ``pin.rnea``, ``pin.crba``,
 ``pin.computeCoriolisMatrix``, ``pin.computeGeneralizedGravity``) or a closed form (the harmonic oscillator).
-The textbook layer enters once: §5.2's check runs :func:`robokit.textbook.dynamics.forward_dynamics` (ABA), which
-keeps the corrected statement (an O(n) recursion that never forms M).
+The textbook layer enters once: §5.2's check runs :func:`robokit.textbook.dynamics.forward_dynamics` (ABA),
+which keeps the corrected statement (an O(n) recursion that never forms M).
 
 Robots: a free rigid body (a free-flyer joint with one random inertia, built here), the
 ``planar_double_pendulum`` of robokit, ``panda`` (kinematics and inertias from example-robot-data's URDF, no
@@ -697,10 +697,10 @@ ERRATA: tuple[Erratum, ...] = (
             "random serial chains of n = 6, 12, 24 revolute joints (robokit.serial_chain, random axes); "
             "printed: the smallest density of M = pin.crba (fraction of entries above 1e-12·max|M|; a sparse "
             "matrix has density ≪ 1); corrected: max relative error of robokit.textbook.dynamics."
-            "forward_dynamics (ABA in numpy, M never formed) against the dense solve M⁻¹(τ − nle) and pin.aba — "
-            "this shows the recursion is exact on a full M (it needs no sparsity), not its cost: the O(n) "
-            "is measured by `robokit bench dynamics` (scaling section, pin.aba on serial chains, metric "
-            "scaling_exponent)"
+            "forward_dynamics (ABA in numpy, M never formed) against the dense solve M⁻¹(τ − nle) and "
+            "pin.aba — this shows the recursion is exact on a full M (it needs no sparsity), not its cost: "
+            "the O(n) is measured by `robokit bench dynamics` (scaling section, pin.aba on serial chains, "
+            "metric scaling_exponent)"
         ),
         check=_check_aba_sparsity,
         threshold=0.5,
