@@ -28,7 +28,8 @@ import numpy as np
 from robokit._validate import configuration, scalar, vector
 from robokit.errors import InvalidArgument
 from robokit.ik import hierarchy
-from robokit.ik.tasks import PositionTask, PostureTask, limited_coordinates
+from robokit.ik.limits import limited_coordinates
+from robokit.ik.tasks import PositionTask, PostureTask
 from robokit.kinematics import frame_placement
 
 if TYPE_CHECKING:
@@ -192,28 +193,13 @@ def priority_demonstration(
         dev_n.append(np.linalg.norm(wn.qdot - x_strict) / scale if wn.success else np.inf)
         top_res.append(wl.residuals[0])
 
-    return PriorityDemonstration(
-        robot_name=robot.name,
-        frame=str(frame),
-        target=target,
-        posture=np.array(second.target),
-        t=h * np.arange(steps + 1),
-        ratios=alphas.copy(),
-        q_weighted=np.stack([r[0] for r in weighted_runs]),
-        q_strict=strict_run[0],
-        q_hqp=hqp_run[0],
-        top_error_weighted=np.stack([r[1] for r in weighted_runs]),
-        top_error_strict=strict_run[1],
-        top_error_hqp=hqp_run[1],
-        posture_error_weighted=np.stack([r[2] for r in weighted_runs]),
-        posture_error_strict=strict_run[2],
-        posture_error_hqp=hqp_run[2],
-        limit_violation_weighted=np.stack([r[3] for r in weighted_runs]),
-        limit_violation_strict=strict_run[3],
-        limit_violation_hqp=hqp_run[3],
-        sweep_ratios=sweep,
-        sweep_condition=np.array(cond),
-        sweep_deviation_lstsq=np.array(dev_l),
-        sweep_deviation_normal=np.array(dev_n),
-        sweep_top_residual=np.array(top_res),
-    )
+    # per measure (configurations, top error, posture error, limit violation): weighted, strict, HQP
+    runs = [
+        array
+        for i in range(4)
+        for array in (np.stack([r[i] for r in weighted_runs]), strict_run[i], hqp_run[i])
+    ]
+    sweeps = [sweep, np.array(cond), np.array(dev_l), np.array(dev_n), np.array(top_res)]
+    head = [robot.name, str(frame), target, np.array(second.target), h * np.arange(steps + 1), alphas.copy()]
+    fields: list[Any] = [*head, *runs, *sweeps]  # in the order of PriorityDemonstration's fields
+    return PriorityDemonstration(*fields)

@@ -400,24 +400,10 @@ def track(
     success, reason = _verdict(
         t_arr, position_error, rotation_error, at_limit, sigmas, settle, opts, box.bounds.names(robot)
     )
-    for arr in (t_arr, qs, vs, errors, position_error, rotation_error, pos, target_pos, at_limit, sigmas):
+    arrays = (t_arr, qs, vs, errors, position_error, rotation_error, pos, target_pos, at_limit, sigmas)
+    for arr in arrays:
         arr.flags.writeable = False
-    return TrackingResult(
-        t=t_arr,
-        q=qs,
-        v=vs,
-        error=errors,
-        position_error=position_error,
-        rotation_error=rotation_error,
-        position=pos,
-        target_position=target_pos,
-        at_limit=at_limit,
-        sigma_min=sigmas,
-        dt=h,
-        settling_time=settle,
-        success=success,
-        reason=reason + note,
-    )
+    return TrackingResult(*arrays, dt=h, settling_time=settle, success=success, reason=reason + note)
 
 
 def _verdict(

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import matrix, scalar, tangent, vector
+from robokit._validate import all_finite, matrix, scalar, tangent, vector
 from robokit.errors import InvalidArgument
 from robokit.ik.configuration import Configuration
 from robokit.ik.tasks import Task, TaskTerms
@@ -129,6 +129,34 @@ def level_terms(robot: Robot, q: Any, levels: Sequence[Task | Sequence[Task]]) -
 
 def residuals(terms: Sequence[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
     return np.array([float(np.linalg.norm(A @ x - b)) for A, b in terms])
+
+
+def nothing_to_solve(A: np.ndarray, Z: np.ndarray) -> str | None:
+    """The status of a level with nothing to solve: ``"empty"`` (no rows), ``"no_freedom"`` (the levels above
+    used up the null space), else None."""
+    if A.shape[0] == 0:
+        return "empty"
+    return "no_freedom" if Z.shape[1] == 0 else None
+
+
+def lexicographic_result(
+    x: np.ndarray,
+    terms: Sequence[tuple[np.ndarray, np.ndarray]],
+    ranks: list[int],
+    condition: float,
+    statuses: list[str],
+    failure: str,
+    method: str,
+) -> HierarchyResult:
+    """The :class:`HierarchyResult` of a level-by-level solve (strict, HQP); a non-finite x becomes 0."""
+    finite = all_finite(x)
+    if not finite:
+        x = np.zeros_like(x)
+    ok = finite and not failure
+    reason = failure or ("" if finite else "non-finite solution")
+    return HierarchyResult(
+        x, residuals(terms, x), tuple(ranks), condition, tuple(statuses), ok, reason, method
+    )
 
 
 def project_level(A: np.ndarray, Z: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:

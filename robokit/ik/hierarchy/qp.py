@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from proxsuite import proxqp
 
-from robokit._validate import all_finite, bound_vector, configuration, integer, scalar
+from robokit._validate import bound_vector, configuration, integer, scalar
 from robokit.errors import InvalidArgument
 from robokit.ik.bounds import StepBounds
 from robokit.ik.hierarchy.common import (
@@ -23,8 +23,9 @@ from robokit.ik.hierarchy.common import (
     check_term_list,
     checked_rank_tolerance,
     level_terms,
+    lexicographic_result,
+    nothing_to_solve,
     project_level,
-    residuals,
 )
 from robokit.ik.tasks import Task
 
@@ -155,17 +156,11 @@ def solve_hqp(
             ranks.append(0)
             statuses.append("not_run")
             continue
-        if A.shape[0] == 0:
+        # a level of 0 = bₖ rows only (an inactive JointLimitTask) has nothing to choose: "solved" as it is
+        skipped = nothing_to_solve(A, Z) or (None if A.any() else "solved")
+        if skipped:
             ranks.append(0)
-            statuses.append("empty")
-            continue
-        if Z.shape[1] == 0:
-            ranks.append(0)
-            statuses.append("no_freedom")
-            continue
-        if not A.any():  # only 0 = bₖ rows (an inactive JointLimitTask): nothing to choose
-            ranks.append(0)
-            statuses.append("solved")
+            statuses.append(skipped)
             continue
         H = A.T @ A
         g = -(A.T @ b)
@@ -194,17 +189,7 @@ def solve_hqp(
             x = xk if lo is None or hi is None else np.clip(xk, lo, hi)
         else:
             failure = f"least-norm level: ProxSuite returned {status}"
-    ok = not failure and all_finite(x)
-    return HierarchyResult(
-        x,
-        residuals(checked, x),
-        tuple(ranks),
-        condition,
-        tuple(statuses),
-        ok,
-        failure or ("" if ok else "non-finite solution"),
-        "hqp",
-    )
+    return lexicographic_result(x, checked, ranks, condition, statuses, failure, "hqp")
 
 
 def _bounds(lower: Any, upper: Any, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -7,16 +7,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from robokit._validate import all_finite, scalar
-from robokit.ik.hierarchy.common import (
-    RANK_TOLERANCE,
-    HierarchyResult,
-    check_term_list,
-    checked_rank_tolerance,
-    level_terms,
-    project_level,
-    residuals,
-)
+from robokit._validate import scalar
+from robokit.ik.hierarchy import common
 from robokit.ik.tasks import Task
 
 if TYPE_CHECKING:
@@ -29,8 +21,8 @@ def solve_strict(
     levels: Sequence[tuple[Any, Any]],
     *,
     damping: float = 0.0,
-    rank_tolerance: float = RANK_TOLERANCE,
-) -> HierarchyResult:
+    rank_tolerance: float = common.RANK_TOLERANCE,
+) -> common.HierarchyResult:
     """Strict priority (§4.3.2) by null-space projection, any number of levels, on arrays.
 
     Level k is one pair (Aₖ ``(mₖ, n)``, bₖ ``(mₖ,)``), level 0 first (highest priority). Implements the
@@ -40,9 +32,9 @@ def solve_strict(
     Raises:
         InvalidArgument: bad levels, damping < 0, rank_tolerance ∉ (0, 1). DimensionError: sizes.
     """
-    checked = check_term_list(levels, "levels")
+    checked = common.check_term_list(levels, "levels")
     lam = scalar(damping, "damping", nonnegative=True)
-    tol = checked_rank_tolerance(rank_tolerance)
+    tol = common.checked_rank_tolerance(rank_tolerance)
     n = checked[0][0].shape[1]
     x = np.zeros(n)
     Z = np.eye(n)
@@ -50,15 +42,12 @@ def solve_strict(
     statuses: list[str] = []
     condition = 1.0
     for A, b in checked:
-        if A.shape[0] == 0:
+        skipped = common.nothing_to_solve(A, Z)
+        if skipped:
             ranks.append(0)
-            statuses.append("empty")
+            statuses.append(skipped)
             continue
-        if Z.shape[1] == 0:
-            ranks.append(0)
-            statuses.append("no_freedom")
-            continue
-        U, s, Vt, r = project_level(A, Z, tol)
+        U, s, Vt, r = common.project_level(A, Z, tol)
         rhs = b - A @ x
         if lam == 0.0:
             y = Vt[:r].T @ ((U[:, :r].T @ rhs) / s[:r])
@@ -71,19 +60,7 @@ def solve_strict(
         Z = Z @ Vt[r:].T
         ranks.append(r)
         statuses.append("solved")
-    ok = all_finite(x)
-    if not ok:
-        x = np.zeros(n)
-    return HierarchyResult(
-        x,
-        residuals(checked, x),
-        tuple(ranks),
-        condition,
-        tuple(statuses),
-        ok,
-        "" if ok else "non-finite solution",
-        "strict",
-    )
+    return common.lexicographic_result(x, checked, ranks, condition, statuses, "", "strict")
 
 
 def strict(
@@ -92,8 +69,8 @@ def strict(
     levels: Sequence[Task | Sequence[Task]],
     *,
     damping: float = 0.0,
-    rank_tolerance: float = RANK_TOLERANCE,
-) -> HierarchyResult:
+    rank_tolerance: float = common.RANK_TOLERANCE,
+) -> common.HierarchyResult:
     """q̇ of the strict hierarchy ``levels[0] ≫ levels[1] ≫ …`` at ``q`` (§4.3.2, null-space projection).
 
     Each level is a Task or a list of Tasks (stacked into one Aₖ q̇ = bₖ). Level 0 is met as well as it can
@@ -103,4 +80,4 @@ def strict(
     Raises:
         InvalidArgument: bad levels or options; the errors of q and of the tasks.
     """
-    return solve_strict(level_terms(robot, q, levels), damping=damping, rank_tolerance=rank_tolerance)
+    return solve_strict(common.level_terms(robot, q, levels), damping=damping, rank_tolerance=rank_tolerance)

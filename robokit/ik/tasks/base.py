@@ -15,6 +15,8 @@ the same problem with b negated (robokit uses A x = b throughout).
 from __future__ import annotations
 
 import abc
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -26,7 +28,7 @@ from robokit.ik.configuration import Configuration
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
-__all__ = ["Task", "TaskTerms"]
+__all__ = ["Task", "TaskTerms", "WeightedTask"]
 
 
 class TaskTerms(NamedTuple):
@@ -95,6 +97,33 @@ class Task(abc.ABC):
     def jacobian(self, robot: Robot, q: Any) -> np.ndarray:
         """∂e/∂q on the manifold, ``(m, nv)``."""
         return self.compute_jacobian(Configuration(robot, q))
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class WeightedTask(Task):
+    """A task with the two keyword-only options every target task has: ``gain`` λ > 0 [1/s] and per-row
+    ``weights`` (any (m,) array-like ≥ 0, not all zero; a read-only array, or None for all ones, once built)."""
+
+    gain: float = 1.0
+    weights: Any = None
+
+    def _settle(self, convert: Callable[[Any], Any], rows: int | None, motion: str | None = None) -> None:
+        """Check and store the fields: the target (refused when it is a frame name or index, the old
+        (frame, target) order; else ``convert(target)``), the frame (if the task has one), the gain, the
+        target's motion field named ``motion`` ``(rows,)`` and the weights ``(rows,)`` (rows None: known only
+        when evaluated)."""
+        name = type(self).__name__
+        has_frame = hasattr(self, "frame")
+        target = getattr(self, "target")  # noqa: B009 - a field of every subclass, not of this class
+        target_first(name, target, f"{name}(target{', frame' if has_frame else ''}, *, gain=…)")
+        set_ = object.__setattr__
+        set_(self, "target", convert(target))
+        if has_frame:
+            set_(self, "frame", frame_name(getattr(self, "frame")))  # noqa: B009
+        set_(self, "gain", gain(self.gain))
+        if motion is not None and rows is not None:
+            set_(self, motion, optional_vector(getattr(self, motion), rows, motion))
+        set_(self, "weights", weights(self.weights, rows))
 
 
 # -- construction helpers shared by the tasks ---------------------------------------------------------------

@@ -3,19 +3,18 @@
 from __future__ import annotations
 
 from dataclasses import KW_ONLY, dataclass
-from typing import Any
 
 import numpy as np
 
 from robokit._validate import vector
 from robokit.ik.configuration import Configuration
-from robokit.ik.tasks.base import Task, frozen_array, gain, optional_vector, target_first, weights
+from robokit.ik.tasks.base import WeightedTask, frozen_array
 
 __all__ = ["ComTask"]
 
 
 @dataclass(frozen=True, eq=False)
-class ComTask(Task):
+class ComTask(WeightedTask):
     """Centre of mass at ``target``: e = c(q) − c* ∈ ℝ³ [m], world frame; J = J_c(q), ċ = J_c q̇.
 
     Args:
@@ -27,16 +26,10 @@ class ComTask(Task):
 
     target: np.ndarray
     _: KW_ONLY
-    gain: float = 1.0
     velocity: np.ndarray | None = None
-    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
-        target_first("ComTask", self.target, "ComTask(target, *, gain=…)")
-        object.__setattr__(self, "target", frozen_array(vector(self.target, 3, "target")))
-        object.__setattr__(self, "gain", gain(self.gain))
-        object.__setattr__(self, "velocity", optional_vector(self.velocity, 3, "velocity"))
-        object.__setattr__(self, "weights", weights(self.weights, 3))
+        self._settle(lambda c: frozen_array(vector(c, 3, "target")), 3, "velocity")
 
     def compute_error(self, configuration: Configuration) -> np.ndarray:
         return configuration.com() - self.target

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import KW_ONLY, dataclass, field
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from robokit._validate import rotation, se3, vector
 from robokit.ik.configuration import Configuration
-from robokit.ik.tasks.base import Task, frame_name, frozen_array, gain, optional_vector, target_first, weights
+from robokit.ik.tasks.base import WeightedTask, frozen_array
 
 __all__ = ["FrameTask", "OrientationTask", "PositionTask"]
 
@@ -39,7 +38,7 @@ def _mask(w: np.ndarray | None) -> np.ndarray | None:
 
 
 @dataclass(frozen=True, eq=False)
-class FrameTask(Task):
+class FrameTask(WeightedTask):
     """Pose of ``frame`` at ``target``: e = log₆(M*⁻¹ M(q)) ∈ ℝ⁶ [m; rad], in the frame's LOCAL axes.
 
     J = Jlog₆(E) · ᶠJ(q), E = M*⁻¹M. With a moving target of twist v* (``velocity``, in the target's own axes,
@@ -66,20 +65,12 @@ class FrameTask(Task):
     target: pin.SE3
     frame: str | int
     _: KW_ONLY
-    gain: float = 1.0
     velocity: np.ndarray | None = None
-    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
     decoupled: bool = field(init=False)
 
     def __post_init__(self) -> None:
-        target_first("FrameTask", self.target, "FrameTask(target, frame, *, gain=…)")
-        set_ = object.__setattr__
-        set_(self, "target", pin.SE3(se3(self.target, "target")))  # a copy: no aliasing
-        set_(self, "frame", frame_name(self.frame))
-        set_(self, "gain", gain(self.gain))
-        set_(self, "velocity", optional_vector(self.velocity, 6, "velocity"))
-        set_(self, "weights", weights(self.weights, 6))
-        set_(self, "decoupled", self.weights is not None and bool(np.any(self.weights == 0.0)))
+        self._settle(lambda M: pin.SE3(se3(M, "target")), 6, "velocity")  # a copy of M*: no aliasing
+        object.__setattr__(self, "decoupled", self.weights is not None and bool(np.any(self.weights == 0.0)))
 
     def _residual(self, configuration: Configuration) -> pin.SE3:
         """E = M*⁻¹ M(q)."""
@@ -123,7 +114,7 @@ class FrameTask(Task):
 
 
 @dataclass(frozen=True, eq=False)
-class PositionTask(Task):
+class PositionTask(WeightedTask):
     """Origin of ``frame`` at ``target``: e = p(q) − p* ∈ ℝ³ [m], world axes.
 
     J = rows 0:3 of the LOCAL_WORLD_ALIGNED Jacobian (ṗ = J q̇); a moving target adds f = ṗ*.
@@ -139,18 +130,10 @@ class PositionTask(Task):
     target: np.ndarray
     frame: str | int
     _: KW_ONLY
-    gain: float = 1.0
     velocity: np.ndarray | None = None
-    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
-        target_first("PositionTask", self.target, "PositionTask(target, frame, *, gain=…)")
-        set_ = object.__setattr__
-        set_(self, "target", frozen_array(vector(self.target, 3, "target")))
-        set_(self, "frame", frame_name(self.frame))
-        set_(self, "gain", gain(self.gain))
-        set_(self, "velocity", optional_vector(self.velocity, 3, "velocity"))
-        set_(self, "weights", weights(self.weights, 3))
+        self._settle(lambda p: frozen_array(vector(p, 3, "target")), 3, "velocity")
 
     def compute_error(self, configuration: Configuration) -> np.ndarray:
         return configuration._placement(configuration.frame_id(self.frame)).translation - self.target
@@ -169,7 +152,7 @@ class PositionTask(Task):
 
 
 @dataclass(frozen=True, eq=False)
-class OrientationTask(Task):
+class OrientationTask(WeightedTask):
     """Rotation of ``frame`` at ``target``: e = log₃(R*ᵀ R(q)) ∈ ℝ³ [rad], in the frame's axes.
 
     J = Jlog₃(E) · rows 3:6 of ᶠJ(q), E = R*ᵀR. A target turning at ω* (``angular_velocity``, in the
@@ -186,18 +169,10 @@ class OrientationTask(Task):
     target: np.ndarray
     frame: str | int
     _: KW_ONLY
-    gain: float = 1.0
     angular_velocity: np.ndarray | None = None
-    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
-        target_first("OrientationTask", self.target, "OrientationTask(target, frame, *, gain=…)")
-        set_ = object.__setattr__
-        set_(self, "target", frozen_array(rotation(self.target, "target")))
-        set_(self, "frame", frame_name(self.frame))
-        set_(self, "gain", gain(self.gain))
-        set_(self, "angular_velocity", optional_vector(self.angular_velocity, 3, "angular_velocity"))
-        set_(self, "weights", weights(self.weights, 3))
+        self._settle(lambda R: frozen_array(rotation(R, "target")), 3, "angular_velocity")
 
     def _residual(self, configuration: Configuration) -> np.ndarray:
         """E = R*ᵀ R(q)."""

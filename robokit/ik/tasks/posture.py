@@ -18,7 +18,7 @@ from robokit._validate import scalar, vector
 from robokit.errors import InvalidArgument
 from robokit.ik.configuration import Configuration
 from robokit.ik.limits import limited_coordinates
-from robokit.ik.tasks.base import Task, frozen_array, gain, target_first, weights
+from robokit.ik.tasks.base import Task, WeightedTask, frozen_array, gain
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -26,8 +26,15 @@ if TYPE_CHECKING:
 __all__ = ["JointLimitTask", "PostureTask"]
 
 
+def _configuration_vector(target: Any) -> np.ndarray:
+    arr = np.asarray(target)
+    if arr.ndim != 1:
+        raise InvalidArgument(f"target: expected a configuration vector (nq,), received shape {arr.shape}")
+    return frozen_array(vector(arr, arr.shape[0], "target"))
+
+
 @dataclass(frozen=True, eq=False)
-class PostureTask(Task):
+class PostureTask(WeightedTask):
     """Configuration at ``target``: e = q ⊖ q* = ``pin.difference(model, q*, q)`` ∈ ℝ^nv [rad or m].
 
     J = ∂(q ⊖ q*)/∂q = ``pin.dDifference(model, q*, q, ARG1)`` (nv × nv): the identity for vector-space
@@ -40,20 +47,9 @@ class PostureTask(Task):
     """
 
     target: np.ndarray
-    _: KW_ONLY
-    gain: float = 1.0
-    weights: Any = None  # any (m,) array-like; a read-only array (or None) once built
 
     def __post_init__(self) -> None:
-        target_first("PostureTask", self.target, "PostureTask(target, *, gain=…)")
-        arr = np.asarray(self.target)
-        if arr.ndim != 1:
-            raise InvalidArgument(
-                f"target: expected a configuration vector (nq,), received shape {arr.shape}"
-            )
-        object.__setattr__(self, "target", frozen_array(vector(arr, arr.shape[0], "target")))
-        object.__setattr__(self, "gain", gain(self.gain))
-        object.__setattr__(self, "weights", weights(self.weights, None))
+        self._settle(_configuration_vector, None)
 
     def _target(self, configuration: Configuration) -> np.ndarray:
         return checked_configuration(configuration.robot, self.target, "target")
