@@ -37,20 +37,36 @@ REFERENCES = {
     "local_world_aligned": pin.LOCAL_WORLD_ALIGNED,
 }
 
-#: id(data) → the stamp of the Configuration whose kinematics are in that data now.
-_CURRENT: dict[int, int] = {}
 _STAMPS = itertools.count(1)
-#: id(model) → (model, leaf joint indices): the joints that are nobody's parent.
-_LEAVES: dict[int, tuple[pin.Model, tuple[int, ...]]] = {}
 
 
-def _leaves(model: pin.Model) -> tuple[int, ...]:
-    entry = _LEAVES.get(id(model))
-    if entry is None or entry[0] is not model:
+class _Watch:
+    """What a Configuration checks in one ``pin.Data``: the stamp of the Configuration whose kinematics are
+    there now, and views of the placements of the leaf joints (the joints that are nobody's parent)."""
+
+    __slots__ = ("data", "model", "stamp", "views")
+
+    def __init__(self, model: pin.Model, data: pin.Data) -> None:
+        self.model, self.data, self.stamp = model, data, 0
         parents = set(model.parents[1:])
-        entry = (model, tuple(j for j in range(1, model.njoints) if j not in parents))
-        _LEAVES[id(model)] = entry
-    return entry[1]
+        oMi = data.oMi
+        leaves = [j for j in range(1, model.njoints) if j not in parents]
+        #: numpy views into data.oMi: they follow every Pinocchio call that moves the kinematics
+        self.views = tuple(v for j in leaves for v in (oMi[j].translation, oMi[j].rotation))
+
+    def fingerprint(self) -> bytes:
+        return b"".join([v.tobytes() for v in self.views])
+
+
+#: (id(model), id(data)) → its _Watch (which holds both: the ids cannot be reused while it lives).
+_WATCHES: dict[tuple[int, int], _Watch] = {}
+
+
+def _watch(model: pin.Model, data: pin.Data) -> _Watch:
+    watch = _WATCHES.get((id(model), id(data)))
+    if watch is None or watch.data is not data or watch.model is not model:
+        watch = _WATCHES[(id(model), id(data))] = _Watch(model, data)
+    return watch
 
 
 class Configuration:
@@ -75,7 +91,7 @@ class Configuration:
         "_jacobian_bytes",
         "_placements",
         "_stamp",
-        "_views",
+        "_watch",
         "data",
         "model",
         "q",
@@ -89,25 +105,22 @@ class Configuration:
         self.data: pin.Data = robot.data
         self.q = np.array(q, dtype=float)
         self.q.flags.writeable = False
-        oMi = self.data.oMi
-        self._views = [v for j in _leaves(self.model) for v in (oMi[j].translation, oMi[j].rotation)]
+        self._watch = _watch(self.model, self.data)
         self._compute()
 
     # -- keeping the kinematics current ------------------------------------------------------------------
 
     def _compute(self) -> None:
         pin.forwardKinematics(self.model, self.data, self.q)
-        self._stamp = next(_STAMPS)
-        _CURRENT[id(self.data)] = self._stamp
-        self._fingerprint = b"".join(v.tobytes() for v in self._views)
+        self._stamp = self._watch.stamp = next(_STAMPS)
+        self._fingerprint = self._watch.fingerprint()
         self._jacobian_bytes: bytes | None = None
         self._placements: dict[int, pin.SE3] = {}
 
     def is_current(self) -> bool:
         """Whether ``robot.data`` still holds this Configuration's kinematics."""
-        return _CURRENT.get(id(self.data)) == self._stamp and self._fingerprint == b"".join(
-            v.tobytes() for v in self._views
-        )
+        watch = self._watch
+        return watch.stamp == self._stamp and watch.fingerprint() == self._fingerprint
 
     def _current(self) -> None:
         if not self.is_current():
@@ -118,7 +131,7 @@ class Configuration:
         self._current()
         if self._jacobian_bytes is None or self._jacobian_bytes != self.data.J.tobytes():
             pin.computeJointJacobians(self.model, self.data, self.q)
-            self._fingerprint = b"".join(v.tobytes() for v in self._views)
+            self._fingerprint = self._watch.fingerprint()
             self._jacobian_bytes = self.data.J.tobytes()
 
     # -- what tasks read ---------------------------------------------------------------------------------
