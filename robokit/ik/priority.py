@@ -147,8 +147,7 @@ def priority_demonstration(
     if frame is None or posture is None:
         raise InvalidArgument("frame and posture: both are required when a robot is given")
     start = configuration(robot, robot.q0 if q0 is None else q0, "q0")
-    alphas = np.asarray(ratios, dtype=float)
-    alphas = vector(alphas, alphas.size, "ratios")
+    alphas = vector(ratios, int(np.size(ratios)), "ratios")  # real numbers only: no bool, no strings
     if alphas.size == 0 or not np.all(alphas > 0):
         raise InvalidArgument(f"ratios: expected a non-empty list of numbers > 0, received {ratios!r}")
     h = scalar(dt, "dt", positive=True)
