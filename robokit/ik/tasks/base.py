@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from robokit._validate import scalar, vector
+from robokit._validate import integer, scalar, vector
 from robokit.errors import DimensionError, InvalidArgument
 from robokit.ik.configuration import Configuration
 
@@ -140,9 +140,15 @@ def gain(value: Any) -> float:
 
 
 def frame_name(frame: Any) -> str | int:
-    if isinstance(frame, bool) or not isinstance(frame, (str, int, np.integer)):
-        raise InvalidArgument(f"frame: expected a frame name (str) or index (int), received {frame!r}")
-    return frame if isinstance(frame, str) else int(frame)
+    """A frame name, or an index ≥ 0 (checked against the robot when the task is evaluated)."""
+    if isinstance(frame, str):
+        return frame
+    try:
+        return integer(frame, "frame", minimum=0)
+    except InvalidArgument:
+        raise InvalidArgument(
+            f"frame: expected a frame name (str) or index (int ≥ 0), received {frame!r}"
+        ) from None
 
 
 def target_first(task: str, target: Any, signature: str) -> None:
