@@ -1,23 +1,48 @@
 """The optional compiled core of robokit.ik.solve (robokit/ik/_lm.cpp); everything else is in pyproject.toml.
 
-It is built against the Pinocchio, Boost and Eigen headers of the cmeel wheels that the build environment
-installs (``pin`` and ``cmeel-eigen``, see [build-system] in pyproject.toml) and needs a C++17 compiler. When
-the headers or the compiler are missing the build goes on without it (``optional=True``) and solve() runs its
-Python loop: robokit.ik.solver.COMPILED_CORE says which one is in use and why.
+It is built against the Pinocchio, Boost and Eigen of the cmeel wheels that the build environment installs
+(``pin`` and ``cmeel-eigen``, see [build-system] in pyproject.toml) and needs a C++17 compiler. Its compile
+definitions, include directories and C++ standard are those Pinocchio's own CMake package exports
+(``cmeel.prefix/lib/cmake/pinocchio``): a small CMake project (the ``cmake`` wheel of the build
+environment, or a cmake on PATH) runs ``find_package(pinocchio)`` and writes what a target linked to
+``pinocchio::pinocchio_default`` is compiled with. When the headers, CMake or the compiler are missing, or
+the build fails, the install goes on without the core and solve() runs its Python loop:
+robokit.ik.solver.COMPILED_CORE says which one is in use and why.
 """
 
 from __future__ import annotations
 
+import shutil
 import site
+import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+#: What CMake reports of a target linked to pinocchio::pinocchio_default (one "key=a;b;c" line each).
+_PROBE = """\
+cmake_minimum_required(VERSION 3.16)
+project(robokit_lm_flags LANGUAGES CXX)
+find_package(pinocchio CONFIG REQUIRED)
+file(WRITE "${CMAKE_BINARY_DIR}/probe.cpp" "int probe() { return 0; }\\n")
+add_library(probe OBJECT "${CMAKE_BINARY_DIR}/probe.cpp")
+target_link_libraries(probe PRIVATE pinocchio::pinocchio_default)
+file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/flags.txt" CONTENT
+"definitions=$<JOIN:$<TARGET_PROPERTY:probe,COMPILE_DEFINITIONS>,;>
+include_directories=$<JOIN:$<TARGET_PROPERTY:probe,INCLUDE_DIRECTORIES>,;>
+compile_options=$<JOIN:$<TARGET_PROPERTY:probe,COMPILE_OPTIONS>,;>
+cxx_standard=${CMAKE_CXX_STANDARD}
+library=$<TARGET_LINKER_FILE:pinocchio::pinocchio_default>
+")
+"""
 
 
 def _cmeel_prefix() -> Path | None:
-    """The cmeel.prefix directory that holds Pinocchio's and Eigen's headers, if any."""
+    """The cmeel.prefix directory that holds Pinocchio's CMake package, if any."""
     # pip's isolated build environment is on sys.path only
     roots = [
         *sys.path,
@@ -27,38 +52,82 @@ def _cmeel_prefix() -> Path | None:
     ]
     for root in dict.fromkeys(roots):
         prefix = Path(root) / "cmeel.prefix"
-        if (prefix / "include" / "pinocchio").is_dir() and (prefix / "include" / "eigen3").is_dir():
+        if (prefix / "lib" / "cmake" / "pinocchio" / "pinocchioConfig.cmake").is_file():
             return prefix
     return None
 
 
-def _extensions() -> list[Extension]:
-    prefix = _cmeel_prefix()
-    if prefix is None:
-        print("robokit: Pinocchio or Eigen headers not found, robokit.ik._lm is not built", file=sys.stderr)
-        return []
-    return [
-        Extension(
-            "robokit.ik._lm",
-            sources=["robokit/ik/_lm.cpp"],
-            include_dirs=[str(prefix / "include"), str(prefix / "include" / "eigen3")],
-            library_dirs=[str(prefix / "lib")],
-            # libraries resolved at run time from the process: `import pinocchio` has loaded them
-            libraries=["pinocchio_default", f"boost_python{sys.version_info.major}{sys.version_info.minor}"],
-            # the compile definitions that Pinocchio's CMake package exports (lib/cmake/pinocchio)
-            define_macros=[
-                ("PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", None),
-                ("BOOST_MPL_LIMIT_LIST_SIZE", "30"),
-                ("BOOST_MPL_LIMIT_VECTOR_SIZE", "30"),
-                ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
-                ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
-            ],
-            # no fused multiply-add: the same rounding as the Python loop (restarts lower + span u, the steps)
-            extra_compile_args=["-std=c++17", "-O3", "-ffp-contract=off", "-Wno-deprecated-declarations"],
-            language="c++",
-            optional=True,
-        )
-    ]
+def _cmake() -> str | None:
+    """The cmake executable: the ``cmake`` wheel's, else one on PATH."""
+    try:
+        import cmake  # type: ignore[import-not-found]
+
+        exe = Path(cmake.CMAKE_BIN_DIR) / "cmake"
+        if exe.is_file():
+            return str(exe)
+    except ImportError:
+        pass
+    return shutil.which("cmake")
 
 
-setup(ext_modules=_extensions())
+def pinocchio_flags(prefix: Path, cmake: str) -> dict[str, list[str]]:
+    """Compile definitions, include directories, compile options, C++ standard and library of Pinocchio's
+    CMake package under ``prefix``, as CMake evaluates them for a consumer of pinocchio::pinocchio_default.
+
+    Raises:
+        RuntimeError: CMake failed (its output in the message).
+    """
+    with tempfile.TemporaryDirectory(prefix="robokit-lm-flags-") as tmp:
+        src, build = Path(tmp) / "src", Path(tmp) / "build"
+        src.mkdir()
+        (src / "CMakeLists.txt").write_text(_PROBE)
+        cxx = sysconfig.get_config_var("CXX")
+        command = [cmake, "-S", str(src), "-B", str(build), f"-DCMAKE_PREFIX_PATH={prefix}"]
+        if cxx and shutil.which(str(cxx).split()[0]):
+            command.append(f"-DCMAKE_CXX_COMPILER={str(cxx).split()[0]}")
+        run = subprocess.run(command, capture_output=True, text=True, check=False)
+        if run.returncode != 0:
+            raise RuntimeError(f"{' '.join(command)} failed:\n{run.stdout}\n{run.stderr}")
+        lines = (build / "flags.txt").read_text().splitlines()
+    flags = {}
+    for line in lines:
+        key, _, value = line.partition("=")
+        flags[key] = [v for v in value.split(";") if v]
+    return flags
+
+
+class _BuildCore(build_ext):
+    """build_ext that takes the core's flags from Pinocchio's CMake package, and skips the core (with a
+    message) when that or the compilation fails."""
+
+    def build_extension(self, ext: Extension) -> None:
+        prefix, cmake = _cmeel_prefix(), _cmake()
+        try:
+            if prefix is None:
+                raise RuntimeError("Pinocchio's CMake package (cmeel.prefix/lib/cmake/pinocchio) not found")
+            if cmake is None:
+                raise RuntimeError("no cmake (neither the cmake wheel nor one on PATH)")
+            flags = pinocchio_flags(prefix, cmake)
+            ext.define_macros = [
+                (name, value or None) for name, _, value in (d.partition("=") for d in flags["definitions"])
+            ]
+            ext.include_dirs = list(dict.fromkeys(flags["include_directories"]))
+            standard = (flags["cxx_standard"] or ["17"])[0]
+            ext.extra_compile_args = [f"-std=c++{standard}", "-O3", *flags["compile_options"]]
+            library = Path(flags["library"][0])
+            ext.library_dirs = [str(library.parent)]
+            # resolved at run time from the process: `import pinocchio` has loaded them
+            name = library.name.removeprefix("lib").split(".")[0]
+            ext.libraries = [name, f"boost_python{sys.version_info.major}{sys.version_info.minor}"]
+            super().build_extension(ext)
+        except Exception as exc:  # the core is optional: any failure leaves the Python loop
+            print(
+                f"robokit: robokit.ik._lm is not built ({exc}); solve() will run its Python loop",
+                file=sys.stderr,
+            )
+
+
+setup(
+    ext_modules=[Extension("robokit.ik._lm", sources=["robokit/ik/_lm.cpp"], language="c++", optional=True)],
+    cmdclass={"build_ext": _BuildCore},
+)

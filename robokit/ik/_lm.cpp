@@ -1,17 +1,23 @@
-// robokit.ik._lm — the compiled search of robokit.ik.solve (§4.1).
+// robokit.ik._lm — the compiled search of robokit.ik.solve (§4.1), an accelerator of its Python loop.
 //
-// The Levenberg–Marquardt start of the Python loop `run` in robokit/ik/solver.py, and the restarts and the
-// final refinement of its `_search`, ported line by line (read that module first: its docstring states the
-// problem, the step, the box rule and the damping schedule), with Eigen in place of numpy and the same
-// Pinocchio algorithms — forwardKinematics, updateFramePlacement, the frame Jacobian, log6/Jlog6,
-// log3/Jlog3, integrate — called from C++ on the pinocchio.Model and pinocchio.Data the caller passes.
-// Restarts: on robots whose coordinates are all bounded on both sides, uniform within the limits from the
-// SplitMix64 stream of the seed (as solver.py's _restarts draws them); else by a Python callable (numpy).
+// The Levenberg–Marquardt start of robokit/ik/solver.py (`_lm_start`) and the multi-start search of
+// robokit/ik/search.py (`multistart`: restarts, budgets, the refinement of the best configuration) for the
+// three frame tasks that solve() builds (FrameTask, its decoupled form when some weights are zero,
+// PositionTask, OrientationTask), with Eigen in place of numpy and the same Pinocchio algorithms:
+// forwardKinematics, updateFramePlacement, the frame Jacobian, log6/Jlog6, log3/Jlog3, integrate. Read those
+// modules first: they state the problem, the step, the box rule and the damping schedule. The errors e(q)
+// and Jacobians below are the tasks' (robokit/ik/tasks), written again in C++ for speed; the two backends
+// are tested on outcomes (tests/ik/test_ik_compiled.py), not step for step.
 //
-// Built as an optional extension (setup.py): when it is missing, solve() runs the Python loop. It is
-// compiled against the headers of the `pin` wheel of the build environment and resolves libpinocchio from
-// the process (Python's `import pinocchio` loads it first); robokit.ik.solver refuses it when its
-// Pinocchio version differs from the one imported.
+// What crosses the boundary: the model and data, the limits (robokit.ik.limits.JointLimits, read once by
+// attribute name into a capsule), the problem (search.CoreProblem) and one settings object (search.Settings:
+// tolerances, damping, budgets and every constant of the search, read by attribute name). Restarts: on robots
+// whose coordinates are all bounded on both sides, uniform within the limits from std::mt19937_64 seeded by
+// settings.seed; else by a Python callable (numpy).
+//
+// Built as an optional extension (setup.py, flags from Pinocchio's CMake package): when it is missing,
+// solve() runs the Python loop. It resolves libpinocchio from the process (Python's `import pinocchio` loads
+// it first); robokit.ik._compiled refuses it when its Pinocchio version or API_VERSION differs.
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
@@ -32,6 +38,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <random>
 #include <vector>
 
 namespace {
@@ -45,40 +53,35 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// The constants of robokit/ik/solver.py (same names there, with a leading underscore).
-constexpr double kBig = 1e20;
-constexpr int kStallSteps = 1;
-constexpr double kStallDecrease = 0.1;
-constexpr double kDampingCeiling = 1e8;
-constexpr double kDampingFloor = 1e-6;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kApiVersion = 4;  // robokit/ik/_compiled.py's _CORE_API
 
 enum Status { kConverged = 0, kStalled = 1, kStartCap = 2, kIterations = 3, kTime = 4 };
 enum Kind { kPose = 0, kDecoupledPose = 1, kPosition = 2, kOrientation = 3 };
 
-// -- joint limits (the arrays of robokit.ik.solver._Limits), kept in a capsule per robot ---------------------
+// -- joint limits (the lists of robokit.ik.limits.JointLimits), kept in a capsule per robot ------------------
 
 struct Limits {
   int nq = 0, nv = 0;
   bool vector_space = false;
   std::vector<int> bq, bv;        // q and v indices of the bounded coordinates
-  std::vector<double> lo_b, hi_b; // their bounds (±kBig on an unbounded side)
+  std::vector<double> lo_b, hi_b; // their bounds (±inf on an unbounded side)
   std::vector<char> revolute;     // bounded revolute coordinate (wrapped by ∓2π when that lands inside)
   std::vector<int> wq;            // wrapped coordinates (revolute with a range ≥ 2π)
   std::vector<double> lo_w, hi_w;
   bool any_revolute = false;
-  bool uniform = false;              // restarts uniform within [lower, lower + span] (solver.py's _restarts)
+  bool uniform = false;              // restarts uniform within [lower, lower + span]
   std::vector<double> lower, span;   // (nq,)
 };
 
-// SplitMix64 (Steele, Lea, Flood 2014): u = (z ≫ 11) 2⁻⁵³ ∈ [0, 1), the stream of solver.py's _restarts
-struct SplitMix64 {
-  uint64_t state;
-  double uniform() {
-    state += 0x9E3779B97F4A7C15ULL;
-    uint64_t z = (state ^ (state >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
+// The settings of the search (robokit.ik.search.Settings, read by attribute name).
+struct Settings {
+  double position_tolerance, rotation_tolerance, damping;
+  long long max_iterations, max_restarts, max_iterations_per_start, polish_iterations;
+  double time_budget;  // seconds left, inf: none
+  long long stall_steps;
+  double stall_decrease, damping_floor, damping_ceiling, descent_floor;
+  unsigned long long seed;
 };
 
 const char* const kLimitsCapsule = "robokit.ik._lm.Limits";
@@ -147,7 +150,67 @@ std::vector<double> float_list(PyObject* seq, const char* name, bool* ok) {
   return items<double, double>(seq, name, ok, PyFloat_AsDouble);
 }
 
-// -- the error e(q) of a target and its Jacobian (the _*_problem closures of solver.py) -----------------------
+// obj.name converted by `convert`; false with a Python error set when it is missing or does not convert
+template <class T, class Item>
+bool attr(PyObject* obj, const char* name, T* out, Item (*convert)(PyObject*)) {
+  PyObject* v = PyObject_GetAttrString(obj, name);
+  if (!v) return false;
+  Item x = convert(v);
+  Py_DECREF(v);
+  if (x == static_cast<Item>(-1) && PyErr_Occurred()) return false;
+  *out = static_cast<T>(x);
+  return true;
+}
+
+bool attr_double(PyObject* obj, const char* name, double* out) { return attr(obj, name, out, PyFloat_AsDouble); }
+bool attr_int(PyObject* obj, const char* name, long long* out) { return attr(obj, name, out, PyLong_AsLongLong); }
+bool attr_bool(PyObject* obj, const char* name, bool* out) {
+  PyObject* v = PyObject_GetAttrString(obj, name);
+  if (!v) return false;
+  int t = PyObject_IsTrue(v);
+  Py_DECREF(v);
+  if (t < 0) return false;
+  *out = t != 0;
+  return true;
+}
+
+// the list obj.name converted item by item (int_list, float_list)
+template <class T>
+bool attr_list(PyObject* obj, const char* name, std::vector<T>* out,
+               std::vector<T> (*convert)(PyObject*, const char*, bool*)) {
+  PyObject* v = PyObject_GetAttrString(obj, name);
+  if (!v) return false;
+  bool ok = true;
+  *out = convert(v, name, &ok);
+  Py_DECREF(v);
+  return ok;
+}
+
+bool read_settings(PyObject* obj, Settings* S) {
+  unsigned long long seed = 0;
+  if (!(attr_double(obj, "position_tolerance", &S->position_tolerance) &&
+        attr_double(obj, "rotation_tolerance", &S->rotation_tolerance) &&
+        attr_double(obj, "damping", &S->damping) && attr_int(obj, "max_iterations", &S->max_iterations) &&
+        attr_int(obj, "max_restarts", &S->max_restarts) &&
+        attr_int(obj, "max_iterations_per_start", &S->max_iterations_per_start) &&
+        attr_int(obj, "polish_iterations", &S->polish_iterations) &&
+        attr_double(obj, "time_budget", &S->time_budget) && attr_int(obj, "stall_steps", &S->stall_steps) &&
+        attr_double(obj, "stall_decrease", &S->stall_decrease) &&
+        attr_double(obj, "damping_floor", &S->damping_floor) &&
+        attr_double(obj, "damping_ceiling", &S->damping_ceiling) &&
+        attr_double(obj, "descent_floor", &S->descent_floor) &&
+        attr(obj, "seed", &seed, PyLong_AsUnsignedLongLong)))
+    return false;
+  S->seed = seed;
+  if (S->max_iterations < 1 || S->max_restarts < 0 || S->max_iterations_per_start < 1 ||
+      S->polish_iterations < 0) {
+    PyErr_SetString(PyExc_ValueError, "search: the budgets must be positive");
+    return false;
+  }
+  return true;
+}
+
+// -- the error e(q) of a frame task and its Jacobian (FrameTask, PositionTask, OrientationTask of ik.tasks) ---
 
 struct Problem {
   const Model& model;
@@ -217,8 +280,7 @@ struct Problem {
   }
 
   // J_r = W J_e at q; data holds the kinematics of q (the residual was last evaluated there), so the
-  // frame Jacobian comes from them without a second forward pass (the Python loop's computeFrameJacobian(q)
-  // makes one: the same numbers)
+  // frame Jacobian comes from them without a second forward pass
   void jacobian(MatrixXd& J) {
     J6.setZero();
     pinocchio::computeJointJacobians(model, data);
@@ -256,7 +318,7 @@ struct Problem {
   }
 };
 
-// -- the box-constrained step (_held_minimiser, _wrong_multiplier, _box_active_set of solver.py) -------------
+// -- the box-constrained step (robokit/optimization.py: _held_minimiser, _wrong_multiplier, active_set) -------
 
 // Minimiser of ½xᵀHx + gᵀx with the coordinates of nonzero side held at their bound (P = H⁻¹,
 // xu = −P g): P_WW μ = xu_W − b, x = xu − P_{:,W} μ. Fills z, W and μ.
@@ -384,7 +446,7 @@ struct Search {
   const Model& model;
   const Limits& L;
   Problem& prob;
-  double ptol, rtol, damping;
+  const Settings& S;
   int nv;
 
   bool within_box(const VectorXd& x) const {
@@ -396,7 +458,7 @@ struct Search {
   }
 
   // every bounded coordinate of x outside its range moved by ∓2π when it is revolute and that lands
-  // inside; in place, and only if every violation is so repaired (_wrap_into_box)
+  // inside; in place, and only if every violation is so repaired (JointLimits.wrap_into_box)
   bool wrap_into_box(VectorXd& x) const {
     std::vector<std::pair<int, double>> moves;
     for (size_t k = 0; k < L.bq.size(); ++k) {
@@ -412,7 +474,7 @@ struct Search {
     return true;
   }
 
-  // the wrapped coordinates brought into [lower, upper] by multiples of 2π (_Limits.wrap)
+  // the wrapped coordinates brought into [lower, upper] by multiples of 2π (JointLimits.wrap)
   void wrap(VectorXd& x) const {
     for (size_t k = 0; k < L.wq.size(); ++k) {
       double a = x[L.wq[k]], lo = L.lo_w[k], hi = L.hi_w[k];
@@ -445,7 +507,7 @@ struct Search {
   // the box-constrained step from q (s: the unconstrained one, δ = −s) → q ⊕ δ, s = −δ, held set
   void box_step(const VectorXd& q, VectorXd& s, const MatrixXd& JTJ, double lam, VectorXd& qn,
                 Held& held) const {
-    VectorXd dlo = VectorXd::Constant(nv, -kBig), dhi = VectorXd::Constant(nv, kBig);
+    VectorXd dlo = VectorXd::Constant(nv, -kInf), dhi = VectorXd::Constant(nv, kInf);
     for (size_t k = 0; k < L.bq.size(); ++k) {
       double x = q[L.bq[k]];
       dlo[L.bv[k]] = L.lo_b[k] - x;
@@ -479,8 +541,11 @@ struct Search {
     }
   }
 
-  // Levenberg–Marquardt from q (solver.py's `run`); q is updated in place.
-  Status run(VectorXd& q, long& it, long limit, long per_start, bool detect_stall, bool timed,
+  // Levenberg–Marquardt from q (solver.py's `_lm_start`); q is updated in place. When the step leaves the box
+  // and the last box step held some coordinates at a limit, the step with those held (δ = 0) is tried first:
+  // when it stays in the box and their multipliers push outwards it is the box QP's solution, found without
+  // the QP.
+  Status run(VectorXd& q, long long& it, long long limit, long long per_start, bool detect_stall, bool timed,
              Clock::time_point deadline, double& pe, double& re, double& F) {
     VectorXd r, rn, s, y, g, qn, qh, sh, yF;
     MatrixXd J(prob.m, nv), JJ, JTJ, JF, Jp, JFJF, A;
@@ -489,14 +554,14 @@ struct Search {
     prob.residual(q, r, pe, re);
     F = 0.5 * r.squaredNorm();
     double lam0 = -1.0, lam = -1.0, nu = 2.0;
-    long run_it = 0;
-    int slow = 0;
+    long long run_it = 0;
+    long long slow = 0;
     Held held;
     pinocchio::SE3 dM_keep = prob.dM;
     Eigen::Matrix3d Rd_keep = prob.Rd;
     while (true) {
       // NaN (an error the target does not have) passes; F is finite unless q is not
-      if (!(pe > ptol) && !(re > rtol) && F < std::numeric_limits<double>::infinity()) return kConverged;
+      if (!(pe > S.position_tolerance) && !(re > S.rotation_tolerance) && F < kInf) return kConverged;
       prob.dM = dM_keep;
       prob.Rd = Rd_keep;
       prob.jacobian(J);
@@ -512,7 +577,7 @@ struct Search {
         g.noalias() = J.transpose() * r;
         have_g = true;
       }
-      if (lam0 < 0.0) lam = lam0 = damping * std::max(JJ.trace() / nv, 1e-12);
+      if (lam0 < 0.0) lam = lam0 = S.damping * std::max(JJ.trace() / nv, 1e-12);
       bool have_JF = false;
       while (true) {  // trial steps, λ growing, until one lowers F
         if (it >= limit) return kIterations;
@@ -598,9 +663,9 @@ struct Search {
           if (pred > 0.0 && Fn < F) {  // accepted: gain ratio ρ > 0
             double rho = (F - Fn) / pred;
             double c = 2.0 * rho - 1.0;
-            lam = std::max(lam * std::max(1.0 / 3.0, 1.0 - c * c * c), kDampingFloor * lam0);
+            lam = std::max(lam * std::max(1.0 / 3.0, 1.0 - c * c * c), S.damping_floor * lam0);
             nu = 2.0;
-            slow = (F - Fn < kStallDecrease * F) ? slow + 1 : 0;
+            slow = (F - Fn < S.stall_decrease * F) ? slow + 1 : 0;
             q = qn;
             r = rn;
             pe = pen;
@@ -611,13 +676,13 @@ struct Search {
             Rd_keep = prob.Rd;
             break;
           }
-          if (pred <= 1e-15 * F) return kStalled;  // no descent direction within the box
+          if (pred <= S.descent_floor * F) return kStalled;  // no descent direction within the box
         }
         lam *= nu;
         nu *= 2.0;
-        if (lam > kDampingCeiling * lam0) return kStalled;
+        if (lam > S.damping_ceiling * lam0) return kStalled;
       }
-      if (detect_stall && slow >= kStallSteps) return kStalled;
+      if (detect_stall && slow >= S.stall_steps) return kStalled;
       if (per_start >= 0 && run_it >= per_start) return kStartCap;
     }
   }
@@ -636,37 +701,28 @@ T* lvalue(PyObject* obj, const char* what) {
 }
 
 const char* make_limits_doc =
-    "make_limits(nq, nv, vector_space, bq, bv, lo_b, hi_b, revolute, wq, lo_w, hi_w, uniform, lower, span)"
-    " -> capsule\n\nThe arrays of robokit.ik.solver._Limits, kept for search().";
+    "make_limits(limits) -> capsule\n\n"
+    "The joint limits of a robokit.ik.limits.JointLimits (its attributes nq, nv, vector_space, bq, bv, lo_b, hi_b,"
+    " revolute, wq, lo_w, hi_w, uniform, lower, span), kept for search().";
 
-PyObject* make_limits(PyObject*, PyObject* args) {
-  int nq, nv, vector_space, uniform;
-  PyObject *bq, *bv, *lo_b, *hi_b, *revolute, *wq, *lo_w, *hi_w, *lower, *span;
-  if (!PyArg_ParseTuple(args, "iipOOOOOOOOpOO", &nq, &nv, &vector_space, &bq, &bv, &lo_b, &hi_b, &revolute,
-                        &wq, &lo_w, &hi_w, &uniform, &lower, &span))
-    return nullptr;
+PyObject* make_limits(PyObject*, PyObject* obj) {
   auto* L = new Limits();
-  bool ok = true;
-  L->nq = nq;
-  L->nv = nv;
-  L->vector_space = vector_space;
-  L->bq = int_list(bq, "bq", &ok);
-  if (ok) L->bv = int_list(bv, "bv", &ok);
-  if (ok) L->lo_b = float_list(lo_b, "lo_b", &ok);
-  if (ok) L->hi_b = float_list(hi_b, "hi_b", &ok);
+  long long nq = 0, nv = 0;
   std::vector<int> rev;
-  if (ok) rev = int_list(revolute, "revolute", &ok);
-  if (ok) L->wq = int_list(wq, "wq", &ok);
-  if (ok) L->lo_w = float_list(lo_w, "lo_w", &ok);
-  if (ok) L->hi_w = float_list(hi_w, "hi_w", &ok);
-  L->uniform = uniform;
-  if (ok) L->lower = float_list(lower, "lower", &ok);
-  if (ok) L->span = float_list(span, "span", &ok);
+  bool ok = attr_int(obj, "nq", &nq) && attr_int(obj, "nv", &nv) &&
+            attr_bool(obj, "vector_space", &L->vector_space) && attr_list(obj, "bq", &L->bq, int_list) &&
+            attr_list(obj, "bv", &L->bv, int_list) && attr_list(obj, "lo_b", &L->lo_b, float_list) &&
+            attr_list(obj, "hi_b", &L->hi_b, float_list) && attr_list(obj, "revolute", &rev, int_list) &&
+            attr_list(obj, "wq", &L->wq, int_list) && attr_list(obj, "lo_w", &L->lo_w, float_list) &&
+            attr_list(obj, "hi_w", &L->hi_w, float_list) && attr_bool(obj, "uniform", &L->uniform) &&
+            attr_list(obj, "lower", &L->lower, float_list) && attr_list(obj, "span", &L->span, float_list);
+  L->nq = static_cast<int>(nq);
+  L->nv = static_cast<int>(nv);
   const size_t nb = L->bq.size();
   if (ok && (L->bv.size() != nb || L->lo_b.size() != nb || L->hi_b.size() != nb || rev.size() != nb ||
              L->lo_w.size() != L->wq.size() || L->hi_w.size() != L->wq.size() ||
              L->lower.size() != static_cast<size_t>(nq) || L->span.size() != static_cast<size_t>(nq))) {
-    PyErr_SetString(PyExc_ValueError, "make_limits: arrays of different lengths");
+    PyErr_SetString(PyExc_ValueError, "make_limits: lists of different lengths");
     ok = false;
   }
   for (size_t k = 0; ok && k < nb; ++k) {
@@ -691,28 +747,84 @@ PyObject* make_limits(PyObject*, PyObject* args) {
 }
 
 const char* search_doc =
-    "search(model, data, limits, frame_id, kind, target, weights, q, out, draw, seed, max_iterations, max_restarts,"
-    " max_iterations_per_start, remaining, position_tolerance, rotation_tolerance, damping)"
-    " -> (pe, re, iterations, restarts, reason)\n\n"
-    "The search of robokit.ik.solve (its _search: starts, restarts, the final refinement of the best"
-    " configuration) from q (nq,); the answer is written into out (nq,). kind: 0 pose, 1 decoupled pose,"
-    " 2 position, 3 orientation; target: the 16 numbers of M* (row major) for a pose, p* (3,) for a position,"
-    " R* (9, row major) for an orientation; weights: (m,) or None; restarts: uniform within the limits from"
-    " the SplitMix64 stream of seed when the limits say so (uniform), else draw() (nq,); remaining: seconds left (inf: no time budget). reason: index"
-    " in robokit.ik.solver.REASONS (0 converged, 1 iteration budget, 2 time budget, 3 no progress).";
+    "search(model, data, limits, problem, settings, q, draw) -> (pe, re, iterations, restarts, reason)\n\n"
+    "The search of robokit.ik.solve (robokit.ik.search.multistart: starts, restarts, the final refinement of"
+    " the best configuration) from q (nq,), which receives the answer. limits: a make_limits capsule; problem:"
+    " frame_id, kind (0 pose, 1 decoupled pose, 2 position, 3 orientation), target (a pinocchio.SE3 for a"
+    " pose, p* (3,) for a position, R* (3, 3) C-contiguous for an orientation), weights ((m,) or None); settings: robokit.ik.search.Settings (read by attribute name); draw() -> (nq,): the restarts of"
+    " robots whose limits are not all two-sided (else uniform within the limits from std::mt19937_64 seeded"
+    " by settings.seed). reason: index in robokit.ik.search.REASONS (0 converged, 1 iteration budget,"
+    " 2 time budget, 3 no progress).";
 
 enum Reason { kReasonConverged = 0, kReasonIterations = 1, kReasonTime = 2, kReasonNoProgress = 3 };
-constexpr long kPolishIterations = 100;  // solver.py's _POLISH_ITERATIONS
+
+// the target and weights of `problem` into prob (a Python error set and false when they do not fit)
+bool read_problem(PyObject* problem, const Model& model, Problem*& prob, Data& data) {
+  long long fid = 0, kind = 0;
+  if (!attr_int(problem, "frame_id", &fid) || !attr_int(problem, "kind", &kind)) return false;
+  if (fid < 0 || fid >= static_cast<long long>(model.nframes) || kind < 0 || kind > 3) {
+    PyErr_SetString(PyExc_ValueError, "search: frame index or kind out of range");
+    return false;
+  }
+  const int m = kind <= kDecoupledPose ? 6 : 3;
+  PyObject* ptarget = PyObject_GetAttrString(problem, "target");
+  if (!ptarget) return false;
+  Buffer target;
+  pinocchio::SE3* M = nullptr;
+  bool ok;
+  if (kind <= kDecoupledPose) {
+    M = lvalue<pinocchio::SE3>(ptarget, "pinocchio.SE3 (target)");
+    ok = M != nullptr;
+  } else {
+    ok = target.get(ptarget, kind == kPosition ? 3 : 9, false, "target");
+  }
+  Py_DECREF(ptarget);  // the problem object keeps the target alive
+  if (!ok) return false;
+  PyObject* pweights = PyObject_GetAttrString(problem, "weights");
+  if (!pweights) return false;
+  Buffer weights;
+  ok = pweights == Py_None || weights.get(pweights, m, false, "weights");
+  if (!ok) {
+    Py_DECREF(pweights);
+    return false;
+  }
+  prob = new Problem(model, data, static_cast<pinocchio::FrameIndex>(fid), static_cast<Kind>(kind));
+  prob->m = m;
+  if (kind <= kDecoupledPose) {
+    prob->Ti = M->inverse();
+  } else if (kind == kPosition) {
+    prob->p_star = Eigen::Map<const Eigen::Vector3d>(target.data());
+  } else {
+    prob->Rt = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(target.data()).transpose();
+  }
+  if (pweights != Py_None) {
+    prob->weighted = true;
+    prob->w = Eigen::Map<const VectorXd>(weights.data(), m);
+    auto positive = [&](int i0, int n, std::vector<char>& mask) {
+      bool all = true, any = false;
+      mask.assign(n, 0);
+      for (int i = 0; i < n; ++i) {
+        mask[i] = prob->w[i0 + i] > 0.0;
+        all = all && mask[i];
+        any = any || mask[i];
+      }
+      if (all) mask.clear();
+      return any;
+    };
+    if (kind == kDecoupledPose) {
+      prob->any_t = positive(0, 3, prob->mask_t);
+      prob->any_r = positive(3, 3, prob->mask_r);
+    } else if (kind != kPose) {
+      positive(0, 3, prob->mask);
+    }
+  }
+  Py_DECREF(pweights);
+  return true;
+}
 
 PyObject* search(PyObject*, PyObject* args) {
-  PyObject *pmodel, *pdata, *plimits, *ptarget, *pweights, *pq, *pout, *draw;
-  int fid, kind;
-  long max_iterations, max_restarts, per_start;
-  unsigned long long seed;
-  double remaining, ptol, rtol, damping;
-  if (!PyArg_ParseTuple(args, "OOOiiOOOOOKllldddd", &pmodel, &pdata, &plimits, &fid, &kind, &ptarget,
-                        &pweights, &pq, &pout, &draw, &seed, &max_iterations, &max_restarts, &per_start,
-                        &remaining, &ptol, &rtol, &damping))
+  PyObject *pmodel, *pdata, *plimits, *pproblem, *psettings, *pq, *draw;
+  if (!PyArg_ParseTuple(args, "OOOOOOO", &pmodel, &pdata, &plimits, &pproblem, &psettings, &pq, &draw))
     return nullptr;
   Model* model = lvalue<Model>(pmodel, "pinocchio.Model");
   if (!model) return nullptr;
@@ -724,67 +836,35 @@ PyObject* search(PyObject*, PyObject* args) {
     PyErr_SetString(PyExc_ValueError, "search: limits made for another model");
     return nullptr;
   }
-  if (fid < 0 || fid >= static_cast<int>(model->nframes) || kind < 0 || kind > 3) {
-    PyErr_SetString(PyExc_ValueError, "search: frame index or kind out of range");
+  Settings S;
+  if (!read_settings(psettings, &S)) return nullptr;
+  if (!PyCallable_Check(draw)) {
+    PyErr_SetString(PyExc_ValueError, "search: draw must be callable");
     return nullptr;
   }
-  if (!PyCallable_Check(draw) || max_iterations < 1 || max_restarts < 0 || per_start < 1) {
-    PyErr_SetString(PyExc_ValueError, "search: draw must be callable, the budgets positive");
-    return nullptr;
-  }
-  const int m = kind <= kDecoupledPose ? 6 : 3;
   const int nq = model->nq;
-  Buffer target, weights, qbuf, outbuf;
-  if (!target.get(ptarget, kind <= kDecoupledPose ? 16 : (kind == kPosition ? 3 : 9), false, "target"))
-    return nullptr;
-  if (pweights != Py_None && !weights.get(pweights, m, false, "weights")) return nullptr;
-  if (!qbuf.get(pq, nq, false, "q") || !outbuf.get(pout, nq, true, "out")) return nullptr;
+  Buffer qbuf;
+  if (!qbuf.get(pq, nq, true, "q")) return nullptr;
+  Problem* pprob = nullptr;
+  if (!read_problem(pproblem, *model, pprob, *data)) return nullptr;
+  std::unique_ptr<Problem> owner(pprob);
+  Problem& prob = *pprob;
 
-  Problem prob(*model, *data, static_cast<pinocchio::FrameIndex>(fid), static_cast<Kind>(kind));
-  prob.m = m;
-  const double* t = target.data();
-  if (kind <= kDecoupledPose) {
-    Eigen::Matrix4d H = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(t);
-    prob.Ti = pinocchio::SE3(H).inverse();
-  } else if (kind == kPosition) {
-    prob.p_star = Eigen::Map<const Eigen::Vector3d>(t);
-  } else {
-    prob.Rt = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(t).transpose();
-  }
-  if (pweights != Py_None) {
-    prob.weighted = true;
-    prob.w = Eigen::Map<const VectorXd>(weights.data(), m);
-    auto positive = [&](int i0, int n, std::vector<char>& mask) {
-      bool all = true, any = false;
-      mask.assign(n, 0);
-      for (int i = 0; i < n; ++i) {
-        mask[i] = prob.w[i0 + i] > 0.0;
-        all = all && mask[i];
-        any = any || mask[i];
-      }
-      if (all) mask.clear();
-      return any;
-    };
-    if (kind == kDecoupledPose) {
-      prob.any_t = positive(0, 3, prob.mask_t);
-      prob.any_r = positive(3, 3, prob.mask_r);
-    } else if (kind != kPose) {
-      positive(0, 3, prob.mask);
-    }
-  }
-  const bool timed = remaining < 1e9;  // longer budgets (and inf) would overflow the clock: none then
+  const bool timed = S.time_budget < kInf;  // Python passes inf for budgets beyond the clock's range
   Clock::time_point deadline = Clock::now();
-  if (timed) deadline += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(remaining));
-  Search lm{*model, *L, prob, ptol, rtol, damping, model->nv, VectorXd(), false};
+  if (timed)
+    deadline += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(S.time_budget));
+  Search lm{*model, *L, prob, S, model->nv, VectorXd(), false};
 
-  // solver.py's _search: starts until one converges or a budget ends, then the best one refined
-  const long main_budget = max_iterations - std::min(kPolishIterations, max_iterations / 4);
-  long it = 0, restarts = 0;
+  // search.py's multistart: starts until one converges or a budget ends, then the best one refined
+  const long long main_budget = S.max_iterations - std::min(S.polish_iterations, S.max_iterations / 4);
+  long long it = 0, restarts = 0;
   VectorXd q = Eigen::Map<const VectorXd>(qbuf.data(), nq), best;
   double pe = kNaN, re = kNaN, F = kNaN, best_pe = kNaN, best_re = kNaN, best_F = kNaN;
   bool have_best = false;
   int reason = kReasonNoProgress;
-  SplitMix64 stream{static_cast<uint64_t>(seed)};
+  std::unique_ptr<std::mt19937_64> generator;  // made at the first uniform restart
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
   auto keep = [&]() {
     if (!have_best || best_F > F) {
       best = q;
@@ -795,12 +875,12 @@ PyObject* search(PyObject*, PyObject* args) {
     }
   };
   auto answer = [&](const VectorXd& x, double e_p, double e_r, int why) -> PyObject* {
-    Eigen::Map<VectorXd>(outbuf.data(), nq) = x;
-    return Py_BuildValue("(ddlli)", e_p, e_r, it, restarts, why);
+    Eigen::Map<VectorXd>(qbuf.data(), nq) = x;
+    return Py_BuildValue("(ddLLi)", e_p, e_r, it, restarts, why);
   };
   try {
     while (true) {
-      Status st = lm.run(q, it, main_budget, per_start, true, timed, deadline, pe, re, F);
+      Status st = lm.run(q, it, main_budget, S.max_iterations_per_start, true, timed, deadline, pe, re, F);
       if (lm.interrupted) return nullptr;
       keep();
       if (st == kConverged) return answer(q, pe, re, kReasonConverged);
@@ -808,18 +888,19 @@ PyObject* search(PyObject*, PyObject* args) {
         reason = kReasonTime;
         break;
       }
-      if (st == kIterations || restarts >= max_restarts) {
+      if (st == kIterations || restarts >= S.max_restarts) {
         reason = st == kIterations ? kReasonIterations : kReasonNoProgress;
         q = best;  // refine the best configuration with the iterations kept for it
-        st = lm.run(q, it, max_iterations, -1, false, timed, deadline, pe, re, F);
+        st = lm.run(q, it, S.max_iterations, -1, false, timed, deadline, pe, re, F);
         if (lm.interrupted) return nullptr;
         keep();
         if (st == kConverged) return answer(q, pe, re, kReasonConverged);
         if (st == kTime) reason = kReasonTime;
         break;
       }
-      if (L->uniform) {  // lower + span u, as _restarts computes it
-        for (int i = 0; i < nq; ++i) q[i] = L->lower[i] + L->span[i] * stream.uniform();
+      if (L->uniform) {  // lower + span u, u uniform in [0, 1)
+        if (!generator) generator = std::make_unique<std::mt19937_64>(S.seed);
+        for (int i = 0; i < nq; ++i) q[i] = L->lower[i] + L->span[i] * uniform(*generator);
       } else {
         PyObject* drawn = PyObject_CallNoArgs(draw);
         if (!drawn) return nullptr;
@@ -844,7 +925,7 @@ PyObject* search(PyObject*, PyObject* args) {
 }
 
 PyMethodDef methods[] = {
-    {"make_limits", make_limits, METH_VARARGS, make_limits_doc},
+    {"make_limits", make_limits, METH_O, make_limits_doc},
     {"search", search, METH_VARARGS, search_doc},
     {nullptr, nullptr, 0, nullptr},
 };
@@ -855,11 +936,11 @@ PyModuleDef module = {
 
 }  // namespace
 
-// API_VERSION: the interface of make_limits/search; robokit.ik.solver uses a core whose number it expects.
+// API_VERSION: the interface of make_limits/search; robokit.ik._compiled uses a core whose number it expects.
 PyMODINIT_FUNC PyInit__lm(void) {
   PyObject* mod = PyModule_Create(&module);
   if (mod && (PyModule_AddStringConstant(mod, "PINOCCHIO_VERSION", PINOCCHIO_VERSION) < 0 ||
-              PyModule_AddIntConstant(mod, "API_VERSION", 3) < 0)) {
+              PyModule_AddIntConstant(mod, "API_VERSION", kApiVersion) < 0)) {
     Py_DECREF(mod);
     return nullptr;
   }

@@ -8,42 +8,19 @@ import pinocchio as pin
 
 #: The Pinocchio version whose headers the core was compiled against.
 PINOCCHIO_VERSION: str
-#: The interface of make_limits and search (robokit.ik.solver expects its own number).
+#: The interface of make_limits and search (robokit.ik._compiled expects its own number).
 API_VERSION: int
 
-def make_limits(
-    nq: int,
-    nv: int,
-    vector_space: bool,
-    bq: list[int],
-    bv: list[int],
-    lo_b: list[float],
-    hi_b: list[float],
-    revolute: list[bool],
-    wq: list[int],
-    lo_w: list[float],
-    hi_w: list[float],
-    uniform: bool,
-    lower: list[float],
-    span: list[float],
-) -> Any: ...
+def make_limits(limits: Any) -> Any:
+    """A capsule of a robokit.ik.limits.JointLimits (read by attribute name)."""
+
 def search(
     model: pin.Model,
     data: pin.Data,
     limits: Any,
-    frame_id: int,
-    kind: int,
-    target: np.ndarray,
-    weights: np.ndarray | None,
+    problem: Any,
+    settings: Any,
     q: np.ndarray,
-    out: np.ndarray,
     draw: Callable[[], np.ndarray],
-    seed: int,
-    max_iterations: int,
-    max_restarts: int,
-    max_iterations_per_start: int,
-    remaining: float,
-    position_tolerance: float,
-    rotation_tolerance: float,
-    damping: float,
-) -> tuple[float, float, int, int, int]: ...
+) -> tuple[float, float, int, int, int]:
+    """(position error, rotation error, iterations, restarts, reason index); the answer is written into q."""

@@ -110,12 +110,13 @@ class JointLimits:
         self.model = model
         lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
         self.lower_array, self.upper_array = lo, hi
+        self._bytes = lo.tobytes() + hi.tobytes()  # compared at every call to see a change of the limits
         self.nq, self.nv = model.nq, model.nv
         self.vector_space = model.nq == model.nv and all(j.nq == j.nv for j in model.joints[1:])
         bq, bv, wq, revolute = [], [], [], []
         two_sided = 0
         for i, j, joint in _vector_coordinates(model):
-            low, up = abs(lo[i]) < UNBOUNDED, abs(hi[i]) < UNBOUNDED
+            low, up = bool(abs(lo[i]) < UNBOUNDED), bool(abs(hi[i]) < UNBOUNDED)
             if not (low or up):
                 continue
             two_sided += low and up
@@ -150,8 +151,7 @@ class JointLimits:
         """Whether these limits are still those of ``model`` (the same object, limits unchanged)."""
         return (
             model is self.model
-            and np.array_equal(model.lowerPositionLimit, self.lower_array)
-            and np.array_equal(model.upperPositionLimit, self.upper_array)
+            and model.lowerPositionLimit.tobytes() + model.upperPositionLimit.tobytes() == self._bytes
         )
 
     def within(self, q: np.ndarray) -> bool:

@@ -1,6 +1,7 @@
-"""The compiled core of robokit.ik.solve (robokit/ik/_lm.cpp) against the Python loop it ports: the same steps,
-restarts and answers on every kind of target, on robots with bounded, wrapped, continuous and free-flyer
-joints; the budgets; the backend option; and the core's own checks of what it is given."""
+"""The two backends of robokit.ik.solve, the compiled core (robokit/ik/_lm.cpp) and the Python loop, held to the
+same outcomes (success, limits, accuracy, clean failures) on every kind of target, on robots with bounded,
+wrapped, continuous and free-flyer joints; the budgets; the backend option; the refusal of a stale core; and
+the core's own checks of what it is given."""
 
 from __future__ import annotations
 
@@ -16,10 +17,11 @@ import pytest
 
 import robokit
 from robokit.errors import InvalidArgument
-from robokit.ik import solver
-from robokit.ik.solver import ITERATION_BUDGET, TIME_BUDGET, IKOptions, solve
+from robokit.ik import _compiled, search, solver
+from robokit.ik.limits import joint_limits
+from robokit.ik.solver import ITERATION_BUDGET, NO_PROGRESS, TIME_BUDGET, IKOptions, solve
 
-core = solver._CORE
+core = _compiled.CORE
 needs_core = pytest.mark.skipif(core is None, reason=f"compiled core: {solver.COMPILED_CORE}")
 
 #: robot, frame, load options: bounded arms (Panda, Talos arm), ±2π-wrapped (UR5), free-flyer + bounded
@@ -65,49 +67,63 @@ def test_the_core_is_built_where_a_compiler_is() -> None:
     assert solver.COMPILED_CORE.startswith("robokit.ik._lm, built against Pinocchio " + pin.__version__)
 
 
-@needs_core
+def _check_outcome(robot: robokit.Robot, frame: str, kind: str, M: pin.SE3, res: solver.IKResult) -> None:
+    """What the benchmark checks of a result: q within the limits (and normalised), the errors reported are
+    those of the returned q (from the FK), and success is claimed only when they are within the tolerances."""
+    model = robot.model
+    assert np.all(np.isfinite(res.q)) and pin.isNormalized(model, res.q, 1e-9)
+    for joint in model.joints[1:]:  # joints with nq = nv have position limits (not free-flyers, continuous)
+        if joint.nq == joint.nv:
+            i = slice(joint.idx_q, joint.idx_q + joint.nq)
+            lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+            assert np.all((res.q[i] >= lo) | (lo <= -1e10)) and np.all((res.q[i] <= hi) | (hi >= 1e10))
+    Mq = _placement(robot, res.q, frame)
+    weights = np.array(KINDS[kind][1].get("weights", (1.0,) * (6 if "pose" in kind else 3)))
+    if "pose" in kind:
+        dM = M.actInv(Mq)
+        t, w = dM.translation, pin.log3(dM.rotation)
+        pe = np.linalg.norm(t[weights[:3] > 0]) if np.any(weights[:3] > 0) else np.nan
+        re = np.linalg.norm(w[weights[3:] > 0]) if np.any(weights[3:] > 0) else np.nan
+    elif "position" in kind:
+        pe, re = np.linalg.norm((Mq.translation - M.translation)[weights > 0]), np.nan
+    else:
+        pe, re = np.nan, np.linalg.norm(pin.log3(M.rotation.T @ Mq.rotation)[weights > 0])
+    for x, y in ((res.position_error, pe), (res.rotation_error, re)):
+        assert (np.isnan(x) and np.isnan(y)) or abs(x - y) <= 1e-9
+    if res.success:
+        assert not pe > 1e-4 and not re > 1e-3 and res.reason == "converged"
+
+
 @pytest.mark.parametrize(("name", "frame", "load"), CASES, ids=[c[0] for c in CASES])
 @pytest.mark.parametrize("kind", list(KINDS))
-def test_compiled_and_python_take_the_same_steps(name: str, frame: str, load: dict, kind: str) -> None:
-    """Reachable targets: the same success and reason (after at most 300 iterations: some fail, alike); in at
-    least 4 of 5 the same iterations and restarts
-    and the same q up to rounding (a start that ends on a threshold — the 10 % stall test, the λ ceiling —
-    can end one iteration apart: measured once in 175 solves, after 19 restarts). An unreachable target (moved 3 m away; the iteration budget and the final refinement run): both say
-    so for the same reason, and each reports the errors of the q it returns — the paths are not compared:
-    after hundreds of steps along a flat valley of F the rounding of the two implementations parts them
-    (measured: q apart by up to 1e-5, rotation errors by up to 1.5e-4 rad)."""
+@pytest.mark.parametrize("backend", ("compiled", "python"))
+def test_both_backends_solve_reachable_targets_and_fail_cleanly_on_unreachable_ones(
+    name: str, frame: str, load: dict, kind: str, backend: str
+) -> None:
+    """Reachable targets (FK of seeded configurations): solved within the tolerances and the limits, on
+    every kind of target and robot. A target moved 3 m away (reachable by a free-flyer): no success, a
+    budget or "no progress" as the reason, q within the limits and the errors it reports those of q. The
+    same checks on both backends."""
+    if backend == "compiled" and core is None:
+        pytest.skip(f"compiled core: {solver.COMPILED_CORE}")
     robot = robokit.load(name, **load)
     make, extra = KINDS[kind]
     rng = np.random.default_rng(zlib.crc32(f"{name}/{kind}".encode()))
-    same = 0
+    options = IKOptions(backend=backend, **extra)
+    floating = robot.model.joints[1].shortname() == "JointModelFreeFlyer"
     for k in range(6):
         M = _placement(robot, robot.random_configuration(rng), frame)
         reachable = k < 5
         if not reachable:
             M = pin.SE3(M.rotation, M.translation + np.array([3.0, 0.0, 0.0]))
-        q0 = robot.random_configuration(rng)
-        target = make(M)
-        a, b = (
-            solve(
-                robot, target, frame, q0=q0, rng=k, options=IKOptions(max_iterations=300, backend=x, **extra)
-            )
-            for x in ("compiled", "python")
-        )
-        assert (a.backend, b.backend) == ("compiled", "python")
-        assert (a.success, a.reason) == (b.success, b.reason)
-        if reachable and (a.iterations, a.restarts) == (b.iterations, b.restarts):
-            same += 1
-            np.testing.assert_allclose(a.q, b.q, atol=1e-9)
-            for x, y in ((a.position_error, b.position_error), (a.rotation_error, b.rotation_error)):
-                assert (np.isnan(x) and np.isnan(y)) or abs(x - y) <= 1e-9
-        for res in (a, b):  # the errors reported are those of the returned q
-            Mq = _placement(robot, res.q, frame)
-            if not np.isnan(res.position_error) and kind in ("pose", "position"):
-                assert abs(res.position_error - np.linalg.norm(Mq.translation - M.translation)) <= 1e-9
-            if not np.isnan(res.rotation_error) and kind in ("pose", "orientation"):
-                angle = np.linalg.norm(pin.log3(M.rotation.T @ Mq.rotation))
-                assert abs(res.rotation_error - angle) <= 1e-9
-    assert same >= 4
+            options = IKOptions(backend=backend, max_iterations=300, **extra)
+        res = solve(robot, make(M), frame, q0=robot.random_configuration(rng), rng=k, options=options)
+        assert res.backend == backend
+        _check_outcome(robot, frame, kind, M, res)
+        if reachable or floating or "orientation" in kind:  # a free-flyer moves 3 m; a rotation ignores them
+            assert res.success, (k, res)
+        else:
+            assert not res.success and res.reason in (ITERATION_BUDGET, NO_PROGRESS)
 
 
 @needs_core
@@ -132,8 +148,8 @@ def test_budgets_in_the_core() -> None:
 
 def test_compiled_backend_without_the_core_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
     robot = robokit.load("ur5")
-    monkeypatch.setattr(solver, "_CORE", None)
-    monkeypatch.setattr(solver, "COMPILED_CORE", "not available (test)")
+    monkeypatch.setattr(_compiled, "CORE", None)
+    monkeypatch.setattr(_compiled, "COMPILED_CORE", "not available (test)")
     with pytest.raises(InvalidArgument, match="not available"):
         solve(robot, np.array([0.3, 0.2, 0.4]), "tool0", options=IKOptions(backend="compiled"))
     # "auto" falls back to the Python loop
@@ -145,8 +161,21 @@ def test_a_core_built_for_another_pinocchio_is_refused(monkeypatch: pytest.Monke
     if core is None:
         pytest.skip(f"compiled core: {solver.COMPILED_CORE}")
     monkeypatch.setattr(pin, "__version__", "0.0.1")
-    loaded, status = solver._load_core()
+    loaded, status = _compiled.load_core()
     assert loaded is None and "built against Pinocchio" in status and "0.0.1" in status
+
+
+class _Limits:
+    """Stand-in for a JointLimits with the attributes make_limits reads."""
+
+    def __init__(self, **fields: object) -> None:
+        ones = [1.0] * 6
+        defaults = dict(
+            nq=6, nv=6, vector_space=True, bq=[0], bv=[0], lo_b=[0.0], hi_b=[1.0], revolute=[True], wq=[],
+            lo_w=[], hi_w=[], uniform=True, lower=ones, span=ones,
+        )  # fmt: skip
+        defaults.update(fields)
+        self.__dict__.update(defaults)
 
 
 @needs_core
@@ -154,68 +183,75 @@ def test_the_core_checks_what_it_is_given() -> None:
     robot = robokit.load("ur5")
     other = robokit.load("panda")
     model, data = robot.model, robot.data
-    limits = solver._limits(robot).core()
-    target = np.ascontiguousarray(pin.SE3(np.eye(3), np.array([3.0, 0.0, 0.0])).homogeneous).ravel()
-    q = robot.q0.copy()
+    limits = core.make_limits(joint_limits(robot))
+    target = pin.SE3(np.eye(3), np.array([3.0, 0.0, 0.0]))
+    problem = _compiled.CoreProblem(robot.frame_id("tool0"), 0, target, None)
+    settings = search.settings(IKOptions(max_iterations=10, max_restarts=3), time_left=np.inf, seed=0)
+    q0 = robot.q0.copy()
 
-    def search(**kw: object) -> object:
+    def run(**kw: object) -> object:
         args = dict(
-            model=model, data=data, limits=limits, frame_id=robot.frame_id("tool0"), kind=0, target=target,
-            weights=None, q=q, out=np.empty(model.nq), draw=lambda: robot.q0.copy(), seed=0, max_iterations=10,
-            max_restarts=3, per_start=60, remaining=np.inf, position_tolerance=1e-4, rotation_tolerance=1e-3,
-            damping=1e-2,
+            model=model, data=data, limits=limits, problem=problem, settings=settings, q=q0.copy(),
+            draw=lambda: robot.q0.copy(),
         )  # fmt: skip
         args.update(kw)
         return core.search(*args.values())
 
-    *_, it, restarts, reason = search()  # type: ignore[misc]
-    assert 0 < it <= 10 and 0 <= restarts <= 3 and reason in range(len(solver.REASONS))
+    *_, it, restarts, reason = run()  # type: ignore[misc]
+    assert 0 < it <= 10 and 0 <= restarts <= 3 and reason in range(len(search.REASONS))
     with pytest.raises(TypeError, match=r"pinocchio\.Model"):
-        search(model="model")
+        run(model="model")
     with pytest.raises(ValueError, match="another model"):
-        search(model=other.model, data=other.data)
+        run(model=other.model, data=other.data)
     with pytest.raises(ValueError, match="q: expected 6 numbers"):
-        search(q=np.zeros(5))
+        run(q=np.zeros(5))
     with pytest.raises(TypeError, match="float64"):
-        search(q=np.zeros(6, dtype=np.float32))
+        run(q=np.zeros(6, dtype=np.float32))
     with pytest.raises(ValueError, match="weights"):
-        search(weights=np.ones(3))
+        run(problem=problem._replace(weights=np.ones(3)))
     with pytest.raises(ValueError, match="out of range"):
-        search(frame_id=10**6)
+        run(problem=problem._replace(frame_id=10**6))
     with pytest.raises(ValueError, match="out of range"):
-        search(kind=7)
+        run(problem=problem._replace(kind=7))
+    with pytest.raises(TypeError, match=r"pinocchio\.SE3"):
+        run(problem=problem._replace(target=np.zeros(3)))
+    with pytest.raises(ValueError, match="target: expected 3 numbers"):
+        run(problem=problem._replace(kind=2, target=np.zeros(4)))
+    with pytest.raises(AttributeError, match="position_tolerance"):
+        run(settings=tuple(settings))
+    with pytest.raises(ValueError, match="budgets"):
+        run(settings=settings._replace(max_iterations=0))
     with pytest.raises(ValueError, match="callable"):
-        search(draw=None)
+        run(draw=None)
     # restarts of a robot with unbounded coordinates are drawn by the callable (the Talos free-flyer; a start
     # is abandoned after one iteration)
     talos = robokit.load("talos")
     far = dict(
-        model=talos.model, data=talos.data, limits=solver._limits(talos).core(),
-        frame_id=talos.frame_id("gripper_left_base_link"), q=talos.q0.copy(), out=np.empty(talos.model.nq),
-        max_iterations=500, per_start=1,
+        model=talos.model, data=talos.data, limits=core.make_limits(joint_limits(talos)), q=talos.q0.copy(),
+        problem=problem._replace(frame_id=talos.frame_id("gripper_left_base_link")),
+        settings=settings._replace(max_iterations=500, max_iterations_per_start=1),
     )  # fmt: skip
     with pytest.raises(ValueError, match=r"draw\(\): expected 39 numbers"):
-        search(draw=lambda: np.zeros(2), **far)
+        run(draw=lambda: np.zeros(2), **far)
     with pytest.raises(ZeroDivisionError):
-        search(draw=lambda: 1 / 0, **far)  # the callable's error is passed on
-    ones = [1.0] * 6
+        run(draw=lambda: 1 / 0, **far)  # the callable's error is passed on
     with pytest.raises(ValueError, match="different lengths"):
-        core.make_limits(6, 6, True, [0], [0], [0.0], [1.0], [True], [], [], [], True, ones, ones[:5])
+        core.make_limits(_Limits(span=[1.0] * 5))
     with pytest.raises(ValueError, match="out of range"):
-        core.make_limits(
-            6, 6, True, [0, 9], [0, 1], [0.0] * 2, [1.0] * 2, [True] * 2, [], [], [], True, ones, ones
-        )
+        core.make_limits(_Limits(bq=[0, 9], bv=[0, 1], lo_b=[0.0] * 2, hi_b=[1.0] * 2, revolute=[True] * 2))
     with pytest.raises(ValueError, match="different lengths"):
-        core.make_limits(6, 6, True, [0], [0, 1], [0.0], [1.0], [True], [], [], [], True, ones, ones)
-    np.testing.assert_array_equal(q, robot.q0)  # inputs untouched
+        core.make_limits(_Limits(bv=[0, 1]))
+    with pytest.raises(AttributeError, match="nq"):
+        core.make_limits(object())
+    np.testing.assert_array_equal(q0, robot.q0)  # inputs untouched
 
 
 def test_a_core_with_another_interface_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
     if core is None:
         pytest.skip(f"compiled core: {solver.COMPILED_CORE}")
-    monkeypatch.setattr(core, "API_VERSION", solver._CORE_API + 1)
-    loaded, status = solver._load_core()
-    assert loaded is None and "older robokit/ik/_lm.cpp" in status
+    monkeypatch.setattr(core, "API_VERSION", _compiled._CORE_API + 1)
+    loaded, status = _compiled.load_core()
+    assert loaded is None and "another robokit/ik/_lm.cpp" in status
 
 
 # -- what the review of the compiled core found (each case on both backends) --------------------------------

@@ -1,12 +1,12 @@
 """robokit.ik.solver.solve (§4.1): reachable targets solved within the tolerances and the joint limits,
 unreachable ones answered with the closest (locally optimal) configuration, weights, restarts, budgets,
-the exact box-constrained step, and the typed errors of bad inputs."""
+the box-constrained step with ProxSuite, and the typed errors of bad inputs. (The box QP itself:
+tests/test_optimization.py; both backends on outcomes: test_ik_compiled.py.)"""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import itertools
 from typing import Any
 
 import numpy as np
@@ -22,10 +22,14 @@ from robokit.errors import (
     NonFiniteInput,
     NotARotation,
 )
-from robokit.ik import solver
+from robokit.ik import search, solver
+from robokit.ik.configuration import Configuration
+from robokit.ik.limits import joint_limits
 from robokit.ik.solver import CONVERGED, ITERATION_BUDGET, NO_PROGRESS, REASONS, TIME_BUDGET, IKOptions, solve
 
 PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+#: The backends available here (the compiled core needs a build with a compiler).
+BACKENDS = ("compiled", "python") if "built against" in solver.COMPILED_CORE else ("python",)
 
 
 @functools.cache
@@ -142,16 +146,18 @@ def test_every_evaluated_configuration_is_within_the_limits(
     name: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Every configuration the solver evaluates (trial steps included) satisfies the limits; for the UR5
-    (ranges of 4π) the wrapped joints stay in their range too. Recorded in the Python loop; the compiled core
-    takes the same steps (test_ik_compiled)."""
+    (ranges of 4π) the wrapped joints stay in their range too. Recorded in the Python loop (every q it
+    evaluates is a Configuration); the compiled core runs the same algorithm (its answers are checked in
+    test_ik_compiled)."""
     robot, frame = arm(name)
     seen: list[np.ndarray] = []
 
-    def recording_fk(model: pin.Model, data: pin.Data, q: np.ndarray) -> None:
-        seen.append(q.copy())
-        pin.forwardKinematics(model, data, q)
+    class Recording(Configuration):
+        def __init__(self, robot: robokit.Robot, q: Any, *, check: bool = True) -> None:
+            seen.append(np.array(q))
+            super().__init__(robot, q, check=check)
 
-    monkeypatch.setattr(solver, "_forward_kinematics", recording_fk)
+    monkeypatch.setattr(solver, "Configuration", Recording)
     python = IKOptions(backend="python")
     for k, (target, q0) in enumerate(reachable_targets(robot, frame, 10, seed=20)):
         solve(robot, target, frame, q0=q0, rng=k, options=python)
@@ -263,8 +269,11 @@ def _panda_hand_samples(n: int = 10000) -> np.ndarray:
     return points
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("direction", [(1.0, 0.3, 0.2), (-0.2, 1.0, -0.5)])
-def test_unreachable_point_returns_the_closest_configuration(direction: tuple[float, float, float]) -> None:
+def test_unreachable_point_returns_the_closest_configuration(
+    direction: tuple[float, float, float], backend: str
+) -> None:
     """A point 2 m beyond the Panda's reach: success=False, never an exception; the error is the distance to
     the workspace (between a rigorous bound and the best of 10 000 random configurations), and the returned
     q is a constrained local minimum (projected gradient ≈ 0)."""
@@ -284,7 +293,7 @@ def test_unreachable_point_returns_the_closest_configuration(direction: tuple[fl
     lower_bound = np.linalg.norm(p_star - shoulder) - links
     best_sample = np.linalg.norm(points_arr - p_star, axis=1).min()
 
-    res = solve(robot, p_star, frame, rng=0)
+    res = solve(robot, p_star, frame, rng=0, options=IKOptions(backend=backend))
     assert not res.success and res.reason in (ITERATION_BUDGET, NO_PROGRESS)
     assert within_limits(robot, res.q)
     assert lower_bound <= res.position_error <= best_sample + 1e-9
@@ -313,10 +322,14 @@ def test_unreachable_pose_never_raises_and_keeps_limits() -> None:
 
 def _target_that_needs_restarts() -> tuple[pin.SE3, np.ndarray]:
     robot, frame = arm("panda")
+    alone = IKOptions(max_restarts=0)
     for target, q0 in reachable_targets(robot, frame, 50, seed=40):
-        if solve(robot, target, frame, q0=q0, rng=0).restarts >= 2:
+        if (
+            solve(robot, target, frame, q0=q0, rng=0).restarts >= 2
+            and not solve(robot, target, frame, q0=q0, options=alone).success
+        ):
             return target, q0
-    raise AssertionError("no target among 50 needed two restarts")
+    raise AssertionError("no target among 50 needed two restarts, and failed from its start alone")
 
 
 def test_restarts_are_counted_and_seeded() -> None:
@@ -340,22 +353,24 @@ def test_restarts_are_counted_and_seeded() -> None:
     assert within_limits(robot, alone.q)
 
 
-def test_tiny_time_budget() -> None:
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_tiny_time_budget(backend: str) -> None:
     robot, frame = arm("panda")
     target, q0 = reachable_targets(robot, frame, 1, seed=41)[0]
-    res = solve(robot, target, frame, q0=q0, rng=0, options=IKOptions(time_budget=1e-9))
+    res = solve(robot, target, frame, q0=q0, rng=0, options=IKOptions(time_budget=1e-9, backend=backend))
     assert not res.success and res.reason == TIME_BUDGET
     assert within_limits(robot, res.q) and res.iterations <= 1
 
 
-def test_iteration_budget() -> None:
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_iteration_budget(backend: str) -> None:
     robot, frame = arm("talos_arm")
     for k, (target, q0) in enumerate(reachable_targets(robot, frame, 5, seed=42)):
-        res = solve(robot, target, frame, q0=q0, rng=k, options=IKOptions(max_iterations=2))
+        res = solve(robot, target, frame, q0=q0, rng=k, options=IKOptions(max_iterations=2, backend=backend))
         assert res.iterations <= 2 and within_limits(robot, res.q)
         assert res.success or res.reason == ITERATION_BUDGET
     far = pin.SE3(np.eye(3), np.array([0.0, 4.0, 0.0]))
-    res = solve(robot, far, frame, rng=0, options=IKOptions(max_iterations=57))
+    res = solve(robot, far, frame, rng=0, options=IKOptions(max_iterations=57, backend=backend))
     assert res.reason == ITERATION_BUDGET and res.iterations == 57
 
 
@@ -371,14 +386,16 @@ def test_result_is_frozen() -> None:
 # -- other joint kinds -------------------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize(("name", "frame"), [("planar_double_pendulum", "tip"), ("free_cube", "cube")])
-def test_continuous_joints_and_free_flyers(name: str, frame: str) -> None:
+def test_continuous_joints_and_free_flyers(name: str, frame: str, backend: str) -> None:
     """Unit-complex (continuous) joints and a free-flyer: steps by pin.integrate, results normalised."""
     robot = robokit.load(name)
     rng = np.random.default_rng(50)
+    options = IKOptions(backend=backend)
     for k in range(10):
         target = placement(robot, robot.random_configuration(rng), frame)
-        res = solve(robot, target, frame, q0=robot.random_configuration(rng), rng=k)
+        res = solve(robot, target, frame, q0=robot.random_configuration(rng), rng=k, options=options)
         assert res.success and pin.isNormalized(robot.model, res.q, 1e-10)
         M = placement(robot, res.q, frame)
         assert np.linalg.norm(M.translation - target.translation) <= 1e-4
@@ -392,38 +409,6 @@ def test_a_robot_without_joints_answers_with_its_only_configuration() -> None:
 
 
 # -- the box-constrained step ------------------------------------------------------------------------------
-
-
-def _brute_force_box_qp(H: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Minimiser of ½xᵀHx + gᵀx on the box, by trying every active set (3ⁿ of them)."""
-    n = g.size
-    best, best_x = np.inf, np.zeros(n)
-    for sides in itertools.product((-1, 0, 1), repeat=n):
-        s = np.array(sides)
-        fixed, free = s != 0, s == 0
-        x = np.where(s < 0, lo, np.where(s > 0, hi, 0.0))
-        if free.any():
-            x[free] = np.linalg.solve(H[np.ix_(free, free)], -(g[free] + H[np.ix_(free, fixed)] @ x[fixed]))
-        if np.all(x >= lo - 1e-12) and np.all(x <= hi + 1e-12):
-            value = 0.5 * x @ H @ x + g @ x
-            if value < best:
-                best, best_x = value, x
-    return best_x
-
-
-def test_active_set_box_step_is_exact() -> None:
-    rng = np.random.default_rng(60)
-    for _ in range(200):
-        n, m = int(rng.integers(1, 6)), int(rng.integers(1, 7))
-        J = rng.normal(size=(m, n))
-        H = J.T @ J + 10 ** rng.uniform(-2, 0) * np.eye(n)
-        g = rng.normal(size=n)
-        lo = -rng.uniform(0.0, 1.0, n) * (rng.random(n) > 0.2)  # some bounds at 0: a coordinate at its limit
-        hi = rng.uniform(0.0, 1.0, n)
-        P = np.linalg.inv(H)
-        x = solver._box_active_set(P, -P @ g, lo, hi)
-        assert np.all(x >= lo) and np.all(x <= hi)
-        np.testing.assert_allclose(x, _brute_force_box_qp(H, g, lo, hi), atol=1e-8)
 
 
 def test_proxqp_box_solver_gives_the_same_results() -> None:
@@ -466,7 +451,7 @@ def test_bad_frame_robot_and_options() -> None:
         (np.diag([1.0, 1.0, -1.0]), NotARotation),
         (2.0 * np.eye(3), NotARotation),
         (np.diag([1.0, 1.0, 1.0, 2.0]), InvalidConfiguration),  # last row of a homogeneous matrix
-        ("panda_hand", InvalidConfiguration),
+        ("panda_hand", InvalidArgument),  # a frame name where the target goes: the order is target, frame
         (np.array([1, 2, 3j]), InvalidConfiguration),
     ],
 )
@@ -531,7 +516,7 @@ def test_weights_must_match_the_target_kind() -> None:
     ],
 )
 def test_bad_options(kwargs: dict[str, Any]) -> None:
-    with pytest.raises(InvalidArgument):
+    with pytest.raises((InvalidArgument, NonFiniteInput)):  # NaN, inf: NonFiniteInput
         IKOptions(**kwargs)
 
 
@@ -542,11 +527,11 @@ def test_options_normalise_their_values() -> None:
 
 
 def test_restarts_are_uniform_within_the_limits_and_the_rng_is_checked() -> None:
-    """The SplitMix64 restarts of a bounded arm: within [lower, upper], mean and spread of a uniform law;
+    """The restarts of a bounded arm (Python loop): within [lower, upper], mean and spread of a uniform law;
     a bad rng is refused before any work."""
     robot, frame = arm("panda")
-    limits = solver._limits(robot)
-    draw = solver._restarts(limits, robot, 0, solver._seed(123))
+    limits = joint_limits(robot)
+    draw = search.restart_sampler(limits, robot, 123)
     x = np.array([draw() for _ in range(4000)])
     lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     assert np.all(x >= lo) and np.all(x <= hi)
@@ -554,9 +539,9 @@ def test_restarts_are_uniform_within_the_limits_and_the_rng_is_checked() -> None
     np.testing.assert_allclose(u.mean(axis=0), 0.5, atol=0.02)  # σ of the mean: 0.0046
     np.testing.assert_allclose(u.var(axis=0), 1.0 / 12.0, atol=0.006)
     assert abs(np.corrcoef(u[:-1, 0], u[1:, 0])[0, 1]) < 0.05  # no serial correlation
-    again = solver._restarts(limits, robot, 0, solver._seed(123))
+    again = search.restart_sampler(limits, robot, 123)
     np.testing.assert_array_equal(again(), x[0])
-    assert solver._seed(2**64 + 3) == 3 and 0 <= solver._seed(None) < 2**64
+    assert search.seed(2**64 + 3) == 3 and 0 <= search.seed(None) < 2**64
     target = placement(robot, robot.q0, frame)
     for bad in (-1, 1.5, "seed", True):
         with pytest.raises(InvalidArgument, match="rng"):

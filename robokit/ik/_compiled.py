@@ -1,0 +1,96 @@
+"""The compiled core of :func:`robokit.ik.solve` (``robokit/ik/_lm.cpp``): loading it, and running the search.
+
+The core is an accelerator of the three frame tasks that solve() builds; it reads the task's target, frame,
+weights and whether the pose error is decoupled (:class:`CoreProblem`), the joint limits
+(:class:`~robokit.ik.limits.JointLimits`, once per robot) and the :class:`~robokit.ik.search.Settings`,
+and runs the whole multi-start search in C++. It is refused when it was built against another Pinocchio
+than the one imported, or from another version of ``_lm.cpp`` (``API_VERSION``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from robokit.ik.limits import JointLimits
+from robokit.ik.search import REASONS, Settings, Start
+from robokit.ik.tasks import FrameTask, OrientationTask, PositionTask
+from robokit.robot import Robot
+
+__all__ = ["COMPILED_CORE", "CoreProblem", "compiled_search", "load_core"]
+
+#: The interface version of robokit/ik/_lm.cpp that this module calls.
+_CORE_API = 4
+
+#: The kinds of problem as the core numbers them.
+_POSE, _DECOUPLED_POSE, _POSITION, _ORIENTATION = range(4)
+
+
+def load_core() -> tuple[Any, str]:
+    """The compiled core and a sentence on its state; ``None`` when it cannot be used."""
+    try:
+        from robokit.ik import _lm
+    except ImportError as exc:
+        if importlib.util.find_spec("robokit.ik._lm") is None:
+            return None, (
+                "not available: not built (the install found no C++17 compiler, or the build failed); "
+                "reinstall robokit with one to build it"
+            )
+        return None, f"not available: it does not load ({exc}); reinstall robokit to rebuild it"
+    if pin.__version__ != _lm.PINOCCHIO_VERSION:
+        return None, (
+            f"not used: built against Pinocchio {_lm.PINOCCHIO_VERSION}, Pinocchio {pin.__version__} is "
+            "imported; reinstall robokit to rebuild it"
+        )
+    if getattr(_lm, "API_VERSION", None) != _CORE_API:
+        return None, "not used: built from another robokit/ik/_lm.cpp; reinstall robokit to rebuild it"
+    return _lm, f"robokit.ik._lm, built against Pinocchio {_lm.PINOCCHIO_VERSION}"
+
+
+CORE: Any
+#: Whether :func:`robokit.ik.solve` can run its compiled core, as a sentence (``"robokit.ik._lm, built
+#: against …"`` when it can, else why not).
+COMPILED_CORE: str
+CORE, COMPILED_CORE = load_core()
+
+
+class CoreProblem(NamedTuple):
+    """A frame task as the core reads it."""
+
+    frame_id: int
+    kind: int  #: 0 pose, 1 decoupled pose, 2 position, 3 orientation
+    target: Any  #: M* (pin.SE3) for a pose, p* (3,) for a position, R* (3, 3) for an orientation
+    weights: np.ndarray | None  #: (m,), None for all ones
+
+
+def core_problem(robot: Robot, task: FrameTask | PositionTask | OrientationTask) -> CoreProblem:
+    """The task's frame, kind, target and weights (float64 arrays, C-contiguous)."""
+    if isinstance(task, FrameTask):
+        kind, target = (_DECOUPLED_POSE if task.decoupled else _POSE), task.target
+    elif isinstance(task, PositionTask):
+        kind, target = _POSITION, task.target
+    else:  # R* may be a column-major view of a placement's rotation
+        kind, target = _ORIENTATION, np.ascontiguousarray(task.target)
+    return CoreProblem(robot.frame_id(task.frame), kind, target, task.weights)
+
+
+def compiled_search(
+    robot: Robot,
+    limits: JointLimits,
+    task: FrameTask | PositionTask | OrientationTask,
+    q: np.ndarray,
+    draw: Callable[[], np.ndarray],
+    settings: Settings,
+) -> tuple[Start, int, str]:
+    """:func:`robokit.ik.search.multistart` by the compiled core: (the answer, restarts, reason)."""
+    if limits.compiled is None:
+        limits.compiled = CORE.make_limits(limits)
+    out = np.array(q)  # the core writes the answer here
+    pe, re, it, restarts, reason = CORE.search(
+        robot.model, robot.data, limits.compiled, core_problem(robot, task), settings, out, draw
+    )
+    return Start(out, pe, re, np.nan, it, -1), restarts, REASONS[reason]
