@@ -1,7 +1,7 @@
 """The compiled core of :func:`robokit.ik.solve` (``robokit/ik/_lm.cpp``): loading it, and running the search.
 
-The core is an accelerator of the three frame tasks that solve() builds; it reads the task's target, frame,
-weights and whether the pose error is decoupled (:class:`CoreProblem`), the joint limits
+The core is an accelerator of the three frame tasks that solve() builds for its Python loop; it reads the
+task's data (target, frame, weights, whether the pose error is decoupled: :class:`CoreProblem`), the joint limits
 (:class:`~robokit.ik.limits.JointLimits`, once per robot) and the :class:`~robokit.ik.search.Settings`,
 and runs the whole multi-start search in C++. It is refused when it was built against another Pinocchio
 than the one imported, or from another version of ``_lm.cpp`` (``API_VERSION``).
@@ -18,7 +18,6 @@ import pinocchio as pin
 
 from robokit.ik.limits import JointLimits
 from robokit.ik.search import REASONS, Settings, Start
-from robokit.ik.tasks import FrameTask, OrientationTask, PositionTask
 from robokit.robot import Robot
 
 __all__ = ["COMPILED_CORE", "CoreProblem", "compiled_search", "load_core"]
@@ -59,7 +58,8 @@ CORE, COMPILED_CORE = load_core()
 
 
 class CoreProblem(NamedTuple):
-    """A frame task as the core reads it."""
+    """A frame task as the core reads it: the data of the FrameTask, PositionTask or OrientationTask that
+    solve() would build (the same checked target, frame and weights)."""
 
     frame_id: int
     kind: int  #: 0 pose, 1 decoupled pose, 2 position, 3 orientation
@@ -67,21 +67,22 @@ class CoreProblem(NamedTuple):
     weights: np.ndarray | None  #: (m,), None for all ones
 
 
-def core_problem(robot: Robot, task: FrameTask | PositionTask | OrientationTask) -> CoreProblem:
-    """The task's frame, kind, target and weights (float64 arrays, C-contiguous)."""
-    if isinstance(task, FrameTask):
-        kind, target = (_DECOUPLED_POSE if task.decoupled else _POSE), task.target
-    elif isinstance(task, PositionTask):
-        kind, target = _POSITION, task.target
-    else:  # R* may be a column-major view of a placement's rotation
-        kind, target = _ORIENTATION, np.ascontiguousarray(task.target)
-    return CoreProblem(robot.frame_id(task.frame), kind, target, task.weights)
+def core_problem(frame_id: int, kind: str, target: Any, weights: tuple[float, ...] | None) -> CoreProblem:
+    """The problem of a checked target of ``kind`` ("pose", "position", "orientation"): as the tasks do, a
+    pose with a zero weight is the decoupled pose error (:attr:`FrameTask.decoupled`), all-one weights none."""
+    w = None if weights is None or all(x == 1.0 for x in weights) else np.array(weights)
+    if kind == "pose":
+        code = _DECOUPLED_POSE if weights is not None and 0.0 in weights else _POSE
+    else:
+        code = _POSITION if kind == "position" else _ORIENTATION
+        target = np.ascontiguousarray(target, dtype=float)  # R* may be a column-major view
+    return CoreProblem(frame_id, code, target, w)
 
 
 def compiled_search(
     robot: Robot,
     limits: JointLimits,
-    task: FrameTask | PositionTask | OrientationTask,
+    problem: CoreProblem,
     q: np.ndarray,
     draw: Callable[[], np.ndarray],
     settings: Settings,
@@ -91,6 +92,6 @@ def compiled_search(
         limits.compiled = CORE.make_limits(limits)
     out = np.array(q)  # the core writes the answer here
     pe, re, it, restarts, reason = CORE.search(
-        robot.model, robot.data, limits.compiled, core_problem(robot, task), settings, out, draw
+        robot.model, robot.data, limits.compiled, problem, settings, out, draw
     )
     return Start(out, pe, re, np.nan, it, -1), restarts, REASONS[reason]

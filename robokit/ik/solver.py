@@ -243,8 +243,8 @@ def solve(
         options = _DEFAULT_OPTIONS
     elif not isinstance(options, IKOptions):
         raise InvalidArgument(f"options: expected an IKOptions, received {type(options).__name__}")
-    robot.frame_id(frame)  # FrameNotFound before anything else
-    kind, task = _task(target, frame, options.weights)
+    fid = robot.frame_id(frame)  # FrameNotFound before anything else
+    kind, target = _target(target, options.weights)
     rng = search.check_rng(rng)
     q_start = robot.q0 if q0 is None else _validate.configuration(robot, q0, "q0")
     limits = joint_limits(robot)
@@ -252,16 +252,19 @@ def solve(
     time_left = math.inf if options.time_budget is None else t_start + options.time_budget - _perf_counter()
     draw = search.restart_sampler(limits, robot, rng)
     if robot.model.nv == 0:  # nothing to move: the start is the answer
-        pe, re = task.measure(Configuration(robot, q, check=False))
+        pe, re = _task(kind, target, frame, options.weights).measure(Configuration(robot, q, check=False))
         converged = not pe > options.position_tolerance and not re > options.rotation_tolerance
         answer, restarts, reason = Start(q, pe, re, 0.0, 0, 0), 0, CONVERGED if converged else NO_PROGRESS
         backend = "python"
     elif _compiled_backend(options):
+        # the core is given the task's data, not the task: building the task would cost a quarter of a solve
         settings = search.settings(options, time_left=time_left, seed=search.seed(rng))
-        answer, restarts, reason = _compiled.compiled_search(robot, limits, task, q, draw, settings)
+        problem = _compiled.core_problem(fid, kind, target, options.weights)
+        answer, restarts, reason = _compiled.compiled_search(robot, limits, problem, q, draw, settings)
         backend = "compiled"
     else:
         settings = search.settings(options, time_left=time_left)
+        task = _task(kind, target, frame, options.weights)
         lm = _LevenbergMarquardt(robot, task, limits, settings, options.box_solver)
         answer, restarts, reason = search.multistart(lm.run, q, draw, settings)
         backend = "python"
@@ -280,8 +283,9 @@ def solve(
     )
 
 
-def _task(target: Any, frame: str | int, weights: tuple[float, ...] | None) -> tuple[str, FrameTasks]:
-    """The kind of ``target`` and the frame task it makes with ``weights``."""
+def _target(target: Any, weights: tuple[float, ...] | None) -> tuple[str, Any]:
+    """The kind of ``target`` and the target checked as its task checks it (a pin.SE3, a (3,) point or a 3×3
+    rotation); ``weights`` must match the kind."""
     target_first("solve", target, "solve(robot, target, frame, *, …)")
     try:
         shape = (4, 4) if isinstance(target, pin.SE3) else np.shape(target)
@@ -302,12 +306,21 @@ def _task(target: Any, frame: str | int, weights: tuple[float, ...] | None) -> t
             f"received {len(weights)}"
         )
     if kind == "pose":
-        if isinstance(target, pin.SE3):  # pin.SE3 accepts any 3×3 block and non-finite numbers
-            _validate.vector(target.translation, 3, "target.translation")
-        return kind, FrameTask(target, frame, weights=weights)
+        M = _validate.se3(target, "target")
+        _validate.vector(M.translation, 3, "target.translation")  # a pin.SE3 holds any numbers
+        return kind, M
     if kind == "position":
-        return kind, PositionTask(target, frame, weights=weights)
-    return kind, OrientationTask(target, frame, weights=weights)
+        return kind, _validate.vector(target, 3, "target")
+    return kind, _validate.rotation(target, "target")
+
+
+def _task(kind: str, target: Any, frame: str | int, weights: tuple[float, ...] | None) -> FrameTasks:
+    """The frame task of a target of that kind, with ``weights``."""
+    if kind == "pose":
+        return FrameTask(target, frame, weights=weights)
+    if kind == "position":
+        return PositionTask(target, frame, weights=weights)
+    return OrientationTask(target, frame, weights=weights)
 
 
 def _compiled_backend(options: IKOptions) -> bool:

@@ -19,6 +19,7 @@ from robokit.errors import (
     FrameNotFound,
     InvalidArgument,
     InvalidConfiguration,
+    InvalidInput,
     NonFiniteInput,
     NotARotation,
 )
@@ -452,7 +453,7 @@ def test_bad_frame_robot_and_options() -> None:
         (2.0 * np.eye(3), NotARotation),
         (np.diag([1.0, 1.0, 1.0, 2.0]), InvalidConfiguration),  # last row of a homogeneous matrix
         ("panda_hand", InvalidArgument),  # a frame name where the target goes: the order is target, frame
-        (np.array([1, 2, 3j]), InvalidConfiguration),
+        (np.array([1, 2, 3j]), InvalidInput),  # not real numbers
     ],
 )
 def test_bad_targets(target: Any, error: type[Exception]) -> None:
