@@ -306,11 +306,28 @@ def test_summary_records_the_targets_as_facts() -> None:
         text = summary(records)
         rk = _metrics(records[-1])
         assert rk["target_success_met"] == float(success_met) and rk["target_speed_met"] == float(speed_met)
-        assert rk["fastest_full_peer_median_s"] == 5e-4
+        assert rk["baseline_median_s"] == rk["fastest_full_peer_median_s"] == 5e-4
         (target,) = records[-1]["targets"]  # type: ignore[misc]
         assert target["baseline"] == "rtb" and target["ratio"] == pytest.approx(median / 5e-4)
         assert target["met"] is speed_met
         assert ("MISSED" in text) is not (success_met and speed_met)
+    # every robot's set has the two targets, against rtb's ik_LM where it reached 100 % (the baseline,
+    # even when another peer at 100 % is faster), and the run's ratios are listed on one line
+    records = [
+        _record("ur5", "pink_daqp", 1.0, 1e-4),
+        _record("ur5", "rtb", 1.0, 2e-4),
+        _record("ur5", "robokit", 1.0, 3e-4),
+        _record("talos", "rtb", 0.9, 1e-4),
+        _record("talos", "pink_daqp", 1.0, 6e-4),
+        _record("talos", "robokit", 1.0, 3e-4),
+    ]
+    text = summary(records)
+    ur5, talos = _metrics(records[2]), _metrics(records[5])
+    assert records[2]["targets"][0]["baseline"] == "rtb" and ur5["target_speed_met"] == 0.0  # type: ignore[index]
+    assert ur5["baseline_median_s"] == 2e-4 and ur5["fastest_full_peer_median_s"] == 1e-4
+    assert records[5]["targets"][0]["baseline"] == "pink_daqp" and talos["target_speed_met"] == 1.0  # type: ignore[index]
+    assert "on the UR5" in text and "on the Talos arm" in text and "targets on the Panda" not in text
+    assert "this run: ur5 1.50× rtb, talos 0.50× pink_daqp" in text
     # no peer at 100 %: nothing to compare with
     records = [_record("panda", "mink", 0.5, 1e-4), _record("panda", "robokit", 1.0, 1.0)]
     text = summary(records)
@@ -319,6 +336,7 @@ def test_summary_records_the_targets_as_facts() -> None:
         rk["target_speed_met"] == 1.0 and rk["target_speed_vacuous"] == 1.0 and "targets" not in records[-1]
     )
     assert "no peer reached 100 %" in text
+    assert "no peer ran" in summary([_record("ur5", "dls", 1.0, 1e-3), _record("ur5", "robokit", 1.0, 1e-3)])
     # without robokit the targets are not evaluated
     assert "not evaluated" in summary([_record("panda", "dls", 1.0, 1e-3)])
     assert summary([]) == ""

@@ -44,10 +44,11 @@ collection off inside a target, BLAS on one thread (:func:`robokit.bench.run`). 
 solver; its ``metrics`` hold ``success_rate``, ``median_s`` and ``p95_s`` (over all targets, failures
 included), ``iterations_median`` (where the solver reports them), and the rates and counts above. The record's
 own ``median_s`` is the harness's interleaved timing of one representative solve (the first target every
-solver solved at its first attempt, from its start), not the problem set's. :func:`summary` prints the side-by-side table and
-records the issue's two targets on the Panda as measured facts: 100 % success within limits for robokit
-(metric ``target_success_met``), and its median no slower than the fastest peer that also reaches 100 %
-(metric ``target_speed_met`` and a ``targets`` entry ``{baseline, factor 1, ratio, met}``).
+solver solved at its first attempt, from its start), not the problem set's. :func:`summary` prints the
+side-by-side table and records the issue's two targets on every robot's set as measured facts: 100 % success
+within limits for robokit (metric ``target_success_met``), and its median at or below rtb's ``ik_LM``
+(:data:`SPEED_BASELINE`; the fastest peer at 100 % when rtb is not) (metric ``target_speed_met`` and a
+``targets`` entry ``{baseline, factor 1, ratio, met}``), then the three ratios of the run in one line.
 """
 
 from __future__ import annotations
@@ -83,6 +84,7 @@ __all__ = [
     "ROBOTS",
     "ROTATION_TOLERANCE",
     "SOLVERS",
+    "SPEED_BASELINE",
     "Attempt",
     "Outcome",
     "Prepared",
@@ -634,12 +636,66 @@ def _m(record: dict[str, object]) -> dict[str, float]:
     return metrics
 
 
+#: How the summary names each robot's problem set in its target lines.
+_DISPLAY = {"panda": "the Panda", "ur5": "the UR5", "talos": "the Talos arm"}
+#: The peer whose median the issue's speed target names (roboticstoolbox's compiled ik_LM).
+SPEED_BASELINE = "rtb"
+
+
+def _targets(robot: str, by: Mapping[str, dict[str, object]]) -> tuple[list[str], str | None]:
+    """The issue's two targets on one robot's problem set, written into robokit's record as measured facts:
+    the summary's lines, and the ratio of robokit's median to the baseline's ("ur5 0.93× rtb"; ``None``
+    without a baseline)."""
+    where = _DISPLAY.get(robot, robot)
+    rk = by.get("robokit")
+    if rk is None:
+        return [f"targets on {where}: not evaluated (robokit.ik.solve did not run)"], None
+    m = _m(rk)
+    success_met = m["success_rate"] == 1.0
+    m["target_success_met"] = float(success_met)
+    lines = [
+        f"target: 100 % success within limits on {where} — robokit {100 * m['success_rate']:.1f} %: "
+        + ("met" if success_met else "MISSED")
+    ]
+    full = {
+        impl: _m(r)["median_s"]
+        for impl, r in by.items()
+        if impl in PEER_SOLVERS and _m(r)["success_rate"] == 1.0
+    }
+    ratio_text = None
+    if full:
+        # the peer the issue names when it reached 100 % here, else the fastest peer that did
+        baseline = SPEED_BASELINE if SPEED_BASELINE in full else min(full, key=full.__getitem__)
+        ratio = m["median_s"] / full[baseline]
+        speed_met = ratio <= 1.0
+        m["baseline_median_s"] = full[baseline]
+        m["fastest_full_peer_median_s"] = min(full.values())
+        rk["targets"] = [{"baseline": baseline, "factor": 1.0, "ratio": ratio, "met": speed_met}]
+        ratio_text = f"{robot} {ratio:.2f}× {baseline}"
+        lines.append(
+            f"target: median at or below {baseline}'s at 100 % on {where} ({full[baseline] * 1e3:.3f} ms) — "
+            f"robokit {m['median_s'] * 1e3:.3f} ms = {ratio:.2f}×: " + ("met" if speed_met else "MISSED")
+        )
+    else:
+        speed_met = True
+        m["target_speed_vacuous"] = 1.0
+        ran = "no peer reached 100 %" if any(impl in PEER_SOLVERS for impl in by) else "no peer ran"
+        lines.append(
+            f"target: median at or below a peer's at 100 % on {where} — {ran}: nothing to compare with (met)"
+        )
+    m["target_speed_met"] = float(speed_met)
+    return lines, ratio_text
+
+
 def summary(records: list[dict[str, object]]) -> str:
     """The side-by-side table per robot (success within limits, median and p95 time over the targets,
-    iterations), then the issue's two targets on the Panda as measured facts, written into robokit's Panda
-    record (metrics ``target_success_met``, ``target_speed_met`` (1 or 0), ``fastest_full_peer_median_s``, and
-    a ``targets`` entry ``{baseline, factor 1, ratio, met}`` when some peer reached 100 %; without one the speed
-    target has nothing to compare with: met, metric ``target_speed_vacuous`` = 1), then the solvers skipped."""
+    iterations), then the issue's two targets on every robot's problem set as measured facts, written into
+    robokit's record of that robot: 100 % success within limits (metric ``target_success_met``), and a median
+    at or below :data:`SPEED_BASELINE`'s (rtb's ``ik_LM``) when it reached 100 % there, else the fastest peer
+    that did (metric ``target_speed_met`` (1 or 0), ``baseline_median_s``, ``fastest_full_peer_median_s``, and
+    a ``targets`` entry ``{baseline, factor 1, ratio, met}``; without any peer at 100 % the speed target has
+    nothing to compare with: met, metric ``target_speed_vacuous`` = 1); then the ratios of the run in one line,
+    then the solvers skipped."""
     if not records:
         return ""
     lines = [
@@ -662,41 +718,13 @@ def summary(records: list[dict[str, object]]) -> str:
                 f"{_num(m['median_s'], '9.3f', 1e3)} {_num(m['p95_s'], '9.3f', 1e3)} "
                 f"{_num(m.get('iterations_median'), '8.0f')} {_num(m.get('restarts_mean'), '8.2f')}"
             )
-    panda = by_robot.get("panda", {})
-    rk = panda.get("robokit")
-    if rk is None:
-        lines.append("targets on the Panda: not evaluated (robokit.ik.solve did not run)")
-    else:
-        m = _m(rk)
-        success_met = m["success_rate"] == 1.0
-        m["target_success_met"] = float(success_met)
-        lines.append(
-            f"target: 100 % success within limits on the Panda — robokit {100 * m['success_rate']:.1f} %: "
-            + ("met" if success_met else "MISSED")
-        )
-        full = {
-            impl: _m(r)["median_s"]
-            for impl, r in panda.items()
-            if impl in PEER_SOLVERS and _m(r)["success_rate"] == 1.0
-        }
-        if full:
-            fastest = min(full, key=full.__getitem__)
-            ratio = m["median_s"] / full[fastest]
-            speed_met = ratio <= 1.0
-            m["fastest_full_peer_median_s"] = full[fastest]
-            rk["targets"] = [{"baseline": fastest, "factor": 1.0, "ratio": ratio, "met": speed_met}]
-            lines.append(
-                f"target: median no slower than the fastest peer at 100 % on the Panda ({fastest} "
-                f"{full[fastest] * 1e3:.3f} ms) — robokit {m['median_s'] * 1e3:.3f} ms = {ratio:.2f}×: "
-                + ("met" if speed_met else "MISSED")
-            )
-        else:
-            speed_met = True
-            m["target_speed_vacuous"] = 1.0
-            lines.append(
-                "target: median no slower than the fastest peer at 100 % on the Panda — no peer reached 100 %: "
-                "nothing to compare with (met)"
-            )
-        m["target_speed_met"] = float(speed_met)
+    ratios = []
+    for robot, by in by_robot.items():
+        target_lines, ratio = _targets(robot, by)
+        lines.extend(target_lines)
+        if ratio is not None:
+            ratios.append(ratio)
+    if ratios:
+        lines.append("robokit's median over the baseline's, this run: " + ", ".join(ratios))
     lines.extend(_skip_lines())
     return "\n".join(lines)

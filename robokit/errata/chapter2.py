@@ -552,7 +552,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="2.2.3",
         title="the six orthonormality equations admit reflections",
-        printed="R = [X̂ Ŷ Ẑ] ∈ SO(3) ⇔ X̂·Ŷ = Ŷ·Ẑ = Ẑ·X̂ = 0 and X̂·X̂ = Ŷ·Ŷ = Ẑ·Ẑ = 1",
+        printed=(
+            "If we write: R = [X̂ Ŷ Ẑ] Then R ∈ SO(3) if and only if: X̂·Ŷ = 0, Ŷ·Ẑ = 0, Ẑ·X̂ = 0 and X̂·X̂ "
+            "= 1, Ŷ·Ŷ = 1, Ẑ·Ẑ = 1"
+        ),
         corrected="R ∈ SO(3) ⇔ those six equations and det R = +1 (equivalently X̂ × Ŷ = Ẑ), as in (2.2.1)",
         explanation=(
             "The six equations say RᵀR = I₃, which defines O(3): −R and every reflection satisfy them with "
@@ -701,7 +704,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="2.4",
         title="Ṙ = WR is solved by exp(Wt)R₀, not R₀exp(Wt)",
-        printed="R(t) = R₀ exp(Wt) solves Ṙ = WR, R(0) = R₀",
+        printed=(
+            "Note that R(t) is the solution of the differential equation Ṙ = WR, with R(0) = R₀ ∈ SO(3). "
+            "The solution is: R(t) = R₀ exp(Wt) where exp(Wt) = Σₙ (Wt)ⁿ/n!"
+        ),
         corrected="R(t) = exp(Wt) R₀ (R₀ exp(Wt) solves Ṙ = RW, the body-frame equation)",
         explanation=(
             "d/dt[R₀ exp(Wt)] = R₀W exp(Wt), which equals W R₀ exp(Wt) only when W and R₀ commute (R₀ a "
@@ -724,7 +730,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="2.4",
         title="skew-symmetric matrices are not nilpotent",
-        printed="any skew-symmetric matrix W ∈ so(3) is nilpotent, i.e. Wⁿ = 0₃ for some n",
+        printed=(
+            "We can use the fact that any skew-symmetric matrix W ∈ so(3) is nilpotent, i.e. there exists an "
+            "integer n ∈ ℕ such that Wⁿ = 0₃."
+        ),
         corrected="W³ = −‖w‖²W (Cayley–Hamilton): the powers of W cycle through W and W², they never vanish",
         explanation=(
             "A nilpotent 3×3 matrix has W³ = 0, but ‖ŵ³‖_F = √2‖w‖³ ≠ 0 for every w ≠ 0 (the eigenvalues of "
@@ -848,7 +857,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="2.6.1",
         title="distance-preserving maps form E(3), not SE(3)",
-        printed="SE(3) = {g : 𝔼³ → 𝔼³ | ∀x, y ∈ 𝔼³, ‖g(x) − g(y)‖ = ‖x − y‖}",
+        printed=(
+            "The group of rigid body transformations is also called the Special Euclidean group (denoted "
+            "SE(3)), and defined by: SE(3) = {g : 𝔼³ → 𝔼³ | ∀x, y ∈ 𝔼³, ‖g(x) − g(y)‖ = ‖x − y‖}"
+        ),
         corrected=(
             "SE(3) = {g distance-preserving that also preserves the vector product} = {x ↦ Rx + t, R ∈ SO(3)}"
         ),
@@ -877,7 +889,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="2.6.3",
         title="ṀM⁻¹ printed with t for ṫ and 1 for 0",
-        printed="ṀM⁻¹ = [[ṘRᵀ, t − ṘRᵀt], [0₃, 1]]",
+        printed=(
+            "To do so, we consider a curve M(s) ∈ SE(3); we have: Ṁ(s)M(s)⁻¹ = [[Ṙ(s)R(s)ᵀ, t(s) − "
+            "Ṙ(s)R(s)ᵀt(s)], [0₃, 1]]"
+        ),
         corrected="ṀM⁻¹ = [[ṘRᵀ, ṫ − ṘRᵀt], [0₃, 0]] = [[ŵ, v], [0, 0]] ∈ se(3)",
         explanation=(
             "Ṁ has a zero last row, so ṀM⁻¹ ends with 0, and its translation block is ṫ − ṘRᵀt; the "

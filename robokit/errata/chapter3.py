@@ -233,7 +233,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="3.1.2",
         title="revolute joint speed printed without q̇",
-        printed="kᵢ : (q, q̇) ↦ (v, w) = ((0, 0, 0, 0, 0, 0), (0, 0, 0, 0, 0, 1))",
+        printed=(
+            "In the case of the revolute joint, the speed of the joint is given by: kᵢ : T_q𝕊¹ ≃ ℝ² → se(3), "
+            "(q, q̇) ↦ (v, w) = ((0, 0, 0, 0, 0, 0), (0, 0, 0, 0, 0, 1))"
+        ),
         corrected=(
             "kᵢ(q, q̇) = Sᵢ(q) q̇ = (v, w) = ((0, 0, 0), (0, 0, q̇)), i.e. the 6-vector (0, 0, 0, 0, 0, q̇)"
         ),
@@ -263,7 +266,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="3.2.2",
         title="J(q) = [S₁ ⋯ Sₙ] needs every Sᵢ in one frame",
-        printed="⁰kₙ(q, q̇) = Σᵢ kᵢ(qᵢ, q̇ᵢ) = [S₁(q₁) ⋯ Sₙ(qₙ)] q̇ = J(q) q̇",
+        printed=(
+            "Therefore, one can link the spatial speed of a body to the joint speed using the relation: "
+            "⁰kₙ(q, q̇) = Σᵢ kᵢ(qᵢ, q̇ᵢ) = [S₁(q₁) ⋯ Sₙ(qₙ)] (q̇₁, …, q̇ₙ) = J(q) q̇"
+        ),
         corrected=(
             "⁰vₙ = Σᵢ Ad(⁰Mᵢ(q)) Sᵢ(qᵢ) q̇ᵢ: J(q) = [Ad(⁰M₁)S₁ ⋯ Ad(⁰Mₙ)Sₙ] (WORLD), or ⁿJ = Ad(ⁿM₀) ⁰J in "
             "the frame of body n"

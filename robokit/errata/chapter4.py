@@ -45,15 +45,15 @@ Checked and correct as printed (no erratum), by the tests of ``tests/errata/test
   orthogonal projector onto ker A, and the final formula x* = A₁⁺b₁ + (I − A₁⁺A₁)Ã₂⁺b̃₂ is the strict
   hierarchy's (minimum-norm) solution, against brute-force nested least squares.
 
-Two entries are errors (the missing transpose of §4.1, the sign of b in §4.2), the others remarks (true as
-printed under a hypothesis they state). Read under the notes' most natural reading, §4.1's "‖Jᵀf‖ ≤ ε*" is the
-standard first-order test (a remark on when it bounds ‖f‖, with the q_l → q_k slip) and §4.3.1's "α₁ ≫ α₂ …
-numerically unstable" is the ill-conditioning of the normal equations (a remark on how far it goes).
+Three entries are errors (the missing transpose of §4.1, its q_l for q_k, which makes the printed iteration
+step from the wrong iterate, and the sign of b in §4.2), the others remarks (true as printed under a
+hypothesis they state). Read under the notes' most natural reading, §4.1's "‖Jᵀf‖ ≤ ε*" is the standard
+first-order test (a remark on when it bounds ‖f‖) and §4.3.1's "α₁ ≫ α₂ … numerically unstable" is the
+ill-conditioning of the normal equations (a remark on how far it goes).
 
 Remarks that no computation can check are folded into the entry of the same formula and marked
 reading-based: §4.1's min_p ½‖f(x₀ + p)‖² "=" ½‖f(x) + J(x)p‖² (x₀ for x, and an approximation written as
-an equality) into the normal-equations erratum; §4.1's "q_{k+1} = q_l ⊕ α p_k" (q_l for q_k) into the
-stopping-test erratum; §4.3.1's ‖A₁x + b₁‖ (the sign of §4.2 and §4.3.2 is ‖Ax − b‖) into the §4.3.1 erratum;
+an equality) into the normal-equations erratum; §4.3.1's ‖A₁x + b₁‖ (the sign of §4.2 and §4.3.2 is ‖Ax − b‖) into the §4.3.1 erratum;
 §4.3.2's min ‖A₂x + b₂‖ s.t. A₁x = b (sign, and b for b₁) into the §4.3.2 erratum.
 """
 
@@ -69,14 +69,16 @@ import pinocchio as pin
 
 import robokit
 from robokit.errata import Erratum, max_error, min_error
-from robokit.errors import DimensionError
+from robokit.errors import DimensionError, InvalidArgument
 from robokit.textbook import ik as textbook
 
 __all__ = [
     "ERRATA",
+    "MANIFOLD_READINGS",
     "nested_least_squares",
     "printed_converged",
     "printed_error_rate",
+    "printed_manifold_iteration",
     "printed_newton_raphson",
     "printed_newton_step",
     "printed_pseudo_inverse",
@@ -183,6 +185,42 @@ def printed_newton_raphson(
         if k < max_iterations:
             q = textbook.integrate(robot, q, -np.linalg.pinv(J) @ f)
     return q, max_iterations, False
+
+
+#: The readings of the undefined index l of §4.1's q_{k+1} = q_l ⊕ α p_k: a fixed earlier iterate (the start,
+#: l = 0) or the one before the current (l = k − 1, with q₋₁ = q₀).
+MANIFOLD_READINGS: tuple[str, ...] = ("start", "previous")
+
+
+def printed_manifold_iteration(
+    robot: robokit.Robot,
+    target: Any,
+    frame: str | int,
+    q0: np.ndarray,
+    iterations: int,
+    *,
+    reading: str,
+    alpha: float = 1.0,
+) -> list[np.ndarray]:
+    """§4.1's iteration on a manifold as printed: q_{k+1} = q_l ⊕ α p_k, p_k = −J(q_k)⁺ f(q_k).
+
+    The step p_k is the corrected one (:func:`robokit.textbook.ik.residual`, the SVD pseudo-inverse) and ⊕ is
+    :func:`robokit.textbook.ik.integrate`, so that only the index l is the print's. The print does not define
+    l: ``reading`` ``"start"`` takes l = 0, ``"previous"`` l = k − 1 (q₋₁ = q₀) (:data:`MANIFOLD_READINGS`).
+    Returns the iterates q₀ … q_N (N = ``iterations``), each (nq,).
+
+    Raises:
+        InvalidArgument: ``reading`` is not one of :data:`MANIFOLD_READINGS`.
+    """
+    if reading not in MANIFOLD_READINGS:
+        raise InvalidArgument(f"reading must be one of {MANIFOLD_READINGS}, got {reading!r}")
+    iterates = [np.array(q0, dtype=float)]
+    for k in range(iterations):
+        f, J = textbook.residual(robot, iterates[k], target, frame)
+        p = -np.linalg.pinv(J) @ f
+        base = iterates[0] if reading == "start" else iterates[max(k - 1, 0)]
+        iterates.append(textbook.integrate(robot, base, alpha * p))
+    return iterates
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -354,6 +392,42 @@ def _truth_residual(robot: robokit.Robot, q: np.ndarray, frame: str, target: Any
     if isinstance(target, pin.SE3):
         return np.asarray(pin.log6(target.inverse() * M).vector)
     return np.asarray(M.translation - target)
+
+
+def _check_manifold_iteration(rng: np.random.Generator) -> tuple[float, float]:
+    robot = _ur5()
+    data = robot.model.createData()
+    fid = robot.frame_id("tool0")
+    iterations = 40
+    printed, corrected = [], []
+    for _ in range(6):
+        q_goal = robot.random_configuration(rng)
+        while _smallest_singular_value(robot, data, q_goal, fid) < 0.1:  # a well-conditioned solution
+            q_goal = robot.random_configuration(rng)
+        target = _placement(robot, data, q_goal, fid)
+        q0 = q_goal + rng.normal(scale=0.1, size=robot.model.nv)  # a reachable target 0.1 rad per joint away
+
+        start = float(np.linalg.norm(_truth_residual(robot, q0, "tool0", target)))
+
+        def settled(
+            q_last: np.ndarray, q_before: np.ndarray, target: pin.SE3 = target, start: float = start
+        ) -> float:
+            # an iteration that converges ends with both last iterates on the target (Pinocchio's f): the
+            # larger of their errors, as a fraction of the start's
+            errors = [np.linalg.norm(_truth_residual(robot, q, "tool0", target)) for q in (q_last, q_before)]
+            return float(max(errors) / start)
+
+        by_reading = []
+        for reading in MANIFOLD_READINGS:
+            iterates = printed_manifold_iteration(robot, target, "tool0", q0, iterations, reading=reading)
+            by_reading.append(settled(iterates[-1], iterates[-2]))
+        printed.append(min(by_reading))  # the print is given its best reading of l
+        iterates = [q0]  # q_{k+1} = q_k ⊕ p_k
+        for _ in range(iterations):
+            f, J = textbook.residual(robot, iterates[-1], target, "tool0")
+            iterates.append(textbook.integrate(robot, iterates[-1], -np.linalg.pinv(J) @ f))
+        corrected.append(settled(iterates[-1], iterates[-2]))
+    return min_error(printed), max_error(corrected)
 
 
 def _check_error_rate(rng: np.random.Generator) -> tuple[float, float]:
@@ -568,19 +642,17 @@ ERRATA: tuple[Erratum, ...] = (
     ),
     Erratum(
         section="4.1",
-        title="‖Jᵀf‖ ≤ ε* bounds ‖f‖ only where J has full row rank; and q_l is q_k",
+        title="‖Jᵀf‖ ≤ ε* bounds ‖f‖ only where J has full row rank",
         printed=(
             "We can then iteratively update: x_{k+1} = x_k + α p_k until we obtain ‖J(x)ᵀ f(x)‖ ≤ ε*, where "
             "ε* > 0 is a fixed precision we aim at achieving. This iterative method is known as the "
-            "Newton-Raphson method. If we work on a differential manifold, we can use instead: q_{k+1} = q_l "
-            "⊕ α p_k"
+            "Newton-Raphson method."
         ),
         corrected=(
             "‖J(x)ᵀf(x)‖ ≤ ε* is the first-order (stationarity) test of min ½‖f‖², right as a stopping test; "
             "it bounds the residual, ‖f‖ ≤ ε*/σ_min(J), where J has full row rank. At a stationary point with"
             " f ≠ 0 (a singular configuration with f ⊥ range J, an unreachable target) it stops with ‖f‖ "
-            "large, so success is ‖f(q_k)‖ ≤ ε, checked when it stops. And q_{k+1} = q_k ⊕ α p_k (q_k, not "
-            "q_l: reading-based)"
+            "large, so success is ‖f(q_k)‖ ≤ ε, checked when it stops"
         ),
         explanation=(
             "The gradient test is the standard one for least squares, and ε* is its precision on the "
@@ -606,6 +678,38 @@ ERRATA: tuple[Erratum, ...] = (
             "J(q) of full row rank where the test fires (σ_min(J) > 0): then ‖f‖ ≤ ‖Jᵀf‖/σ_min(J) ≤ "
             "ε*/σ_min(J), and the gradient's precision is a precision on the pose"
         ),
+    ),
+    Erratum(
+        section="4.1",
+        title="q_{k+1} = q_l ⊕ α p_k: the iterate to step from is q_k, not q_l",
+        printed=("If we work on a differential manifold, we can use instead: q_{k+1} = q_l ⊕ α p_k"),
+        corrected=(
+            "q_{k+1} = q_k ⊕ α p_k, p_k = −J(q_k)⁺ f(q_k): the step computed at q_k is taken from q_k (the "
+            "manifold form of x_{k+1} = x_k + α p_k just above)"
+        ),
+        explanation=(
+            "l is defined nowhere, and the step p_k is computed at q_k: taken from any other iterate it is "
+            "not a Newton step. From a fixed q_l (the start) the printed update swings between the start and "
+            "one step away from it; from the previous iterate q_{k−1} it diverges (Fibonacci-like, "
+            "d_{k+1} = d_{k−1} − d_k near the solution). Either way the printed iteration does not converge."
+        ),
+        metric=(
+            "ur5 ('tool0'), 6 reachable targets M* = K(q*) (σ_min(J(q*)) ≥ 0.1) from q₀ = q* + N(0, 0.1²) per "
+            "joint, 40 steps (α = 1, p_k = −J⁺f by the SVD); the larger pose error ‖f‖ (by Pinocchio) of the "
+            "last two iterates over that of q₀ (both ≈ 0 when the iteration converges; ≈ 1 back at the "
+            "start); printed: the better of the readings "
+            "l = 0 and l = k − 1, min over the targets; corrected: q_{k+1} = q_k ⊕ p_k, max"
+        ),
+        check=_check_manifold_iteration,
+        threshold=0.1,
+        tolerance=1e-09,
+        kind="error",
+        evaluates=(
+            "printed_manifold_iteration(robot, target, frame, q₀, 40, reading): q_{k+1} = q_l ⊕ α p_k with l "
+            "read as the start (l = 0) or the previous iterate (l = k − 1), its best reading, on ur5 "
+            "('tool0') from 0.1 rad per joint away"
+        ),
+        truth="the pose error f = log6(M*⁻¹M(q)) of the last two iterates by Pinocchio (pin.log6): 0 at the target",
     ),
     Erratum(
         section="4.2",

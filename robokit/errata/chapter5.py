@@ -1,7 +1,7 @@
-"""Errata of Chapter 5, §5 (introduction), §5.1 (physical equations) and §5.2 (contact forces), found by
-computation.
+"""Errata of Chapter 5, §5 (introduction), §5.1 (physical equations), §5.2 (contact forces) and §5.6 (inverse
+dynamics: the objective's gains), found by computation.
 
-The ``printed_*`` functions transcribe what §5–5.2 print, in plain numpy on Pinocchio's kinematics; the
+The ``printed_*`` functions transcribe what §5–5.2 and §5.6 print, in plain numpy on Pinocchio's kinematics; the
 ``corrected_*`` functions are the corrections. Each erratum of :data:`ERRATA` measures both against a ground
 truth on the same random inputs: Pinocchio's dynamics (``pin.aba``, ``pin.rnea``, ``pin.crba``,
 ``pin.computeCoriolisMatrix``, ``pin.computeGeneralizedGravity``) or a closed form (the harmonic oscillator).
@@ -42,10 +42,10 @@ Checked and correct as printed (no erratum), by the tests of ``tests/errata/test
 Withdrawn after a read under the notes' most natural reading: §5's "the goal of inverse dynamics is to minimize
 the gap between the position and speed of the end-effector and the desired trajectory, while taking into
 account the dynamics of the robot" (task-space inverse dynamics, as §5.6 develops it, not an error). Its
-check kept what is genuinely loose near it, §5.2's "[inverse dynamics] can also be solved by integrating the
-equations of motion over time (recursive Newton-Euler algorithm)", now a remark of its own: the RNEA
+check kept what is genuinely wrong near it, §5.2's "[inverse dynamics] can also be solved by integrating the
+equations of motion over time (recursive Newton-Euler algorithm)", now an error of its own: the RNEA
 integrates nothing (one pass over the bodies from the root for velocities and accelerations, one back for
-the forces, at one instant). §5.1's (5.1.3) is exact with C the Coriolis vector, as §5.2–5.6 use it: a
+the forces, at one instant); integrating the equations of motion over time is forward dynamics. §5.1's (5.1.3) is exact with C the Coriolis vector, as §5.2–5.6 use it: a
 remark on its two loose words ("Coriolis matrix", "F(q)"), no longer an error.
 """
 
@@ -57,6 +57,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
+from scipy.integrate import solve_ivp
 
 import robokit
 from robokit.errata import Erratum, max_error, min_error
@@ -80,6 +81,8 @@ __all__ = [
     "oscillator_path",
     "printed_equation_of_motion_residual",
     "printed_gauss_minimiser",
+    "printed_task_space_acceleration",
+    "task_space_acceleration",
 ]
 
 _I3 = np.eye(3)
@@ -413,6 +416,51 @@ def mass_matrix_density(M: np.ndarray, rtol: float = 1e-12) -> float:
 
 
 # ---------------------------------------------------------------------------------------------------------
+# §5.6: task-space inverse dynamics
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _task_acceleration(
+    J: np.ndarray, drift: np.ndarray, a_star: np.ndarray, wanted: np.ndarray
+) -> np.ndarray:
+    """argmin over q̈ of ½‖ë − wanted‖², ë = J q̈ + J̇q̇ − a* (least squares, minimum norm)."""
+    rhs = np.asarray(a_star, dtype=float) - np.asarray(drift, dtype=float) + np.asarray(wanted, dtype=float)
+    return np.asarray(np.linalg.lstsq(np.asarray(J, dtype=float), rhs, rcond=None)[0])
+
+
+def printed_task_space_acceleration(
+    J: np.ndarray,
+    drift: np.ndarray,
+    e: np.ndarray,
+    e_dot: np.ndarray,
+    a_star: np.ndarray,
+    Kp: float,
+    Kv: float,
+) -> np.ndarray:
+    """§5.6 as printed: the q̈ of min_{q̈, τ, λ_c} ½‖ë + K_p ė + K_v e‖² s.t. M q̈ + C + G = τ + J_cᵀλ_c.
+
+    With no contact, τ = M q̈ + C + G satisfies the constraint for any q̈, so the problem is the least squares
+    in q̈ with ë = J q̈ + J̇q̇ − a*: q̈ = J⁺(a* − J̇q̇ − K_p ė − K_v e). J (m, nv), drift = J̇q̇ (m,), e, ė, a*
+    (m,), gains K_p, K_v > 0 as printed (K_p multiplies ė, K_v multiplies e). Returns q̈ (nv,).
+    """
+    return _task_acceleration(J, drift, a_star, -Kp * np.asarray(e_dot) - Kv * np.asarray(e))
+
+
+def task_space_acceleration(
+    J: np.ndarray,
+    drift: np.ndarray,
+    e: np.ndarray,
+    e_dot: np.ndarray,
+    a_star: np.ndarray,
+    Kp: float,
+    Kv: float,
+) -> np.ndarray:
+    """The corrected §5.6 objective ½‖ë + K_v ė + K_p e‖², whose zero is the profile (5.6.2) ë = −K_p e − K_v ė:
+    q̈ = J⁺(a* − J̇q̇ − K_p e − K_v ė). Same arguments as :func:`printed_task_space_acceleration`."""
+    return _task_acceleration(J, drift, a_star, -Kp * np.asarray(e) - Kv * np.asarray(e_dot))
+
+
+# ---------------------------------------------------------------------------------------------------------
 # Checks: each returns (printed_error, corrected_error)
 # ---------------------------------------------------------------------------------------------------------
 
@@ -548,6 +596,69 @@ def _check_aba_sparsity(rng: np.random.Generator) -> tuple[float, float]:
         corrected.append(
             max(np.linalg.norm(qdd - dense), np.linalg.norm(qdd - pin.aba(model, data, q, v, tau))) / scale
         )
+    return min_error(printed), max_error(corrected)
+
+
+@functools.cache
+def _planar_2r() -> robokit.Robot:
+    return robokit.load("planar_2r")
+
+
+_PLANE = (0, 2)  # planar_2r moves in the x-z plane: the rows x and z of its frame Jacobian
+
+
+def _check_task_space_gains(rng: np.random.Generator) -> tuple[float, float]:
+    robot = _planar_2r()
+    model, data = robot.model, robot.model.createData()
+    fid = robot.frame_id("ee")
+    rows = list(_PLANE)
+    duration, steps = 1.0, 200
+    h = duration / steps
+
+    def point(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """p, ṗ, J, J̇q̇ of the frame's origin in the plane (world axes), by Pinocchio."""
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[rows]
+        drift = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear[rows]
+        return data.oMf[fid].translation[rows].copy(), J @ v, J, drift
+
+    printed: list[float] = []
+    corrected: list[float] = []
+    for _ in range(3):
+        q0 = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(0.6, 2.4)])  # elbow bent: J (2 × 2) invertible
+        offset = rng.normal(size=2)
+        p_star = point(q0, np.zeros(2))[0] + offset * rng.uniform(0.05, 0.1) / np.linalg.norm(offset)
+        Kp, Kv = rng.uniform(20.0, 40.0), rng.uniform(2.0, 6.0)  # stiffness K_p, damping K_v of (5.6.2)
+        e0 = point(q0, np.zeros(2))[0] - p_star
+        # the truth: the profile (5.6.2) ë = −K_p e − K_v ė from e(0) = e0, ė(0) = 0, by scipy
+        profile = solve_ivp(
+            lambda _t, y, Kp=Kp, Kv=Kv: np.concatenate([y[2:], -Kp * y[:2] - Kv * y[2:]]),
+            (0.0, duration),
+            np.concatenate([e0, np.zeros(2)]),
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-14,
+        ).y[:2, -1]
+        for law, out in ((printed_task_space_acceleration, printed), (task_space_acceleration, corrected)):
+
+            def rate(
+                x: np.ndarray, law=law, p_star=p_star, Kp=Kp, Kv=Kv
+            ) -> np.ndarray:  # (q, q̇) → (q̇, q̈): τ from the QP's q̈ (RNEA), the robot moved by it (ABA)
+                q, v = x[:2], x[2:]
+                p, p_dot, J, drift = point(q, v)
+                a = law(J, drift, p - p_star, p_dot, np.zeros(2), Kp, Kv)
+                tau = pin.rnea(model, data, q, v, a)
+                return np.concatenate([v, pin.aba(model, data, q, v, tau)])
+
+            x = np.concatenate([q0, np.zeros(2)])
+            for _ in range(steps):  # classical Runge–Kutta (revolute joints: q + h q̇)
+                k1 = rate(x)
+                k2 = rate(x + 0.5 * h * k1)
+                k3 = rate(x + 0.5 * h * k2)
+                k4 = rate(x + h * k3)
+                x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            out.append(np.linalg.norm(point(x[:2], np.zeros(2))[0] - p_star - profile) / np.linalg.norm(e0))
     return min_error(printed), max_error(corrected)
 
 
@@ -731,9 +842,10 @@ ERRATA: tuple[Erratum, ...] = (
             "and no time history is needed"
         ),
         explanation=(
-            "The first two sentences are right. The last one names the right algorithm with the wrong word: a"
-            " time integral of the equations of motion depends on the whole past motion, while the torque at "
-            "an instant depends on that instant's (q, q̇, q̈, λ_c) alone, which is all the RNEA reads."
+            "The first two sentences are right; the last one is false. Integrating the equations of motion "
+            "over time is what forward dynamics does (a simulation: the motion from the torques), and a time "
+            "integral depends on the whole past motion, while the torque at an instant depends on that "
+            "instant's (q, q̇, q̈, λ_c) alone, which is all the RNEA it names reads: it integrates nothing."
         ),
         metric=(
             "panda ('panda_hand'), 10 random instants (q, q̇, q̈); printed: relative difference of ∫₀ᵀ τ dt, "
@@ -747,10 +859,54 @@ ERRATA: tuple[Erratum, ...] = (
         check=_check_rnea_one_instant,
         threshold=0.01,
         tolerance=1e-09,
-        kind="remark",
-        hypothesis=(
-            "terminology: “integrating the equations of motion over time” read as “evaluating them "
-            "recursively over the bodies”: the RNEA is a recursion over the kinematic tree at one instant"
+        kind="error",
+        evaluates=(
+            "the claim that τ = InverseDynamics(q, q̇, q̈, λ_c) is solved by integrating the equations of "
+            "motion over time: ∫₀ᵀ (M q̈ + C q̇ + G) dt along two motions of panda that reach the same instant "
+            "(q, q̇, q̈) from different pasts"
+        ),
+        truth=(
+            "the torque at that instant by pin.rnea (one instant's state, the same for both pasts), checked "
+            "against pin.aba with an external force"
+        ),
+    ),
+    Erratum(
+        section="5.6",
+        title="the objective ‖ë + K_p ė + K_v e‖ swaps the gains of its own profile (5.6.2)",
+        printed=(
+            "We can then solve the following optimization problem: min_{q̈, τ, λ_c} ½‖ë + K_p ė + K_v e‖² "
+            "s.t. M(q)q̈ + C(q, q̇) + G(q) = τ + J_cᵀ(q)λ_c with λ_c the contact forces."
+        ),
+        corrected=(
+            "min_{q̈, τ, λ_c} ½‖ë + K_v ė + K_p e‖² s.t. the same dynamics, whose zero is the profile (5.6.2) "
+            "ë = −K_p e − K_v ė (K_p the stiffness on e, K_v the damping on ė)"
+        ),
+        explanation=(
+            "(5.6.2) two lines above puts K_p on e and K_v on ė; the objective puts K_p on ė and K_v on e. "
+            "Driven to its zero it imposes ë = −K_v e − K_p ė, another error dynamics: with a stiff K_p and a "
+            "light K_v (say 30 and 4) the profile settles in about a second, the printed one is overdamped "
+            "and still has most of its error then."
+        ),
+        metric=(
+            "planar_2r ('ee', a position error e = p − p* in its x-z plane, so that ë = J q̈ + J̇q̇ − a* holds "
+            "exactly and only the gains are the print's), 3 still targets 0.05–0.1 m from rest at an elbow "
+            "in [0.6, 2.4] rad, K_p ∈ [20, 40], K_v ∈ [2, 6]; the problem solved at every instant (no "
+            "contact: τ = RNEA of its q̈), the robot moved by pin.aba(q, q̇, τ), RK4 over T = 1 s (200 "
+            "steps); ‖e(T) − e_(5.6.2)(T)‖/‖e(0)‖, e_(5.6.2) the profile from the same e(0), ė(0) = 0 by "
+            "scipy solve_ivp; printed: the objective as printed, min over the targets; corrected: "
+            "‖ë + K_v ė + K_p e‖, max"
+        ),
+        check=_check_task_space_gains,
+        threshold=0.1,
+        tolerance=1e-06,
+        kind="error",
+        evaluates=(
+            "printed_task_space_acceleration(J, J̇q̇, e, ė, a*, K_p, K_v): the q̈ minimising ½‖ë + K_p ė + "
+            "K_v e‖² (least squares; τ by RNEA satisfies the constraint), in closed loop on planar_2r"
+        ),
+        truth=(
+            "the error profile (5.6.2) ë = −K_p e − K_v ė by scipy solve_ivp (DOP853), against e(T) of the "
+            "robot by Pinocchio's forward kinematics (pin.aba moving it)"
         ),
     ),
 )

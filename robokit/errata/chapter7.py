@@ -735,7 +735,8 @@ ERRATA: tuple[Erratum, ...] = (
         title="a body translated without rotating has 𝒞 = ℝ², not SE(2)",
         printed=(
             "Let us consider the workspace 𝔼² and a rigid body K_r that can be translated without rotating. "
-            "The configuration space is SE(2)"
+            "The configuration space is SE(2), and the obstacles are represented by a set of points in the "
+            "workspace."
         ),
         corrected=(
             "𝒞 = ℝ², the translation t of the body's reference point (2 degrees of freedom); SE(2) (3 "
@@ -917,7 +918,10 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         section="7.2.2",
         title="Minimum Norm Point: the ½ is missing on the right",
-        printed="min_{x₁∈𝒜₁, x₂∈𝒜₂} ½‖x₁ − x₂‖² = min_{x∈𝒟} ‖x‖²",
+        printed=(
+            "Hence, we can formally rewrite the optimization problem as a Minimum Norm Point (MNP) problem: "
+            "min_{x₁∈𝒜₁, x₂∈𝒜₂} ½‖x₁ − x₂‖² = min_{x∈𝒟} ‖x‖²"
+        ),
         corrected="min_{x₁∈𝒜₁, x₂∈𝒜₂} ½‖x₁ − x₂‖² = min_{x∈𝒟} ½‖x‖² (the minimisers match: x = x₁ − x₂)",
         explanation=(
             "x ranges over 𝒟 = {x₁ − x₂} exactly as x₁ − x₂ does on the left, so the two sides are the same "

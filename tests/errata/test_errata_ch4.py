@@ -18,7 +18,7 @@ import pytest
 from robokit import errata
 from robokit.cli import main
 from robokit.errata import chapter4 as ch4
-from robokit.errors import DimensionError
+from robokit.errors import DimensionError, InvalidArgument
 from robokit.textbook import ik
 from robokit.textbook import kinematics as tbk
 
@@ -53,7 +53,7 @@ def test_each_chapter4_erratum_is_confirmed(erratum: errata.Erratum, seed: int) 
 
 def test_chapter4_errata_sections() -> None:
     """The merged table (order, counts, fields, sections in the notes) is checked in test_errata_ch2_ch3.py."""
-    assert [e.section for e in ch4.ERRATA] == ["4.1", "4.1", "4.1", "4.2", "4.2", "4.3.1", "4.3.2"]
+    assert [e.section for e in ch4.ERRATA] == ["4.1", "4.1", "4.1", "4.1", "4.2", "4.2", "4.3.1", "4.3.2"]
 
 
 @pytest.mark.parametrize("erratum", ch4.ERRATA, ids=[f"{e.section} {e.title}" for e in ch4.ERRATA])
@@ -104,9 +104,10 @@ def test_quotes_are_in_the_notes() -> None:
 
 
 def test_reading_based_remarks_are_folded_into_the_errata_of_their_formulas() -> None:
-    step, _, stopping, _, _, weighted, projector = ch4.ERRATA
+    step, _, stopping, slip, _, _, weighted, projector = ch4.ERRATA
     assert "x₀ + p" in step.printed and "not x₀" in step.corrected and "reading-based" in step.printed
-    assert "q_l ⊕" in stopping.printed and "not q_l: reading-based" in stopping.corrected
+    # the q_l slip is no reading-based remark: it makes the printed iteration wrong, an error of its own
+    assert "q_l" not in stopping.printed and slip.kind == "error" and "q_l ⊕" in slip.printed
     assert "‖A₁x + b₁‖²" in weighted.printed and "reading-based" in weighted.corrected
     assert "‖A₂x + b₂‖² s.t. A₁x = b …" in projector.printed and "reading-based" in projector.corrected
     assert "§4.2" in ch4.ERRATA[1].printed  # (AᵀA)⁻¹Aᵀ of the tracking law, folded into the §4.1 one
@@ -120,6 +121,25 @@ def test_rejected_candidates_are_documented() -> None:
 
 
 # -- §4.1 transcriptions ---------------------------------------------------------------------------------------
+
+
+def test_printed_manifold_iteration_steps_from_q_l(rng: np.random.Generator) -> None:
+    robot = ch4._ur5()
+    q_goal = robot.random_configuration(rng)
+    target = _placement(robot, q_goal, "tool0")
+    q0 = q_goal + rng.normal(scale=0.2, size=6)
+    start = ch4.printed_manifold_iteration(robot, target, "tool0", q0, 6, reading="start")
+    previous = ch4.printed_manifold_iteration(robot, target, "tool0", q0, 6, reading="previous")
+    # the first step is the Newton step from q₀ under both readings; the second one starts from q₀ again
+    np.testing.assert_allclose(start[1], previous[1], atol=1e-12)
+    f1, J1 = ik.residual(robot, start[1], target, "tool0")
+    np.testing.assert_allclose(start[2], q0 - np.linalg.pinv(J1) @ f1, atol=1e-12)
+    np.testing.assert_allclose(previous[2], start[2], atol=1e-12)  # q₋₁ … q₁: l = k − 1 = 0 at k = 1
+    for iterates in (start, previous):  # neither reading converges: the last two iterates are not both near
+        errors = [np.linalg.norm(ik.residual(robot, q, target, "tool0")[0]) for q in iterates[-2:]]
+        assert max(errors) > 1e-3
+    with pytest.raises(InvalidArgument, match="reading"):
+        ch4.printed_manifold_iteration(robot, target, "tool0", q0, 2, reading="current")
 
 
 def test_printed_newton_step_is_right_only_for_a_symmetric_square_j(rng: np.random.Generator) -> None:

@@ -48,8 +48,8 @@ def test_each_chapter5_erratum_is_confirmed(erratum: errata.Erratum, seed: int) 
 
 def test_chapter5_errata_sections() -> None:
     """The merged table (order, counts, fields, sections in the notes) is checked in test_errata_ch2_ch3.py."""
-    assert [e.section for e in ch5.ERRATA] == ["5.1", "5.1", "5.1", "5.2", "5.2"]
-    assert [e.kind for e in ch5.ERRATA] == ["remark", "error", "remark", "error", "remark"]
+    assert [e.section for e in ch5.ERRATA] == ["5.1", "5.1", "5.1", "5.2", "5.2", "5.6"]
+    assert [e.kind for e in ch5.ERRATA] == ["remark", "error", "remark", "error", "error", "error"]
 
 
 @pytest.mark.parametrize("erratum", ch5.ERRATA, ids=[f"{e.section} {e.title}" for e in ch5.ERRATA])
@@ -97,23 +97,24 @@ def test_quotes_are_in_the_notes() -> None:
         "Such improvements come from the structure of the mass matrix, which is often sparse since parts of "
         "the robots are not connected.",
         r"I_k \dot{\omega}_k + \underline{\omega}_k \times I_k \underline{\omega}_k = \tau_k",
+        r"$$\ddot{e} = -K_p e - K_v \dot{e} \quad (5.6.2)$$",
+        r"\min_{\ddot{q}, \tau, \lambda_c} \frac{1}{2} \|\ddot{e} + K_p \dot{e} + K_v e\|_2^2",
     ):
         assert quote in text, quote
 
 
-def test_inverse_dynamics_of_5_is_withdrawn_and_the_rnea_sentence_is_a_remark() -> None:
+def test_inverse_dynamics_of_5_is_withdrawn_and_the_rnea_sentence_is_an_error() -> None:
     # §5's "minimize the gap ... desired trajectory" is task-space inverse dynamics (§5.6): no entry; the §5.2
-    # sentence on the RNEA is kept, whole, as a terminology remark
+    # sentence on the RNEA is kept, whole, as an error: integrating the equations of motion over time is
+    # forward dynamics, and the RNEA it names integrates nothing
     assert not [e for e in ch5.ERRATA if e.section == "5"]
     assert "the goal of inverse dynamics" in ch5.__doc__ and "§5.6" in ch5.__doc__
-    (remark,) = [e for e in ch5.ERRATA if "RNEA" in e.title]
-    assert remark.kind == "remark" and remark.section == "5.2"
+    (error,) = [e for e in ch5.ERRATA if "RNEA" in e.title]
+    assert error.kind == "error" and error.section == "5.2"
     sentence = "can also be solved by integrating the equations of motion over time (recursive Newton-Euler algorithm)."
-    assert sentence in remark.printed and remark.printed.startswith(
-        "Conversely, the inverse dynamics problem"
-    )
-    assert "integrates nothing" in remark.title and "terminology" in remark.hypothesis
-    assert "no time integration" in remark.metric
+    assert sentence in error.printed and error.printed.startswith("Conversely, the inverse dynamics problem")
+    assert "integrates nothing" in error.title and "forward dynamics" in error.explanation
+    assert "no time integration" in error.metric and not error.hypothesis
 
 
 def test_equation_of_motion_is_exact_with_c_the_vector_and_is_a_remark() -> None:
@@ -432,3 +433,23 @@ def test_mass_matrix_density() -> None:
     assert ch5.mass_matrix_density(np.eye(4)) == 0.25
     assert ch5.mass_matrix_density(np.ones((3, 3))) == 1.0
     assert ch5.mass_matrix_density(np.diag([1.0, 1e-14])) == 0.25
+
+
+# -- §5.6 the gains of the task-space objective --------------------------------------------------------------
+
+
+def test_task_space_objective_imposes_the_swapped_profile(rng: np.random.Generator) -> None:
+    J = rng.normal(size=(3, 3))
+    drift, e, e_dot, a_star = rng.normal(size=(4, 3))
+    Kp, Kv = 30.0, 4.0
+    qdd = ch5.printed_task_space_acceleration(J, drift, e, e_dot, a_star, Kp, Kv)
+    e_ddot = J @ qdd + drift - a_star
+    np.testing.assert_allclose(e_ddot, -Kp * e_dot - Kv * e, atol=1e-9)  # the printed objective's zero
+    qdd = ch5.task_space_acceleration(J, drift, e, e_dot, a_star, Kp, Kv)
+    np.testing.assert_allclose(J @ qdd + drift - a_star, -Kp * e - Kv * e_dot, atol=1e-9)  # (5.6.2)
+    # with equal gains the two agree: the entry is about the swap only
+    np.testing.assert_allclose(
+        ch5.printed_task_space_acceleration(J, drift, e, e_dot, a_star, 5.0, 5.0),
+        ch5.task_space_acceleration(J, drift, e, e_dot, a_star, 5.0, 5.0),
+        atol=1e-12,
+    )

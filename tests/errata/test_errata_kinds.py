@@ -39,14 +39,16 @@ def test_every_entry_has_a_kind_and_both_kinds_occur() -> None:
     assert errata.KINDS == ("error", "remark")
     assert all(e.kind in errata.KINDS for e in errata.ERRATA)
     assert len(ERRORS) + len(REMARKS) == len(errata.ERRATA) and ERRORS and REMARKS
-    assert errata.counts(errata.ERRATA) == {
-        "2": {"error": 8, "remark": 8},
-        "3": {"error": 2, "remark": 1},
-        "4": {"error": 2, "remark": 5},
-        "5": {"error": 2, "remark": 3},
-        "6": {"error": 2, "remark": 1},
-        "7": {"error": 2, "remark": 3},
-    }
+    # the counts are a tally of the table, whatever it holds (no snapshot of the numbers)
+    per = errata.counts(errata.ERRATA)
+    assert list(per) == sorted(per, key=int)
+    for chapter, tally in per.items():
+        for kind in errata.KINDS:
+            in_chapter = [e for e in errata.ERRATA if e.section.split(".")[0] == chapter and e.kind == kind]
+            assert tally[kind] == len(in_chapter), (chapter, kind)
+    assert sum(t["error"] for t in per.values()) == len(ERRORS)
+    summary = errata.summary_line(errata.ERRATA)
+    assert summary.startswith(f"{len(ERRORS)} errors and {len(REMARKS)} remarks")
 
 
 @pytest.mark.parametrize("erratum", ERRORS, ids=[f"{e.section} {e.title}" for e in ERRORS])
@@ -157,12 +159,25 @@ def test_the_eight_are_withdrawn_or_rewritten_as_remarks() -> None:
     # rewritten as remarks, keeping what is genuinely loose in them
     assert _one("2.4", "ṘRᵀ").kind == "remark"
     stopping = _one("4.1", "‖Jᵀf‖ ≤ ε*")
-    assert stopping.kind == "remark" and "q_l" in stopping.printed and "q_k, not q_l" in stopping.corrected
+    assert stopping.kind == "remark" and "q_l" not in stopping.printed + stopping.title
     assert _one("4.3.1", "α₁ ≫ α₂").kind == "remark"
     assert _one("5.1", "(5.1.3)").kind == "remark"
-    rnea = _one("5.2", "RNEA")
-    assert rnea.kind == "remark" and "integrating the equations of motion over time" in rnea.printed
     assert _one("7.2.1", "penetration depth").kind == "remark"
+    # and what is genuinely wrong in them is kept as an error of its own: the index slip that makes §4.1's
+    # printed iteration step from the wrong iterate, and §5.2's "integrating over time" (forward dynamics)
+    slip = _one("4.1", "q_l")
+    assert slip.kind == "error" and "q_{k+1} = q_l ⊕ α p_k" in slip.printed
+    assert "printed_manifold_iteration" in slip.evaluates and "q_k ⊕ α p_k" in slip.corrected
+    rnea = _one("5.2", "RNEA")
+    assert rnea.kind == "error" and "integrating the equations of motion over time" in rnea.printed
+    assert rnea.evaluates.startswith("the claim") and "pin.rnea" in rnea.truth
+
+
+def test_the_gains_of_5_6_are_an_error_against_its_own_profile() -> None:
+    # an earlier session's note: §5.6's objective ‖ë + K_p ė + K_v e‖ swaps the gains of its (5.6.2)
+    gains = _one("5.6", "gains")
+    assert gains.kind == "error" and "K_p ė + K_v e" in gains.printed and "K_v ė + K_p e" in gains.corrected
+    assert "(5.6.2)" in gains.truth and "printed_task_space_acceleration" in gains.evaluates
 
 
 @pytest.mark.skipif(not NOTES.exists(), reason=f"course notes not found at {NOTES} (set ROBOKIT_NOTES)")
@@ -180,8 +195,18 @@ def test_the_rewritten_entries_quote_whole_sentences_of_the_notes() -> None:
             "4.1",
             "‖Jᵀf‖ ≤ ε*",
             "is a fixed precision we aim at achieving. This iterative method is known as the *Newton-Raphson* "
-            "method. If we work on a differential manifold, we can use instead:",
+            "method.",
         ),
+        ("4.1", "q_l", "If we work on a differential manifold, we can use instead:"),
+        ("2.4", "nilpotent", "We can use the fact that any skew-symmetric matrix"),
+        ("2.4", "R₀exp(Wt)", "is the solution of the differential equation"),
+        ("5.6", "gains", "We can then solve the following optimization problem:"),
+        (
+            "7.2.2",
+            "½",
+            "Hence, we can formally rewrite the optimization problem as a Minimum Norm Point (MNP)",
+        ),
+        ("6.2.2", "SE(2)", "Let us consider the workspace"),
         (
             "4.3.1",
             "α₁ ≫ α₂",
