@@ -40,6 +40,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <unordered_map>
 #include <vector>
 
 namespace {
@@ -49,6 +50,9 @@ using Model = pinocchio::Model;
 using Data = pinocchio::Data;
 using VectorXd = Eigen::VectorXd;
 using MatrixXd = Eigen::MatrixXd;
+// the residual (m ≤ 6 rows) and the m×m normal equations: sizes known at run time, storage on the stack
+using VectorM = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+using MatrixM = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kTwoPi = 2.0 * M_PI;
@@ -150,10 +154,22 @@ std::vector<double> float_list(PyObject* seq, const char* name, bool* ok) {
   return items<double, double>(seq, name, ok, PyFloat_AsDouble);
 }
 
+// obj.name (a new reference, or nullptr with a Python error set); the names are interned once
+PyObject* get_attr(PyObject* obj, const char* name) {
+  static std::unordered_map<const char*, PyObject*> interned;  // keyed by the literal's address
+  auto it = interned.find(name);
+  if (it == interned.end()) {
+    PyObject* key = PyUnicode_InternFromString(name);
+    if (!key) return nullptr;
+    it = interned.emplace(name, key).first;
+  }
+  return PyObject_GetAttr(obj, it->second);
+}
+
 // obj.name converted by `convert`; false with a Python error set when it is missing or does not convert
 template <class T, class Item>
 bool attr(PyObject* obj, const char* name, T* out, Item (*convert)(PyObject*)) {
-  PyObject* v = PyObject_GetAttrString(obj, name);
+  PyObject* v = get_attr(obj, name);
   if (!v) return false;
   Item x = convert(v);
   Py_DECREF(v);
@@ -165,7 +181,7 @@ bool attr(PyObject* obj, const char* name, T* out, Item (*convert)(PyObject*)) {
 bool attr_double(PyObject* obj, const char* name, double* out) { return attr(obj, name, out, PyFloat_AsDouble); }
 bool attr_int(PyObject* obj, const char* name, long long* out) { return attr(obj, name, out, PyLong_AsLongLong); }
 bool attr_bool(PyObject* obj, const char* name, bool* out) {
-  PyObject* v = PyObject_GetAttrString(obj, name);
+  PyObject* v = get_attr(obj, name);
   if (!v) return false;
   int t = PyObject_IsTrue(v);
   Py_DECREF(v);
@@ -178,7 +194,7 @@ bool attr_bool(PyObject* obj, const char* name, bool* out) {
 template <class T>
 bool attr_list(PyObject* obj, const char* name, std::vector<T>* out,
                std::vector<T> (*convert)(PyObject*, const char*, bool*)) {
-  PyObject* v = PyObject_GetAttrString(obj, name);
+  PyObject* v = get_attr(obj, name);
   if (!v) return false;
   bool ok = true;
   *out = convert(v, name, &ok);
@@ -242,7 +258,7 @@ struct Problem {
   }
 
   // r = W e at q, and the position and rotation errors (NaN for an error the target does not have)
-  void residual(const VectorXd& q, VectorXd& r, double& pe, double& re) {
+  void residual(const VectorXd& q, VectorM& r, double& pe, double& re) {
     pinocchio::forwardKinematics(model, data, q);
     const pinocchio::SE3& M = pinocchio::updateFramePlacement(model, data, fid);
     switch (kind) {
@@ -547,9 +563,11 @@ struct Search {
   // the QP.
   Status run(VectorXd& q, long long& it, long long limit, long long per_start, bool detect_stall, bool timed,
              Clock::time_point deadline, double& pe, double& re, double& F) {
-    VectorXd r, rn, s, y, g, qn, qh, sh, yF;
-    MatrixXd J(prob.m, nv), JJ, JTJ, JF, Jp, JFJF, A;
-    Eigen::LLT<MatrixXd> llt;
+    VectorM r, rn, y, yF;
+    VectorXd s, g, qn, qh, sh;
+    MatrixXd J(prob.m, nv), JTJ, JF, Jp;
+    MatrixM JJ, JFJF, A;
+    Eigen::LLT<MatrixM> llt;
     double pen, ren;
     prob.residual(q, r, pe, re);
     F = 0.5 * r.squaredNorm();
@@ -615,7 +633,7 @@ struct Search {
                   JFJF.noalias() = JF * JF.transpose();
                   have_JF = true;
                 }
-                MatrixXd AF = JFJF;
+                MatrixM AF = JFJF;
                 AF.diagonal().array() += lam;
                 yF = AF.llt().solve(r);
                 // held multipliers: J_pᵀ(r + Jδ) = λ J_pᵀ y must push outwards
@@ -767,7 +785,7 @@ bool read_problem(PyObject* problem, const Model& model, Problem*& prob, Data& d
     return false;
   }
   const int m = kind <= kDecoupledPose ? 6 : 3;
-  PyObject* ptarget = PyObject_GetAttrString(problem, "target");
+  PyObject* ptarget = get_attr(problem, "target");
   if (!ptarget) return false;
   Buffer target;
   pinocchio::SE3* M = nullptr;
@@ -780,7 +798,7 @@ bool read_problem(PyObject* problem, const Model& model, Problem*& prob, Data& d
   }
   Py_DECREF(ptarget);  // the problem object keeps the target alive
   if (!ok) return false;
-  PyObject* pweights = PyObject_GetAttrString(problem, "weights");
+  PyObject* pweights = get_attr(problem, "weights");
   if (!pweights) return false;
   Buffer weights;
   ok = pweights == Py_None || weights.get(pweights, m, false, "weights");

@@ -270,7 +270,7 @@ def solve(
         backend = "python"
     q = answer.q if backend == "compiled" else np.array(answer.q)  # the core's is already a new array
     return IKResult(
-        success=reason == CONVERGED and limits.within(q) and bool(np.isfinite(q).all()),
+        success=reason == CONVERGED and limits.within(q) and _validate.all_finite(q),
         q=q,
         position_error=answer.position_error,
         rotation_error=answer.rotation_error,
