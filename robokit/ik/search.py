@@ -97,7 +97,9 @@ def settings(options: IKOptions, *, time_left: float, seed: int = 0) -> Settings
     if time_left == math.inf and seed == 0:
         return base
     # base._replace(time_budget=…, seed=…), without its cost (a solve is some tens of µs)
-    return tuple.__new__(Settings, (*base[:7], time_left if time_left <= _TIME_MAX else math.inf, seed, *base[9:]))
+    return tuple.__new__(
+        Settings, (*base[:7], time_left if time_left <= _TIME_MAX else math.inf, seed, *base[9:])
+    )
 
 
 def _settings(options: IKOptions) -> Settings:
