@@ -39,15 +39,21 @@ _TOP_BYTE = 7 if sys.byteorder == "little" else 0
 
 def _as_float_array(x: Any, name: str) -> np.ndarray:
     """``x`` converted to float64; only integer and real floating-point data are accepted (no bool, complex,
-    strings or objects, which numpy would otherwise convert, or truncate, without a word)."""
+    strings or objects, which numpy would otherwise convert, or truncate, without a word).
+
+    Raises:
+        InvalidArgument: data that are not real numbers, or nested sequences of unequal lengths (no shape).
+            (Not an InvalidConfiguration: a string given as a torque is not a configuration.)
+    """
     try:
         arr = np.asarray(x)
-    except (TypeError, ValueError) as exc:
-        raise InvalidConfiguration(
-            f"{name}: expected an array of numbers, received {type(x).__name__}: {exc}"
-        ) from exc
+    except (TypeError, ValueError) as exc:  # ragged nested sequences (numpy ≥ 1.24), unconvertible objects
+        raise InvalidArgument(
+            f"{name}: expected an array of real numbers, received {type(x).__name__} that numpy cannot read "
+            f"as one (nested sequences of unequal lengths?): {exc}"
+        ) from None
     if arr.dtype.kind not in "iuf":
-        raise InvalidConfiguration(
+        raise InvalidArgument(
             f"{name}: expected real numbers, received an array of dtype {arr.dtype} ({type(x).__name__})"
         )
     return arr.astype(np.float64, copy=False)
@@ -221,6 +227,23 @@ def vector(x: Any, size: int, name: str = "x") -> np.ndarray:
     return arr
 
 
+def points(x: Any, name: str = "points", *, single: bool = True) -> np.ndarray:
+    """``x`` as finite points [m] in float64: N points of shape (N, 3) or, when ``single`` is true, also one
+    point of shape (3,) (returned as it came: (3,)). Strings, bools and ragged rows are refused.
+
+    Raises:
+        DimensionError: another shape (``expected`` is (-1, 3): any number of rows). NonFiniteInput: NaN, ±inf.
+        InvalidArgument: data that are not real numbers.
+    """
+    arr = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else _as_float_array(x, name)
+    if single and arr.ndim == 1:
+        return vector(arr, 3, name)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise DimensionError(name, (-1, 3), arr.shape)  # -1: any number of points
+    check_finite(arr, name)
+    return arr
+
+
 def bound_vector(x: Any, size: int, name: str = "x") -> np.ndarray:
     """``x`` as a float64 vector of bounds of shape ``(size,)``: ±inf allowed (no bound there), NaN refused."""
     arr = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else _as_float_array(x, name)
@@ -355,7 +378,8 @@ def configuration(robot: Robot, q: Any, name: str = "q") -> np.ndarray:
     """``q`` as a valid configuration of ``robot``: shape ``(nq,)``, finite, unit quaternions.
 
     Raises :class:`DimensionError`, :class:`NonFiniteInput` or :class:`InvalidConfiguration` with the
-    expected and received values. This is the hot-path check of every public kinematics function.
+    expected and received values (:class:`InvalidArgument` for data that are not real numbers). This is the
+    hot-path check of every public kinematics function.
     """
     if type(q) is not np.ndarray or q.dtype is not _FLOAT64:
         q = _as_float_array(q, name)

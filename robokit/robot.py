@@ -120,6 +120,9 @@ class Robot:
         reference_configurations: every named posture of the SRDF.
         urdf_path, srdf_path: the files the robot came from (``None`` when built in code).
 
+    ``Robot(model, ..., q0=q)`` checks ``q`` as every configuration is checked (DimensionError, NonFiniteInput,
+    InvalidArgument for data that are not real numbers, InvalidConfiguration for a quaternion that is not unit).
+
     A Robot holds what every chapter needs; the state of one chapter lives with that chapter (the obstacles
     of Chapter 7: :func:`robokit.collision.obstacle_names`).
     """
@@ -155,9 +158,8 @@ class Robot:
         for fid, frame in enumerate(model.frames):
             self._frame_ids.setdefault(frame.name, fid)  # same rule as model.getFrameId: first match
         self._joint_ids: dict[str, int] = {n: j for j, n in enumerate(model.names)}
-        q0 = pin.neutral(model) if q0 is None else np.array(q0, dtype=float)
-        if q0.shape != self.q_shape:
-            raise DimensionError("q0", self.q_shape, q0.shape)
+        # a copy, checked as every configuration is (shape, real finite numbers, unit quaternions)
+        q0 = pin.neutral(model) if q0 is None else _validate.configuration(self, q0, "q0").copy()
         q0.setflags(write=False)
         self.q0 = q0
 
@@ -440,7 +442,8 @@ def load(
         ModelFileNotFound: a URDF/SRDF path that does not exist.
         ModelLoadError: a malformed URDF (the message names the file, the line and the element) or SRDF.
         JointNotFound: an unknown name in ``locked_joints``.
-        InvalidInput: a ``gravity`` that is not a finite (3,) vector of numbers (DimensionError, NonFiniteInput).
+        InvalidInput: a ``gravity`` that is not a finite (3,) vector of real numbers (DimensionError,
+            NonFiniteInput, InvalidArgument).
     """
     g = None if gravity is None else _validate.vector(gravity, 3, "gravity").copy()
     key = os.fspath(name_or_path)
@@ -528,8 +531,7 @@ def serial_chain(
             f"about 32 n³ bytes ({32 * n**3 / 1e9:.0f} GB here)"
         )
     length = _validate.scalar(link_length, "link_length", positive=True)
-    if axes not in ("xyz", "random"):
-        raise InvalidArgument(f"axes: expected 'xyz' or 'random', received {axes!r}")
+    axes = _validate.choice(axes, ("xyz", "random"), "axes")
     gen = np.random.default_rng(rng)
     model = pin.Model()
     model.name = name or f"serial_chain_{n}"

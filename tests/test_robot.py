@@ -226,6 +226,37 @@ def test_serial_chain_rejects_bad_sizes(bad: object) -> None:
         robokit.serial_chain(bad)  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize("axes", ["XYZ", "", True, None, ("x", "y", "z")])
+def test_serial_chain_rejects_bad_axes(axes: object) -> None:
+    with pytest.raises(InvalidArgument, match="axes: expected one of 'xyz', 'random'"):
+        robokit.serial_chain(3, axes=axes)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("q0", "error"),
+    [
+        (["0", "0"], InvalidArgument),  # numpy would read these strings as numbers
+        ([True, False], InvalidArgument),
+        ([0.0, float("nan")], NonFiniteInput),
+        ([0.0, 0.0, 0.0], DimensionError),
+    ],
+)
+def test_robot_checks_its_reference_posture(q0: object, error: type[Exception]) -> None:
+    model = cached_robot("planar_2r").model
+    with pytest.raises(error, match="q0"):
+        robokit.Robot(model, q0=q0)  # type: ignore[arg-type]
+    q = np.array([0.1, 0.2])
+    robot = robokit.Robot(model, q0=q)
+    q[0] = 5.0  # the robot keeps its own copy, read-only
+    assert robot.q0[0] == 0.1 and not robot.q0.flags.writeable
+
+
+def test_robot_refuses_a_reference_posture_with_a_quaternion_that_is_not_unit() -> None:
+    model = cached_robot("free_cube").model
+    with pytest.raises(InvalidConfiguration, match="q0"):
+        robokit.Robot(model, q0=np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0])
+
+
 def test_serial_chain_rejects_bad_link_length() -> None:
     with pytest.raises(InvalidArgument):
         robokit.serial_chain(3, link_length=0.0)

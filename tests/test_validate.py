@@ -51,7 +51,7 @@ def test_rotation_rejects_nan_and_bad_shapes() -> None:
     with pytest.raises(DimensionError) as info:
         _validate.rotation(np.eye(4))
     assert info.value.expected == (3, 3) and info.value.received == (4, 4)
-    with pytest.raises(InvalidConfiguration):
+    with pytest.raises(InvalidArgument, match="real numbers"):  # a type error, not a configuration
         _validate.rotation("not a matrix")
 
 
@@ -108,8 +108,14 @@ def test_tangent_and_vector() -> None:
     "bad", [np.array([1j, 0.0, 0.0]), ["1", "2", "3"], np.array([True, False, True]), [None] * 3]
 )
 def test_only_real_numbers_are_accepted(bad: object) -> None:
-    with pytest.raises(InvalidConfiguration, match=r"real numbers|array of numbers"):
+    with pytest.raises(InvalidArgument, match=r"real numbers") as info:
         _validate.vector(bad, 3)
+    assert not isinstance(info.value, InvalidConfiguration)  # a string is not "an invalid configuration"
+
+
+def test_ragged_sequences_are_refused_with_a_typed_error() -> None:
+    with pytest.raises(InvalidArgument, match="unequal lengths"):
+        _validate.matrix([[1.0, 2.0, 3.0], [1.0, 2.0]], (2, 3))
 
 
 def test_a_pinocchio_model_is_not_a_robot() -> None:

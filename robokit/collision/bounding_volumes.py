@@ -38,7 +38,7 @@ import scipy.spatial
 
 from robokit import _validate
 from robokit.collision import shapes
-from robokit.errors import DimensionError, InvalidArgument
+from robokit.errors import InvalidArgument
 from robokit.textbook.collision import local_support_function
 
 __all__ = ["AABB", "OBB", "BoundingSphere", "ConvexHullBV"]
@@ -57,10 +57,7 @@ _POLYGON_SIDES = 64
 def _frozen(a: Any, shape: tuple[int, ...] | None, name: str) -> np.ndarray:
     """A read-only float64 copy of ``a``, checked for shape (None: any (N, 3)) and finiteness."""
     if shape is None:
-        arr = np.array(a, dtype=float)  # copies
-        if arr.ndim != 2 or arr.shape[1] != 3:
-            raise DimensionError(name, (-1, 3), arr.shape)
-        _validate.check_finite(arr, name)
+        arr = _validate.points(a, name, single=False).copy()
     elif len(shape) == 1:
         arr = _validate.vector(a, shape[0], name).copy()
     else:
@@ -79,18 +76,9 @@ def _placement(M: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def _points_of(points: Any) -> tuple[np.ndarray, bool]:
     """Points as an (N, 3) array (a single (3,) point becomes (1, 3)); second value: was it a single point."""
-    try:
-        P = np.asarray(points, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidArgument(
-            f"points: expected (N, 3) or (3,) numbers [m], received {type(points).__name__}"
-        ) from None
-    single = P.shape == (3,)
-    P = P.reshape(1, 3) if single else P
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise DimensionError("points", (-1, 3), P.shape)
-    _validate.check_finite(P, "points")
-    return P, single
+    P = _validate.points(points, "points")
+    single = P.ndim == 1
+    return (P.reshape(1, 3) if single else P), single
 
 
 def _answer(mask: np.ndarray, single: bool) -> np.ndarray | bool:

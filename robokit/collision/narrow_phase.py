@@ -260,24 +260,19 @@ def distance(
     max_it = (
         None if max_iterations is None else _validate.integer(max_iterations, "max_iterations", minimum=1)
     )
+    method = _validate.choice(method, METHODS, "method")
+    gjk_variant = _validate.choice(gjk_variant, GJK_VARIANTS, "gjk_variant")
     if method == "coal":
-        variant = GJK_VARIANTS.get(gjk_variant) if isinstance(gjk_variant, str) else None
-        if variant is None:
-            raise InvalidArgument(
-                f"gjk_variant: expected one of {', '.join(map(repr, GJK_VARIANTS))}, received {gjk_variant!r}"
-            )
         return _coal_distance(
             shape1,
             M1,
             shape2,
             M2,
-            variant,
+            GJK_VARIANTS[gjk_variant],
             _COAL_GJK_TOLERANCE if tol is None else tol,
             _COAL_GJK_MAX_ITERATIONS if max_it is None else max_it,
         )
-    if method in ("gjk", "frank_wolfe"):
-        return _textbook_distance(method, shape1, M1, shape2, M2, gjk_variant, tol, max_it)
-    raise InvalidArgument(f"method: expected one of {', '.join(map(repr, METHODS))}, received {method!r}")
+    return _textbook_distance(method, shape1, M1, shape2, M2, gjk_variant, tol, max_it)
 
 
 def coal_normal(res: coal.DistanceResult, points: np.ndarray) -> np.ndarray:
@@ -322,7 +317,7 @@ def _textbook_distance(
     M1: pin.SE3,
     shape2: coal.CollisionGeometry,
     M2: pin.SE3,
-    gjk_variant: Any,
+    gjk_variant: str,
     tol: float | None,
     max_it: int | None,
 ) -> DistanceResult:

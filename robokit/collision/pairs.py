@@ -24,9 +24,9 @@ import os
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import pinocchio as pin
 
+from robokit import _validate
 from robokit.collision.obstacles import _obstacle_ids, _pairs_of, _with_obstacles_ids
 from robokit.errors import GeometryNotFound, InvalidArgument, ModelFileNotFound, ModelLoadError
 
@@ -217,12 +217,8 @@ def _check_pair(robot: Robot, entry: Any) -> Pair:
             if not cmodel.existGeometryName(x):
                 raise GeometryNotFound(x, [go.name for go in cmodel.geometryObjects])
             ij.append(cmodel.getGeometryId(x))
-        elif isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_)):
-            if not 0 <= x < n:
-                raise InvalidArgument(f"pairs: geometry index {x!r} outside [0, {n - 1}]")
-            ij.append(int(x))
-        else:
-            raise InvalidArgument(f"pairs: expected geometry indices or names, received {x!r}")
+        else:  # an index: an int or numpy integer (not a bool, not 1.0) of an existing geometry
+            ij.append(_validate.integer(x, "pairs: a geometry index (or name)", minimum=0, maximum=n - 1))
     i, j = ij
     if i == j:
         raise InvalidArgument(

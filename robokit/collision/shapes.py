@@ -127,16 +127,8 @@ def plane(normal: Any, offset: float) -> coal.Plane:
 
 
 def _points(points: Any, name: str) -> np.ndarray:
-    try:
-        P = np.array(points, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidArgument(
-            f"{name}: expected an (N, 3) array of points [m], received {type(points).__name__}"
-        ) from None
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise InvalidArgument(f"{name}: expected an (N, 3) array of points [m], got shape {P.shape}")
-    _validate.check_finite(P, name)
-    return P
+    """An (N, 3) array of points [m], a copy (:func:`robokit._validate.points`)."""
+    return np.array(_validate.points(points, name, single=False))
 
 
 def spans_volume(points: np.ndarray) -> bool:

@@ -16,11 +16,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from robokit._conventions import reference_frame
 from robokit._validate import all_finite, configuration, tangent
 from robokit.dynamics.equations_of_motion import raise_singular, unsupported
 from robokit.dynamics.forces import Forces, in_joint_frames, resolve
 from robokit.errors import InvalidArgument
-from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
     from robokit.robot import Robot

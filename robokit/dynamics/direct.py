@@ -17,10 +17,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from robokit._conventions import reference_frame
 from robokit._validate import all_finite, configuration, tangent
 from robokit.dynamics.equations_of_motion import raise_singular, unsupported
 from robokit.dynamics.forces import Forces, in_joint_frames, resolve
-from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -58,7 +58,7 @@ def forward_dynamics(
     tau = tangent(robot, tau, "tau")
     try:
         if forces is None:
-            if reference != "local":
+            if type(reference) is not str or reference != "local":
                 reference_frame(reference)  # a bad reference is an error even without forces
             a = _aba(robot.model, robot.data, q, v, tau)
         else:

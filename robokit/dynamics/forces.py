@@ -22,9 +22,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from robokit._conventions import reference_frame
 from robokit._validate import configuration, vector
 from robokit.errors import InvalidArgument
-from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
     from robokit.robot import Robot

@@ -34,11 +34,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import all_finite, configuration, scalar, tangent
+from robokit._conventions import reference_frame
+from robokit._validate import _as_float_array, all_finite, choice, configuration, scalar, tangent
 from robokit.dynamics.equations_of_motion import unsupported
 from robokit.dynamics.forces import Forces, in_joint_frames, resolve
 from robokit.errors import DimensionError, InvalidArgument
-from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -218,7 +218,7 @@ def _checked(robot: Robot, acceleration: Acceleration) -> Acceleration:
     shape = robot.v_shape
 
     def f(t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        a = np.array(acceleration(t, q, v, tau), dtype=float)
+        a = np.array(_as_float_array(acceleration(t, q, v, tau), f"acceleration output at t = {t:.6g} s"))
         if a.shape != shape:
             raise DimensionError(f"acceleration output at t = {t:.6g} s", shape, a.shape)
         return a
@@ -286,8 +286,7 @@ def simulate(
     h = scalar(dt, "dt", positive=True)
     span = scalar(duration, "duration", positive=True)
     speed_bound = scalar(max_speed, "max_speed", positive=True)
-    if integrator not in INTEGRATORS:
-        raise InvalidArgument(f"integrator: expected one of {INTEGRATORS}, received {integrator!r}")
+    integrator = choice(integrator, INTEGRATORS, "integrator")
     if acceleration is not None and forces is not None:
         raise InvalidArgument("give external forces either as `forces` or inside `acceleration`, not both")
     if acceleration is not None and not callable(acceleration):

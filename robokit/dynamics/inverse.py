@@ -16,9 +16,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from robokit._conventions import reference_frame
 from robokit._validate import configuration, tangent
 from robokit.dynamics.forces import Forces, in_joint_frames, resolve
-from robokit.kinematics.jacobian import reference_frame
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -54,7 +54,7 @@ def inverse_dynamics(
     v = tangent(robot, v, "v")
     a = tangent(robot, a, "a")
     if forces is None:
-        if reference != "local":
+        if type(reference) is not str or reference != "local":
             reference_frame(reference)  # a bad reference is an error even without forces
         return _rnea(robot.model, robot.data, q, v, a)
     fext = in_joint_frames(robot, q, resolve(robot, forces), reference_frame(reference))

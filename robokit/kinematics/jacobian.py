@@ -19,36 +19,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from robokit._conventions import REFERENCE_FRAMES, reference_frame
 from robokit._validate import configuration, tangent
-from robokit.errors import InvalidArgument
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
-#: Reference frames accepted by :func:`frame_jacobian` and :func:`frame_velocity`.
-REFERENCE_FRAMES: dict[str, pin.ReferenceFrame] = {
-    "local": pin.LOCAL,
-    "world": pin.WORLD,
-    "local_world_aligned": pin.LOCAL_WORLD_ALIGNED,
-}
-
 _compute_frame_jacobian = pin.computeFrameJacobian
 _forward_kinematics = pin.forwardKinematics
 _get_frame_velocity = pin.getFrameVelocity
-
-
-def reference_frame(reference: str | pin.ReferenceFrame) -> pin.ReferenceFrame:
-    """``reference`` as a ``pin.ReferenceFrame``; raises :class:`InvalidArgument` listing the choices."""
-    try:
-        return REFERENCE_FRAMES[reference]
-    except (KeyError, TypeError):
-        pass
-    if type(reference) is pin.ReferenceFrame:
-        return reference
-    raise InvalidArgument(
-        f"reference: expected one of {', '.join(map(repr, REFERENCE_FRAMES))} (or a pin.ReferenceFrame), "
-        f"received {reference!r}"
-    )
 
 
 def frame_jacobian(

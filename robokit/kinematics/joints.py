@@ -24,76 +24,15 @@ joint's slice of q); ``robokit.textbook.kinematics`` has the closed form of ever
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import NORMALIZATION_TOLERANCE, vector
-from robokit.errors import InvalidArgument, InvalidConfiguration, UnsupportedJoint
+from robokit._conventions import joint_configuration, joint_model
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
-
-#: Coordinates of qᵢ that must form a unit vector, per joint type: (start, stop) slices of qᵢ.
-#: Quaternions are stored (x, y, z, w), unit complex numbers (cos θ, sin θ).
-UNIT_BLOCKS: dict[str, tuple[tuple[int, int], ...]] = {
-    "JointModelFreeFlyer": ((3, 7),),
-    "JointModelSpherical": ((0, 4),),
-    "JointModelPlanar": ((2, 4),),
-    "JointModelRUBX": ((0, 2),),
-    "JointModelRUBY": ((0, 2),),
-    "JointModelRUBZ": ((0, 2),),
-    "JointModelRevoluteUnboundedUnaligned": ((0, 2),),
-}
-
-
-def joint_model(robot: Robot, joint: str | int) -> tuple[int, pin.JointModel]:
-    """Index and ``pin.JointModel`` of ``joint`` (name or index); joint 0, the universe, is refused."""
-    jid = robot.joint_id(joint)
-    if jid == 0:
-        raise InvalidArgument(
-            "joint 0 is the universe (the fixed world): it has no Kᵢ nor Sᵢ; valid: 1 … "
-            f"{robot.model.njoints - 1} or a joint name"
-        )
-    return jid, robot.model.joints[jid]
-
-
-def _unit_blocks(jm: pin.JointModel) -> list[tuple[int, int]]:
-    kind = jm.shortname()
-    if kind == "JointModelComposite":
-        blocks, offset = [], 0
-        for sub in jm.extract().joints:
-            blocks += [(offset + a, offset + b) for a, b in _unit_blocks(sub)]
-            offset += sub.nq
-        return blocks
-    return list(UNIT_BLOCKS.get(kind, ()))
-
-
-def joint_configuration(jm: pin.JointModel, q_joint: Any, name: str = "q_joint") -> np.ndarray:
-    """``q_joint`` checked as a configuration of the joint ``jm``: shape ``(nqᵢ,)``, finite, unit blocks.
-
-    Raises:
-        DimensionError, NonFiniteInput: wrong shape, NaN or inf.
-        InvalidConfiguration: a quaternion or (cos, sin) pair whose norm is not 1.
-        UnsupportedJoint: a mimic joint (its motion is read from the q of the joint it mimics).
-    """
-    if jm.shortname() == "JointModelMimic":
-        raise UnsupportedJoint(
-            "mimic joints have no coordinates of their own (nqᵢ = 0): their Kᵢ depends on "
-            "the mimicked joint; evaluate that joint instead"
-        )
-    qj = vector(q_joint, jm.nq, name)
-    for a, b in _unit_blocks(jm):
-        norm = math.sqrt(float(qj[a:b] @ qj[a:b]))
-        if abs(norm - 1.0) > NORMALIZATION_TOLERANCE:
-            what = "quaternion (x, y, z, w)" if b - a == 4 else "unit complex (cos θ, sin θ)"
-            raise InvalidConfiguration(
-                f"{name}[{a}:{b}] of {jm.shortname()} is a {what} of norm {norm:.12g}, expected 1 "
-                f"(tolerance {NORMALIZATION_TOLERANCE:g}); normalise it first"
-            )
-    return qj
 
 
 def _joint_data(robot: Robot, joint: str | int, q_joint: Any) -> tuple[pin.JointModel, pin.JointData]:

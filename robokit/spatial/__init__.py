@@ -22,7 +22,7 @@ Modules: ``skew`` (hat map, R_X/R_Y/R_Z), ``euler`` (rpy), ``quaternion``, ``axi
 (exp3/log3/exp6/log6 and their Jacobians), ``homogeneous`` (SE(3) as 4×4 matrices, adjoint), ``distance``.
 """
 
-from robokit.spatial._common import AxisAngle
+from robokit._conventions import AxisAngle
 from robokit.spatial.axis_angle import axis_angle_to_matrix, matrix_to_axis_angle
 from robokit.spatial.distance import pose_distance, rotation_distance
 from robokit.spatial.euler import matrix_to_rpy, rpy_to_matrix

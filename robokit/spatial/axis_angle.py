@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import DEFAULT_AXIS, AxisAngle, scalar, unit_vector
+from robokit._conventions import DEFAULT_AXIS, AxisAngle, scalar, unit_vector
 
 __all__ = ["AxisAngle", "axis_angle_to_matrix", "matrix_to_axis_angle"]
 
@@ -25,7 +25,7 @@ def axis_angle_to_matrix(axis: Any, angle: Any, *, normalize: bool = False) -> n
 def matrix_to_axis_angle(R: Any, *, project: bool = False) -> AxisAngle:
     """The axis k (3,) and angle θ ∈ [0, π] [rad] of a rotation ``R`` (§2.3.2): R = exp3(θ k).
 
-    At θ = 0 the axis is undefined and :data:`~robokit.spatial._common.DEFAULT_AXIS` = [1, 0, 0] is returned;
+    At θ = 0 the axis is undefined and :data:`~robokit._conventions.DEFAULT_AXIS` = [1, 0, 0] is returned;
     at θ = π both k and −k are valid. Computed from Pinocchio's ``log3``, accurate near 0 and near π.
     """
     w = pin.log3(_validate.rotation(R, project=project))

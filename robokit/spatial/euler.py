@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import GIMBAL_LOCK_TOLERANCE, half_open_angle
+from robokit._conventions import GIMBAL_LOCK_TOLERANCE, half_open_angle
 
 __all__ = ["matrix_to_rpy", "rpy_to_matrix"]
 

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import rotation_vector
+from robokit._conventions import rotation_vector
 
 __all__ = ["exp3", "exp6", "jexp3", "jexp6", "jlog3", "jlog6", "log3", "log6"]
 

@@ -12,7 +12,6 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import points
 from robokit.spatial.exp_log import as_se3
 
 __all__ = ["act", "adjoint", "compose", "homogeneous", "se3_inverse"]
@@ -41,7 +40,7 @@ def compose(M1: Any, M2: Any, *, project: bool = False) -> pin.SE3:
 def act(M: Any, pts: Any, *, project: bool = False) -> np.ndarray:
     """The action M(p) = R p + t (§2.6.2) on one point (3,) or on N points (N, 3) [m]; same shape out."""
     M = as_se3(M, project=project)
-    pts = points(pts, "pts")
+    pts = _validate.points(pts, "pts")
     if pts.ndim == 1:
         return M.act(pts)
     return pts @ M.rotation.T + M.translation

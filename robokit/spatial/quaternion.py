@@ -2,7 +2,7 @@
 
 Coefficient order (x, y, z, w), see the package docstring. ``q`` and ``-q`` are the same rotation;
 :func:`matrix_to_quat` returns the representative with w ≥ 0 (tie-break at w = 0 in
-:func:`~robokit.spatial._common.canonical_quaternion`).
+:func:`~robokit._conventions.canonical_quaternion`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import canonical_quaternion, unit_vector
+from robokit._conventions import canonical_quaternion, unit_vector
 
 __all__ = ["matrix_to_quat", "quat_to_matrix"]
 

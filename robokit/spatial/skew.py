@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.spatial._common import scalar
+from robokit._conventions import scalar
 
 __all__ = ["rot_x", "rot_y", "rot_z", "skew", "unskew"]
 

@@ -785,9 +785,9 @@ def _epa(
 # ---------------------------------------------------------------------------------------------------------
 def _boxes(lower: Any, upper: Any) -> tuple[np.ndarray, np.ndarray]:
     """``lower`` and ``upper`` as finite float64 arrays of the same shape (N, 3) with lower ≤ upper."""
-    lo, hi = np.asarray(lower), np.asarray(upper)
+    lo = _validate._as_float_array(lower, "lower")  # refuses strings, bools and ragged rows
     n = lo.shape[0] if lo.ndim else 1
-    lo = _validate.matrix(lower, (n, 3), "lower")
+    lo = _validate.matrix(lo, (n, 3), "lower")
     hi = _validate.matrix(upper, (n, 3), "upper")
     bad = np.flatnonzero(np.any(lo > hi, axis=1))
     if bad.size:

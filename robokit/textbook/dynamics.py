@@ -52,9 +52,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import cho_factor, cho_solve
 
+from robokit._conventions import reference_frame
 from robokit._validate import configuration, scalar, tangent, vector
 from robokit.errors import InvalidArgument, SingularMassMatrix, UnsupportedJoint
-from robokit.kinematics.jacobian import reference_frame
 from robokit.textbook.kinematics import _joint_kinematics, _placements
 from robokit.textbook.spatial import _adjoint, _se3_inverse, _skew
 

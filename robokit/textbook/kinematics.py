@@ -24,14 +24,24 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from robokit._conventions import REFERENCE_FRAMES, joint_configuration, joint_model, reference_frame
 from robokit._validate import configuration, tangent
 from robokit.errors import UnsupportedJoint
-from robokit.kinematics.jacobian import reference_frame
-from robokit.kinematics.joints import joint_configuration, joint_model
 from robokit.textbook.spatial import _adjoint, _homogeneous, _quat_to_matrix, _rodrigues, _se3_inverse
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
+
+__all__ = [  # the names of robokit.kinematics (REFERENCE_FRAMES and reference_frame are the same objects)
+    "REFERENCE_FRAMES",
+    "forward_kinematics",
+    "frame_jacobian",
+    "frame_placement",
+    "frame_velocity",
+    "joint_motion_subspace",
+    "joint_transform",
+    "reference_frame",
+]
 
 _E = np.eye(3)
 _AXES = {"X": _E[0], "Y": _E[1], "Z": _E[2]}

@@ -39,21 +39,20 @@ from typing import Any
 import numpy as np
 
 from robokit import _validate
-from robokit.errors import InvalidConfiguration
-from robokit.spatial._common import (
+from robokit._conventions import (
     DEFAULT_AXIS,
     GIMBAL_LOCK_TOLERANCE,
     SKEW_TOLERANCE,
     AxisAngle,
     canonical_quaternion,
     half_open_angle,
-    points,
     pose_matrix,
     rotation_vector,
     scalar,
     skew_defect,
     unit_vector,
 )
+from robokit.errors import InvalidConfiguration
 
 __all__ = [
     "AxisAngle",
@@ -459,7 +458,7 @@ def compose(M1: Any, M2: Any, *, project: bool = False) -> np.ndarray:
 def act(M: Any, pts: Any, *, project: bool = False) -> np.ndarray:
     """M(p) = R p + t (§2.6.2) for one point (3,) or N points (N, 3) [m]; same shape out."""
     R, t = _pose(M, "M", project)
-    pts = points(pts, "pts")
+    pts = _validate.points(pts, "pts")
     return R @ pts + t if pts.ndim == 1 else pts @ R.T + t
 
 

@@ -337,7 +337,7 @@ class Viewer:
         self._frames = (ids, length)
         self.viz.display(self.q)
 
-    def play(self, qs: Any, dt: float | None = None) -> None:
+    def play(self, qs: Any, *, dt: float | None = None) -> None:
         """Show the configurations ``qs`` ``(T, nq)`` one after the other, ``dt`` [s] apart, in the live page.
 
         ``qs`` may be a :class:`robokit.dynamics.Trajectory`: its ``q`` is played every ``traj.dt`` unless
@@ -352,7 +352,7 @@ class Viewer:
         self.q = traj[-1].copy()
 
     def animate(
-        self, qs: Any, dt: float | None = None, *, repetitions: int = 1, play: bool = True
+        self, qs: Any, *, dt: float | None = None, repetitions: int = 1, play: bool = True
     ) -> meshcat.animation.Animation:
         """Send the configurations ``qs`` ``(T, nq)``, ``dt`` [s] apart, as a Meshcat animation.
 

@@ -358,3 +358,15 @@ def test_bad_inputs() -> None:
     with pytest.raises(InvalidArgument, match="flat"):
         ConvexHullBV.of(flat)
     assert OBB.of(flat).volume == 0.0  # a flat mesh still has an (empty-volume) box and ball
+
+
+@pytest.mark.parametrize("points", [["0", "0", "0"], [True, False, True], [[0.0, 0.0, 0.0], [1.0, 0.0]]])
+def test_points_must_be_real_numbers(points: object) -> None:
+    """Strings, bools and ragged rows are refused (numpy would read the first two as numbers)."""
+    box = AABB([0, 0, 0], [1, 1, 1])
+    with pytest.raises(InvalidArgument, match="real numbers"):
+        box.contains(points)
+    with pytest.raises(InvalidArgument, match="real numbers"):
+        ConvexHullBV([points] * 4 if not isinstance(points[0], list) else points)
+    with pytest.raises(DimensionError):
+        box.contains(np.zeros((2, 2)))

@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 
 from robokit.collision.managers import BOUND, METHODS, BroadPhase, broad_phase, world_aabbs
-from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, NotARotation
+from robokit.errors import DimensionError, InvalidArgument, NonFiniteInput, NotARotation
 from robokit.textbook.collision import naive_pairs, sweep_and_prune
 
 # --------------------------------------------------------------------------------------------------------
@@ -176,8 +176,10 @@ def test_textbook_bad_inputs() -> None:
     bad[2, 1] = np.nan
     with pytest.raises(NonFiniteInput):
         sweep_and_prune(bad, upper)
-    with pytest.raises(InvalidConfiguration):  # robokit._validate's error for non-numeric arrays
+    with pytest.raises(InvalidArgument, match="real numbers"):  # robokit._validate's error for non-numbers
         naive_pairs(np.array([["a"] * 3] * 4), upper)
+    with pytest.raises(InvalidArgument, match="unequal lengths"):
+        naive_pairs([[0.0, 0.0, 0.0], [0.0, 0.0]], upper)
     for axis in (3, -1, 1.0, True, "x"):
         with pytest.raises(InvalidArgument, match="axis"):
             sweep_and_prune(lower, upper, axis=axis)

@@ -399,6 +399,14 @@ def test_bad_inputs() -> None:
         distance(s, M, s, M, gjk_variant="momentum")
     with pytest.raises(InvalidArgument, match="method='coal'"):
         distance(s, M, s, M, method="gjk", gjk_variant="nesterov")
+    with pytest.raises(InvalidArgument, match="gjk_variant: expected one of"):  # not "use it with coal"
+        distance(s, M, s, M, method="gjk", gjk_variant="momentum")
+    for bad in (True, 0, None, np.array(["coal"])):
+        with pytest.raises(InvalidArgument, match="method: expected one of"):
+            distance(s, M, s, M, method=bad)  # type: ignore[arg-type]
+        with pytest.raises(InvalidArgument, match="gjk_variant: expected one of"):
+            distance(s, M, s, M, gjk_variant=bad)  # type: ignore[arg-type]
+    assert distance(s, M, s, M, method=np.str_("gjk")).method == "gjk"  # numpy's strings are strings
     with pytest.raises(InvalidArgument, match="positive"):
         distance(s, M, s, M, tolerance=0.0)
     with pytest.raises(NonFiniteInput):

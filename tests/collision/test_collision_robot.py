@@ -492,7 +492,7 @@ def test_checking_input_errors(panda: robokit.Robot) -> None:
             fn(panda, q[:-1])
         with pytest.raises(NonFiniteInput):
             fn(panda, np.where(np.arange(panda.nq) == 2, np.nan, q))
-        with pytest.raises(InvalidConfiguration):
+        with pytest.raises(InvalidArgument, match="real numbers"):
             fn(panda, ["a"] * panda.nq)
         with pytest.raises(InvalidArgument):
             fn(panda.model, q)

@@ -27,7 +27,7 @@ from robokit.collision.shapes import (
     plane,
     sphere,
 )
-from robokit.errors import InvalidArgument, ModelFileNotFound, ModelLoadError, NonFiniteInput
+from robokit.errors import DimensionError, InvalidArgument, ModelFileNotFound, ModelLoadError, NonFiniteInput
 
 PANDA_LINK4 = os.path.join(
     erd.getModelPath("panda_description"), "panda_description/meshes/collision/link4.stl"
@@ -159,7 +159,10 @@ def test_mesh_and_its_hull(rng) -> None:
         (lambda: convex_hull([[0, 0, 0], [1, 0, 0], [0, 1, 0]]), InvalidArgument),
         (lambda: convex_hull([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]), InvalidArgument),  # flat
         (lambda: convex_hull([[0, 0, 0], [1, 1, 1], [2, 2, 2], [3, 3, 3.0]]), InvalidArgument),  # a line
-        (lambda: convex_hull(np.zeros((5, 2))), InvalidArgument),
+        (lambda: convex_hull(np.zeros((5, 2))), DimensionError),  # a shape error, named as such
+        (lambda: convex_hull([["0", "0", "0"]] * 4), InvalidArgument),  # strings are not coordinates
+        (lambda: convex_hull(np.eye(4, 3, dtype=bool)), InvalidArgument),
+        (lambda: mesh([[0, 0, 0], [1, 0, 0], [0, 1]], [[0, 1, 2]]), InvalidArgument),  # ragged rows
         (lambda: convex_hull([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, np.nan]]), NonFiniteInput),
         (lambda: mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 3]]), InvalidArgument),
         (lambda: mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0.0, 1.0, 2.0]]), InvalidArgument),

@@ -555,7 +555,7 @@ def test_non_shapes_are_rejected(not_a_shape: Any) -> None:
         ([np.inf, 0.0, 0.0], NonFiniteInput),
         ([1.0, 0.0], DimensionError),
         (np.ones((3, 1)), DimensionError),
-        (["x", "y", "z"], InvalidConfiguration),
+        (["x", "y", "z"], InvalidArgument),
     ],
 )
 def test_bad_directions(direction: Any, error: type[Exception]) -> None:
@@ -583,7 +583,7 @@ def _with_nan() -> np.ndarray:
         (np.diag([1.0, 1.0, -1.0, 1.0]), NotARotation),  # a reflection
         (pin.SE3(2.0 * np.eye(3), np.zeros(3)), NotARotation),  # pin.SE3 accepts any 3×3 block
         (_with_nan(), NonFiniteInput),
-        ("identity", InvalidConfiguration),
+        ("identity", InvalidArgument),
     ],
 )
 def test_bad_placements(placement: Any, error: type[Exception]) -> None:

@@ -180,8 +180,8 @@ def test_force_on_an_unknown_frame_raises_frame_not_found(reference: str) -> Non
             r"forces\['panda_hand'\]: non-finite values at indices \[5\]",
         ),
         (np.r_[np.inf, np.zeros(5)], NonFiniteInput, r"indices \[0\]"),
-        ("push", InvalidConfiguration, r"forces\['panda_hand'\]: expected real numbers"),
-        (np.ones(6, dtype=bool), InvalidConfiguration, r"expected real numbers"),
+        ("push", InvalidArgument, r"forces\['panda_hand'\]: expected real numbers"),
+        (np.ones(6, dtype=bool), InvalidArgument, r"expected real numbers"),
     ],
 )
 def test_bad_force_values_raise(force: Any, error: type[Exception], message: str) -> None:
@@ -247,12 +247,10 @@ def test_bad_duration_raises(duration: Any, error: type[Exception]) -> None:
         dyn.simulate(robot, robot.q0, np.zeros(6), None, dt=1e-3, duration=duration)
 
 
-@pytest.mark.parametrize("integrator", ["euler", "RK4", "", None, 4])
+@pytest.mark.parametrize("integrator", ["euler", "RK4", "", None, 4, np.array(["rk4"])])
 def test_bad_integrator_raises_and_lists_the_choices(integrator: Any) -> None:
     robot = cached_robot("free_cube")
-    with pytest.raises(
-        InvalidArgument, match=r"integrator: expected one of \('rk4', 'semi_implicit_euler'\)"
-    ):
+    with pytest.raises(InvalidArgument, match=r"integrator: expected one of 'rk4', 'semi_implicit_euler'"):
         dyn.simulate(robot, robot.q0, np.zeros(6), None, dt=1e-3, duration=0.01, integrator=integrator)
 
 
@@ -273,7 +271,7 @@ def test_bad_controller_output_raises() -> None:
         dyn.simulate(
             robot, q, v, lambda t, q, v: np.r_[0.0, 0.0, np.nan, np.zeros(6)], dt=1e-3, duration=0.01
         )
-    with pytest.raises(InvalidConfiguration, match="controller output at t = 0 s: expected real numbers"):
+    with pytest.raises(InvalidArgument, match="controller output at t = 0 s: expected real numbers"):
         dyn.simulate(robot, q, v, lambda t, q, v: "torque", dt=1e-3, duration=0.01)
     with pytest.raises(DimensionError, match=r"controller \(a constant torque\): expected shape \(9,\)"):
         dyn.simulate(robot, q, v, np.zeros(8), dt=1e-3, duration=0.01)
@@ -421,7 +419,7 @@ def test_joint_forces_checks_its_configuration() -> None:
         dyn.joint_forces(robot, np.zeros(3), forces, "world")
     with pytest.raises(NonFiniteInput):
         dyn.joint_forces(robot, np.full(robot.nq, np.nan), forces, "world")
-    with pytest.raises(InvalidConfiguration):
+    with pytest.raises(InvalidArgument):
         dyn.joint_forces(robot, ["a"] * robot.nq, forces, "world")
 
 

@@ -112,3 +112,49 @@ def test_bad_gravity_raises_a_typed_error(bad, error):
 def test_gravity_is_keyword_only():
     with pytest.raises(TypeError):
         robokit.load("planar_2r", None, None, None, (), [0.0, 0.0, 0.0])  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("name", ["panda", "planar_3r", "free_cube", "planar_double_pendulum"])
+def test_both_layers_use_the_loaded_gravity_in_every_dynamics_function(name, rng):
+    """A gravity along no axis (so that no component can be dropped or swapped unseen): the textbook layer,
+    which reads ``model.gravity`` itself, agrees with Pinocchio's algorithms, and the weightless robot shows
+    that the gravity term is really there."""
+    g = (0.7, -1.3, -4.2)
+    tilted, weightless = robot(name, g), robot(name, (0.0, 0.0, 0.0))
+    for _ in range(2):
+        q = tilted.random_configuration(rng)
+        v, a, tau = (rng.normal(size=tilted.nv) for _ in range(3))
+        fd = dynamics.forward_dynamics(tilted, q, v, tau)
+        tau_g = dynamics.inverse_dynamics(tilted, q, v, a)
+        np.testing.assert_allclose(textbook.forward_dynamics(tilted, q, v, tau), fd, atol=1e-9)
+        np.testing.assert_allclose(textbook.forward_dynamics_naive(tilted, q, v, tau), fd, atol=1e-9)
+        np.testing.assert_allclose(textbook.inverse_dynamics(tilted, q, v, a), tau_g, atol=1e-9)
+        np.testing.assert_allclose(
+            textbook.nonlinear_effects(tilted, q, v), dynamics.nonlinear_effects(tilted, q, v), atol=1e-9
+        )
+        # τ(g) − τ(0) = G(q) for the loaded g, in both layers
+        G = dynamics.gravity(tilted, q)
+        np.testing.assert_allclose(tau_g - dynamics.inverse_dynamics(weightless, q, v, a), G, atol=1e-9)
+        np.testing.assert_allclose(textbook.gravity(tilted, q), G, atol=1e-9)
+        assert np.abs(G).max() > 1e-3  # the gravity term is there
+        V = pin.computePotentialEnergy(tilted.model, tilted.data, q)
+        np.testing.assert_allclose(textbook.potential_energy(tilted, q), V, atol=1e-12)
+
+
+def test_simulate_and_the_one_step_integrators_use_the_loaded_gravity():
+    """Released at rest with τ = 0, a fixed-base arm first accelerates as q̈ = −M⁻¹G for the loaded gravity."""
+    g = (0.7, -1.3, -4.2)
+    arm, weightless = robot("planar_3r", g), robot("planar_3r", (0.0, 0.0, 0.0))
+    q, zero = arm.q0 + 0.3, np.zeros(arm.nv)
+    a0 = dynamics.forward_dynamics(arm, q, zero, zero)
+    assert np.abs(a0).max() > 1e-3
+    h = 1e-4
+    for step in (dynamics.rk4, dynamics.semi_implicit_euler):
+        _, v1 = step(arm, q, zero, zero, dt=h)
+        np.testing.assert_allclose(v1 / h, a0, rtol=1e-2, atol=1e-6)
+        _, v1_free = step(weightless, q, zero, zero, dt=h)
+        np.testing.assert_array_equal(v1_free, zero)
+    traj = dynamics.simulate(arm, q, zero, None, dt=h, duration=10 * h)
+    np.testing.assert_allclose(traj.v[1] / h, a0, rtol=1e-2, atol=1e-6)
+    still = dynamics.simulate(weightless, q, zero, None, dt=h, duration=10 * h)
+    np.testing.assert_array_equal(still.q[-1], q)

@@ -126,5 +126,6 @@ def test_unknown_reference(impl: Any) -> None:
 
 def test_not_a_number_array() -> None:
     robot = cached_robot("ur5")
-    with pytest.raises(InvalidConfiguration):
+    with pytest.raises(InvalidArgument, match="real numbers") as info:
         fast.frame_placement(robot, ["a"] * robot.nq, "tool0")
+    assert not isinstance(info.value, InvalidConfiguration)

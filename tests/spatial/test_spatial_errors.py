@@ -92,7 +92,7 @@ def test_bad_rotations_raise(impl, call, rng):
     for shape in [(3,), (3, 4), (4, 4), (2, 3, 3)]:
         with pytest.raises(DimensionError):
             call(impl, np.zeros(shape))
-    with pytest.raises(InvalidConfiguration):
+    with pytest.raises(InvalidArgument, match="real numbers"):
         call(impl, "not a matrix")
 
 

@@ -15,7 +15,7 @@ import pytest
 
 import robokit.spatial as fast
 import robokit.textbook.spatial as textbook
-from robokit.spatial._common import half_open_angle
+from robokit._conventions import half_open_angle
 
 IMPLS = [pytest.param(fast, id="fast"), pytest.param(textbook, id="textbook")]
 

@@ -34,7 +34,7 @@ def viewer(panda):
         ([0.0] * 10, DimensionError),
         (np.r_[np.zeros(8), np.nan], NonFiniteInput),
         (np.r_[np.inf, np.zeros(8)], NonFiniteInput),
-        (["a"] * 9, InvalidConfiguration),
+        (["a"] * 9, InvalidArgument),
     ],
 )
 def test_display_rejects_bad_configurations(viewer, q, error):
@@ -80,20 +80,20 @@ def test_unknown_frame_lists_the_closest_names(viewer):
         (np.zeros((0, 9)), DimensionError),
         (np.zeros((2, 3, 9)), DimensionError),
         (np.vstack([np.zeros((2, 9)), np.full((1, 9), np.nan)]), NonFiniteInput),
-        ([[0.0] * 9, [0.0] * 8], InvalidConfiguration),  # ragged
+        ([[0.0] * 9, [0.0] * 8], InvalidArgument),  # ragged
     ],
 )
 @pytest.mark.parametrize("method", ["play", "animate"])
 def test_trajectories_are_checked(viewer, qs, error, method):
     with pytest.raises(error):
-        getattr(viewer, method)(qs, 0.01)
+        getattr(viewer, method)(qs, dt=0.01)
 
 
 def test_nonfinite_row_is_named(viewer, panda):
     qs = np.tile(panda.q0, (4, 1))
     qs[2, 5] = np.nan
     with pytest.raises(NonFiniteInput, match=r"qs\[2\]"):
-        viewer.animate(qs, 0.1)
+        viewer.animate(qs, dt=0.1)
 
 
 @pytest.mark.parametrize(
@@ -113,21 +113,21 @@ def test_nonfinite_row_is_named(viewer, panda):
 def test_time_step_must_be_positive(viewer, panda, dt, error):
     qs = np.tile(panda.q0, (2, 1))
     with pytest.raises(error, match="dt"):
-        viewer.play(qs, dt)
+        viewer.play(qs, dt=dt)
     with pytest.raises(error, match="dt"):
-        viewer.animate(qs, dt)
+        viewer.animate(qs, dt=dt)
 
 
 @pytest.mark.parametrize("repetitions", [0, -1, 1.5, True, "2"])
 def test_repetitions_must_be_a_positive_integer(viewer, panda, repetitions):
     with pytest.raises(InvalidArgument, match="repetitions"):
-        viewer.animate(np.tile(panda.q0, (2, 1)), 0.1, repetitions=repetitions)
+        viewer.animate(np.tile(panda.q0, (2, 1)), dt=0.1, repetitions=repetitions)
 
 
 @pytest.mark.parametrize("play", [1, "yes", None])
 def test_play_must_be_a_bool(viewer, panda, play):
     with pytest.raises(InvalidArgument, match="play: expected a bool"):
-        viewer.animate(np.tile(panda.q0, (2, 1)), 0.1, play=play)
+        viewer.animate(np.tile(panda.q0, (2, 1)), dt=0.1, play=play)
 
 
 def test_marker_and_triad_inputs(viewer):

@@ -131,7 +131,7 @@ def test_animate_exports_one_keyframe_per_configuration(panda, tmp_path):
     qs = np.array([pin.interpolate(panda.model, panda.q0, q1, s) for s in np.linspace(0.0, 1.0, T)])
     with Viewer(panda) as viewer:
         viewer.show_frames(["panda_hand"])
-        anim = viewer.animate(qs, dt)
+        anim = viewer.animate(qs, dt=dt)
         path = viewer.save_html(tmp_path / "anim.html")
     assert path.is_file() and path.stat().st_size > 1_000_000
     html = path.read_text(encoding="utf-8")
@@ -163,7 +163,7 @@ def test_animate_exports_one_keyframe_per_configuration(panda, tmp_path):
 def test_clear_animation_leaves_an_empty_one(panda):
     qs = np.tile(panda.q0, (3, 1))
     with Viewer(panda) as viewer:
-        viewer.animate(qs, 0.1)
+        viewer.animate(qs, dt=0.1)
         viewer.clear_animation()
         [cmd] = [c for c in scene(viewer.static_html()) if c["type"] == "set_animation"]
     assert cmd["animations"] == [] and cmd["options"]["play"] is False

@@ -1,0 +1,50 @@
+"""The textbook layer imports nothing from the fast path (issue 11 §3, rule 2 of the contributor notes), and its
+modules use the fast modules' names: what both need lives in robokit._validate or robokit._conventions."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TEXTBOOK = sorted((ROOT / "robokit" / "textbook").glob("*.py"))
+#: What a textbook module may import from robokit (besides robokit.textbook itself).
+ALLOWED = {"robokit", "robokit._validate", "robokit._conventions", "robokit.errors", "robokit.robot"}
+
+
+def _robokit_imports(path: Path) -> list[tuple[int, str]]:
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module] if node.module != "robokit" else [f"robokit.{a.name}" for a in node.names]
+            found += [(node.lineno, n) for n in names]
+        elif isinstance(node, ast.Import):
+            found += [(node.lineno, a.name) for a in node.names]
+    return [(line, name) for line, name in found if name == "robokit" or name.startswith("robokit.")]
+
+
+@pytest.mark.parametrize("path", TEXTBOOK, ids=[p.name for p in TEXTBOOK])
+def test_the_textbook_imports_nothing_from_the_fast_path(path: Path) -> None:
+    bad = [
+        f"line {line}: {name}"
+        for line, name in _robokit_imports(path)
+        if name not in ALLOWED and not name.startswith("robokit.textbook")
+    ]
+    assert not bad, f"{path.name} imports from the fast path: {bad}"
+
+
+@pytest.mark.parametrize("chapter", ["spatial", "kinematics", "dynamics", "collision"])
+def test_the_shared_conventions_are_one_object_in_both_layers(chapter: str) -> None:
+    """A name that both layers export and that is not a function of the layer (a constant, a result type, a
+    convention) is the same object in both: defined once."""
+    fast = importlib.import_module(f"robokit.{chapter}")
+    textbook = importlib.import_module(f"robokit.textbook.{chapter}")
+    for name in sorted(set(fast.__all__) & set(textbook.__all__)):
+        a, b = getattr(fast, name), getattr(textbook, name)
+        if not callable(a) or isinstance(a, type):
+            assert a is b, (
+                f"robokit.{chapter}.{name} and robokit.textbook.{chapter}.{name} are two definitions"
+            )
