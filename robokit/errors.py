@@ -11,14 +11,15 @@ The tree::
     ├── InvalidInput (ValueError)          a bad input value
     │   ├── DimensionError                 wrong shape
     │   ├── NonFiniteInput                 NaN or ±inf
-    │   ├── InvalidArgument                an option or number outside its valid set
+    │   ├── InvalidArgument                not a number, or an option or number outside its valid set
     │   ├── NotARotation                   a 3×3 matrix not in SO(3)
-    │   └── InvalidConfiguration           not a point of the configuration space (e.g. a unit quaternion)
+    │   └── InvalidConfiguration           not a point of the configuration space (a quaternion not unit)
     ├── NameNotFound (KeyError)            FrameNotFound, JointNotFound, GeometryNotFound, ModelNotFound
     ├── UnsupportedJoint (NotImplementedError), SingularMassMatrix (ValueError)
     ├── ModelFileNotFound (FileNotFoundError), ModelLoadError (ValueError), OutputError (OSError)
     ├── ViewerError (RuntimeError)         BrowserNotFound
-    └── robokit.errata.EmptySample (RuntimeError)   an errata check that measured nothing
+    ├── robokit.errata.EmptySample (RuntimeError)   an errata check that measured nothing
+    └── robokit.bench.peers.PeerUnavailable (ImportError)   a benchmark peer that is not installed
 """
 
 from __future__ import annotations

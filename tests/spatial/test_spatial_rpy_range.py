@@ -136,6 +136,23 @@ def test_angles_on_the_grid_of_quarter_turns(impl):
         np.testing.assert_allclose(impl.rpy_to_matrix(rpy), R, atol=1e-14)
 
 
+@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_at_and_near_gimbal_lock_in_range(impl, sign, rng):
+    """Pitch ±π/2 exactly and within 1e-17 … 1e-3 of it (cos β around the gimbal-lock threshold), roll and
+    yaw drawn over the whole circle, ±π included: the ranges hold and the matrix is reproduced."""
+    edges = [-math.pi, -math.pi / 2, 0.0, math.pi / 2, math.pi]
+    cases = [(g, sign * math.pi / 2, a) for g in edges for a in edges]
+    for _ in range(300):
+        g, a = rng.uniform(-math.pi, math.pi, 2)
+        cases.append((g, sign * (math.pi / 2 - 10.0 ** rng.uniform(-17, -3)), a))
+    for rpy_in in cases:
+        R = fast.rpy_to_matrix(np.array(rpy_in))
+        rpy = impl.matrix_to_rpy(R)
+        assert_in_range(rpy)
+        np.testing.assert_allclose(impl.rpy_to_matrix(rpy), R, atol=1e-9)
+
+
 def test_half_open_angle():
     assert half_open_angle(-math.pi) == math.pi
     assert half_open_angle(math.pi) == math.pi
