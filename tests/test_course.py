@@ -122,6 +122,8 @@ def test_every_cited_key_is_in_the_references() -> None:
         assert key in cited  # the regular expression does find the keys
     missing = {key: where for key, where in cited.items() if key not in listed}
     assert not missing, f"cited but not in docs/references.md: {missing}"
+    stale = sorted(listed - set(cited))
+    assert not stale, f"listed in docs/references.md but cited nowhere in robokit/: {stale}"
 
 
 @pytest.mark.parametrize(
