@@ -179,7 +179,7 @@ _VALID = (
 
 
 def local_support_function(shape: Any) -> SupportFunction:
-    """The support function d ↦ s_A(d) of a Coal shape in its local frame, parameters read once.
+    """The support function d ↦ s_A(d) of a Coal shape in its local frame (§7.2.3), parameters read once.
 
     :func:`support` is this function applied once, with validation; the algorithms below build it once per
     query. A ``coal.BVHModel*`` (triangle mesh or point cloud) is taken as the convex hull of its vertices:
