@@ -5,9 +5,13 @@ from __future__ import annotations
 
 import ast
 import importlib
+import types
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from robokit.errors import InvalidArgument
 
 ROOT = Path(__file__).resolve().parents[1]
 TEXTBOOK = sorted((ROOT / "robokit" / "textbook").glob("*.py"))
@@ -48,3 +52,37 @@ def test_the_shared_conventions_are_one_object_in_both_layers(chapter: str) -> N
             assert a is b, (
                 f"robokit.{chapter}.{name} and robokit.textbook.{chapter}.{name} are two definitions"
             )
+
+
+RAGGED = [[0.0, 0.0, 1.0], [1.0, 0.0]]
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda tb, robot: tb.ik.residual(robot, robot.q0, RAGGED, "ee"),
+        lambda tb, robot: tb.ik.solve(robot, RAGGED, "ee"),
+        lambda tb, robot: tb.collision.closest_point_on_simplex(RAGGED),
+        lambda tb, robot: tb.collision.naive_pairs(RAGGED, RAGGED),
+        lambda tb, robot: tb.spatial.act(np.eye(4), RAGGED),
+        lambda tb, robot: tb.kinematics.frame_placement(robot, [[0.0], [0.0, 1.0]], "ee"),
+        lambda tb, robot: tb.dynamics.gravity(robot, ["0", "0", "0"]),
+    ],
+    ids=[
+        "ik.residual",
+        "ik.solve",
+        "closest_point_on_simplex",
+        "naive_pairs",
+        "act",
+        "frame_placement",
+        "gravity",
+    ],
+)
+def test_rows_of_unequal_lengths_and_strings_are_typed_errors(call) -> None:  # type: ignore[no-untyped-def]
+    """What numpy cannot read as an array of real numbers is an InvalidArgument, not numpy's bare ValueError."""
+    from conftest import cached_robot
+
+    names = ("spatial", "kinematics", "dynamics", "collision", "ik")
+    tb = types.SimpleNamespace(**{n: importlib.import_module(f"robokit.textbook.{n}") for n in names})
+    with pytest.raises(InvalidArgument, match="real numbers"):
+        call(tb, cached_robot("planar_3r"))

@@ -208,10 +208,10 @@ def load_mesh(path: str | os.PathLike[str], scale: float | Any = 1.0) -> coal.BV
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise ModelFileNotFound(f"mesh file not found: {path!r}")
-    if np.ndim(scale) == 0:
-        s = np.full(3, _validate.scalar(scale, "scale"))
+    if isinstance(scale, (list, tuple)) or (isinstance(scale, np.ndarray) and scale.ndim > 0):
+        s = _validate.vector(scale, 3, "scale")  # 3 numbers (ragged or non-numeric sequences refused)
     else:
-        s = _validate.vector(scale, 3, "scale")
+        s = np.full(3, _validate.scalar(scale, "scale"))  # one number (a bool or a string is refused there)
     if not np.all(s > 0):
         raise InvalidArgument(f"scale must be positive, got {s.tolist()}")
     try:

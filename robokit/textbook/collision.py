@@ -509,11 +509,12 @@ def closest_point_on_simplex(P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
 
     Raises:
         DimensionError: P is not (m, 3) with 1 ≤ m ≤ 4. NonFiniteInput: NaN or infinity in P.
+        InvalidArgument: P is not made of real numbers (strings, bools, rows of unequal lengths).
     """
-    m = len(P) if np.ndim(P) == 2 else 0
-    return _closest_point_on_simplex(
-        _validate.matrix(P, (m if 1 <= m <= 4 else -1, 3), "P (a simplex: 1 to 4 points)")
-    )
+    name = "P (a simplex: 1 to 4 points)"
+    arr = _validate._as_float_array(P, name)  # refuses strings, bools and ragged rows
+    m = len(arr) if arr.ndim == 2 else 0
+    return _closest_point_on_simplex(_validate.matrix(arr, (m if 1 <= m <= 4 else -1, 3), name))
 
 
 def _closest_point_on_simplex(P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -185,14 +185,14 @@ def _target(target: Any) -> tuple[str, np.ndarray]:
         )
     if hasattr(target, "homogeneous"):
         return "pose", _validate.homogeneous_matrix(target, "target")
-    shape = np.shape(target)
-    if shape == (4, 4):
-        return "pose", _validate.homogeneous_matrix(target, "target")
-    if shape == (3,):
-        return "position", _validate.vector(target, 3, "target")
-    if shape == (3, 3):
-        return "orientation", _validate.rotation(target, "target")
-    raise DimensionError(f"target ({_TARGET_WORDS})", (4, 4), tuple(int(n) for n in shape))
+    arr = _validate._as_float_array(target, "target")  # real numbers with a shape (not ragged, not strings)
+    if arr.shape == (4, 4):
+        return "pose", _validate.homogeneous_matrix(arr, "target")
+    if arr.shape == (3,):
+        return "position", _validate.vector(arr, 3, "target")
+    if arr.shape == (3, 3):
+        return "orientation", _validate.rotation(arr, "target")
+    raise DimensionError(f"target ({_TARGET_WORDS})", (4, 4), arr.shape)
 
 
 def _residual(

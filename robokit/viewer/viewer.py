@@ -168,8 +168,11 @@ def _color(color: Any) -> int:
 
 def _placement(x: Any, name: str) -> np.ndarray:
     """A world placement as a 4×4 homogeneous matrix, from a ``pin.SE3``, a (4, 4) matrix or a (3,) point."""
-    if not isinstance(x, pin.SE3) and np.shape(x) == (3,):
-        return tf.translation_matrix(_validate.vector(x, 3, name))
+    if not isinstance(x, pin.SE3) and not hasattr(x, "homogeneous"):
+        arr = _validate._as_float_array(x, name)  # real numbers with a shape (ragged rows refused)
+        if arr.shape == (3,):
+            return tf.translation_matrix(_validate.vector(arr, 3, name))
+        return _validate.homogeneous_matrix(arr, name)
     return _validate.homogeneous_matrix(x, name)  # a pin.SE3 or 4×4, its rotation block checked
 
 

@@ -626,6 +626,9 @@ def test_closest_point_on_simplex_refuses_what_is_not_a_simplex(P: np.ndarray) -
         tc.closest_point_on_simplex(P)
     with pytest.raises(NonFiniteInput):
         tc.closest_point_on_simplex(np.array([[np.nan, 0.0, 0.0]]))
+    for not_numbers in ([[0.0, 0.0, 1.0], [1.0, 0.0]], [["a", "b", "c"]], [[True, False, True]]):
+        with pytest.raises(InvalidArgument, match="real numbers"):
+            tc.closest_point_on_simplex(not_numbers)  # type: ignore[arg-type]
 
 
 def test_away_steps_reach_1e_4_where_plain_frank_wolfe_zig_zags() -> None:

@@ -136,6 +136,9 @@ def test_marker_and_triad_inputs(viewer):
             viewer.add_marker(name, [0.0, 0.0, 0.0])
     with pytest.raises(DimensionError):
         viewer.add_marker("m", [0.0, 0.0])
+    for not_numbers in (["0", "0", "0"], [[1.0, 0.0], [0.0]], [True, False, True]):
+        with pytest.raises(InvalidArgument, match="real numbers"):
+            viewer.add_marker("m", not_numbers)
     with pytest.raises(NonFiniteInput):
         viewer.add_marker("m", [0.0, np.nan, 0.0])
     with pytest.raises(NotARotation):
