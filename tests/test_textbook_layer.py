@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import inspect
 import types
 from pathlib import Path
 
@@ -86,3 +87,26 @@ def test_rows_of_unequal_lengths_and_strings_are_typed_errors(call) -> None:  # 
     tb = types.SimpleNamespace(**{n: importlib.import_module(f"robokit.textbook.{n}") for n in names})
     with pytest.raises(InvalidArgument, match="real numbers"):
         call(tb, cached_robot("planar_3r"))
+
+
+def _parameters(fn: object) -> list[tuple[str, object, object]]:
+    return [(p.name, p.kind, p.default) for p in inspect.signature(fn).parameters.values()]  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("chapter", ["spatial", "kinematics", "dynamics", "collision", "ik"])
+def test_a_function_of_both_layers_is_called_the_same_way(chapter: str) -> None:
+    """Same name, same parameters (names, kinds, defaults; only the types of the results differ: pin.SE3 in
+    the fast path, 4×4 arrays in the textbook). ``ik.solve`` takes its tuning numbers as an ``IKOptions`` in
+    the fast path and as keywords in the textbook: there only the positional part is compared."""
+    fast = importlib.import_module(f"robokit.{chapter}")
+    textbook = importlib.import_module(f"robokit.textbook.{chapter}")
+    shared = [
+        n for n in sorted(set(fast.__all__) & set(textbook.__all__)) if inspect.isfunction(getattr(fast, n))
+    ]
+    assert shared or chapter == "collision"  # collision shares its result type only
+    for name in shared:
+        a, b = _parameters(getattr(fast, name)), _parameters(getattr(textbook, name))
+        if chapter == "ik":
+            positional = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+            a, b = ([p for p in params if p[1] in positional] for params in (a, b))
+        assert a == b, f"{chapter}.{name}: fast {a} ≠ textbook {b}"
