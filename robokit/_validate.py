@@ -289,6 +289,24 @@ def rotation(
         _raise_non_finite(arr, name)
     if project:
         return project_to_rotation(arr)
+    _check_rotation(a, b, c, d, e, f, g, h, i, name, tol)
+    return arr
+
+
+def _check_rotation(
+    a: float,
+    b: float,
+    c: float,
+    d: float,
+    e: float,
+    f: float,
+    g: float,
+    h: float,
+    i: float,
+    name: str,
+    tol: float,
+) -> None:
+    """Raise :class:`NotARotation` unless the finite row-major [[a, b, c], [d, e, f], [g, h, i]] is in SO(3)."""
     n11, n22, n33 = a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0
     n12, n13, n23 = a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i
     defect = math.sqrt(n11 * n11 + n22 * n22 + n33 * n33 + 2.0 * (n12 * n12 + n13 * n13 + n23 * n23))
@@ -301,7 +319,6 @@ def rotation(
             defect,
             det,
         )
-    return arr
 
 
 def homogeneous_matrix(M: Any, name: str = "M", *, project: bool = False) -> np.ndarray:
@@ -329,11 +346,15 @@ def homogeneous_matrix(M: Any, name: str = "M", *, project: bool = False) -> np.
 def se3(M: Any, name: str = "M", *, project: bool = False) -> pin.SE3:
     """``M`` (``pin.SE3`` or 4×4 homogeneous matrix) as a ``pin.SE3`` whose rotation block is in SO(3).
 
-    A ``pin.SE3`` accepts any 3×3 block, so its rotation is checked too (or projected with ``project=True``).
+    A ``pin.SE3`` accepts any 3×3 block and any numbers, so its rotation is checked too (or projected with
+    ``project=True``), and its translation is checked finite.
     """
     if isinstance(M, pin.SE3):
-        if not project:
-            rotation(M.rotation, f"{name}.rotation")
+        if not project:  # one conversion, then sixteen floats (the hot path of ik.solve)
+            (a, b, c, x), (d, e, f, y), (g, h, i, z), _ = M.homogeneous.tolist()
+            if not math.isfinite(a + b + c + d + e + f + g + h + i + x + y + z):
+                matrix(M.homogeneous, (4, 4), name)  # NonFiniteInput naming the entries
+            _check_rotation(a, b, c, d, e, f, g, h, i, f"{name}.rotation", ROTATION_TOLERANCE)
             return M
         return pin.SE3(rotation(M.rotation, project=True), M.translation)
     return pin.SE3(homogeneous_matrix(M, name, project=project))

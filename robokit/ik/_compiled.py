@@ -10,14 +10,13 @@ than the one imported, or from another version of ``_lm.cpp`` (``API_VERSION``).
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from robokit.ik.limits import JointLimits
-from robokit.ik.search import REASONS, Settings, Start
+from robokit.ik.search import REASONS, Settings, restart_sampler
 from robokit.robot import Robot
 
 __all__ = ["COMPILED_CORE", "CoreProblem", "compiled_search", "load_core"]
@@ -82,16 +81,27 @@ def core_problem(frame_id: int, kind: str, target: Any, weights: tuple[float, ..
 def compiled_search(
     robot: Robot,
     limits: JointLimits,
-    problem: CoreProblem,
+    frame_id: int,
+    kind: str,
+    target: Any,
+    weights: tuple[float, ...] | None,
     q: np.ndarray,
-    draw: Callable[[], np.ndarray],
+    rng: Any,
     settings: Settings,
-) -> tuple[Start, int, str]:
-    """:func:`robokit.ik.search.multistart` by the compiled core: (the answer, restarts, reason)."""
+) -> tuple[np.ndarray, float, float, int, int, str]:
+    """:func:`robokit.ik.search.multistart` by the compiled core, for a checked target of ``kind``: (q,
+    position error, rotation error, iterations, restarts, reason)."""
     if limits.compiled is None:
         limits.compiled = CORE.make_limits(limits)
+    # the core draws uniform restarts itself; the others through numpy (robot.random_configuration)
+    draw = _no_draw if limits.uniform else restart_sampler(limits, robot, rng)
     out = np.array(q)  # the core writes the answer here
+    problem = core_problem(frame_id, kind, target, weights)
     pe, re, it, restarts, reason = CORE.search(
         robot.model, robot.data, limits.compiled, problem, settings, out, draw
     )
-    return Start(out, pe, re, np.nan, it, -1), restarts, REASONS[reason]
+    return out, pe, re, it, restarts, REASONS[reason]
+
+
+def _no_draw() -> np.ndarray:
+    raise AssertionError("the compiled core draws the restarts of fully bounded robots itself")

@@ -110,7 +110,10 @@ class JointLimits:
         self.model = model
         lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
         self.lower_array, self.upper_array = lo, hi
-        self._bytes = lo.tobytes() + hi.tobytes()  # compared at every call to see a change of the limits
+        # views of the model's own limits (Pinocchio's arrays share its memory; self.model keeps it alive),
+        # compared at every call with the bytes the limits had: a change of the limits is seen, no copy made
+        self._views = (model.lowerPositionLimit, model.upperPositionLimit)
+        self._bytes = lo.tobytes() + hi.tobytes()
         self.nq, self.nv = model.nq, model.nv
         self.vector_space = model.nq == model.nv and all(j.nq == j.nv for j in model.joints[1:])
         bq, bv, wq, revolute = [], [], [], []
@@ -149,10 +152,8 @@ class JointLimits:
 
     def is_current(self, model: pin.Model) -> bool:
         """Whether these limits are still those of ``model`` (the same object, limits unchanged)."""
-        return (
-            model is self.model
-            and model.lowerPositionLimit.tobytes() + model.upperPositionLimit.tobytes() == self._bytes
-        )
+        lower, upper = self._views
+        return model is self.model and lower.tobytes() + upper.tobytes() == self._bytes
 
     def within(self, q: np.ndarray) -> bool:
         """Whether q satisfies every limit exactly (bounded and wrapped coordinates)."""

@@ -81,6 +81,9 @@ BACKENDS = ("auto", "compiled", "python")
 _perf_counter = time.perf_counter
 _integrate = pin.integrate
 
+#: The kind of target of each shape.
+_KINDS = {(4, 4): "pose", (3,): "position", (3, 3): "orientation"}
+
 #: A frame task of solve(): what a target and the weights make.
 FrameTasks = FrameTask | PositionTask | OrientationTask
 
@@ -245,36 +248,36 @@ def solve(
         raise InvalidArgument(f"options: expected an IKOptions, received {type(options).__name__}")
     fid = robot.frame_id(frame)  # FrameNotFound before anything else
     kind, target = _target(target, options.weights)
-    rng = search.check_rng(rng)
+    search.check_rng(rng)
     q_start = robot.q0 if q0 is None else _validate.configuration(robot, q0, "q0")
     limits = joint_limits(robot)
     q = limits.project(q_start)
     time_left = math.inf if options.time_budget is None else t_start + options.time_budget - _perf_counter()
-    draw = search.restart_sampler(limits, robot, rng)
     if robot.model.nv == 0:  # nothing to move: the start is the answer
         pe, re = _task(kind, target, frame, options.weights).measure(Configuration(robot, q, check=False))
         converged = not pe > options.position_tolerance and not re > options.rotation_tolerance
-        answer, restarts, reason = Start(q, pe, re, 0.0, 0, 0), 0, CONVERGED if converged else NO_PROGRESS
-        backend = "python"
+        q, it, restarts, reason, backend = q.copy(), 0, 0, CONVERGED if converged else NO_PROGRESS, "python"
     elif _compiled_backend(options):
-        # the core is given the task's data, not the task: building the task would cost a quarter of a solve
+        # the core is given the task's data, not the task: building the task costs a good part of a solve
         settings = search.settings(options, time_left=time_left, seed=search.seed(rng))
-        problem = _compiled.core_problem(fid, kind, target, options.weights)
-        answer, restarts, reason = _compiled.compiled_search(robot, limits, problem, q, draw, settings)
+        q, pe, re, it, restarts, reason = _compiled.compiled_search(
+            robot, limits, fid, kind, target, options.weights, q, rng, settings
+        )
         backend = "compiled"
     else:
         settings = search.settings(options, time_left=time_left)
         task = _task(kind, target, frame, options.weights)
         lm = _LevenbergMarquardt(robot, task, limits, settings, options.box_solver)
+        draw = search.restart_sampler(limits, robot, rng)
         answer, restarts, reason = search.multistart(lm.run, q, draw, settings)
+        q, pe, re, it = np.array(answer.q), answer.position_error, answer.rotation_error, answer.iterations
         backend = "python"
-    q = answer.q if backend == "compiled" else np.array(answer.q)  # the core's is already a new array
     return IKResult(
         success=reason == CONVERGED and limits.within(q) and _validate.all_finite(q),
         q=q,
-        position_error=answer.position_error,
-        rotation_error=answer.rotation_error,
-        iterations=answer.iterations,
+        position_error=pe,
+        rotation_error=re,
+        iterations=it,
         restarts=restarts,
         reason=reason,
         time_s=_perf_counter() - t_start,
@@ -286,12 +289,15 @@ def solve(
 def _target(target: Any, weights: tuple[float, ...] | None) -> tuple[str, Any]:
     """The kind of ``target`` and the target checked as its task checks it (a pin.SE3, a (3,) point or a 3×3
     rotation); ``weights`` must match the kind."""
-    target_first("solve", target, "solve(robot, target, frame, *, …)")
-    try:
-        shape = (4, 4) if isinstance(target, pin.SE3) else np.shape(target)
-    except ValueError:  # a ragged sequence
-        shape = (-1,)
-    kind = {(4, 4): "pose", (3,): "position", (3, 3): "orientation"}.get(shape)
+    if isinstance(target, pin.SE3):
+        shape: tuple[int, ...] = (4, 4)
+    else:
+        target_first("solve", target, "solve(robot, target, frame, *, …)")
+        try:
+            shape = np.shape(target)
+        except ValueError:  # a ragged sequence
+            shape = (-1,)
+    kind = _KINDS.get(shape)
     if kind is None:
         err = DimensionError("target", (4, 4), shape)
         err.args = (
@@ -306,9 +312,7 @@ def _target(target: Any, weights: tuple[float, ...] | None) -> tuple[str, Any]:
             f"received {len(weights)}"
         )
     if kind == "pose":
-        M = _validate.se3(target, "target")
-        _validate.vector(M.translation, 3, "target.translation")  # a pin.SE3 holds any numbers
-        return kind, M
+        return kind, _validate.se3(target, "target")
     if kind == "position":
         return kind, _validate.vector(target, 3, "target")
     return kind, _validate.rotation(target, "target")
