@@ -158,7 +158,10 @@ class JointLimits:
     def within(self, q: np.ndarray) -> bool:
         """Whether q satisfies every limit exactly (bounded and wrapped coordinates)."""
         x = q.tolist()
-        return all(lo <= x[i] <= hi for i, lo, hi in self._checks)
+        for i, lo, hi in self._checks:  # noqa: SIM110 - a loop, no generator: this runs twice per solve
+            if not lo <= x[i] <= hi:
+                return False
+        return True
 
     def outside_box(self, q: np.ndarray) -> bool:
         """Whether a bounded coordinate of q is outside its bounds."""
@@ -228,12 +231,16 @@ class JointLimits:
         return q
 
 
-_LIMITS: weakref.WeakKeyDictionary[Robot, JointLimits] = weakref.WeakKeyDictionary()
+#: id(robot) → (a weak reference to the robot, its limits): a plain dict, looked up at every solve
+_LIMITS: dict[int, tuple[weakref.ref[Robot], JointLimits]] = {}
 
 
 def joint_limits(robot: Robot) -> JointLimits:
     """The :class:`JointLimits` of ``robot``, made once and remade when its model's limits change."""
-    limits = _LIMITS.get(robot)
-    if limits is None or not limits.is_current(robot.model):
-        limits = _LIMITS[robot] = JointLimits(robot.model)
+    entry = _LIMITS.get(id(robot))
+    if entry is not None and entry[0]() is robot and entry[1].is_current(robot.model):
+        return entry[1]
+    key = id(robot)
+    limits = JointLimits(robot.model)
+    _LIMITS[key] = (weakref.ref(robot, lambda _: _LIMITS.pop(key, None)), limits)
     return limits

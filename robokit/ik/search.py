@@ -182,8 +182,14 @@ def check_rng(rng: Any) -> Any:
 
 
 def seed(rng: Any) -> int:
-    """A 64-bit seed from ``rng`` (checked by :func:`check_rng`): the int itself modulo 2⁶⁴, one draw of a
-    Generator, fresh entropy for None."""
+    """A 64-bit seed from ``rng``: the int itself modulo 2⁶⁴, one draw of a Generator, fresh entropy for None.
+
+    Raises:
+        InvalidArgument: as :func:`check_rng`.
+    """
+    if type(rng) is int and rng >= 0:  # the common case first
+        return rng & (2**64 - 1)
+    check_rng(rng)
     if rng is None:
         return secrets.randbits(64)
     if isinstance(rng, np.random.Generator):

@@ -248,7 +248,7 @@ def solve(
         raise InvalidArgument(f"options: expected an IKOptions, received {type(options).__name__}")
     fid = robot.frame_id(frame)  # FrameNotFound before anything else
     kind, target = _target(target, options.weights)
-    search.check_rng(rng)
+    seed = search.seed(rng)  # checks rng
     q_start = robot.q0 if q0 is None else _validate.configuration(robot, q0, "q0")
     limits = joint_limits(robot)
     q = limits.project(q_start)
@@ -259,7 +259,7 @@ def solve(
         q, it, restarts, reason, backend = q.copy(), 0, 0, CONVERGED if converged else NO_PROGRESS, "python"
     elif _compiled_backend(options):
         # the core is given the task's data, not the task: building the task costs a good part of a solve
-        settings = search.settings(options, time_left=time_left, seed=search.seed(rng))
+        settings = search.settings(options, time_left=time_left, seed=seed)
         q, pe, re, it, restarts, reason = _compiled.compiled_search(
             robot, limits, fid, kind, target, options.weights, q, rng, settings
         )
