@@ -1,19 +1,20 @@
 // robokit.ik._lm — the compiled search of robokit.ik.solve (§4.1), an accelerator of its Python loop.
 //
-// The Levenberg–Marquardt start of robokit/ik/solver.py (`_lm_start`) and the multi-start search of
-// robokit/ik/search.py (`multistart`: restarts, budgets, the refinement of the best configuration) for the
-// three frame tasks that solve() builds (FrameTask, its decoupled form when some weights are zero,
-// PositionTask, OrientationTask), with Eigen in place of numpy and the same Pinocchio algorithms:
-// forwardKinematics, updateFramePlacement, the frame Jacobian, log6/Jlog6, log3/Jlog3, integrate. Read those
-// modules first: they state the problem, the step, the box rule and the damping schedule. The errors e(q)
-// and Jacobians below are the tasks' (robokit/ik/tasks), written again in C++ for speed; the two backends
-// are tested on outcomes (tests/ik/test_ik_compiled.py), not step for step.
+// The Levenberg–Marquardt start of robokit/ik/solver.py (`_LevenbergMarquardt.run`) and the multi-start
+// search of robokit/ik/search.py (`multistart`: restarts, budgets, the refinement of the best
+// configuration) for the three frame tasks that solve() builds (FrameTask, its decoupled form when some
+// weights are zero, PositionTask, OrientationTask), with Eigen in place of numpy and the same Pinocchio
+// algorithms: forwardKinematics, updateFramePlacement, the frame Jacobian, log6/Jlog6, log3/Jlog3,
+// integrate. Read those modules first: they state the problem, the step, the box rule and the damping
+// schedule. The errors e(q) and Jacobians below are the tasks' (robokit/ik/tasks), and the box QP is
+// robokit/optimization.py's active set, written again in C++ for speed; the two backends are tested on
+// outcomes (tests/ik/test_ik_compiled.py), not step for step.
 //
 // What crosses the boundary: the model and data, the limits (robokit.ik.limits.JointLimits, read once by
-// attribute name into a capsule), the problem (search.CoreProblem) and one settings object (search.Settings:
-// tolerances, damping, budgets and every constant of the search, read by attribute name). Restarts: on robots
-// whose coordinates are all bounded on both sides, uniform within the limits from std::mt19937_64 seeded by
-// settings.seed; else by a Python callable (numpy).
+// attribute name into a capsule), the problem (robokit.ik._compiled.CoreProblem) and one settings object
+// (robokit.ik.search.Settings: tolerances, damping, budgets and every constant of the search, read by
+// attribute name). Restarts: on robots whose coordinates are all bounded on both sides, uniform within the
+// limits from std::mt19937_64 seeded by settings.seed; else by a Python callable (numpy).
 //
 // Built as an optional extension (setup.py, flags from Pinocchio's CMake package): when it is missing,
 // solve() runs the Python loop. It resolves libpinocchio from the process (Python's `import pinocchio` loads
@@ -557,10 +558,10 @@ struct Search {
     }
   }
 
-  // Levenberg–Marquardt from q (solver.py's `_lm_start`); q is updated in place. When the step leaves the box
-  // and the last box step held some coordinates at a limit, the step with those held (δ = 0) is tried first:
-  // when it stays in the box and their multipliers push outwards it is the box QP's solution, found without
-  // the QP.
+  // Levenberg–Marquardt from q (solver.py's `_LevenbergMarquardt.run`); q is updated in place. When the step
+  // leaves the box and the last box step held some coordinates at a limit, the step with those held (δ = 0)
+  // is tried first: when it stays in the box and their multipliers push outwards it is the box QP's
+  // solution, found without the QP.
   Status run(VectorXd& q, long long& it, long long limit, long long per_start, bool detect_stall, bool timed,
              Clock::time_point deadline, double& pe, double& re, double& F) {
     VectorM r, rn, y, yF;
