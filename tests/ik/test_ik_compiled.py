@@ -10,6 +10,7 @@ import shutil
 import sys
 import sysconfig
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -124,6 +125,23 @@ def test_both_backends_solve_reachable_targets_and_fail_cleanly_on_unreachable_o
             assert res.success, (k, res)
         else:
             assert not res.success and res.reason in (ITERATION_BUDGET, NO_PROGRESS)
+
+
+def test_the_core_is_compiled_with_the_flags_of_pinocchios_cmake_package() -> None:
+    """setup.py asks CMake what a consumer of pinocchio::pinocchio_default is compiled with (no hand-kept list):
+    Pinocchio's own definitions and its include directory."""
+    source = (Path(__file__).parents[2] / "setup.py").read_text()
+    helpers: dict[str, object] = {"__file__": "setup.py"}
+    exec(compile(source.split("\nsetup(\n")[0], "setup.py", "exec"), helpers)  # everything but setup()
+    prefix, cmake = helpers["_cmeel_prefix"](), helpers["_cmake"]()  # type: ignore[operator]
+    if prefix is None or cmake is None or shutil.which("c++") is None:
+        pytest.skip("no Pinocchio CMake package, cmake or C++ compiler here")
+    flags = helpers["pinocchio_flags"](prefix, cmake)  # type: ignore[operator]
+    assert "PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION" in flags["definitions"]
+    assert any(d.startswith("BOOST_MPL_LIMIT_LIST_SIZE=") for d in flags["definitions"])
+    assert str(prefix / "include") in flags["include_directories"]
+    assert flags["cxx_standard"] and int(flags["cxx_standard"][0]) >= 17
+    assert Path(flags["library"][0]).name.startswith("libpinocchio_default")
 
 
 @needs_core
