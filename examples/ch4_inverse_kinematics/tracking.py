@@ -47,7 +47,7 @@ def main() -> None:
 
     # a straight line: 30 cm along y while turning 45° about the hand's z, quintic in time (at rest at both ends)
     M1 = pin.SE3(M0.rotation @ pin.utils.rotate("z", np.pi / 4), M0.translation + np.array([0.0, 0.3, 0.0]))
-    line = straight_line(M0, M1, 3.0)
+    line = straight_line(M0, M1, duration=3.0)
     report("straight line, 3 s", track(robot, line, HAND, gain=GAIN, dt=DT, q0=robot.q0))
 
     # a circle of radius 10 cm in the plane ⟂ x, 4 s per turn, orientation fixed; it starts 4 cm in front of

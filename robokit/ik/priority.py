@@ -164,7 +164,7 @@ def priority_demonstration(
         qs = np.empty((steps + 1, robot.nq))
         qs[0] = start
         for k in range(steps):
-            qs[k + 1] = hierarchy.step(robot, qs[k], solve(qs[k]).qdot, h)
+            qs[k + 1] = hierarchy.step(robot, qs[k], solve(qs[k]).qdot, dt=h)
         top_err = np.array([np.linalg.norm(top.error(robot, q)) for q in qs])
         post_err = np.array([np.linalg.norm(second.error(robot, q)) for q in qs])
         viol = np.maximum(0.0, np.max(np.maximum(lo - qs[:, iq], qs[:, iq] - hi), axis=1, initial=0.0))

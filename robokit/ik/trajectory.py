@@ -154,7 +154,7 @@ class StraightLine:
 
 
 def straight_line(
-    M0: Any, M1: Any, duration: float, *, profile: str = "quintic", interpolation: str = "decoupled"
+    M0: Any, M1: Any, *, duration: float, profile: str = "quintic", interpolation: str = "decoupled"
 ) -> StraightLine:
     """A motion from ``M0`` to ``M1`` (``pin.SE3`` or 4×4) in ``duration`` [s] > 0, at rest before 0 and after.
 

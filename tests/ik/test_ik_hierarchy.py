@@ -317,7 +317,7 @@ def test_hqp_with_the_robot_keeps_the_joint_and_velocity_limits(rng) -> None:
     assert pin.integrate(robot.model, q, dt * free.qdot)[3] > hi[3] + 0.01  # strict crosses the limit
     vmax = 0.5
     res = hierarchical_qp(robot, q, levels, dt=dt, velocity_limit=vmax)
-    q_next = step(robot, q, res.qdot, dt)
+    q_next = step(robot, q, res.qdot, dt=dt)
     assert res.success
     assert np.all(q_next <= hi + 1e-9) and np.all(q_next >= lo - 1e-9)
     assert np.all(np.abs(res.qdot) <= vmax + 1e-9)
@@ -412,7 +412,7 @@ def test_hqp_reports_a_level_that_proxsuite_does_not_solve(rng) -> None:
 def test_step_is_integrate_on_the_manifold(rng) -> None:
     robot = cached_robot("solo12")
     q, v = robot.random_configuration(rng), rng.normal(size=robot.nv)
-    q_next = step(robot, q, v, 0.02)
+    q_next = step(robot, q, v, dt=0.02)
     np.testing.assert_allclose(q_next, pin.integrate(robot.model, q, 0.02 * v))
     np.testing.assert_allclose(pin.difference(robot.model, q, q_next), 0.02 * v, atol=1e-12)
 
@@ -499,19 +499,19 @@ def bad_calls(robot: robokit.Robot) -> dict[str, tuple[Callable[[], object], typ
         "b size": (lambda: solve_strict([(np.eye(3), np.zeros(2))]), DimensionError),
         "A nan": (lambda: solve_hqp([(np.full((1, 3), np.nan), np.zeros(1))]), NonFiniteInput),
         "A ragged": (lambda: solve_strict([([[1.0, 2.0], [3.0]], [0.0, 0.0])]), InvalidArgument),
-        "bound strings": (lambda: solve_hqp(good, lower="abc"), InvalidConfiguration),
-        "bound complex": (lambda: solve_hqp(good, upper=np.full(3, 1j)), InvalidConfiguration),
+        "bound strings": (lambda: solve_hqp(good, lower="abc"), InvalidArgument),
+        "bound complex": (lambda: solve_hqp(good, upper=np.full(3, 1j)), InvalidArgument),
         "lower +inf": (lambda: solve_hqp(good, lower=[0.0, np.inf, 0.0]), InvalidArgument),
         "upper −inf": (lambda: solve_hqp(good, upper=[0.0, 0.0, -np.inf]), InvalidArgument),
         "velocity_limit strings": (
             lambda: velocity_bounds(robot, q, 0.1, velocity_limit=["fast"] * 7),
-            InvalidConfiguration,
+            InvalidArgument,
         ),
         "default posture of another robot": (lambda: default_posture(cached_robot("ur5")), InvalidArgument),
         "not a pair": (lambda: solve_strict([np.eye(3)]), InvalidArgument),
         "q size": (lambda: strict(robot, np.zeros(3), [task]), DimensionError),
-        "qdot size": (lambda: step(robot, q, np.zeros(3), 0.1), DimensionError),
-        "step dt": (lambda: step(robot, q, np.zeros(7), -0.1), InvalidArgument),
+        "qdot size": (lambda: step(robot, q, np.zeros(3), dt=0.1), DimensionError),
+        "step dt": (lambda: step(robot, q, np.zeros(7), dt=-0.1), InvalidArgument),
         "demo ratios": (
             lambda: priority_demonstration(robot, "panda_hand", q, ratios=[0.0]),
             InvalidArgument,

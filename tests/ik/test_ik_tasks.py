@@ -297,7 +297,7 @@ def test_tasks_are_frozen_and_copy_their_targets(rng) -> None:
         (lambda: OrientationTask(2 * np.eye(3), "panda_hand"), NotARotation),
         (lambda: OrientationTask(np.eye(3), "panda_hand", angular_velocity=np.zeros(2)), DimensionError),
         (lambda: PostureTask(np.zeros((2, 7))), InvalidArgument),
-        (lambda: PostureTask(["a", "b"]), InvalidConfiguration),
+        (lambda: PostureTask(["a", "b"]), InvalidArgument),
         (lambda: ComTask(np.zeros(2)), DimensionError),
         (lambda: JointLimitTask(margin=0.0), InvalidArgument),
         (lambda: JointLimitTask(gain=-2.0), InvalidArgument),
@@ -432,7 +432,7 @@ def test_options_are_keyword_only(make: Callable[[], Task]) -> None:
         ([0.0] * 6, InvalidArgument),
         ([np.nan, 1, 1, 1, 1, 1], NonFiniteInput),
         (np.ones((2, 3)), DimensionError),
-        (["a"] * 6, InvalidConfiguration),
+        (["a"] * 6, InvalidArgument),
     ],
 )
 def test_bad_weights_raise_typed_errors(weights: object, error: type[Exception]) -> None:

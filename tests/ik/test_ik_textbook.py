@@ -689,7 +689,7 @@ def test_bad_tasks_raise_typed_errors(rng: np.random.Generator) -> None:
         ik.prioritized(np.zeros(7), b1, A2, b2)  # A₁ not a matrix
     with pytest.raises(NonFiniteInput):
         ik.prioritized(np.full((3, 7), np.nan), b1, A2, b2)
-    with pytest.raises(InvalidConfiguration):
+    with pytest.raises(InvalidArgument):
         ik.prioritized(np.full((3, 7), "a"), b1, A2, b2)
     with pytest.raises(InvalidArgument):
         ik.solve_strict([])

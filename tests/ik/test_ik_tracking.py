@@ -89,7 +89,7 @@ def circle_through(M0: pin.SE3, **kw) -> tracking.Circle:
 def test_straight_line_velocity_and_acceleration_match_finite_differences(rng, interpolation, profile):
     for _ in range(3):
         line = straight_line(
-            random_pose(rng), random_pose(rng), 1.7, profile=profile, interpolation=interpolation
+            random_pose(rng), random_pose(rng), duration=1.7, profile=profile, interpolation=interpolation
         )
         for t in rng.uniform(0.01, 1.69, 5):
             np.testing.assert_allclose(line.velocity(t), fd_velocity(line, t), atol=1e-8)
@@ -99,16 +99,18 @@ def test_straight_line_velocity_and_acceleration_match_finite_differences(rng, i
 @pytest.mark.parametrize("interpolation", tracking.INTERPOLATIONS)
 def test_straight_line_ends_and_rest(rng, interpolation):
     M0, M1 = random_pose(rng), random_pose(rng)
-    quintic = straight_line(M0, M1, 2.0, interpolation=interpolation)
+    quintic = straight_line(M0, M1, duration=2.0, interpolation=interpolation)
     assert quintic.pose(0.0).isApprox(M0, 1e-12) and quintic.pose(2.0).isApprox(M1, 1e-10)
     assert quintic.pose(-1.0).isApprox(M0, 1e-12) and quintic.pose(5.0).isApprox(M1, 1e-10)
     for t in (-1.0, 0.0, 2.0, 3.0):  # the quintic starts and ends at rest, and rests outside [0, T]
         np.testing.assert_array_equal(quintic.velocity(t), np.zeros(6))
         np.testing.assert_array_equal(quintic.acceleration(t), np.zeros(6))
-    constant = straight_line(M0, M1, 2.0, profile="constant", interpolation=interpolation)
+    constant = straight_line(M0, M1, duration=2.0, profile="constant", interpolation=interpolation)
     assert np.linalg.norm(constant.velocity(0.0)) > 0.0  # moving on [0, T), at rest from T on
     np.testing.assert_array_equal(constant.velocity(2.0), np.zeros(6))
-    assert constant.pose(1.0).isApprox(straight_line(M0, M1, 2.0, interpolation=interpolation)._at(0.5))
+    assert constant.pose(1.0).isApprox(
+        straight_line(M0, M1, duration=2.0, interpolation=interpolation)._at(0.5)
+    )
 
 
 def test_decoupled_line_is_straight_and_screw_line_is_a_helix(rng):
@@ -120,12 +122,14 @@ def test_decoupled_line_is_straight_and_screw_line_is_a_helix(rng):
         ps = np.array([line.pose(t).translation - p0 for t in np.linspace(0.0, 1.0, 21)])
         return float(np.abs(ps - np.outer(ps @ u, u)).max())
 
-    assert off_segment(straight_line(M0, M1, 1.0)) < 1e-14
-    assert off_segment(straight_line(M0, M1, 1.0, interpolation="screw")) > 1e-2  # a helix, off the segment
+    assert off_segment(straight_line(M0, M1, duration=1.0)) < 1e-14
+    assert (
+        off_segment(straight_line(M0, M1, duration=1.0, interpolation="screw")) > 1e-2
+    )  # a helix, off the segment
     same_rotation = pin.SE3(M0.rotation, p1)  # constant rotation: the screw motion is a translation
-    assert off_segment(straight_line(M0, same_rotation, 1.0, interpolation="screw")) < 1e-14
+    assert off_segment(straight_line(M0, same_rotation, duration=1.0, interpolation="screw")) < 1e-14
     # the decoupled rotation is the SO(3) geodesic: the angle to R0 grows linearly in s
-    line = straight_line(M0, M1, 1.0, profile="constant")
+    line = straight_line(M0, M1, duration=1.0, profile="constant")
     angles = [np.linalg.norm(pin.log3(M0.rotation.T @ line.pose(s).rotation)) for s in (0.25, 0.5)]
     assert angles[1] == pytest.approx(2.0 * angles[0], rel=1e-12)
 
@@ -177,7 +181,7 @@ def test_tracking_is_accurate_and_error_is_linear_in_dt(name, kind):
         traj = circle_through(M0)
     else:
         traj = straight_line(
-            M0, line_target(M0), 2.0, interpolation="screw" if kind == "screw" else "decoupled"
+            M0, line_target(M0), duration=2.0, interpolation="screw" if kind == "screw" else "decoupled"
         )
     worst = {}
     for dt in (2e-3, 1e-3):
@@ -212,7 +216,9 @@ def test_tracking_error_decreases_with_the_gain():
 
 def test_result_arrays_are_read_only_and_consistent():
     rob, q0, M0 = start("panda")
-    result = track(rob, straight_line(M0, line_target(M0), 0.1), "panda_hand", gain=10.0, dt=0.01, q0=q0)
+    result = track(
+        rob, straight_line(M0, line_target(M0), duration=0.1), "panda_hand", gain=10.0, dt=0.01, q0=q0
+    )
     assert len(result) == 11 and result.duration == pytest.approx(0.1) and result.dt == 0.01
     for arr in (result.t, result.q, result.v, result.error, result.position_error, result.at_limit):
         with pytest.raises(ValueError):
@@ -225,7 +231,9 @@ def test_result_arrays_are_read_only_and_consistent():
 def test_default_start_reaches_the_first_pose():
     rob, _, M0 = start("panda")
     shifted = M0 * pin.SE3(pin.rpy.rpyToMatrix(0.2, 0.1, -0.3), np.array([0.05, 0.05, -0.1]))
-    result = track(rob, straight_line(shifted, line_target(shifted), 2.0), "panda_hand", gain=10.0, dt=1e-3)
+    result = track(
+        rob, straight_line(shifted, line_target(shifted), duration=2.0), "panda_hand", gain=10.0, dt=1e-3
+    )
     assert np.linalg.norm(result.error[0]) < 1e-9 and result.settling_time == 0.0 and result.success
 
 
@@ -237,7 +245,9 @@ def offset_start(rob: robokit.Robot, q: np.ndarray, size: float, rng: np.random.
 @pytest.mark.parametrize("lam", [2.0, 5.0])
 def test_initial_error_decays_exponentially_at_rate_lambda(rng, lam):
     rob, q, M0 = start("panda")
-    line = straight_line(M0, line_target(M0), 6.0, profile="constant")  # long enough to settle at λ = 2
+    line = straight_line(
+        M0, line_target(M0), duration=6.0, profile="constant"
+    )  # long enough to settle at λ = 2
     dt = 1e-3
     result = track(rob, line, "panda_hand", gain=lam, dt=dt, q0=offset_start(rob, q, 0.3, rng))
     norm = np.linalg.norm(result.error, axis=1)
@@ -255,7 +265,7 @@ def test_first_order_law_of_the_notes_deviates_from_the_profile_on_a_moving_targ
     """ė = Jlog6(D)(ν − Ad(D⁻¹)ν*); the notes' ė ≈ Jq̇ − ν* drops Jlog6 and Ad. Jlog6(e) e = e, so only the
     feed-forward term differs, by Jlog6(D)(I − Ad(D⁻¹))ν* = O(‖e‖‖ν*‖)."""
     rob, q, M0 = start("panda")
-    line = straight_line(M0, line_target(M0), 2.0, profile="constant")  # ‖ν*‖ ≈ 0.30
+    line = straight_line(M0, line_target(M0), duration=2.0, profile="constant")  # ‖ν*‖ ≈ 0.30
     lam, dt = 5.0, 1e-3
     q0 = offset_start(rob, q, 0.6, rng)
     deviation = {}
@@ -271,7 +281,7 @@ def test_first_order_law_of_the_notes_deviates_from_the_profile_on_a_moving_targ
 def test_both_laws_coincide_for_a_fixed_target(rng):
     """ν* = 0: Jlog6(e) e = e makes (Jlog6 J)⁺ e = J⁺ e when J has full row rank."""
     rob, q, M0 = start("panda")
-    still = straight_line(M0, M0, 1.0)
+    still = straight_line(M0, M0, duration=1.0)
     q0 = offset_start(rob, q, 0.5, rng)
     a, b = (
         track(
@@ -288,7 +298,7 @@ def test_both_laws_coincide_for_a_fixed_target(rng):
 def test_lag_without_feedforward_is_speed_over_gain(lam, rotating):
     rob, q0, M0 = start("panda")
     M1 = line_target(M0) if rotating else pin.SE3(M0.rotation, M0.translation + np.array([0.1, -0.15, 0.1]))
-    line = straight_line(M0, M1, 2.0, profile="constant")
+    line = straight_line(M0, M1, duration=2.0, profile="constant")
     result = track(
         rob, line, "panda_hand", gain=lam, dt=1e-3, q0=q0, options=TrackingOptions(feedforward=False)
     )
@@ -324,11 +334,13 @@ def test_limited_coordinates_never_leave_their_range():
     land one rounding error beyond it (measured 4.4e-16 rad on panda_joint4): q stays in the range exactly."""
     rob = robot("panda")
     far = pin.SE3(np.eye(3), np.array([5.0, 0.0, 0.0]))
-    result = track(rob, straight_line(far, far, 1.0), "panda_hand", gain=5.0, dt=0.01, q0=rob.q0)
+    result = track(rob, straight_line(far, far, duration=1.0), "panda_hand", gain=5.0, dt=0.01, q0=rob.q0)
     lo, hi = rob.model.lowerPositionLimit, rob.model.upperPositionLimit
     assert result.at_limit.any() and not result.success
     assert np.all(result.q >= lo) and np.all(result.q <= hi)
-    default = track(rob, straight_line(far, far, 0.1), "panda_hand", gain=5.0, dt=0.01)  # _reach's steps too
+    default = track(
+        rob, straight_line(far, far, duration=0.1), "panda_hand", gain=5.0, dt=0.01
+    )  # _reach's steps too
     assert np.all(default.q >= lo) and np.all(default.q <= hi)
 
 
@@ -390,7 +402,7 @@ def test_singular_configuration_is_reported():
     for damping in (1e-6, 0.0):
         result = track(
             rob,
-            straight_line(M0, away, 1.0),
+            straight_line(M0, away, duration=1.0),
             "tool0",
             gain=10.0,
             dt=2e-3,
@@ -407,7 +419,7 @@ def test_velocity_limits_bound_the_joint_speeds_near_a_singularity():
     q0 = np.zeros(6)
     M0 = placement(rob, q0, "tool0")
     away = pin.SE3(M0.rotation, M0.translation + 0.2 * M0.translation / np.linalg.norm(M0.translation))
-    line = straight_line(M0, away, 1.0)
+    line = straight_line(M0, away, duration=1.0)
     free = track(rob, line, "tool0", gain=10.0, dt=2e-3, q0=q0)
     assert np.abs(free.v).max() > 100.0  # damped least squares at the stretched arm (measured 347 rad/s)
     limited = track(
@@ -442,19 +454,19 @@ def test_velocity_limits_bound_the_joint_speeds_near_a_singularity():
 def test_bad_trajectory_arguments_raise():
     M = pin.SE3.Identity()
     with pytest.raises(InvalidArgument, match="profile"):
-        straight_line(M, M, 1.0, profile="cubic")
+        straight_line(M, M, duration=1.0, profile="cubic")
     with pytest.raises(InvalidArgument, match="interpolation"):
-        straight_line(M, M, 1.0, interpolation="linear")
+        straight_line(M, M, duration=1.0, interpolation="linear")
     with pytest.raises(InvalidArgument, match="duration"):
-        straight_line(M, M, 0.0)
+        straight_line(M, M, duration=0.0)
     bad = np.eye(4)
     bad[0, 0] = 2.0
     with pytest.raises(NotARotation):
-        straight_line(bad, M, 1.0)
+        straight_line(bad, M, duration=1.0)
     with pytest.raises(DimensionError):
-        straight_line(np.eye(3), M, 1.0)
+        straight_line(np.eye(3), M, duration=1.0)
     with pytest.raises(NonFiniteInput):
-        straight_line(M, M, 1.0).pose(float("nan"))
+        straight_line(M, M, duration=1.0).pose(float("nan"))
     with pytest.raises(InvalidArgument, match="radius"):
         circle([0, 0, 0], -1.0, [0, 0, 1], period=1.0)
     with pytest.raises(InvalidArgument, match="normal"):
@@ -483,7 +495,7 @@ class _Broken:
 
 def test_bad_tracking_arguments_raise():
     rob, q0, M0 = start("panda")
-    line = straight_line(M0, line_target(M0), 0.1)
+    line = straight_line(M0, line_target(M0), duration=0.1)
     ok = {"gain": 10.0, "dt": 0.01, "q0": q0}
     with pytest.raises(InvalidArgument, match="robot"):
         track(rob.model, line, "panda_hand", **ok)
@@ -554,7 +566,7 @@ def test_tracking_options_are_frozen_keyword_only_and_checked_together():
 
 def test_gain_and_dt_shortcuts_override_the_options():
     rob, q0, M0 = start("panda")
-    line = straight_line(M0, line_target(M0), 0.1)
+    line = straight_line(M0, line_target(M0), duration=0.1)
     a = track(rob, line, "panda_hand", gain=10.0, dt=0.01, q0=q0)
     b = track(rob, line, "panda_hand", q0=q0, options=TrackingOptions(gain=10.0, dt=0.01))
     c = track(rob, line, "panda_hand", q0=q0, options=TrackingOptions(gain=3.0, dt=0.05), gain=10.0, dt=0.01)
@@ -569,7 +581,7 @@ def test_the_exact_law_is_the_frame_task_with_the_target_velocity_as_feed_forwar
     from robokit.ik.tasks import FrameTask
 
     rob, q0, M0 = start("panda")
-    line = straight_line(M0, line_target(M0), 0.5)
+    line = straight_line(M0, line_target(M0), duration=0.5)
     options = TrackingOptions(gain=10.0, dt=0.01, damping=0.0)  # undamped: A q̇ = b exactly
     result = track(rob, line, "panda_hand", q0=offset_start(rob, q0, 0.2, rng), options=options)
     for k in (0, 17, 40):

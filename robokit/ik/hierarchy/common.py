@@ -167,7 +167,7 @@ def project_level(A: np.ndarray, Z: np.ndarray, tol: float) -> tuple[np.ndarray,
     return U, s, Vt, r
 
 
-def step(robot: Robot, q: Any, qdot: Any, dt: float) -> np.ndarray:
+def step(robot: Robot, q: Any, qdot: Any, *, dt: float) -> np.ndarray:
     """q ⊕ dt·q̇ = ``pin.integrate(model, q, dt q̇)`` ``(nq,)``: one explicit Euler step on the manifold."""
     q = Configuration(robot, q).q
     v = tangent(robot, qdot, "qdot")
