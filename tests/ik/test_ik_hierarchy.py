@@ -15,7 +15,7 @@ import scipy.optimize
 from conftest import cached_robot
 
 import robokit
-from robokit.errors import DimensionError, InvalidArgument, InvalidConfiguration, NonFiniteInput, RobokitError
+from robokit.errors import DimensionError, InvalidArgument, NonFiniteInput, RobokitError
 from robokit.ik.hierarchy import (
     hierarchical_qp,
     solve_hqp,
