@@ -1,5 +1,5 @@
 """The textbook layer imports nothing from the fast path (issue 11 §3, rule 2 of the contributor notes), and its
-modules use the fast modules' names: what both need lives in robokit._validate or robokit._conventions."""
+modules use the fast modules' names: what both need lives in robokit._validate, robokit._conventions or robokit.results."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from robokit.errors import InvalidArgument
 ROOT = Path(__file__).resolve().parents[1]
 TEXTBOOK = sorted((ROOT / "robokit" / "textbook").glob("*.py"))
 #: What a textbook module may import from robokit (besides robokit.textbook itself).
-ALLOWED = {"robokit", "robokit._validate", "robokit._conventions", "robokit.errors", "robokit.robot"}
+ALLOWED = {"robokit", "robokit._validate", "robokit._conventions", "robokit.errors", "robokit.results", "robokit.robot"}
 
 
 def _robokit_imports(path: Path) -> list[tuple[int, str]]:

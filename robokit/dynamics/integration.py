@@ -39,6 +39,7 @@ from robokit._validate import _as_float_array, all_finite, choice, configuration
 from robokit.dynamics.equations_of_motion import unsupported
 from robokit.dynamics.forces import Forces, in_joint_frames, resolve
 from robokit.errors import DimensionError, InvalidArgument
+from robokit.results import Sampled
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -55,7 +56,7 @@ _ARG1 = pin.ArgumentPosition.ARG1
 
 
 @dataclass(frozen=True)
-class Trajectory:
+class Trajectory(Sampled):
     """A simulated motion sampled every ``dt``: ``t[k] = k·dt``, state (``q[k]``, ``v[k]``), torque ``tau[k]``
     applied on [t[k], t[k+1]) (the last row is the controller's output at the final state).
 
@@ -71,14 +72,6 @@ class Trajectory:
     integrator: str
     success: bool
     reason: str
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    @property
-    def duration(self) -> float:
-        """t[-1] − t[0] [s]."""
-        return float(self.t[-1] - self.t[0])
 
 
 def _flat(model: pin.Model) -> bool:

@@ -62,6 +62,7 @@ from robokit.ik.trajectory import (
     straight_line,
 )
 from robokit.optimization import box_qp
+from robokit.results import Sampled
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -172,7 +173,7 @@ def _velocity_limit(value: Any) -> float | str | tuple[float, ...] | None:
 
 
 @dataclass(frozen=True)
-class TrackingResult:
+class TrackingResult(Sampled):
     """The closed-loop IK motion sampled every ``dt``: ``t[k] = k·dt``, ``q[k]`` the configuration at t[k] and
     ``v[k]`` the joint velocity q̇ applied on [t[k], t[k+1]) (the last row: the law at the final state).
 
@@ -199,14 +200,6 @@ class TrackingResult:
     settling_time: float
     success: bool
     reason: str
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    @property
-    def duration(self) -> float:
-        """t[-1] − t[0] [s]."""
-        return float(self.t[-1] - self.t[0])
 
 
 class _BoxStep:

@@ -7,8 +7,8 @@ Pinocchio algorithm runs. Poses are 4×4 homogeneous matrices (a ``pin.SE3`` is 
 
 The names, argument orders and result fields are those of :mod:`robokit.ik` (``solve(robot, target, frame,
 *, q0=…)`` → :class:`IKResult`; ``solve_weighted(terms, weights)``, ``solve_strict(levels)`` →
-:class:`HierarchyResult`), so that a test or a benchmark can take either layer; the result types are defined
-here (this layer imports nothing from the fast path's ``robokit.ik``). The argument order is that of every
+:class:`HierarchyResult`), so that a test or a benchmark can take either layer; the result types are those of
+:mod:`robokit.results`, below both layers (this layer imports nothing from the fast path's ``robokit.ik``). The argument order is that of every
 chapter: the robot, its state (q, then v), what is asked (a target), the frame it is asked of, then
 keyword-only tuning numbers.
 
@@ -42,7 +42,7 @@ J_local. Joint limits are not enforced here (§4.1 has none; ``robokit.ik.solve`
 - :func:`solve_weighted`     the weighted sum of tasks of §4.3.1 (stacked least squares).
 - :func:`prioritized`        the notes' two-level projector formula of §4.3.2, as printed.
 - :func:`solve_strict`       the strict hierarchy of §4.3.2 for any number of levels.
-- :class:`HierarchyResult`   what the two hierarchies return: the fields of ``robokit.ik.HierarchyResult``.
+- :class:`HierarchyResult`   what the two hierarchies return (:mod:`robokit.results`, as in ``robokit.ik``).
 - :data:`RANK_TOLERANCE`     the relative rank cut of their pseudo-inverses.
 """
 
@@ -58,6 +58,7 @@ import numpy as np
 
 from robokit import _validate
 from robokit.errors import DimensionError, InvalidArgument, UnsupportedJoint
+from robokit.results import HierarchyResult
 from robokit.textbook import kinematics as tbk
 from robokit.textbook import spatial as tbs
 
@@ -451,36 +452,6 @@ def tracking_velocity(
 # ---------------------------------------------------------------------------------------------------------
 # §4.3 redundancy: weighted and strict hierarchies
 # ---------------------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class HierarchyResult:
-    """What :func:`solve_weighted` and :func:`solve_strict` return: the fields of
-    :class:`robokit.ik.HierarchyResult`, with the same meaning.
-
-    Attributes:
-        qdot: the solution x (n,).
-        residuals: ‖Aₖx − bₖ‖ per level (K,).
-        ranks: strict: the rank each level adds to the ones above (singular values kept); weighted: the rank
-            of each Aᵢ.
-        condition: weighted: cond(H) of the normal equations H = Σ αᵢAᵢᵀAᵢ (what §4.3.1's α₁ ≫ α₂ makes
-            large; not the conditioning of the stacked least squares solved here); strict: the largest
-            σ_max/σ_min over the projected levels AₖPₖ₋₁ (singular values kept).
-        statuses: per level: ``"solved"``, ``"empty"`` (no rows) or ``"no_freedom"`` (the levels above used
-            up every degree of freedom).
-        success: x is finite.
-        reason: why not, or ``""``.
-        method: ``"weighted"`` or ``"strict"``.
-    """
-
-    qdot: np.ndarray
-    residuals: np.ndarray
-    ranks: tuple[int, ...]
-    condition: float
-    statuses: tuple[str, ...]
-    success: bool
-    reason: str
-    method: str
 
 
 def _task(A: Any, b: Any, n: int | None, name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -13,6 +12,7 @@ from robokit._validate import all_finite, matrix, scalar, tangent, vector
 from robokit.errors import InvalidArgument
 from robokit.ik.configuration import Configuration
 from robokit.ik.tasks import Task, TaskTerms
+from robokit.results import HierarchyResult
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -21,35 +21,6 @@ __all__ = ["RANK_TOLERANCE", "HierarchyResult", "stack", "stack_terms", "step"]
 
 #: Default relative threshold on singular values (σ ≤ tol · σ_max(Aₖ) counts as zero).
 RANK_TOLERANCE = 1e-8
-
-
-@dataclass(frozen=True)
-class HierarchyResult:
-    """Joint velocity chosen by a combination of tasks, and how well each level is met.
-
-    Attributes:
-        qdot: q̇ ``(nv,)`` [rad/s or m/s].
-        residuals: ‖Aₖq̇ − bₖ‖ per level ``(K,)`` (per task for :func:`weighted`).
-        ranks: rank each level adds to the ones above (strict, HQP; in the HQP the bounds held as equalities
-            take freedom too, uncounted); the rank of each Aᵢ (weighted).
-        condition: weighted: cond(H) of H = Σ αᵢAᵢᵀAᵢ + εI; strict / HQP: the largest σ_max/σ_min over the
-            projected levels AₖZₖ₋₁ (singular values kept).
-        statuses: per level: "solved", "empty" (no rows), "no_freedom" (null space used up above), a
-            ProxSuite status ("max_iter_reached", "primal_infeasible", ...), or "not_run" after a failure.
-        success: every level solved (a level in conflict with the ones above is still "solved": it got the
-            best it could; read its residual).
-        reason: why not, or "".
-        method: "weighted", "strict" or "hqp".
-    """
-
-    qdot: np.ndarray
-    residuals: np.ndarray
-    ranks: tuple[int, ...]
-    condition: float
-    statuses: tuple[str, ...]
-    success: bool
-    reason: str
-    method: str
 
 
 # -- input checks ------------------------------------------------------------------------------------------
