@@ -3,6 +3,8 @@
 A concept has one result type whichever layer computes it, so that a test or a benchmark can take either
 (``robokit.ik.strict`` and ``robokit.textbook.ik.solve_strict`` both return a :class:`HierarchyResult`).
 
+- :class:`IKResult`         the outcome of an inverse-kinematics solve (§4.1): ``robokit.ik.solve`` returns it,
+  ``robokit.textbook.ik.solve`` a subclass that adds the error history.
 - :class:`HierarchyResult`  the joint velocity chosen by a combination of tasks (§4.3) and how each level is met.
 - :class:`Sampled`          what a motion sampled every ``dt`` offers (``len``, ``duration``): the base of
   ``robokit.dynamics.Trajectory`` and ``robokit.ik.TrackingResult``.
@@ -14,7 +16,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["HierarchyResult", "Sampled"]
+__all__ = ["HierarchyResult", "IKResult", "Sampled"]
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of an inverse-kinematics solve (§4.1).
+
+    Attributes:
+        success: the tolerances hold at ``q`` (and, for ``robokit.ik.solve``, ``q`` is within the joint
+            limits; §4.1 and its textbook solve have no limits).
+        q: the configuration found (the best over all starts when not successful), shape ``(nq,)``.
+        position_error: ‖p_f(q) − p*‖ [m] over the weighted axes (NaN for an orientation target).
+        rotation_error: ‖log₃(R*ᵀ R_f(q))‖ [rad], the angle of the residual rotation, over the weighted axes
+            (NaN for a position target).
+        iterations: trial steps taken over all starts.
+        restarts: random restarts taken (0 for the textbook solve: §4.1 has one start).
+        reason: why the solver stopped (``"converged"`` or the solver's other reasons).
+        time_s: wall-clock time of the call [s].
+        kind: ``"pose"``, ``"position"`` or ``"orientation"``.
+        backend: what ran: ``"compiled"`` or ``"python"`` (``robokit.ik.solve``), ``"textbook"``.
+    """
+
+    success: bool
+    q: np.ndarray
+    position_error: float
+    rotation_error: float
+    iterations: int
+    restarts: int
+    reason: str
+    time_s: float
+    kind: str
+    backend: str
 
 
 @dataclass(frozen=True)

@@ -54,6 +54,7 @@ from robokit.ik.search import CONVERGED, ITERATION_BUDGET, NO_PROGRESS, REASONS,
 from robokit.ik.tasks import FrameTask, OrientationTask, PositionTask
 from robokit.ik.tasks.base import target_first
 from robokit.optimization import BOX_QP_METHODS, active_set, box_qp
+from robokit.results import IKResult
 from robokit.robot import Robot
 
 __all__ = [
@@ -165,36 +166,6 @@ def _weights(weights: Any) -> tuple[float, ...]:
     if np.any(w < 0.0) or not np.any(w > 0.0):
         raise InvalidArgument(f"IKOptions.weights: expected weights ≥ 0, not all zero, received {w.tolist()}")
     return tuple(w.tolist())
-
-
-@dataclass(frozen=True)
-class IKResult:
-    """Outcome of :func:`solve`.
-
-    Attributes:
-        success: the tolerances hold at ``q`` and ``q`` is within the joint limits.
-        q: the configuration found (the best over all starts when not successful), shape ``(nq,)``.
-        position_error: ‖p_f(q) − p*‖ [m] over the weighted axes (NaN for an orientation target).
-        rotation_error: ‖log₃(R*ᵀ R_f(q))‖ [rad], the angle of the residual rotation, over the weighted axes
-            (NaN for a position target).
-        iterations: trial steps taken over all starts.
-        restarts: random restarts taken.
-        reason: why the solver stopped: one of :data:`REASONS`.
-        time_s: wall-clock time of the call [s].
-        kind: ``"pose"``, ``"position"`` or ``"orientation"``.
-        backend: the implementation of the search that ran: ``"compiled"`` or ``"python"``.
-    """
-
-    success: bool
-    q: np.ndarray
-    position_error: float
-    rotation_error: float
-    iterations: int
-    restarts: int
-    reason: str
-    time_s: float
-    kind: str
-    backend: str
 
 
 _DEFAULT_OPTIONS = IKOptions()

@@ -56,7 +56,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from robokit import _validate
+from robokit import _validate, results
 from robokit.errors import DimensionError, InvalidArgument, UnsupportedJoint
 from robokit.results import HierarchyResult
 from robokit.textbook import kinematics as tbk
@@ -252,37 +252,17 @@ def _measure(robot: Robot, q: np.ndarray, kind: str, target: np.ndarray, frame: 
 
 
 @dataclass(frozen=True)
-class IKResult:
-    """What :func:`solve` returns: the fields of :class:`robokit.ik.IKResult`, with the same meaning, and
-    the error history.
+class IKResult(results.IKResult):
+    """What :func:`solve` returns: :class:`robokit.results.IKResult` (the fields of ``robokit.ik.solve``'s
+    result, with the same meaning: ``success`` is ‖f(q)‖ ≤ ``tolerance``, the corrected stopping test of §4.1,
+    joint limits not checked; ``restarts`` 0; ``reason`` ``"converged"``, ``"stationary point"`` (‖Jᵀf‖
+    small with f ≠ 0: a local minimum or a singular configuration, which the printed test would have called
+    converged) or ``"iteration budget"``; ``backend`` ``"textbook"``), and the error history.
 
     Attributes:
-        success: ‖f(q)‖ ≤ ``tolerance`` (the corrected stopping test of §4.1; joint limits are not part of
-            §4.1 and are not checked).
-        q: the last iterate q_k (nq,).
-        position_error: ‖p_f(q) − p*‖ [m] (NaN for an orientation target).
-        rotation_error: ‖log₃(R*ᵀ R_f(q))‖ [rad] (NaN for a position target).
-        iterations: k, the number of steps taken.
-        restarts: 0 (one start: §4.1 has no restarts).
-        reason: why it stopped: ``"converged"``, ``"stationary point"`` (‖Jᵀf‖ small with f ≠ 0: a local
-            minimum or a singular configuration; the printed test would have called this converged) or
-            ``"iteration budget"`` (:data:`REASONS`).
-        time_s: wall-clock time of the call [s].
-        kind: ``"pose"``, ``"position"`` or ``"orientation"`` (:data:`TARGET_KINDS`).
-        backend: ``"textbook"``.
         errors: ‖f(q_j)‖ for j = 0 … k (k + 1,), the error history ([m] and [rad] mixed for a pose).
     """
 
-    success: bool
-    q: np.ndarray
-    position_error: float
-    rotation_error: float
-    iterations: int
-    restarts: int
-    reason: str
-    time_s: float
-    kind: str
-    backend: str
     errors: np.ndarray
 
 
