@@ -17,7 +17,14 @@ from robokit.errors import InvalidArgument
 ROOT = Path(__file__).resolve().parents[1]
 TEXTBOOK = sorted((ROOT / "robokit" / "textbook").glob("*.py"))
 #: What a textbook module may import from robokit (besides robokit.textbook itself).
-ALLOWED = {"robokit", "robokit._validate", "robokit._conventions", "robokit.errors", "robokit.results", "robokit.robot"}
+ALLOWED = {
+    "robokit",
+    "robokit._validate",
+    "robokit._conventions",
+    "robokit.errors",
+    "robokit.results",
+    "robokit.robot",
+}
 
 
 def _robokit_imports(path: Path) -> list[tuple[int, str]]:
