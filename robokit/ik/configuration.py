@@ -4,19 +4,25 @@
 ⁰M_f(q), the frame Jacobians (the joint Jacobians are computed once, lazily, for every frame) and the centre
 of mass with its Jacobian. Every task of :mod:`robokit.ik.tasks` evaluates e(q) and ∂e/∂q on one
 Configuration, so a level of several tasks, or the error, Jacobian and measured errors of one task, cost one
-kinematics pass.
+kinematics pass. What depends on q only (the frame placements, and what a task derives from them) is
+computed once per Configuration and kept with it: read again, it needs neither a Pinocchio call nor a check.
 
 Because it works in ``robot.data``, building another Configuration of the same robot, or any Pinocchio call
-on ``robot.data``, moves the kinematics to another q. A Configuration notices it before each read and then
-computes its own kinematics again, so it is never silently stale. The test is cheap: that this
-Configuration is the last one computed in that data (an identity check), and that the placements of the
-leaf joints (each depends on every joint above it) and, once computed, the joint Jacobians are still the
-bytes it left there.
+on ``robot.data``, moves the kinematics to another q. A Configuration notices it before each read of
+``robot.data`` and then computes its own kinematics again, so it is never silently stale. The test is cheap:
+that this Configuration is the last one computed in that data (an identity check), and that the placements
+of the leaf joints (each depends on every joint above it, so a move of any branch of a tree changes one)
+and, once computed, the joint Jacobians are still the bytes it left there.
+
+Not thread-safe: the Configurations of one robot share ``robot.data``, so two threads that read them at
+the same time overwrite each other's kinematics between the check and the read. Give each thread its own
+:class:`~robokit.robot.Robot` (or ``Robot(robot.model)``, which has a data of its own).
 """
 
 from __future__ import annotations
 
 import itertools
+import weakref
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -42,30 +48,41 @@ _STAMPS = itertools.count(1)
 
 class _Watch:
     """What a Configuration checks in one ``pin.Data``: the stamp of the Configuration whose kinematics are
-    there now, and views of the placements of the leaf joints (the joints that are nobody's parent)."""
+    there now, views of the placements of the leaf joints (the joints that are nobody's parent) and a view of
+    the joint Jacobians ``data.J``."""
 
-    __slots__ = ("data", "model", "stamp", "views")
+    __slots__ = ("J", "data", "model", "stamp", "views")
 
     def __init__(self, model: pin.Model, data: pin.Data) -> None:
         self.model, self.data, self.stamp = model, data, 0
         parents = set(model.parents[1:])
         oMi = data.oMi
         leaves = [j for j in range(1, model.njoints) if j not in parents]
-        #: numpy views into data.oMi: they follow every Pinocchio call that moves the kinematics
+        #: numpy views into data: they follow every Pinocchio call that moves the kinematics (and keep data
+        #: alive)
         self.views = tuple(v for j in leaves for v in (oMi[j].translation, oMi[j].rotation))
+        self.J = data.J
 
     def fingerprint(self) -> bytes:
-        return b"".join([v.tobytes() for v in self.views])
+        return b"".join(map(_tobytes, self.views))
 
 
-#: (id(model), id(data)) → its _Watch (which holds both: the ids cannot be reused while it lives).
-_WATCHES: dict[tuple[int, int], _Watch] = {}
+_tobytes = np.ndarray.tobytes
+
+#: id(robot) → (a weak reference to the robot, the _Watch of its model and data): the entry goes with the
+#: robot (the views of a watch keep its data alive, so a registry keyed by the data would keep every data).
+_WATCHES: dict[int, tuple[weakref.ref[Robot], _Watch]] = {}
 
 
-def _watch(model: pin.Model, data: pin.Data) -> _Watch:
-    watch = _WATCHES.get((id(model), id(data)))
-    if watch is None or watch.data is not data or watch.model is not model:
-        watch = _WATCHES[(id(model), id(data))] = _Watch(model, data)
+def _watch(robot: Robot) -> _Watch:
+    entry = _WATCHES.get(id(robot))
+    if entry is not None and entry[0]() is robot:
+        watch = entry[1]
+        if watch.data is robot.data and watch.model is robot.model:
+            return watch
+    key = id(robot)
+    watch = _Watch(robot.model, robot.data)
+    _WATCHES[key] = (weakref.ref(robot, lambda _: _WATCHES.pop(key, None)), watch)
     return watch
 
 
@@ -87,6 +104,7 @@ class Configuration:
     """
 
     __slots__ = (
+        "_derived",
         "_fingerprint",
         "_jacobian_bytes",
         "_placements",
@@ -103,19 +121,24 @@ class Configuration:
         self.robot = robot
         self.model: pin.Model = robot.model
         self.data: pin.Data = robot.data
-        self.q = np.array(q, dtype=float)
+        self.q = q.copy() if type(q) is np.ndarray and q.dtype == np.float64 else np.array(q, dtype=float)
         self.q.flags.writeable = False
-        self._watch = _watch(self.model, self.data)
+        self._watch = _watch(robot)
+        #: what depends on q only, kept with the Configuration (valid whatever moves robot.data later): the
+        #: frame placements, and per task what it derives from them (its residual and error, read by its
+        #: error, Jacobian and measured errors; shared, not to be modified)
+        self._placements: dict[int, pin.SE3] = {}
+        self._derived: dict[Any, Any] = {}
         self._compute()
 
     # -- keeping the kinematics current ------------------------------------------------------------------
 
     def _compute(self) -> None:
         pin.forwardKinematics(self.model, self.data, self.q)
-        self._stamp = self._watch.stamp = next(_STAMPS)
-        self._fingerprint = self._watch.fingerprint()
+        watch = self._watch
+        self._stamp = watch.stamp = next(_STAMPS)
+        self._fingerprint = watch.fingerprint()
         self._jacobian_bytes: bytes | None = None
-        self._placements: dict[int, pin.SE3] = {}
 
     def is_current(self) -> bool:
         """Whether ``robot.data`` still holds this Configuration's kinematics."""
@@ -129,10 +152,11 @@ class Configuration:
     def _joint_jacobians(self) -> None:
         """Current kinematics with ``data.J`` (the joint Jacobians, once per q)."""
         self._current()
-        if self._jacobian_bytes is None or self._jacobian_bytes != self.data.J.tobytes():
+        J = self._watch.J
+        if self._jacobian_bytes is None or self._jacobian_bytes != J.tobytes():
+            # the same q: the placements it recomputes are the bytes of the fingerprint again
             pin.computeJointJacobians(self.model, self.data, self.q)
-            self._fingerprint = self._watch.fingerprint()
-            self._jacobian_bytes = self.data.J.tobytes()
+            self._jacobian_bytes = J.tobytes()
 
     # -- what tasks read ---------------------------------------------------------------------------------
 
@@ -141,10 +165,10 @@ class Configuration:
         return self.robot.frame_id(frame)
 
     def _placement(self, fid: int) -> pin.SE3:
-        """⁰M_f for the frame index ``fid``, shared (do not modify it)."""
-        self._current()
+        """⁰M_f for the frame index ``fid``, computed once per Configuration and shared (do not modify it)."""
         M = self._placements.get(fid)
         if M is None:
+            self._current()
             M = self._placements[fid] = pin.updateFramePlacement(self.model, self.data, fid).copy()
         return M
 
@@ -165,9 +189,12 @@ class Configuration:
             raise InvalidArgument(
                 f"reference: expected one of {', '.join(map(repr, REFERENCES))}, received {reference!r}"
             ) from None
-        fid = self.robot.frame_id(frame)
+        return self._jacobian(self.robot.frame_id(frame), ref)
+
+    def _jacobian(self, fid: int, reference: pin.ReferenceFrame) -> np.ndarray:
+        """The frame Jacobian of the frame index ``fid`` in a Pinocchio reference frame (a new array)."""
         self._joint_jacobians()
-        return pin.getFrameJacobian(self.model, self.data, fid, ref)
+        return pin.getFrameJacobian(self.model, self.data, fid, reference)
 
     def com(self) -> np.ndarray:
         """c(q), the centre of mass ``(3,)`` [m] in the world."""

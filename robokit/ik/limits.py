@@ -140,8 +140,10 @@ class JointLimits:
         self.uniform = self.vector_space and two_sided == model.nv
         self.lower = lo.tolist()
         self.span = (hi - lo).tolist() if self.uniform else [0.0] * model.nq
-        #: (q index, lower, upper) of every limited coordinate, for the final check of a result
+        #: (q index, lower, upper) of every limited coordinate, for the final check of a result; of the
+        #: bounded ones, for the box test of a step
         self._checks = [(i, float(lo[i]), float(hi[i])) for i in sorted(bq + wq)]
+        self._box = list(zip(bq, self.lo_b, self.hi_b, strict=True))
         #: numpy views for the vectorised operations
         self.bq_array, self.bv_array = np.array(bq, dtype=int), np.array(bv, dtype=int)
         self.lo_b_array, self.hi_b_array = np.array(self.lo_b), np.array(self.hi_b)
@@ -166,7 +168,10 @@ class JointLimits:
     def outside_box(self, q: np.ndarray) -> bool:
         """Whether a bounded coordinate of q is outside its bounds."""
         x = q.tolist()
-        return any(not lo <= x[i] <= hi for i, lo, hi in zip(self.bq, self.lo_b, self.hi_b, strict=True))
+        for i, lo, hi in self._box:  # noqa: SIM110 - a loop, no generator: this runs at every trial step
+            if not lo <= x[i] <= hi:
+                return True
+        return False
 
     def step_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds (nv,) of a step δ from q: lower − q ≤ δ ≤ upper − q on the bounded coordinates, ∓inf on

@@ -137,7 +137,9 @@ def test_the_core_is_compiled_with_the_flags_of_pinocchios_cmake_package() -> No
     if prefix is None or cmake is None or shutil.which("c++") is None:
         pytest.skip("no Pinocchio CMake package, cmake or C++ compiler here")
     if not any(prefix.glob("share/eigen3/cmake/Eigen3Config.cmake")):
-        pytest.skip("Eigen's CMake package is not installed here (pip install -e '.[dev]' brings cmeel-eigen)")
+        pytest.skip(
+            "Eigen's CMake package is not installed here (pip install -e '.[dev]' brings cmeel-eigen)"
+        )
     flags = helpers["pinocchio_flags"](prefix, cmake)  # type: ignore[operator]
     assert "PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION" in flags["definitions"]
     assert any(d.startswith("BOOST_MPL_LIMIT_LIST_SIZE=") for d in flags["definitions"])

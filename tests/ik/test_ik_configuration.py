@@ -170,3 +170,33 @@ def test_bad_inputs_raise_typed_errors() -> None:
         c.placement("panda_hnad")
     with pytest.raises(InvalidArgument, match="reference"):
         c.jacobian("panda_hand", "global")
+
+
+def test_a_dead_robot_leaves_no_data_behind(rng) -> None:
+    """The registry of watched data goes with the robot (its views would otherwise keep every data alive)."""
+    import gc
+    import weakref
+
+    from robokit.robot import Robot
+
+    base = panda()
+    robot = Robot(base.model)
+    data = weakref.ref(robot.data)
+    Configuration(robot, robot.random_configuration(rng)).jacobian("panda_hand")
+    del robot
+    gc.collect()
+    assert data() is None
+
+
+def test_a_task_reads_its_own_configuration_after_the_data_moved(rng) -> None:
+    """What a task derives once per configuration (its residual) stays that configuration's."""
+    robot = panda()
+    q, other = robot.random_configuration(rng), robot.random_configuration(rng)
+    c = Configuration(robot, q)
+    task = FrameTask(c.placement("panda_hand"), "panda_hand")
+    e0, J0 = task.compute_error(c), task.compute_jacobian(c)
+    Configuration(robot, other).jacobian("panda_hand")
+    pin.computeJointJacobians(robot.model, robot.data, other)
+    np.testing.assert_array_equal(task.compute_error(c), e0)
+    np.testing.assert_allclose(task.compute_jacobian(c), J0, atol=1e-14)
+    assert max(task.measure(c)) < 1e-12

@@ -24,17 +24,25 @@ from robokit.ik.tasks.base import WeightedTask, frozen_array
 __all__ = ["FrameTask", "OrientationTask", "PositionTask"]
 
 
-def _masked_norm(x: np.ndarray, mask: np.ndarray | None) -> float:
-    """‖x‖ over the rows where ``mask`` is True (all rows for None); NaN when no row is."""
+#: The rows a measured error counts: None (all), an index array, or False (none: the error is NaN).
+Mask = np.ndarray | bool | None
+
+
+def _masked_norm(x: np.ndarray, mask: Mask) -> float:
+    """‖x‖ over the rows of ``mask`` (see :data:`Mask`)."""
+    if mask is False:
+        return math.nan
     if mask is not None:
-        if not mask.any():
-            return math.nan
         x = x[mask]
     return math.sqrt(float(x.dot(x)))
 
 
-def _mask(w: np.ndarray | None) -> np.ndarray | None:
-    return None if w is None or bool(np.all(w > 0.0)) else w > 0.0
+def _mask(w: np.ndarray | None) -> Mask:
+    """The rows whose weight is > 0, of weights ``w`` (None: all ones)."""
+    if w is None or bool(np.all(w > 0.0)):
+        return None
+    rows = np.flatnonzero(w > 0.0)
+    return rows if rows.size else False
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,36 +75,44 @@ class FrameTask(WeightedTask):
     _: KW_ONLY
     velocity: np.ndarray | None = None
     decoupled: bool = field(init=False)
+    _rows: tuple[Mask, Mask] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._settle(lambda M: pin.SE3(se3(M, "target")), 6, "velocity")  # a copy of M*: no aliasing
-        object.__setattr__(self, "decoupled", self.weights is not None and bool(np.any(self.weights == 0.0)))
+        w = self.weights
+        object.__setattr__(self, "decoupled", w is not None and bool(np.any(w == 0.0)))
+        object.__setattr__(self, "_rows", (None, None) if w is None else (_mask(w[:3]), _mask(w[3:])))
 
-    def _residual(self, configuration: Configuration) -> pin.SE3:
-        """E = M*⁻¹ M(q)."""
-        return self.target.actInv(configuration._placement(configuration.frame_id(self.frame)))
+    def _evaluate(self, configuration: Configuration) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
+        """(E = M*⁻¹ M(q), e, E's translation), once per configuration: the error, its Jacobian and the
+        measured errors read them."""
+        out = configuration._derived.get(self)
+        if out is None:
+            E = self.target.actInv(configuration._placement(configuration.frame_id(self.frame)))
+            t = E.translation
+            e = np.concatenate([t, pin.log3(E.rotation)]) if self.decoupled else pin.log6(E).np
+            out = configuration._derived[self] = (E, e, t)
+        return out
 
     def compute_error(self, configuration: Configuration) -> np.ndarray:
-        E = self._residual(configuration)
-        if self.decoupled:
-            return np.concatenate([E.translation, pin.log3(E.rotation)])
-        return pin.log6(E).vector
+        return self._evaluate(configuration)[1].copy()
 
     def compute_jacobian(self, configuration: Configuration) -> np.ndarray:
-        J = configuration.jacobian(self.frame, "local")
-        E = self._residual(configuration)
+        E = self._evaluate(configuration)[0]
+        J = configuration._jacobian(configuration.frame_id(self.frame), pin.LOCAL)
         if not self.decoupled:
-            return pin.Jlog6(E) @ J
+            return np.dot(pin.Jlog6(E), J)
         out = np.empty_like(J)
-        out[:3] = E.rotation @ J[:3]
-        out[3:] = pin.Jlog3(E.rotation) @ J[3:]
+        R = E.rotation
+        out[:3] = np.dot(R, J[:3])
+        out[3:] = np.dot(pin.Jlog3(R), J[3:])
         return out
 
     def compute_feedforward(self, configuration: Configuration) -> np.ndarray | None:
         v = self.velocity
         if v is None:
             return None
-        E = self._residual(configuration)
+        E = self._evaluate(configuration)[0]
         if not self.decoupled:
             return pin.Jlog6(E) @ (E.inverse().action @ v)
         R = E.rotation
@@ -104,13 +120,11 @@ class FrameTask(WeightedTask):
 
     def measure(self, configuration: Configuration) -> tuple[float, float]:
         """(‖R*ᵀ(p − p*)‖ = ‖p − p*‖ [m], ‖log₃(R*ᵀR)‖ [rad]) over the axes whose weight is > 0 (the target's
-        axes; NaN for a block without one)."""
-        E = self._residual(configuration)
-        w = self.weights
-        return (
-            _masked_norm(E.translation, _mask(None if w is None else w[:3])),
-            _masked_norm(pin.log3(E.rotation), _mask(None if w is None else w[3:])),
-        )
+        axes; NaN for a block without one). log₃(R*ᵀR) is the angular part of e, decoupled or not (that of
+        log₆ is log₃ of the rotation)."""
+        _, e, t = self._evaluate(configuration)
+        mask_t, mask_r = self._rows
+        return _masked_norm(t, mask_t), _masked_norm(e[3:], mask_r)
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,9 +145,11 @@ class PositionTask(WeightedTask):
     frame: str | int
     _: KW_ONLY
     velocity: np.ndarray | None = None
+    _rows: Mask = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._settle(lambda p: frozen_array(vector(p, 3, "target")), 3, "velocity")
+        object.__setattr__(self, "_rows", _mask(self.weights))
 
     def compute_error(self, configuration: Configuration) -> np.ndarray:
         return configuration._placement(configuration.frame_id(self.frame)).translation - self.target
@@ -141,14 +157,14 @@ class PositionTask(WeightedTask):
     def compute_jacobian(self, configuration: Configuration) -> np.ndarray:
         # rows 0:3 of the LOCAL_WORLD_ALIGNED Jacobian, R ᶠJ_lin (R ᶠv is ṗ: the origin's velocity, world axes)
         fid = configuration.frame_id(self.frame)
-        return configuration._placement(fid).rotation @ configuration.jacobian(fid, "local")[:3]
+        return configuration._placement(fid).rotation @ configuration._jacobian(fid, pin.LOCAL)[:3]
 
     def compute_feedforward(self, configuration: Configuration) -> np.ndarray | None:
         return self.velocity
 
     def measure(self, configuration: Configuration) -> tuple[float, float]:
         """(‖p − p*‖ [m] over the weighted axes, NaN)."""
-        return _masked_norm(self.compute_error(configuration), _mask(self.weights)), math.nan
+        return _masked_norm(self.compute_error(configuration), self._rows), math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,28 +186,36 @@ class OrientationTask(WeightedTask):
     frame: str | int
     _: KW_ONLY
     angular_velocity: np.ndarray | None = None
+    _rows: Mask = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._settle(lambda R: frozen_array(rotation(R, "target")), 3, "angular_velocity")
+        object.__setattr__(self, "_rows", _mask(self.weights))
 
-    def _residual(self, configuration: Configuration) -> np.ndarray:
-        """E = R*ᵀ R(q)."""
-        return self.target.T @ configuration._placement(configuration.frame_id(self.frame)).rotation
+    def _evaluate(self, configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
+        """(E = R*ᵀ R(q), e = log₃(E)), once per configuration."""
+        out = configuration._derived.get(self)
+        if out is None:
+            E = np.dot(self.target.T, configuration._placement(configuration.frame_id(self.frame)).rotation)
+            out = configuration._derived[self] = (E, pin.log3(E))
+        return out
 
     def compute_error(self, configuration: Configuration) -> np.ndarray:
-        return pin.log3(self._residual(configuration))
+        return self._evaluate(configuration)[1].copy()
 
     def compute_jacobian(self, configuration: Configuration) -> np.ndarray:
-        J = configuration.jacobian(self.frame, "local")
-        return pin.Jlog3(self._residual(configuration)) @ J[3:]
+        E = self._evaluate(configuration)[0]
+        return np.dot(
+            pin.Jlog3(E), configuration._jacobian(configuration.frame_id(self.frame), pin.LOCAL)[3:]
+        )
 
     def compute_feedforward(self, configuration: Configuration) -> np.ndarray | None:
         w = self.angular_velocity
         if w is None:
             return None
-        E = self._residual(configuration)
+        E = self._evaluate(configuration)[0]
         return pin.Jlog3(E) @ (E.T @ w)
 
     def measure(self, configuration: Configuration) -> tuple[float, float]:
         """(NaN, ‖log₃(R*ᵀR)‖ [rad] over the weighted axes)."""
-        return math.nan, _masked_norm(self.compute_error(configuration), _mask(self.weights))
+        return math.nan, _masked_norm(self._evaluate(configuration)[1], self._rows)
