@@ -113,7 +113,8 @@ class _BuildCore(build_ext):
             ]
             ext.include_dirs = list(dict.fromkeys(flags["include_directories"]))
             standard = (flags["cxx_standard"] or ["17"])[0]
-            ext.extra_compile_args = [f"-std=c++{standard}", "-O3", *flags["compile_options"]]
+            # -g0: without the debug information that Python's own CFLAGS ask for (24 MB instead of ~1 MB)
+            ext.extra_compile_args = [f"-std=c++{standard}", "-O3", "-g0", *flags["compile_options"]]
             library = Path(flags["library"][0])
             ext.library_dirs = [str(library.parent)]
             # resolved at run time from the process: `import pinocchio` has loaded them
