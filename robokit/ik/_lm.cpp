@@ -1,7 +1,7 @@
 // robokit.ik._lm — the compiled search of robokit.ik.solve (§4.1), an accelerator of its Python loop.
 //
-// The Levenberg–Marquardt start of robokit/ik/solver.py (`_LevenbergMarquardt.run`) and the multi-start
-// search of robokit/ik/search.py (`multistart`: restarts, budgets, the refinement of the best
+// The Levenberg–Marquardt start of robokit/ik/levenberg_marquardt.py (`LevenbergMarquardt.run`) and the
+// multi-start search of robokit/ik/search.py (`multistart`: restarts, budgets, the refinement of the best
 // configuration) for the three frame tasks that solve() builds (FrameTask, its decoupled form when some
 // weights are zero, PositionTask, OrientationTask), with Eigen in place of numpy and the same Pinocchio
 // algorithms: forwardKinematics, updateFramePlacement, the frame Jacobian, log6/Jlog6, log3/Jlog3,
@@ -558,9 +558,9 @@ struct Search {
     }
   }
 
-  // Levenberg–Marquardt from q (solver.py's `_LevenbergMarquardt.run`); q is updated in place. When the step
-  // leaves the box and the last box step held some coordinates at a limit, the step with those held (δ = 0)
-  // is tried first: when it stays in the box and their multipliers push outwards it is the box QP's
+  // Levenberg–Marquardt from q (levenberg_marquardt.py: `LevenbergMarquardt.run`); q is updated in place. When
+  // the step leaves the box and the last box step held some coordinates at a limit, the step with those held
+  // (δ = 0) is tried first: when it stays in the box and their multipliers push outwards it is the box QP's
   // solution, found without the QP.
   Status run(VectorXd& q, long long& it, long long limit, long long per_start, bool detect_stall, bool timed,
              Clock::time_point deadline, double& pe, double& re, double& F) {

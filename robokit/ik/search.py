@@ -1,6 +1,6 @@
 """The multi-start search of :func:`robokit.ik.solve`: budgets, random restarts, the refinement of the best.
 
-A start is one run of the Levenberg–Marquardt loop (``solver._LevenbergMarquardt.run``, or the compiled core)
+A start is one run of the Levenberg–Marquardt loop (``levenberg_marquardt.LevenbergMarquardt.run``, or the compiled core)
 from a configuration, until it converges or stops (a stall, the per-start cap, a budget). :func:`multistart`
 starts from q₀, then from random configurations (:func:`restart_sampler`), keeping the best configuration
 (lowest F = ½‖W e‖²); when no start converges and the restarts or the iterations run out, the best one is

@@ -23,7 +23,7 @@ from robokit.errors import (
     NonFiniteInput,
     NotARotation,
 )
-from robokit.ik import search, solver
+from robokit.ik import levenberg_marquardt, search, solver
 from robokit.ik.configuration import Configuration
 from robokit.ik.limits import joint_limits
 from robokit.ik.solver import CONVERGED, ITERATION_BUDGET, NO_PROGRESS, REASONS, TIME_BUDGET, IKOptions, solve
@@ -158,7 +158,7 @@ def test_every_evaluated_configuration_is_within_the_limits(
             seen.append(np.array(q))
             super().__init__(robot, q, check=check)
 
-    monkeypatch.setattr(solver, "Configuration", Recording)
+    monkeypatch.setattr(levenberg_marquardt, "Configuration", Recording)
     python = IKOptions(backend="python")
     for k, (target, q0) in enumerate(reachable_targets(robot, frame, 10, seed=20)):
         solve(robot, target, frame, q0=q0, rng=k, options=python)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -106,6 +106,8 @@ class WeightedTask(Task):
 
     gain: float = 1.0
     weights: Any = None
+    #: the rows that measured errors count (:func:`weighted_rows` of the weights)
+    _rows: Any = field(default=None, init=False, repr=False)
 
     def _settle(self, convert: Callable[[Any], Any], rows: int | None, motion: str | None = None) -> None:
         """Check and store the fields: the target (refused when it is a frame name or index, the old
@@ -124,6 +126,7 @@ class WeightedTask(Task):
         if motion is not None and rows is not None:
             set_(self, motion, optional_vector(getattr(self, motion), rows, motion))
         set_(self, "weights", weights(self.weights, rows))
+        set_(self, "_rows", weighted_rows(self.weights))
 
 
 # -- construction helpers shared by the tasks ---------------------------------------------------------------
@@ -176,3 +179,15 @@ def weights(w: Any, size: int | None, name: str = "weights") -> np.ndarray | Non
     if not (np.all(arr >= 0.0) and np.any(arr > 0.0)):
         raise InvalidArgument(f"{name}: expected weights ≥ 0, not all zero, received {arr.tolist()}")
     return None if size is not None and np.all(arr == 1.0) else frozen_array(arr)
+
+
+#: The rows a measured error counts: None (all), an index array, or False (none: the error is NaN).
+Mask = np.ndarray | bool | None
+
+
+def weighted_rows(w: np.ndarray | None) -> Mask:
+    """The rows whose weight is > 0, of weights ``w`` (None: all ones)."""
+    if w is None or bool(np.all(w > 0.0)):
+        return None
+    rows = np.flatnonzero(w > 0.0)
+    return rows if rows.size else False

@@ -19,13 +19,9 @@ import pinocchio as pin
 
 from robokit._validate import rotation, se3, vector
 from robokit.ik.configuration import Configuration
-from robokit.ik.tasks.base import WeightedTask, frozen_array
+from robokit.ik.tasks.base import Mask, WeightedTask, frozen_array, weighted_rows
 
 __all__ = ["FrameTask", "OrientationTask", "PositionTask"]
-
-
-#: The rows a measured error counts: None (all), an index array, or False (none: the error is NaN).
-Mask = np.ndarray | bool | None
 
 
 def _masked_norm(x: np.ndarray, mask: Mask) -> float:
@@ -35,14 +31,6 @@ def _masked_norm(x: np.ndarray, mask: Mask) -> float:
     if mask is not None:
         x = x[mask]
     return math.sqrt(float(x.dot(x)))
-
-
-def _mask(w: np.ndarray | None) -> Mask:
-    """The rows whose weight is > 0, of weights ``w`` (None: all ones)."""
-    if w is None or bool(np.all(w > 0.0)):
-        return None
-    rows = np.flatnonzero(w > 0.0)
-    return rows if rows.size else False
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,13 +63,14 @@ class FrameTask(WeightedTask):
     _: KW_ONLY
     velocity: np.ndarray | None = None
     decoupled: bool = field(init=False)
-    _rows: tuple[Mask, Mask] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._settle(lambda M: pin.SE3(se3(M, "target")), 6, "velocity")  # a copy of M*: no aliasing
         w = self.weights
         object.__setattr__(self, "decoupled", w is not None and bool(np.any(w == 0.0)))
-        object.__setattr__(self, "_rows", (None, None) if w is None else (_mask(w[:3]), _mask(w[3:])))
+        object.__setattr__(
+            self, "_rows", (None, None) if w is None else (weighted_rows(w[:3]), weighted_rows(w[3:]))
+        )
 
     def _evaluate(self, configuration: Configuration) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
         """(E = M*⁻¹ M(q), e, E's translation), once per configuration: the error, its Jacobian and the
@@ -145,11 +134,9 @@ class PositionTask(WeightedTask):
     frame: str | int
     _: KW_ONLY
     velocity: np.ndarray | None = None
-    _rows: Mask = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._settle(lambda p: frozen_array(vector(p, 3, "target")), 3, "velocity")
-        object.__setattr__(self, "_rows", _mask(self.weights))
 
     def compute_error(self, configuration: Configuration) -> np.ndarray:
         return configuration._placement(configuration.frame_id(self.frame)).translation - self.target
@@ -186,11 +173,9 @@ class OrientationTask(WeightedTask):
     frame: str | int
     _: KW_ONLY
     angular_velocity: np.ndarray | None = None
-    _rows: Mask = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._settle(lambda R: frozen_array(rotation(R, "target")), 3, "angular_velocity")
-        object.__setattr__(self, "_rows", _mask(self.weights))
 
     def _evaluate(self, configuration: Configuration) -> tuple[np.ndarray, np.ndarray]:
         """(E = R*ᵀ R(q), e = log₃(E)), once per configuration."""
