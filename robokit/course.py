@@ -208,9 +208,19 @@ _T_NARROW = (
 
 
 _ik = _chapter("ik", "ik", "examples/ch4_inverse_kinematics")
-_T_SOLVE = ("tests/ik/test_ik_solve.py", "tests/ik/test_ik_compiled.py", "tests/ik/test_ik_textbook.py")
+_T_SOLVE = (
+    "tests/ik/test_ik_solve.py",
+    "tests/ik/test_ik_compiled.py",
+    "tests/ik/test_ik_textbook.py",
+    "tests/test_optimization.py",
+)
 _T_TRACK = ("tests/ik/test_ik_tracking.py", "tests/ik/test_ik_textbook.py")
-_T_TASKS = ("tests/ik/test_ik_tasks.py", "tests/ik/test_ik_hierarchy.py", "tests/ik/test_ik_textbook.py")
+_T_TASKS = (
+    "tests/ik/test_ik_tasks.py",
+    "tests/ik/test_ik_configuration.py",
+    "tests/ik/test_ik_hierarchy.py",
+    "tests/ik/test_ik_textbook.py",
+)
 
 
 _dynamics = _chapter("dynamics", "dynamics", "examples/ch5_dynamics")
@@ -318,7 +328,15 @@ _DONE: dict[str, Coverage] = {
         ("track", "straight_line", "circle"), ("tracking_velocity",), tests=_T_TRACK, example="tracking.py"
     ),
     "4.3": _ik(
-        ("FrameTask", "PositionTask", "OrientationTask", "PostureTask", "ComTask", "JointLimitTask"),
+        (
+            "Configuration",
+            "FrameTask",
+            "PositionTask",
+            "OrientationTask",
+            "PostureTask",
+            "ComTask",
+            "JointLimitTask",
+        ),
         ("solve_strict",),
         tests=_T_TASKS,
         example="priority.py",
