@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import coal
 import numpy as np
@@ -83,6 +84,22 @@ def panda() -> robokit.Robot:
 @pytest.fixture(scope="session")
 def talos() -> robokit.Robot:
     return cached_robot("talos")
+
+
+@pytest.fixture
+def kinematics_calls(monkeypatch: pytest.MonkeyPatch) -> dict[str, int]:
+    """Counts of the pin.forwardKinematics ("fk") and pin.computeJointJacobians ("jacobians") calls made while
+    the test runs."""
+    calls = {"fk": 0, "jacobians": 0}
+    for key, name in (("fk", "forwardKinematics"), ("jacobians", "computeJointJacobians")):
+        original = getattr(pin, name)
+
+        def counted(*args: Any, _key: str = key, _original: Any = original) -> Any:
+            calls[_key] += 1
+            return _original(*args)
+
+        monkeypatch.setattr(pin, name, counted)
+    return calls
 
 
 def random_convex_shape(rng: np.random.Generator) -> coal.CollisionGeometry:

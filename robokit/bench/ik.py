@@ -67,7 +67,7 @@ import pinocchio as pin
 
 from robokit import load
 from robokit.bench import Case, peers
-from robokit.ik.limits import UNBOUNDED
+from robokit.ik.limits import limited_coordinates
 from robokit.robot import Robot
 
 __all__ = [
@@ -192,7 +192,7 @@ def _uniform_configurations(robot: Robot, shape: tuple[int, ...], rng: np.random
     """(*shape, nq) configurations uniform within the limits: vectorised when every joint is a bounded
     vector-space joint (the three robots here), else :meth:`Robot.random_configuration` one by one."""
     model = robot.model
-    if _bounded(model).size == model.nq:
+    if limited_coordinates(model)[0].size == model.nq:
         return rng.uniform(model.lowerPositionLimit, model.upperPositionLimit, size=(*shape, model.nq))
     flat = [robot.random_configuration(rng) for _ in range(int(np.prod(shape)))]
     return np.array(flat).reshape(*shape, model.nq)
@@ -231,27 +231,13 @@ def make_problem(name: str, n: int, rng: np.random.Generator) -> Problem:
 # -- the verdict -----------------------------------------------------------------------------------------------
 
 
-def _bounded(model: pin.Model) -> np.ndarray:
-    """Indices of q with a position limit: coordinates of joints with nq = nv and limits below
-    :data:`robokit.ik.limits.UNBOUNDED` in magnitude (robokit.ik's definition of a limited coordinate, here
-    on a bare ``pin.Model``)."""
-    idx = [
-        i
-        for j in model.joints[1:]
-        if j.nq == j.nv
-        for i in range(j.idx_q, j.idx_q + j.nq)
-        if abs(model.lowerPositionLimit[i]) < UNBOUNDED and abs(model.upperPositionLimit[i]) < UNBOUNDED
-    ]
-    return np.array(idx, dtype=int)
-
-
 def limit_violation(model: pin.Model, q: np.ndarray) -> float:
     """max over the bounded coordinates of q (nq,) of max(lower − q, q − upper, 0) [rad or m]; ``inf`` for a q
     of the wrong shape or with a non-finite entry. Continuous joints and free-flyers have no position limit."""
     q = np.asarray(q, dtype=float)
     if q.shape != (model.nq,) or not np.all(np.isfinite(q)):
         return math.inf
-    idx = _bounded(model)
+    idx = limited_coordinates(model)[0]
     if idx.size == 0:
         return 0.0
     lo, hi = model.lowerPositionLimit[idx], model.upperPositionLimit[idx]

@@ -47,13 +47,14 @@ def _vector_coordinates(model: pin.Model) -> list[tuple[int, int, pin.JointModel
     ]
 
 
-def limited_coordinates(robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The coordinates limited on both sides: (idx_q, idx_v, lower, upper), each ``(n_lim,)``.
+def limited_coordinates(robot: Robot | pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The coordinates limited on both sides: (idx_q, idx_v, lower, upper), each ``(n_lim,)``, of a robot or
+    of a bare ``pin.Model``.
 
     Coordinates of joints with nq = nv whose two limits are below :data:`UNBOUNDED` in magnitude; on them
     q ⊕ δ = q + δ.
     """
-    model = robot.model
+    model = robot if isinstance(robot, pin.Model) else robot.model
     lo_all, hi_all = model.lowerPositionLimit, model.upperPositionLimit
     both = [
         (i, j)

@@ -117,21 +117,9 @@ def test_tree_robots_detect_a_move_of_any_branch(rng) -> None:
         assert c.placement("HR_FOOT").isApprox(M, 1e-14)
 
 
-def test_the_kinematics_run_once_per_configuration(rng, monkeypatch) -> None:
+def test_the_kinematics_run_once_per_configuration(rng, kinematics_calls) -> None:
     robot = panda()
-    calls = {"fk": 0, "jacobians": 0}
-    fk, jj = pin.forwardKinematics, pin.computeJointJacobians
-
-    def counted_fk(*args):
-        calls["fk"] += 1
-        return fk(*args)
-
-    def counted_jj(*args):
-        calls["jacobians"] += 1
-        return jj(*args)
-
-    monkeypatch.setattr(pin, "forwardKinematics", counted_fk)
-    monkeypatch.setattr(pin, "computeJointJacobians", counted_jj)
+    calls = kinematics_calls
     q = robot.random_configuration(rng)
     c = Configuration(robot, q)
     tasks = [

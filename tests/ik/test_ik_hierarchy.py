@@ -528,26 +528,14 @@ def test_bad_inputs_raise_typed_errors(case: str) -> None:
 
 
 @pytest.mark.parametrize("method", ["weighted", "strict", "hqp"])
-def test_the_kinematics_run_once_per_q_however_many_tasks(method: str, rng, monkeypatch) -> None:
+def test_the_kinematics_run_once_per_q_however_many_tasks(method: str, rng, kinematics_calls) -> None:
     """Every task of every level is evaluated on one Configuration: one forward kinematics, one pass of
     joint Jacobians for a call."""
     robot = panda()
     q = robot.random_configuration(rng)
     p = frame_placement(robot, q, "panda_hand").translation
     tasks = [PositionTask(p, "panda_hand"), PositionTask(p, "panda_link4"), PostureTask(robot.q0)]
-    calls = {"fk": 0, "jacobians": 0}
-    fk, jj = pin.forwardKinematics, pin.computeJointJacobians
-
-    def counted_fk(*args):
-        calls["fk"] += 1
-        return fk(*args)
-
-    def counted_jj(*args):
-        calls["jacobians"] += 1
-        return jj(*args)
-
-    monkeypatch.setattr(pin, "forwardKinematics", counted_fk)
-    monkeypatch.setattr(pin, "computeJointJacobians", counted_jj)
+    calls = kinematics_calls
     if method == "weighted":
         weighted(robot, q, tasks, [1.0, 1.0, 1.0])
     elif method == "strict":
