@@ -9,6 +9,9 @@
 - Chapter 3: the reference frames of a Jacobian or a force (:data:`REFERENCE_FRAMES`, :func:`reference_frame`),
   and a joint and its own configuration qᵢ (:func:`joint_model`, :func:`joint_configuration`: the unit blocks
   of quaternion and unit-complex joints, :data:`UNIT_BLOCKS`).
+- Chapter 5 (§5.2–5.6): what a contact is (:class:`Contact`), the frame its force λ is expressed in
+  (:func:`contact_rotation`: the normal is the z axis, λ = [λ_t1, λ_t2, λ_n] for a point contact) and the
+  number of rows it adds (:data:`CONTACT_SIZES`).
 
 The array checks themselves (shapes, finiteness, SO(3)/SE(3) membership, numbers, point sets) are those of
 :mod:`robokit._validate`.
@@ -17,6 +20,7 @@ The array checks themselves (shapes, finiteness, SO(3)/SE(3) membership, numbers
 from __future__ import annotations
 
 import math
+from dataclasses import KW_ONLY, dataclass, field, replace
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -203,3 +207,147 @@ def joint_configuration(jm: pin.JointModel, q_joint: Any, name: str = "q_joint")
                 f"(tolerance {_validate.NORMALIZATION_TOLERANCE:g}); normalise it first"
             )
     return qj
+
+
+# -- Chapter 5: contacts ------------------------------------------------------------------------------------
+
+#: Rows of J_c (entries of λ) per contact kind: a point contact constrains the 3 coordinates of a point, a
+#: frame contact (a 6-D weld) the 6 of a frame.
+CONTACT_SIZES: dict[str, int] = {"point": 3, "frame": 6}
+
+
+def contact_rotation(normal: np.ndarray) -> np.ndarray:
+    """R_c = [t₁ t₂ n] ∈ SO(3): the axes of a point contact's frame in the world, z = the unit normal ``n``.
+
+    t₁ is the world axis least aligned with n, made orthogonal to it (Gram-Schmidt), t₂ = n × t₁: a fixed rule,
+    so that both layers, the solvers and the viewer express the same λ = [λ_t1, λ_t2, λ_n] in the same axes.
+    """
+    n = np.asarray(normal, dtype=float)
+    axis = np.zeros(3)
+    axis[int(np.argmin(np.abs(n)))] = 1.0
+    t1 = axis - (axis @ n) * n
+    t1 /= math.sqrt(float(t1 @ t1))
+    return np.column_stack([t1, np.cross(n, t1), n])
+
+
+def _frame_reference(x: Any, name: str) -> str | int:
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (str, int, np.integer)):
+        raise InvalidArgument(f"{name}: expected a frame name or index, received {x!r}")
+    return x if isinstance(x, str) else int(x)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One contact of the robot with the world or with another of its bodies (§5.2: a block of J_c and of λ_c).
+
+    The contact frame C sits on the robot frame ``frame`` at ``placement`` (in that frame's axes). Its force
+    λ is what the other side applies to the robot at C, expressed in the contact frame:
+
+    - ``kind="point"`` (3 rows): a point contact, λ = [λ_t1, λ_t2, λ_n] [N] in the axes R_c =
+      :func:`contact_rotation` (``normal``), whose z axis is the world-frame ``normal`` pointing from the other
+      side into the robot (λ_n > 0 pushes the robot away). Unilateral models (§5.5) read Coulomb's ``mu``;
+      bilateral ones (§5.4) hold the point fixed in all three directions.
+    - ``kind="frame"`` (6 rows): a weld of the frame C, λ = [f; τ] [N; N·m] in C's own (LOCAL) axes, as
+      Pinocchio's 6-D contacts; always bilateral (``mu`` must be None).
+
+    The other side is the fixed world (``other=None``) or the frame ``other`` of the same robot (body–body
+    contacts: λ acts on ``frame`` and −λ on ``other``). ``anchor`` is where the other side holds the contact
+    (for Baumgarte's position error): a placement in the world (``other=None``) or in ``other``'s frame;
+    None means "where C is at the state of the solve" (no position error). ``penetration`` [m] is the depth of
+    overlap along the normal that detection measured (> 0: overlapping; ≤ 0: apart, within the margin).
+
+    Raises:
+        InvalidArgument: a bad frame reference or kind, μ < 0, a friction coefficient on a frame contact.
+        InvalidConfiguration: a zero normal. DimensionError, NonFiniteInput, NotARotation: bad arrays.
+    """
+
+    frame: str | int
+    placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
+    _: KW_ONLY
+    kind: str = "point"
+    mu: float | None = None
+    normal: Any = (0.0, 0.0, 1.0)
+    other: str | int | None = None
+    anchor: pin.SE3 | None = None
+    penetration: float = 0.0
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "frame", _frame_reference(self.frame, "Contact.frame"))
+        set_(self, "placement", pin.SE3(_validate.se3(self.placement, "Contact.placement")))
+        set_(self, "kind", _validate.choice(self.kind, tuple(CONTACT_SIZES), "Contact.kind"))
+        if self.mu is not None:
+            if self.kind == "frame":
+                raise InvalidArgument(
+                    "Contact.mu: a frame contact is a bilateral weld (§5.4) and has no friction coefficient; "
+                    "use kind='point' contacts for Coulomb friction"
+                )
+            set_(self, "mu", _validate.scalar(self.mu, "Contact.mu", nonnegative=True))
+        n = unit_vector(self.normal, 3, "Contact.normal", normalize=True)
+        n.setflags(write=False)
+        set_(self, "normal", n)
+        if self.other is not None:
+            set_(self, "other", _frame_reference(self.other, "Contact.other"))
+        if self.anchor is not None:
+            set_(self, "anchor", pin.SE3(_validate.se3(self.anchor, "Contact.anchor")))
+        set_(self, "penetration", _validate.scalar(self.penetration, "Contact.penetration"))
+        if not isinstance(self.name, str):
+            raise InvalidArgument(f"Contact.name: expected a string, received {self.name!r}")
+
+    @property
+    def size(self) -> int:
+        """Rows of J_c and entries of λ: 3 (point) or 6 (frame)."""
+        return CONTACT_SIZES[self.kind]
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """R_c ``(3, 3)``: the world axes of a point contact's λ (:func:`contact_rotation` of the normal)."""
+        return contact_rotation(self.normal)
+
+    def with_friction(self, mu: float | None) -> Contact:
+        """This contact with Coulomb's μ (a point contact whose ``mu`` is None takes ``mu``)."""
+        if self.kind == "frame" or self.mu is not None or mu is None:
+            return self
+        return replace(self, mu=mu)
+
+
+def contact_residuals(
+    forces: np.ndarray,
+    sigma: np.ndarray,
+    contacts: tuple[Contact, ...],
+    *,
+    unilateral: bool,
+    dynamics: float = 0.0,
+    slip_tolerance: float = 1e-9,
+) -> Any:
+    """The :class:`robokit.results.ContactResiduals` of forces λ ``(m,)`` and contact rates σ ``(m,)`` (σ = G_c λ
+    + a_{c,f} at the acceleration level, σ = J_c v⁺ at the velocity level), with ``dynamics`` the solver's own
+    equation-of-motion residual.
+
+    With ``unilateral`` each point contact is one of §5.5.1's NCP blocks (λ ∈ K_μ, σ + μ‖σ_T‖e_n ∈ K_μ*, and the
+    two orthogonal; μ from the contact, 0 if None) and each frame contact a bilateral block (σ = 0); otherwise
+    every block is bilateral (§5.4). A contact slides when ‖σ_T‖ > ``slip_tolerance``.
+    """
+    from robokit.results import ContactResiduals
+
+    constraint = complementarity = cone = dissipation = 0.0
+    start = 0
+    for c in contacts:
+        lam, s = forces[start : start + c.size], sigma[start : start + c.size]
+        start += c.size
+        if not unilateral or c.kind == "frame":
+            constraint = max(constraint, float(np.max(np.abs(s))))
+            continue
+        mu = 0.0 if c.mu is None else c.mu
+        lam_t, lam_n = lam[:2], float(lam[2])
+        slip = math.hypot(float(s[0]), float(s[1]))
+        norm_t = math.hypot(float(lam_t[0]), float(lam_t[1]))
+        constraint = max(constraint, -float(s[2]))
+        cone = max(cone, norm_t - mu * lam_n, -lam_n)
+        complementarity = max(complementarity, abs(float(lam_t @ s[:2]) + lam_n * (float(s[2]) + mu * slip)))
+        if slip > slip_tolerance:
+            dissipation = max(dissipation, float(np.linalg.norm(lam_t + mu * lam_n * s[:2] / slip)))
+    return ContactResiduals(
+        float(dynamics), max(constraint, 0.0), complementarity, max(cone, 0.0), dissipation
+    )

@@ -6,6 +6,9 @@ A concept has one result type whichever layer computes it, so that a test or a b
 - :class:`IKResult`         the outcome of an inverse-kinematics solve (§4.1): ``robokit.ik.solve`` returns it,
   ``robokit.textbook.ik.solve`` a subclass that adds the error history.
 - :class:`HierarchyResult`  the joint velocity chosen by a combination of tasks (§4.3) and how each level is met.
+- :class:`ContactSolution`  q̈ (or v⁺) and the contact forces λ of one contact solve (§5.3–5.5), with the
+  :class:`ContactResiduals` that certify it: every model of ``robokit.contact`` and of
+  ``robokit.textbook.contact`` returns it.
 - :class:`Sampled`          what a motion sampled every ``dt`` offers (``len``, ``duration``): the base of
   ``robokit.dynamics.Trajectory`` and ``robokit.ik.TrackingResult``.
 """
@@ -13,10 +16,13 @@ A concept has one result type whichever layer computes it, so that a test or a b
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["HierarchyResult", "IKResult", "Sampled"]
+from robokit._conventions import Contact
+
+__all__ = ["ContactResiduals", "ContactSolution", "HierarchyResult", "IKResult", "Sampled"]
 
 
 @dataclass(frozen=True)
@@ -78,6 +84,72 @@ class HierarchyResult:
     success: bool
     reason: str
     method: str
+
+
+class ContactResiduals(NamedTuple):
+    """What certifies a contact solve; each is ≥ 0, and 0.0 where the model does not constrain it.
+
+    Attributes:
+        dynamics: ‖M q̈ + C(q, q̇) + G(q) − τ − J_cᵀλ‖∞ [N·m] (§5.2), or at the velocity level
+            ‖M(v⁺ − q̇) − dt(τ − C − G) − dt J_cᵀλ‖∞ [N·m·s].
+        constraint: bilateral rows: ‖J_c q̈ + γ_c + Baumgarte‖∞ (‖J_c v⁺ − target‖∞ at the velocity level);
+            unilateral rows: the worst negative normal rate max(−σ_n, 0) [m/s² or m/s].
+        complementarity: max over contacts of |λ_cᵀ(σ_c + μ‖σ_T‖ e_n)| (Signorini's λ_n σ_n = 0 with De Saxcé's
+            correction, which also vanishes when a sliding contact's friction lies on the cone's boundary
+            opposing the slip) [N·m/s² or N·m/s]; the gap to the NCP that §5.5.2's relaxation leaves.
+        cone: max over contacts of max(‖λ_T‖ − μ λ_n, −λ_n, 0) [N]: how far λ is outside Coulomb's cone.
+        dissipation: max over sliding contacts (‖σ_T‖ > 0) of ‖λ_T + μ λ_n σ_T/‖σ_T‖‖ [N]: how far friction is
+            from maximal dissipation (opposing the slip with all the cone allows).
+    """
+
+    dynamics: float = 0.0
+    constraint: float = 0.0
+    complementarity: float = 0.0
+    cone: float = 0.0
+    dissipation: float = 0.0
+
+
+@dataclass(frozen=True)
+class ContactSolution:
+    """One solve of a contact model (§5.3–5.5): the motion, the forces and what certifies them.
+
+    Attributes:
+        acceleration: q̈ ``(nv,)`` of an acceleration-level solve; None at the velocity (impulse) level.
+        velocity: v⁺ ``(nv,)`` after a velocity-level (impulse) solve of step ``dt``; None at the acceleration
+            level.
+        forces: λ ``(m,)``: per contact, in its frame ([λ_t1, λ_t2, λ_n] [N] for a point, [f; τ] for a frame,
+            :class:`robokit._conventions.Contact`), stacked in the order of ``contacts``. At the velocity level
+            these are the mean forces over the step, impulse / dt.
+        contacts: the contacts solved, in order (each with the μ it used).
+        residuals: the :class:`ContactResiduals` of this solution.
+        iterations: iterations of an iterative solver (1 for a direct factorisation).
+        converged: the solver reached its tolerance (a direct solve: its residuals are at rounding level).
+        method: what ran (``"kkt"``, ``"schur"``, ``"pinocchio"``, ``"primal_qp"``, ``"dual_qp"``, ``"pgs"``,
+            ``"admm"``, ``"pinocchio_pgs"``, ``"pinocchio_admm"``, ``"relaxed_qp"``, ``"soft"``, ...).
+        reason: ``"converged"``, or why not (``"max_iterations"``, a ProxSuite status, ...).
+        regularization: the proximal / damping weight the solve added to G_c (0 for an exact solve); > 0 when
+            J_c is rank-deficient (redundant contacts) and the solve took the proximal route.
+        redundant: J_c was found rank-deficient (the forces are then the minimum-norm / proximal ones).
+        time_s: wall-clock time of the solve [s].
+    """
+
+    acceleration: np.ndarray | None
+    velocity: np.ndarray | None
+    forces: np.ndarray
+    contacts: tuple[Contact, ...]
+    residuals: ContactResiduals
+    iterations: int
+    converged: bool
+    method: str
+    reason: str = "converged"
+    regularization: float = 0.0
+    redundant: bool = False
+    time_s: float = 0.0
+
+    def force(self, i: int) -> np.ndarray:
+        """λ of contact ``i`` (3 or 6 entries, in its frame)."""
+        start = sum(c.size for c in self.contacts[:i])
+        return self.forces[start : start + self.contacts[i].size]
 
 
 class Sampled:
