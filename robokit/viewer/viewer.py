@@ -67,6 +67,8 @@ REQUEST_TIMEOUT_S = 30.0
 
 #: Meshcat path (relative to ``/meshcat``) of robokit's own objects.
 ROBOKIT_GROUP = "robokit"
+#: Colour of the force arrows of :meth:`Viewer.animate` and :meth:`Viewer.add_arrow`.
+ARROW_COLOR = 0xE8A33C
 #: Server-side node that stores the animation of :meth:`Viewer.animate` (see :class:`_SetAnimationLast`).
 ANIMATION_NODE = "/robokit-animation"
 
@@ -140,6 +142,44 @@ class _LoopbackWindow(ViewerWindow):
         if self.zmq_socket is not None:
             self.zmq_socket.close(linger=0)
             self.zmq_socket = None
+
+
+def _arrow_frames(arrows: Sequence[Any], count: int) -> list[np.ndarray]:
+    """``arrows`` checked: one finite (k, 6) array per configuration."""
+    if len(arrows) != count:
+        raise DimensionError("arrows (one (k, 6) array per configuration)", (count,), (len(arrows),))
+    out = []
+    for k, F in enumerate(arrows):
+        A = _validate._as_float_array(F, f"arrows[{k}]")
+        A = A.reshape(0, 6) if A.size == 0 else A
+        if A.ndim != 2 or A.shape[1] != 6:
+            raise DimensionError(f"arrows[{k}] (rows [origin, vector])", (-1, 6), A.shape)
+        _validate.check_finite(A, f"arrows[{k}]")
+        out.append(A)
+    return out
+
+
+def _arrow_object(node: Any, color: int) -> None:
+    """A unit arrow along the node's +y axis (shaft and head), from the node's origin to y = 1."""
+    material = mg.MeshLambertMaterial(color=color)
+    node["shaft"].set_object(mg.Cylinder(0.8, 0.012), material)
+    node["shaft"].set_transform(tf.translation_matrix([0.0, 0.4, 0.0]))
+    node["head"].set_object(mg.Cylinder(0.2, radiusTop=0.0, radiusBottom=0.03), material)
+    node["head"].set_transform(tf.translation_matrix([0.0, 0.9, 0.0]))
+
+
+def _arrow_transform(origin: np.ndarray, vector: np.ndarray) -> tuple[np.ndarray, float]:
+    """(T, length): the placement that turns the node's +y axis along ``vector`` at ``origin``."""
+    length = float(np.linalg.norm(vector))
+    T = np.eye(4)
+    T[:3, 3] = origin
+    if length > 0.0:
+        y = vector / length
+        helper = np.array([1.0, 0.0, 0.0]) if abs(y[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+        x = np.cross(y, helper)
+        x /= np.linalg.norm(x)
+        T[:3, :3] = np.column_stack([x, y, np.cross(x, y)])
+    return T, length
 
 
 def _check_name(name: Any, what: str) -> str:
@@ -355,7 +395,15 @@ class Viewer:
         self.q = traj[-1].copy()
 
     def animate(
-        self, qs: Any, *, dt: float | None = None, repetitions: int = 1, play: bool = True
+        self,
+        qs: Any,
+        *,
+        dt: float | None = None,
+        repetitions: int = 1,
+        play: bool = True,
+        arrows: Sequence[Any] | None = None,
+        arrow_scale: float | None = None,
+        arrow_color: int = ARROW_COLOR,
     ) -> meshcat.animation.Animation:
         """Send the configurations ``qs`` ``(T, nq)``, ``dt`` [s] apart, as a Meshcat animation.
 
@@ -369,12 +417,21 @@ class Viewer:
         new call replaces it, :meth:`clear_animation` drops it (a page that is opened or exported later
         replays it and ends at ``qs[-1]``, whatever :meth:`display` showed since).
 
+        ``arrows`` draws vectors that move with the motion (contact forces): one entry per configuration, each
+        an array ``(k, 6)`` of rows [origin (3,) [m], vector (3,)] in the world (k may change from frame to
+        frame, 0 included), drawn ``arrow_scale`` metres per unit of the vectors (default: the longest vector
+        of the whole motion is drawn 0.25 m long) in ``arrow_color``.
+
         Returns:
             the ``meshcat.animation.Animation`` that was sent.
+
+        Raises:
+            DimensionError: ``arrows`` of another length than ``qs``, or an entry not of shape (k, 6).
         """
         window = self._check_open()
         qs, dt = _unpack(qs, dt)
         traj = self._trajectory(qs)
+        frames_arrows = None if arrows is None else _arrow_frames(arrows, len(traj))
         fps = 1.0 / _validate.scalar(dt, "dt", positive=True)
         repetitions = _validate.integer(repetitions, "repetitions", minimum=1)
         play = _validate.flag(play, "play")
@@ -401,10 +458,51 @@ class Viewer:
                 for fid in frame_ids:
                     node = f"{viz.viewerFramesGroupName}/{model.frames[fid].name}"
                     frame[node].set_transform(data.oMf[fid].homogeneous)
+        if frames_arrows is not None:
+            self._animate_arrows(anim, frames_arrows, arrow_scale, arrow_color)
         self.viz.display(traj[0])
         self.q = traj[0].copy()
         window.send(_SetAnimationLast(anim, play=play, repetitions=repetitions))
         return anim
+
+    def _animate_arrows(
+        self, anim: meshcat.animation.Animation, frames: list[np.ndarray], scale: float | None, color: int
+    ) -> None:
+        """A pool of arrows (as many as the busiest frame needs), keyed per frame; unused ones shrink to 0."""
+        longest = max(
+            (float(np.max(np.linalg.norm(F[:, 3:], axis=1))) for F in frames if len(F)), default=0.0
+        )
+        if scale is None:
+            scale = 0.25 / longest if longest > 0.0 else 1.0
+        scale = _validate.scalar(scale, "arrow_scale", positive=True)
+        pool = max(len(F) for F in frames)
+        paths = [f"{ROBOKIT_GROUP}/arrows/{j}" for j in range(pool)]
+        for path in paths:
+            _arrow_object(self.vis[path], _color(color))
+        hidden = np.eye(4)
+        for k, F in enumerate(frames):
+            frame = anim.at_frame(self.vis, k)
+            for j, path in enumerate(paths):
+                node = frame[path]
+                if j < len(F):
+                    T, length = _arrow_transform(F[j, :3], F[j, 3:] * scale)
+                    size = [1.0, max(length, 1e-9), 1.0]
+                else:  # an arrow this frame does not use: shrunk to a point
+                    T, size = hidden, [1e-9, 1e-9, 1e-9]
+                node.set_transform(T)
+                node.set_property("scale", "vector3", size)
+
+    def add_arrow(self, name: str, origin: Any, vector: Any, *, color: int = ARROW_COLOR) -> None:
+        """A fixed arrow from the world point ``origin`` ``(3,)`` along ``vector`` ``(3,)`` [m] (a force drawn
+        at some scale, a normal). Calling again with the same ``name`` replaces it."""
+        self._check_open()
+        path = f"{ROBOKIT_GROUP}/arrows/{_check_name(name, 'name')}"
+        T, length = _arrow_transform(
+            _validate.vector(origin, 3, "origin"), _validate.vector(vector, 3, "vector")
+        )
+        node = self.vis[path]
+        _arrow_object(node, _color(color))
+        node.set_transform(T @ np.diag([1.0, max(length, 1e-9), 1.0, 1.0]))
 
     def clear_animation(self) -> None:
         """Drop the animation of :meth:`animate` (live page and export); the robot stays where it is."""

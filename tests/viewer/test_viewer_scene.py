@@ -192,3 +192,33 @@ def test_collision_viewer_shows_collision_geometry(panda):
     assert visible["/meshcat/pinocchio/visuals"] is False
     cnames = {f"/meshcat/pinocchio/collisions/{g.name}" for g in panda.collision_model.geometryObjects}
     assert cnames <= set(last_transforms(commands))
+
+
+def test_animate_draws_the_arrows_of_every_frame(tmp_path):
+    """Force arrows keyed per frame: an arrow from each origin along its vector (scaled), unused ones shrunk."""
+    import robokit
+    from robokit.errors import DimensionError
+
+    cube = robokit.load("free_cube")
+    qs = np.tile(cube.q0, (3, 1))
+    arrows = [
+        np.array([[0.1, 0.0, 0.0, 0.0, 0.0, 2.0], [0.0, 0.1, 0.0, 1.0, 0.0, 0.0]]),
+        np.zeros((0, 6)),
+        np.array([[0.0, 0.0, 0.5, 0.0, 0.0, -4.0]]),
+    ]
+    with Viewer(cube) as viewer:
+        viewer.animate(qs, dt=0.1, arrows=arrows, arrow_scale=0.05)
+        commands = scene(viewer.static_html())
+    [cmd] = [c for c in commands if c["type"] == "set_animation"]
+    clips = {a["path"]: {t["name"]: t["keys"] for t in a["clip"]["tracks"]} for a in cmd["animations"]}
+    first, second = clips["/meshcat/robokit/arrows/0"], clips["/meshcat/robokit/arrows/1"]
+    np.testing.assert_allclose(first[".position"][0]["value"], [0.1, 0.0, 0.0])
+    np.testing.assert_allclose(first[".scale"][0]["value"], [1.0, 0.1, 1.0])  # 2 × 0.05 m
+    np.testing.assert_allclose(first[".scale"][2]["value"], [1.0, 0.2, 1.0])
+    np.testing.assert_allclose(second[".scale"][1]["value"], [1e-9] * 3)  # frame 1 has no arrow
+    # frame 2 points down: the node's +y axis along −z
+    w = np.array(first[".quaternion"][2]["value"])  # (x, y, z, w)
+    R = pin.Quaternion(w[3], *w[:3]).toRotationMatrix()
+    np.testing.assert_allclose(R[:, 1], [0.0, 0.0, -1.0], atol=1e-12)
+    with Viewer(cube) as viewer, pytest.raises(DimensionError, match="arrows"):
+        viewer.animate(qs, dt=0.1, arrows=arrows[:2])
