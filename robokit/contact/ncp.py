@@ -191,12 +191,17 @@ def _desaxce(sigma_rows: np.ndarray, mus: np.ndarray) -> np.ndarray:
 
 
 def _residual(
-    lam: np.ndarray, sigma: np.ndarray, rows: np.ndarray, mus: np.ndarray, bil: np.ndarray
+    lam: np.ndarray,
+    sigma: np.ndarray,
+    rows: np.ndarray,
+    mus: np.ndarray,
+    bil: np.ndarray,
+    desaxce: bool = True,
 ) -> NCPResidual:
     cone = dual = comp = 0.0
     if rows.shape[0]:
         L = lam[rows]
-        S = _desaxce(sigma[rows], mus)
+        S = _desaxce(sigma[rows], mus) if desaxce else sigma[rows]
         d = L - _project_rows(L, mus)
         cone = float(np.sqrt((d * d).sum(axis=1)).max())
         e = _project_rows(-S, mus)  # S − P_{K*}(S) = −P_K(−S)
@@ -421,7 +426,10 @@ def _admm(
     iters: int,
     rho0: float | None,
     adaptive: bool,
+    desaxce: bool = True,
 ) -> NCPResult:
+    """ADMM's loop (inputs checked); ``desaxce=False`` solves the convex cone QP min ½λᵀGλ + gᵀλ, λ ∈ K
+    (§5.5.2's relaxed problem with the exact cone) instead of the NCP."""
     rows, mus = _unilateral_rows(structure)
     bil = _bilateral_rows(structure)
     w, V = np.linalg.eigh(0.5 * (G + G.T))
@@ -438,9 +446,9 @@ def _admm(
     u = np.zeros_like(z)
     sigma = G @ z + g
     s = np.zeros_like(z)
-    if rows.shape[0]:
+    if desaxce and rows.shape[0]:
         s[rows[:, 2]] = mus * np.hypot(sigma[rows[:, 0]], sigma[rows[:, 1]])
-    residual = _residual(z, sigma, rows, mus, bil)
+    residual = _residual(z, sigma, rows, mus, bil, desaxce)
     if residual.total <= tol:
         return NCPResult(z, sigma, 0, True, "converged", residual, "admm", rho)
     last = z.copy()
@@ -451,15 +459,22 @@ def _admm(
         z = _project_k(lam + u, rows, mus)
         u = u + lam - z
         sigma = G @ z + g
-        if rows.shape[0]:
+        if desaxce and rows.shape[0]:
             s = np.zeros_like(z)
             s[rows[:, 2]] = mus * np.hypot(sigma[rows[:, 0]], sigma[rows[:, 1]])
         if not (np.isfinite(z).all() and np.isfinite(u).all()):
             sigma = G @ last + g
             return NCPResult(
-                last, sigma, it, False, "diverged", _residual(last, sigma, rows, mus, bil), "admm", rho
+                last,
+                sigma,
+                it,
+                False,
+                "diverged",
+                _residual(last, sigma, rows, mus, bil, desaxce),
+                "admm",
+                rho,
             )
-        residual = _residual(z, sigma, rows, mus, bil)
+        residual = _residual(z, sigma, rows, mus, bil, desaxce)
         if residual.total <= tol:
             return NCPResult(z, sigma, it, True, "converged", residual, "admm", rho)
         last = z
