@@ -23,26 +23,44 @@ returns a :class:`ContactSolution`. The same functions in plain numpy, beside th
 from __future__ import annotations
 
 from robokit._conventions import CONTACT_SIZES, Contact, contact_rotation
+from robokit.contact import cones, ncp
 from robokit.contact.constraints import constraint_models, rigid_constraint_models
 from robokit.contact.delassus import DELASSUS_METHODS, FreeMotion, delassus, free_acceleration
+from robokit.contact.detection import detect
+from robokit.contact.friction import friction, set_friction
 from robokit.contact.kinematics import contact_velocity, drift, gap, jacobian, position_error
+from robokit.contact.relaxed import RELAXED_CONES, RelaxationGap, relaxation_gap, relaxed
+from robokit.contact.unilateral import RELAXED_QP_REGULARIZATION, UNILATERAL_SOLVERS, impact, unilateral
 from robokit.results import ContactResiduals, ContactSolution
 
 __all__ = [
     "CONTACT_SIZES",
     "DELASSUS_METHODS",
+    "RELAXED_CONES",
+    "RELAXED_QP_REGULARIZATION",
+    "UNILATERAL_SOLVERS",
     "Contact",
     "ContactResiduals",
     "ContactSolution",
     "FreeMotion",
+    "RelaxationGap",
+    "cones",
     "constraint_models",
     "contact_rotation",
     "contact_velocity",
     "delassus",
+    "detect",
     "drift",
     "free_acceleration",
+    "friction",
     "gap",
+    "impact",
     "jacobian",
+    "ncp",
     "position_error",
+    "relaxation_gap",
+    "relaxed",
     "rigid_constraint_models",
+    "set_friction",
+    "unilateral",
 ]
