@@ -387,13 +387,25 @@ def _dof_parents(robot: Robot) -> list[int]:
     return parent
 
 
-def _tree_cholesky(robot: Robot, M: np.ndarray, parent: list[int]) -> np.ndarray:
+def _ancestors(parent: list[int]) -> list[np.ndarray]:
+    """For each coordinate k, its ancestors λ(k), λ(λ(k)), … in increasing order (the path to the root)."""
+    out: list[np.ndarray] = []
+    for k in range(len(parent)):
+        lam = parent[k]
+        out.append(np.append(out[lam], lam) if lam >= 0 else np.zeros(0, dtype=int))
+    return out
+
+
+def _tree_cholesky(robot: Robot, M: np.ndarray, ancestors: list[np.ndarray]) -> np.ndarray:
     """L lower-triangular with M = Lᵀ L and the sparsity of M (no fill-in): the LTL factorisation of
-    [Featherstone 2008] §6.5, eliminating from the leaves (k = n−1 … 0, reverse topological order)::
+    [Featherstone 2008] §6.5, eliminating from the leaves (k = n−1 … 0, reverse topological order), with
+    a = the ancestors of k::
 
-        L_kk = √H_kk;  H_ki /= L_kk for the ancestors i of k;  H_ij −= H_ki H_kj for ancestors j ⪯ i ≺ k.
+        L_kk = √H_kk;   H_ka ← H_ka / L_kk;   H_ij ← H_ij − H_ki H_kj  for i, j ∈ a, j ⪯ i
 
-    Only ancestor pairs are touched: O(n d²) with d the depth, against O(n³) for a dense Cholesky.
+    Coordinate k only touches the rows and columns of its ancestors (written here as one update of the
+    a × a block's lower triangle): O(n d²) with d the depth of the tree, against O(n³) for a dense
+    Cholesky; on a serial chain (d = n) it is no cheaper, on a legged robot (d ≈ 6 + a leg) it is.
 
     Raises:
         SingularMassMatrix: a pivot H_kk ≤ ``SINGULAR_PIVOT`` · M_kk.
@@ -403,43 +415,32 @@ def _tree_cholesky(robot: Robot, M: np.ndarray, parent: list[int]) -> np.ndarray
         if not H[k, k] > SINGULAR_PIVOT * M[k, k]:
             raise _singular_mass_matrix(robot, M, "delassus")
         H[k, k] = math.sqrt(H[k, k])
-        i = parent[k]
-        while i >= 0:
-            H[k, i] /= H[k, k]
-            i = parent[i]
-        i = parent[k]
-        while i >= 0:
-            j = i
-            while j >= 0:
-                H[i, j] -= H[k, i] * H[k, j]
-                j = parent[j]
-            i = parent[i]
+        a = ancestors[k]
+        if a.size:
+            H[k, a] /= H[k, k]
+            l_ka = H[k, a]
+            H[np.ix_(a, a)] -= np.tril(np.outer(l_ka, l_ka))
     return H
 
 
-def _solve_upper(L: np.ndarray, parent: list[int], B: np.ndarray) -> np.ndarray:
-    """X = L⁻ᵀ B: Lᵀ X = B by back substitution from the leaves; row k of Lᵀ has entries only at k and
-    its descendants, so each solved row is subtracted from its ancestors' rows. O(n d) per column."""
+def _solve_upper(L: np.ndarray, ancestors: list[np.ndarray], B: np.ndarray) -> np.ndarray:
+    """X = L⁻ᵀ B: Lᵀ X = B by back substitution from the leaves; column k of L has entries only at k and
+    its ancestors, so each solved row is subtracted from its ancestors' rows. O(n d) per column of B."""
     X = np.array(B, dtype=float)
     for k in range(L.shape[0] - 1, -1, -1):
         X[k] /= L[k, k]
-        i = parent[k]
-        while i >= 0:
-            X[i] -= L[k, i] * X[k]
-            i = parent[i]
+        a = ancestors[k]
+        X[a] -= np.outer(L[k, a], X[k])
     return X
 
 
-def _solve_lower(L: np.ndarray, parent: list[int], B: np.ndarray) -> np.ndarray:
+def _solve_lower(L: np.ndarray, ancestors: list[np.ndarray], B: np.ndarray) -> np.ndarray:
     """X = L⁻¹ B: L X = B by forward substitution from the root; row k of L has entries only at k and its
-    ancestors. O(n d) per column."""
+    ancestors. O(n d) per column of B."""
     X = np.array(B, dtype=float)
     for k in range(L.shape[0]):
-        i = parent[k]
-        while i >= 0:
-            X[k] -= L[k, i] * X[i]
-            i = parent[i]
-        X[k] /= L[k, k]
+        a = ancestors[k]
+        X[k] = (X[k] - L[k, a] @ X[a]) / L[k, k]
     return X
 
 
@@ -447,14 +448,14 @@ class _Factor(NamedTuple):
     """M(q) = Lᵀ L on the tree and W = L⁻ᵀ J_cᵀ, so that G_c = Wᵀ W and M⁻¹ J_cᵀ λ = L⁻¹ W λ."""
 
     L: np.ndarray
-    parent: list[int]
+    ancestors: list[np.ndarray]
     W: np.ndarray
 
 
 def _factor(robot: Robot, M: np.ndarray, J: np.ndarray) -> _Factor:
-    parent = _dof_parents(robot)
-    L = _tree_cholesky(robot, M, parent)
-    return _Factor(L, parent, _solve_upper(L, parent, J.T))
+    ancestors = _ancestors(_dof_parents(robot))
+    L = _tree_cholesky(robot, M, ancestors)
+    return _Factor(L, ancestors, _solve_upper(L, ancestors, J.T))
 
 
 def _delassus(robot: Robot, M: np.ndarray, J: np.ndarray, method: str) -> tuple[np.ndarray, _Factor | None]:
@@ -686,7 +687,7 @@ def bilateral(
             residual = float(np.max(np.abs(G @ lam + a)))
             if rho == 0.0 or residual <= tol or iterations >= PROXIMAL_ITERATIONS:
                 break
-        motion = free + _solve_lower(factor.L, factor.parent, factor.W @ lam)
+        motion = free + _solve_lower(factor.L, factor.ancestors, factor.W @ lam)
         residual = float(np.max(np.abs(J @ motion - rhs)))
     forces = lam if h is None else lam / h
     dyn = _dynamics_residual(robot, q, v, tau, J, forces, motion, h)
@@ -853,7 +854,7 @@ def unilateral(
             converged = True
             break
     sigma = G @ lam + a
-    motion = free + _solve_lower(factor.L, factor.parent, factor.W @ lam)
+    motion = free + _solve_lower(factor.L, factor.ancestors, factor.W @ lam)
     forces = lam if h is None else lam / h
     dyn = _dynamics_residual(robot, q, v, tau, J, forces, motion, h)
     res = contact_residuals(forces, sigma, cs, unilateral=True, dynamics=dyn)

@@ -236,13 +236,13 @@ def test_delassus_cholesky_equals_dense_and_pinocchio(case: str) -> None:
 
 def test_the_tree_cholesky_has_no_fill_in() -> None:
     """M = LᵀL with L zero wherever M is (branches of solo12's tree do not couple)."""
-    from robokit.textbook.contact import _dof_parents, _tree_cholesky
+    from robokit.textbook.contact import _ancestors, _dof_parents, _tree_cholesky
     from robokit.textbook.dynamics import mass_matrix
 
     robot = cached_robot("solo12")
     q, _, _ = random_state(robot, 6)
     M = mass_matrix(robot, q)
-    L = _tree_cholesky(robot, M, _dof_parents(robot))
+    L = _tree_cholesky(robot, M, _ancestors(_dof_parents(robot)))
     assert np.allclose(L, np.tril(L)) and rel_err(L.T @ L, M) < 1e-13
     assert np.all(L[np.tril(np.abs(M) == 0.0)] == 0.0)
     assert np.count_nonzero(np.tril(M) == 0.0) > 0  # the legs are independent branches
@@ -339,6 +339,16 @@ def test_redundant_contacts_take_the_proximal_route() -> None:
     assert tc.bilateral(robot, q, v, tau, contacts, damping=1e-4).regularization == 1e-4
 
 
+def test_inconsistent_constraints_are_reported_not_raised() -> None:
+    """A 2-link arm whose tip is held in 3-D: J_c is 3 × 2 and γ_c is not in its range while it moves."""
+    robot = robokit.serial_chain(2, axes="random", rng=1)
+    q, v, tau = np.array([0.3, -0.7]), np.array([1.0, 2.0]), np.zeros(2)
+    for method in ("kkt", "schur"):
+        sol = tc.bilateral(robot, q, v, tau, [Contact("tip")], method=method)
+        assert sol.redundant and not sol.converged and "inconsistent" in sol.reason
+        assert np.all(np.isfinite(acc(sol))) and np.all(np.isfinite(sol.forces))
+
+
 # -- (iv) unilateral contacts: PGS on the NCP -------------------------------------------------------------------
 
 
@@ -367,6 +377,17 @@ def test_pgs_cube_rests_sticks_and_slides(push: float, dt: float | None) -> None
         assert np.all(f[:, 0] <= 0.0)
     for name, value in sol.residuals._asdict().items():
         assert value < 1e-8, (name, value)
+
+
+def test_pgs_velocity_level_stabilization_pushes_out_a_penetrating_cube() -> None:
+    robot, q = cube_at_rest()
+    depth, dt, beta = 0.002, 1e-3, 0.2
+    contacts = [Contact("cube", c.placement, mu=MU, penetration=depth) for c in cube_corners()]
+    zero = np.zeros(6)
+    sol = tc.unilateral(robot, q, zero, zero, contacts, dt=dt, stabilization=beta, tolerance=PGS_TOL)
+    assert sol.converged and np.isclose(vel(sol)[2], beta * depth / dt, atol=1e-9)  # σ_n = β depth / dt
+    with pytest.raises(InvalidArgument):
+        tc.unilateral(robot, q, zero, zero, contacts, stabilization=beta)  # acceleration level
 
 
 def test_pgs_equals_bilateral_when_every_foot_sticks() -> None:
@@ -476,6 +497,10 @@ def test_bad_inputs_raise_typed_errors() -> None:
         tc.bilateral(robot, q, v, tau, cs, baumgarte=(-1.0, 0.0))
     with pytest.raises(InvalidArgument):
         tc.unilateral(robot, q, v, tau, cs, mu=-0.1)
+    with pytest.raises(InvalidArgument):  # a unilateral point contact needs μ
+        tc.unilateral(robot, q, v, tau, cube_corners(None))
+    with pytest.raises(InvalidArgument):
+        tc.jacobian(robot, q, [Contact("cube", other="root_joint")])  # the same joint on both sides
     with pytest.raises(InvalidArgument):
         tc.unilateral(robot, q, v, tau, cs, max_iterations=0)
     with pytest.raises(InvalidArgument):
