@@ -594,6 +594,7 @@ class Simulator:
     ) -> tuple[np.ndarray, ContactPoints, int, bool, float, str]:
         soft = _model_function("soft")
         opts = self.options
+        raw = _touching(raw)  # these models have no gap: only the points that touch or overlap
         K = len(raw.key)
         if K == 0:
             return self._free(q, v, tau), _no_contacts(), 0, True, 0.0, "no contact"
@@ -617,6 +618,7 @@ class Simulator:
     ) -> tuple[np.ndarray, ContactPoints, int, bool, float, str]:
         relaxed = _model_function("relaxed")
         opts = self.options
+        raw = _touching(raw)  # these models have no gap: only the points that touch or overlap
         K = len(raw.key)
         if K == 0:
             return self._free(q, v, tau), _no_contacts(), 0, True, 0.0, "no contact"
@@ -630,6 +632,9 @@ class Simulator:
             regularization=opts.regularization,
             cone=opts.solver,
             dt=opts.dt,
+            tolerance=opts.tolerance,
+            max_iterations=opts.max_iterations,
+            stabilization=opts.stabilization,
         )
         assert sol.velocity is not None
         return (
@@ -788,6 +793,25 @@ def _contact_jacobian(J_world: np.ndarray, mask: np.ndarray, raw: RawContacts) -
     J = (A.reshape(3 * K, 6) @ J_world).reshape(K, 3, -1)
     J *= (mask[raw.joint] - mask[raw.other_joint])[:, None, :]
     return J.reshape(3 * K, -1)
+
+
+def _touching(raw: RawContacts) -> RawContacts:
+    """The detected points that touch or overlap (penetration ≥ 0), without those apart within the margin."""
+    keep = np.flatnonzero(raw.penetration >= 0.0)
+    if len(keep) == len(raw.key):
+        return raw
+    return RawContacts(
+        raw.frame[keep],
+        raw.joint[keep],
+        raw.other[keep],
+        raw.other_joint[keep],
+        raw.point[keep],
+        raw.normal[keep],
+        raw.penetration[keep],
+        raw.mu[keep],
+        raw.pair[keep],
+        [raw.key[i] for i in keep],
+    )
 
 
 def _points(raw: RawContacts, forces: np.ndarray, mus: np.ndarray) -> ContactPoints:
