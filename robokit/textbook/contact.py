@@ -7,7 +7,8 @@ Same names and signatures as :mod:`robokit.contact`; each function returns a
 
 - a point contact (3 rows) constrains the point C = ``frame`` ∘ ``placement``; its rows are
   J_c = R_cᵀ (J_C − J_O), J_C the 3 × nv linear Jacobian of the point C with world axes, J_O that of the point
-  of the other side coincident with C (zero for the world), R_c = [t₁ t₂ n] = :func:`robokit._conventions.contact_rotation` (``normal``), so that
+  of the other side coincident with C (zero for the world), R_c = [t₁ t₂ n] =
+  :func:`robokit._conventions.contact_rotation` (``normal``), so that
   λ = [λ_t1, λ_t2, λ_n] and λ_n > 0 pushes ``frame``'s body along +n;
 - a frame contact (6 rows, a weld) has J_c = the LOCAL 6 × nv Jacobian of C minus, for a body–body contact,
   the motion of ``other`` expressed at C; λ = [f; τ] in C's axes;
@@ -29,7 +30,8 @@ projected Gauss–Seidel on its De Saxcé fixed point [De Saxcé, Feng 1998] wit
 second-order (Coulomb) cone [Acary, Brogliato 2008].
 
 Only joints whose motion subspace Sᵢ is constant in the child frame have a drift here (revolute, prismatic,
-helical, spherical, planar, translation, free-flyer; :data:`robokit.textbook.dynamics.CONSTANT_SUBSPACE_JOINTS`).
+helical, spherical, planar, translation, free-flyer:
+:data:`robokit.textbook.dynamics.CONSTANT_SUBSPACE_JOINTS`).
 
 Cost, n = nv, d the depth of the tree, m the rows of J_c: J_c and γ_c O(n d); the tree Cholesky O(n d²);
 G_c by it O(m n d + m² n) against O(n³ + m n²) for the dense route (M⁻¹ by a dense solve).
@@ -130,8 +132,8 @@ def _forward_pass(robot: Robot, q: np.ndarray, v: np.ndarray | None) -> _Pass:
         jm = model.joints[i]
         if v is not None and jm.shortname() not in CONSTANT_SUBSPACE_JOINTS:
             raise UnsupportedJoint(
-                f"robokit.textbook.contact: joint {model.names[i]!r} is a {jm.shortname()}: its Sᵢ depends on "
-                "qᵢ (the bias Ṡᵢ q̇ᵢ of γ_c is not implemented here); use robokit.contact instead"
+                f"robokit.textbook.contact: joint {model.names[i]!r} is a {jm.shortname()}: its Sᵢ "
+                "depends on qᵢ (the bias Ṡᵢ q̇ᵢ of γ_c is not implemented here); use robokit.contact instead"
             )
         K, S = _joint_kinematics(jm, q[jm.idx_q : jm.idx_q + jm.nq])
         lam = model.parents[i]
@@ -178,8 +180,8 @@ def _sides(robot: Robot, fp: _Pass, contacts: tuple[Contact, ...]) -> list[_Side
             other, oMo = fo.parentJoint, fp.oMi[fo.parentJoint] @ fo.placement.homogeneous
             if other == fr.parentJoint:
                 raise InvalidArgument(
-                    f"contact {c.name or c.frame!r}: its frame and its other side {c.other!r} are on the same "
-                    "joint, so they cannot move relative to each other"
+                    f"contact {c.name or c.frame!r}: its frame and its other side {c.other!r} are on the "
+                    "same joint, so they cannot move relative to each other"
                 )
         oMa = oMc if c.anchor is None else oMo @ c.anchor.homogeneous
         out.append(_Side(c, fr.parentJoint, oMc, other, oMa))
@@ -222,8 +224,8 @@ def _drift_rows(fp: _Pass, side: _Side) -> np.ndarray:
         p = side.oMc[:3, 3]
         a = _point_acceleration(fp, side.joint, p)
         if side.other > 0:
-            # d/dt v_O(p_C(t)) with v_O(p) = v⁰_O + ω_O × p: the material acceleration of the point of O at p_C
-            # plus ω_O × (ṗ_C − v_O(p_C)), since the coincident point slides with C
+            # d/dt v_O(p_C(t)) with v_O(p) = v⁰_O + ω_O × p: the material acceleration of the point of O
+            # at p_C plus ω_O × (ṗ_C − v_O(p_C)), since the coincident point slides with C
             nu1, nu2 = fp.nu[side.joint], fp.nu[side.other]
             w2 = nu2[3:]
             slip = nu1[:3] + np.cross(nu1[3:], p) - nu2[:3] - np.cross(w2, p)
@@ -250,7 +252,7 @@ def _error_rows(side: _Side) -> np.ndarray:
     return _log6(aMc[:3, :3], aMc[:3, 3])
 
 
-# -- validation ------------------------------------------------------------------------------------------------
+# -- validation ----------------------------------------------------------------------------------------------
 
 
 def _contacts(robot: Robot, contacts: Any, mu: float | None = None) -> tuple[Contact, ...]:
@@ -290,15 +292,15 @@ def _time_step(dt: Any) -> float | None:
     return None if dt is None else _validate.scalar(dt, "dt", positive=True)
 
 
-# -- §5.4.2: J_c, γ_c, the position error -----------------------------------------------------------------------
+# -- §5.4.2: J_c, γ_c, the position error --------------------------------------------------------------------
 
 
 def jacobian(robot: Robot, q: Any, contacts: Sequence[Contact]) -> np.ndarray:
     """J_c(q) ``(m, nv)``: the rows of every contact stacked in order, each in its contact frame (§5.4.1: the
     Jacobian of the contact function c(q), J_c q̇ = ċ).
 
-    Point contact: R_cᵀ (J_C − J_O), J_C = ⁰J_lin − [p_C]ₓ ⁰J_ang the linear Jacobian of the point C with world
-    axes (⁰J the spatial Jacobian of its body, [Murray, Li, Sastry 1994] §3.4, as in
+    Point contact: R_cᵀ (J_C − J_O), J_C = ⁰J_lin − [p_C]ₓ ⁰J_ang the linear Jacobian of the point C with
+    world axes (⁰J the spatial Jacobian of its body, [Murray, Li, Sastry 1994] §3.4, as in
     :func:`robokit.textbook.kinematics.frame_jacobian`), J_O the same for the other body's point at p_C. Frame
     contact: Ad(⁰M_C)⁻¹ (⁰J₁ − ⁰J₂), the LOCAL Jacobian of C minus the other body's motion at C.
 
@@ -369,13 +371,13 @@ def gap(robot: Robot, q: Any, contacts: Sequence[Contact]) -> np.ndarray:
     )
 
 
-# -- §5.4.3: the Delassus matrix, by the tree's Cholesky factorisation ------------------------------------------
+# -- §5.4.3: the Delassus matrix, by the tree's Cholesky factorisation ---------------------------------------
 
 
 def _dof_parents(robot: Robot) -> list[int]:
-    """λ(k) for each velocity coordinate k (−1: none): the previous coordinate of the same joint, else the last
-    coordinate of the parent joint — the expanded parent array of [Featherstone 2008] §6.5, with which M(q)
-    has M_kj = 0 unless one of k, j is an ancestor of the other."""
+    """λ(k) for each velocity coordinate k (−1: none): the previous coordinate of the same joint, else the
+    last coordinate of the parent joint — the expanded parent array of [Featherstone 2008] §6.5, with which
+    M(q) has M_kj = 0 unless one of k, j is an ancestor of the other."""
     model = robot.model
     parent = [-1] * model.nv
     for i in range(1, model.njoints):
@@ -478,7 +480,8 @@ def delassus(
       (:func:`_tree_cholesky`, O(n d²)), W = L⁻ᵀ J_cᵀ by sparse back substitution (O(m n d)), G_c = Wᵀ W
       (O(m² n)), symmetric positive semi-definite by construction. (The notes write M = L Lᵀ and W = L⁻¹ J_cᵀ;
       factoring from the leaves gives the transpose, with no fill-in.)
-    - ``"dense"``: M from the CRBA, M⁻¹ J_cᵀ by a dense solve (O(n³ + m n²)), G_c = J_c (M⁻¹ J_cᵀ), symmetrised.
+    - ``"dense"``: M from the CRBA, M⁻¹ J_cᵀ by a dense solve (O(n³ + m n²)), G_c = J_c (M⁻¹ J_cᵀ),
+      symmetrised.
 
     Raises:
         InvalidArgument: a bad method, damping < 0, contacts as in :func:`jacobian`.
@@ -584,7 +587,7 @@ def soft(
     )
 
 
-# -- §5.4: rigid bilateral contacts ------------------------------------------------------------------------------
+# -- §5.4: rigid bilateral contacts --------------------------------------------------------------------------
 
 
 def _gains(baumgarte: Any) -> tuple[float, float]:
@@ -617,7 +620,7 @@ def bilateral(
     dt: float | None = None,
 ) -> ContactSolution:
     """Rigid bilateral contacts (§5.4): the least-action problem (5.4.2), min ½‖q̈ − q̈_f‖²_M s.t.
-    J_c q̈ + γ_c = −K_p e − K_d J_c q̇ (Baumgarte's drift correction, e = :func:`position_error`).
+    J_c q̈ + γ_c = −K_p e − K_d J_c q̇ (the drift correction of [Baumgarte 1972], e = :func:`position_error`).
 
     - ``"kkt"``: its KKT conditions (5.4.3)–(5.4.4) as the one linear system (5.4.5),
       K(q) [q̈; −λ] = [M q̈_f; −γ_c − K_p e − K_d J_c q̇], K = [[M, J_cᵀ], [J_c, 0]], solved densely.
@@ -711,7 +714,7 @@ def bilateral(
     )
 
 
-# -- §5.5.1: rigid unilateral contacts, the NCP by projected Gauss–Seidel ----------------------------------------
+# -- §5.5.1: rigid unilateral contacts, the NCP by projected Gauss–Seidel ------------------------------------
 
 
 def _project_cone(lam: np.ndarray, mu: float) -> np.ndarray:
@@ -769,7 +772,8 @@ def unilateral(
         λ_i ← λ_i − G_ii⁺ σ_i                                       (frame contact: the block solved exactly)
 
     with :func:`_project_cone` the exact projection onto the second-order cone. It stops when one sweep
-    moves no λ_i by more than ``tolerance`` · max(1 N, ‖λ‖∞) (impulses: dt times that), or after ``max_iterations`` sweeps
+    moves no λ_i by more than ``tolerance`` · max(1 N, ‖λ‖∞) (impulses: dt times that), or after
+    ``max_iterations`` sweeps
     (``converged=False``, ``reason="max_iterations"``). Then q̈ = q̈_f + M⁻¹ J_cᵀ λ.
 
     With ``dt`` the velocity (impulse) level: a = J_c v_f (v_f = q̇ + dt q̈_f), λ the impulses p, and

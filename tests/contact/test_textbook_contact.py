@@ -205,7 +205,7 @@ def test_position_error_and_gap() -> None:
         tc.gap(robot, q, [weld])
 
 
-# -- (ii) the Delassus matrix ----------------------------------------------------------------------------------
+# -- (ii) the Delassus matrix --------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("case", ["solo12", "chain", "talos"])
@@ -324,7 +324,8 @@ def test_bilateral_baumgarte_and_velocity_level() -> None:
 
 
 def test_redundant_contacts_take_the_proximal_route() -> None:
-    """A cube on four corners: 12 rows on 6 DoF, J_c rank 6; the forces are the minimum-norm ones, m g / 4 each."""
+    """A cube on four corners: 12 rows on 6 DoF, J_c rank 6; the forces are the minimum-norm ones, m g / 4
+    each."""
     robot, q = cube_at_rest()
     v, tau = np.zeros(6), np.zeros(6)
     contacts = cube_corners(None)
@@ -349,7 +350,7 @@ def test_inconsistent_constraints_are_reported_not_raised() -> None:
         assert np.all(np.isfinite(acc(sol))) and np.all(np.isfinite(sol.forces))
 
 
-# -- (iv) unilateral contacts: PGS on the NCP -------------------------------------------------------------------
+# -- (iv) unilateral contacts: PGS on the NCP ----------------------------------------------------------------
 
 
 @pytest.mark.parametrize("dt", [None, 1e-3])
@@ -524,7 +525,7 @@ def test_pgs_reports_non_convergence() -> None:
     assert np.all(np.isfinite(sol.forces))
 
 
-# -- cross-checks against the fast path (robokit.contact), once it is there ---------------------------------------
+# -- cross-checks against the fast path (robokit.contact), once it is there ----------------------------------
 
 
 def fast(name: str) -> Any:
