@@ -1,5 +1,12 @@
-"""Errata of Chapter 5, §5 (introduction), §5.1 (physical equations), §5.2 (contact forces) and §5.6 (inverse
-dynamics: the objective's gains), found by computation.
+"""Errata of Chapter 5, §5 (introduction), §5.1 (physical equations), §5.2 (contact forces), §5.3 (soft
+contact), §5.4 (rigid bilateral contacts), §5.5 (unilateral and relaxed contacts) and §5.6 (inverse dynamics),
+found by computation.
+
+§5.3–5.6 are measured on Pinocchio's contact dynamics (``pin.forwardDynamics`` with the feet's J_c and γ_c,
+``pin.ADMMConstraintSolver`` for the NCP), ProxSuite (the relaxed QP), ``pin.log6`` / ``pin.Jlog6`` and
+closed forms, on solo12's four point feet and on free boxes built here. Checked and right as printed there (no
+erratum): (5.4.3)–(5.4.5), q̈ = q̈_f + M⁻¹J_cᵀλ_c and λ_c = −G_c⁻¹a_{c,f} (the Lagrangian's sign aside); the
+primal of §5.4.4; "a trampoline … a very low d to allow the robot to bounce back"; the NCP's non-convexity.
 
 The ``printed_*`` functions transcribe what §5–5.2 and §5.6 print, in plain numpy on Pinocchio's kinematics; the
 ``corrected_*`` functions are the corrections. Each erratum of :data:`ERRATA` measures both against a ground
@@ -461,6 +468,424 @@ def task_space_acceleration(
 
 
 # ---------------------------------------------------------------------------------------------------------
+# §5.3–5.6: scenes and contact quantities by Pinocchio (J_c, γ_c, G_c, a_{c,f})
+# ---------------------------------------------------------------------------------------------------------
+
+_FEET = ("FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT")
+_GRAVITY = 9.81
+
+
+@functools.cache
+def _solo12() -> robokit.Robot:
+    """solo12's kinematics and inertias (example-robot-data's URDF on a free-flyer, no meshes)."""
+    from robokit.errata.chapter3 import _robot
+
+    return _robot("solo12")
+
+
+def _point_contacts(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, frames: list[int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """J_c (3k, nv) and γ_c = J̇_c q̇ (3k,) of point contacts at the origins of ``frames`` (world-aligned axes,
+    normal z): the linear rows of the LOCAL_WORLD_ALIGNED frame Jacobians and the classical accelerations of
+    the points at q̈ = 0, by Pinocchio."""
+    pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    J = np.vstack([pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:3] for f in frames])
+    gamma = np.concatenate(
+        [pin.getFrameClassicalAcceleration(model, data, f, pin.LOCAL_WORLD_ALIGNED).linear for f in frames]
+    )
+    return J, gamma
+
+
+def _mass_matrix(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    M = pin.crba(model, model.createData(), q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def _solo12_state(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A random state of solo12 near its standing pose q0: joints q0 + N(0, 0.3²), base orientation turned by
+    N(0, 0.2²) rad, q̇ ~ N(0, 1), τ ~ N(0, 2²) [N·m]."""
+    robot = _solo12()
+    model = robot.model
+    q = robot.q0.copy()
+    q[7:] += rng.normal(scale=0.3, size=model.nq - 7)
+    q = pin.integrate(model, q, np.concatenate([np.zeros(3), rng.normal(scale=0.2, size=3), np.zeros(12)]))
+    return q, rng.normal(size=model.nv), rng.normal(scale=2.0, size=model.nv)
+
+
+def _box(mass: float, sides: np.ndarray) -> tuple[pin.Model, int]:
+    """A free rigid box (free-flyer joint, body frame at its centre) and its joint id."""
+    model = pin.Model()
+    jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "box")
+    model.appendBodyToJoint(jid, pin.Inertia.FromBox(mass, *sides), pin.SE3.Identity())
+    return model, jid
+
+
+def _corners(sides: np.ndarray) -> np.ndarray:
+    """The 8 corners of a box of ``sides`` centred at its origin (8, 3)."""
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    return signs * np.asarray(sides) / 2.0
+
+
+def _box_contact_problem(
+    model: pin.Model,
+    jid: int,
+    R: np.ndarray,
+    points: np.ndarray,
+    push: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """G_c and a_{c,f} of point contacts at the box points ``points`` (k, 3) (body frame), the box at rest
+    (q̇ = 0) with orientation R, its lowest contact point on the plane z = 0, gravity and a horizontal push
+    (3,) [N] at its centre: G_c = J_c M⁻¹ J_cᵀ (``pin.computeMinverse``), a_{c,f} = J_c q̈_f (γ_c = 0 at rest,
+    q̈_f = ``pin.aba``)."""
+    lowest = points[np.argmin((points @ R.T)[:, 2])]
+    q = np.concatenate([-R @ lowest, pin.Quaternion(R).coeffs()])
+    frames = [
+        model.addFrame(pin.Frame(f"c{i}", jid, pin.SE3(np.eye(3), p), pin.FrameType.OP_FRAME))
+        for i, p in enumerate(points)
+    ]
+    data = model.createData()
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[jid] = pin.Force(R.T @ push, np.zeros(3))
+    qdd_f = pin.aba(model, data, q, np.zeros(6), np.zeros(6), fext).copy()
+    J, _ = _point_contacts(model, data, q, np.zeros(6), frames)
+    G = J @ pin.computeMinverse(model, model.createData(), q) @ J.T
+    return 0.5 * (G + G.T), J @ qdd_f
+
+
+def _pinocchio_ncp(G: np.ndarray, a: np.ndarray, mu: float) -> np.ndarray:
+    """The NCP of §5.5.1 (Signorini, Coulomb's cone, De Saxcé's correction) on (G_c, a_{c,f}) by Pinocchio's
+    ``ADMMConstraintSolver`` (tolerances 1e-13), for k = len(a)/3 point contacts with friction μ. Returns λ."""
+    k = len(a) // 3
+    model, jid = _box(1.0, np.ones(3))
+    cms = pin.StdVec_ConstraintModel()
+    for _ in range(k):  # the constraint models only carry the cones: G_c and a_{c,f} are passed explicitly
+        cm = pin.PointContactConstraintModel(model, 0, pin.SE3.Identity(), jid, pin.SE3.Identity())
+        cm.setFriction(mu)
+        cms.append(pin.ConstraintModel(cm))
+    cds = pin.StdVec_ConstraintData([cm.createData() for cm in cms])
+    settings = pin.ADMMSolverSettings()
+    settings.absolute_feasibility_tol = settings.relative_feasibility_tol = 1e-13
+    settings.absolute_complementarity_tol = settings.relative_complementarity_tol = 1e-13
+    settings.max_iterations = 10000
+    result = pin.ADMMSolverResult()
+    pin.ADMMConstraintSolver(len(a)).solve(
+        pin.DelassusOperatorDense(np.array(G)), np.array(a), cms, cds, settings, result
+    )
+    return np.array(result.retrieveConstraintImpulses())
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.3 soft contact: the largest stable step of semi-implicit Euler
+# ---------------------------------------------------------------------------------------------------------
+
+
+def soft_contact_force(
+    p: np.ndarray, p_dot: np.ndarray, k: float, b: float, clamp: bool = True
+) -> np.ndarray:
+    """(5.3.1) λ_c = max(−k p − b ṗ, 0) (``clamp=False``: the spring-damper −k p − b ṗ without the max).
+
+    p the penetration coordinate [m] (p < 0 inside the ground), ṗ [m/s], stiffness k [N/m], damping b
+    [N·s/m]; arrays broadcast.
+    """
+    force = -k * np.asarray(p) - b * np.asarray(p_dot)
+    return np.maximum(force, 0.0) if clamp else force
+
+
+def linear_stable_step(mass: float, k: float, b: float) -> float:
+    """The largest step h of semi-implicit Euler (q̇ ← q̇ + h q̈, q ← q + h q̇) stable on m p̈ = −k p − b ṗ: the
+    spectral radius of its step matrix (``numpy.linalg.eigvals``) ≤ 1, by bisection to 1e-12 relative."""
+
+    def radius(h: float) -> float:
+        A = np.array([[1.0, h], [0.0, 1.0]]) @ np.array([[1.0, 0.0], [-h * k / mass, 1.0 - h * b / mass]])
+        return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+    lo, hi = 0.0, 4.0 * math.sqrt(mass / k)
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if radius(mid) <= 1.0 + 1e-12 else (lo, mid)
+    return lo
+
+
+def soft_drop_stable_step(
+    mass: float, k: float, b: float, steps: np.ndarray, clamp: bool = True, n: int = 4000
+) -> float:
+    """The largest of ``steps`` h at which a mass dropped on a soft floor (5.3.1) under gravity comes to rest:
+    semi-implicit Euler, n steps from 2 cm above the floor at rest, every h of ``steps`` simulated at once;
+    stable when the energy above that of rest has dropped below 1e-3 of its initial value. ``clamp=False``
+    drops the max (a spring that also pulls). Returns the largest stable h before the first unstable one
+    (0.0 if the first is unstable)."""
+    h = np.asarray(steps, dtype=float)
+    p, v = np.full(h.shape, 0.02), np.zeros(h.shape)
+
+    def energy(p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        inside = np.minimum(p, 0.0) if clamp else p
+        return 0.5 * mass * v * v + mass * _GRAVITY * p + 0.5 * k * inside * inside
+
+    rest_p = -mass * _GRAVITY / k
+    e_rest = float(energy(np.array(rest_p), np.array(0.0)))
+    e0 = energy(p, v) - e_rest
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(n):
+            v = v + h * (soft_contact_force(p, v, k, b, clamp) / mass - _GRAVITY)
+            p = p + h * v
+        stable = np.isfinite(p) & (energy(p, v) - e_rest < 1e-3 * e0)
+    unstable = np.flatnonzero(~stable)
+    last = (unstable[0] if unstable.size else len(h)) - 1
+    return float(h[last]) if last >= 0 else 0.0
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.4.2 the Lagrangian of (5.4.2), §5.4.4 the dual problem
+# ---------------------------------------------------------------------------------------------------------
+
+
+def printed_lagrangian(
+    M: np.ndarray, J: np.ndarray, gamma: np.ndarray, qdd_f: np.ndarray, qdd: np.ndarray, lam: np.ndarray
+) -> float:
+    """§5.4.2 as printed: ℒ(q̈, λ_c) = ½‖q̈ − q̈_f‖²_M + λ_cᵀ(J_c q̈ + γ_c)."""
+    d = np.asarray(qdd) - qdd_f
+    return float(0.5 * d @ M @ d + np.asarray(lam) @ (J @ qdd + gamma))
+
+
+def lagrangian(
+    M: np.ndarray, J: np.ndarray, gamma: np.ndarray, qdd_f: np.ndarray, qdd: np.ndarray, lam: np.ndarray
+) -> float:
+    """The Lagrangian whose stationarity is (5.4.3)–(5.4.5) with λ_c the contact force of §5.2 (M q̈ + C + G =
+    τ + J_cᵀλ_c): ℒ = ½‖q̈ − q̈_f‖²_M − λ_cᵀ(J_c q̈ + γ_c)."""
+    d = np.asarray(qdd) - qdd_f
+    return float(0.5 * d @ M @ d - np.asarray(lam) @ (J @ qdd + gamma))
+
+
+def gradient(fun: Callable[[np.ndarray], float], x: np.ndarray, step: float = 1.0) -> np.ndarray:
+    """∇fun(x) by central differences (exact up to rounding on a quadratic, whatever the step)."""
+    x = np.asarray(x, dtype=float)
+    out = np.empty_like(x)
+    for i in range(x.size):
+        e = np.zeros_like(x)
+        e[i] = step
+        out[i] = (fun(x + e) - fun(x - e)) / (2.0 * step)
+    return out
+
+
+def printed_dual_objective(G: np.ndarray, a: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """§5.4.4 as printed: −½(G_c λ_c + 2λ_cᵀa_{c,f}), a vector G_c λ_c (m,) plus a scalar 2λ_cᵀa_{c,f} (numpy
+    adds the scalar to every entry). Returns an array (m,): not an objective one can maximise."""
+    lam = np.asarray(lam, dtype=float)
+    return np.asarray(-0.5 * (G @ lam + 2.0 * (lam @ a)))
+
+
+def dual_objective(G: np.ndarray, a: np.ndarray, lam: np.ndarray) -> float:
+    """The dual of (5.4.2): −(½λ_cᵀG_cλ_c + λ_cᵀa_{c,f}), maximised by λ_c = −G_c⁻¹a_{c,f}, with the primal's
+    optimal value ½‖q̈ − q̈_f‖²_M as its maximum (strong duality)."""
+    lam = np.asarray(lam, dtype=float)
+    return float(-(0.5 * lam @ G @ lam + lam @ a))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.5.1 the contact problem of one point contact
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _contact_objective(G: np.ndarray, a: np.ndarray, lam: np.ndarray) -> float:
+    return float(0.5 * lam @ G @ lam + a @ lam)
+
+
+def _circle_argmin(fun: Callable[[float], float]) -> float:
+    """argmin of a smooth 2π-periodic function: a 720-point grid, then a bounded scalar search (xatol 1e-13)."""
+    from scipy.optimize import minimize_scalar
+
+    grid = np.linspace(0.0, 2.0 * np.pi, 721)
+    i = int(np.argmin([fun(t) for t in grid]))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, 720)]
+    return float(minimize_scalar(fun, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13}).x)
+
+
+def printed_contact_problem(
+    G: np.ndarray, a: np.ndarray, mu: float, reading: str = "signorini"
+) -> np.ndarray:
+    """§5.5.1's contact problem as printed for one point contact (λ = [λ_x, λ_y, λ_n]): min ½λᵀG_cλ +
+    λᵀa_{c,f} subject to Coulomb's cone ‖λ_T‖ ≤ μλ_n and (``reading="signorini"``) Signorini's 0 ≤ λ_n ⊥ a_n
+    ≥ 0 with a = G_cλ + a_{c,f}, or (``reading="cone"``) the cone alone (the minimisation the print puts
+    first, as a convex problem). Solved exactly: the Signorini branches (λ = 0 if a_{c,f,n} ≥ 0; the closed
+    contact a_n = 0 on which λ_n is affine in λ_T, the cone an ellipse), the cone's interior or its surface, each
+    a one-dimensional search on a circle. Returns the minimiser λ (3,)."""
+    G, a = np.asarray(G, dtype=float), np.asarray(a, dtype=float)
+    if reading == "cone":
+        lam = -np.linalg.solve(G, a)
+        if np.linalg.norm(lam[:2]) <= mu * lam[2]:
+            return np.asarray(lam)
+
+        def ray(t: float) -> np.ndarray:
+            d = np.array([mu * math.cos(t), mu * math.sin(t), 1.0])
+            return max(0.0, -(d @ a) / (d @ G @ d)) * d
+
+        return ray(_circle_argmin(lambda t: _contact_objective(G, a, ray(t))))
+    if reading != "signorini":
+        raise InvalidArgument(f"reading must be 'signorini' or 'cone', got {reading!r}")
+    candidates = [np.zeros(3)] if a[2] >= 0.0 else []
+    P = np.array([[1.0, 0.0], [0.0, 1.0], [-G[2, 0] / G[2, 2], -G[2, 1] / G[2, 2]]])  # λ on a_n = 0
+    o = np.array([0.0, 0.0, -a[2] / G[2, 2]])
+    lam = P @ np.linalg.solve(P.T @ G @ P, -P.T @ (G @ o + a)) + o
+    if lam[2] >= 0.0 and np.linalg.norm(lam[:2]) <= mu * lam[2]:
+        candidates.append(lam)
+    elif a[2] < 0.0:
+
+        def rim(t: float) -> np.ndarray:  # ‖λ_T‖ = μλ_n on a_n = 0
+            u = np.array([math.cos(t), math.sin(t)])
+            rho = -mu * a[2] / (G[2, 2] + mu * G[2, :2] @ u)
+            return np.asarray(P @ (rho * u) + o)
+
+        candidates.append(rim(_circle_argmin(lambda t: _contact_objective(G, a, rim(t)))))
+    return min(candidates, key=lambda x: _contact_objective(G, a, x))
+
+
+def coulomb_contact(G: np.ndarray, a: np.ndarray, mu: float) -> np.ndarray:
+    """The NCP of one point contact (Signorini, Coulomb's law with De Saxcé's correction), solved from the law:
+    sticking λ = −G_c⁻¹a_{c,f} if it lies in the cone; else sliding, a_n = 0 and λ_T = −μλ_n σ_T/‖σ_T‖ (the
+    friction opposes the sliding σ_T = (G_cλ + a_{c,f})_T): a root in the sliding direction's angle θ,
+    λ = λ_n [−μ cos θ, −μ sin θ, 1] (``scipy.optimize.brentq`` on a 720-point bracket). Returns λ (3,) (the
+    sliding root of largest λ_n if there are several; zeros if a_{c,f,n} ≥ 0 and the contact opens)."""
+    from scipy.optimize import brentq
+
+    G, a = np.asarray(G, dtype=float), np.asarray(a, dtype=float)
+    lam = -np.linalg.solve(G, a)
+    if lam[2] >= 0.0 and np.linalg.norm(lam[:2]) <= mu * lam[2]:
+        return np.asarray(lam)
+    if a[2] >= 0.0:
+        return np.zeros(3)
+
+    def force(t: float) -> np.ndarray:
+        w = np.array([-mu * math.cos(t), -mu * math.sin(t), 1.0])
+        return np.asarray(w * (-a[2] / (G[2] @ w)))
+
+    def misalignment(t: float) -> float:
+        s = G @ force(t) + a
+        return math.cos(t) * s[1] - math.sin(t) * s[0]
+
+    grid = np.linspace(0.0, 2.0 * np.pi, 721)
+    values = [misalignment(t) for t in grid]
+    roots = []
+    for i in range(720):
+        if values[i] * values[i + 1] <= 0.0:
+            t = brentq(misalignment, grid[i], grid[i + 1], xtol=1e-15)
+            f, u = force(t), np.array([math.cos(t), math.sin(t)])
+            if f[2] > 0.0 and u @ (G @ f + a)[:2] > 0.0:
+                roots.append(f)
+    return max(roots, key=lambda f: float(f[2])) if roots else np.zeros(3)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.5.2 the relaxed problem
+# ---------------------------------------------------------------------------------------------------------
+
+
+def pyramid(mu: float, k: int) -> np.ndarray:
+    """The linearised friction cone of k point contacts: C λ ≥ 0 for μλ_n ± λ_x ≥ 0, μλ_n ± λ_y ≥ 0 (4k, 3k)."""
+    block = np.array([[1.0, 0.0, mu], [-1.0, 0.0, mu], [0.0, 1.0, mu], [0.0, -1.0, mu]])
+    return np.kron(np.eye(k), block)
+
+
+def relaxed_forces(G: np.ndarray, a: np.ndarray, R: np.ndarray, mu: float) -> np.ndarray:
+    """§5.5.2's relaxed problem without the complementarity line (as its text says): min ½λᵀ(G_c + R)λ +
+    λᵀa_{c,f} over the friction pyramid, a convex QP solved by ProxSuite (eps_abs 1e-12). Returns λ."""
+    import proxsuite
+
+    k = len(a) // 3
+    C = pyramid(mu, k)
+    result = proxsuite.proxqp.dense.solve(
+        H=np.asarray(G + R, dtype=float),
+        g=np.asarray(a, dtype=float),
+        C=C,
+        l=np.zeros(4 * k),
+        u=np.full(4 * k, 1e20),
+        eps_abs=1e-12,
+        eps_rel=0.0,
+    )
+    return np.asarray(result.x)
+
+
+def printed_relaxed_violation(lam: np.ndarray, sigma: np.ndarray, mu: float) -> float:
+    """The violation of §5.5.2's relaxed problem as printed, at forces λ with contact accelerations σ = G_cλ +
+    a_{c,f}: its lines ‖λ_T‖ ≤ μλ_n and 0 ≤ λ_n ⊥ a_n ≥ 0 per contact, max over the contacts of
+    max(‖λ_T‖ − μλ_n, −λ_n, −a_n, |λ_n a_n| / max(λ_n, 1e-300)) [m/s² for the last three] — the complementarity
+    line measured as the normal acceleration a_n of a contact that pushes."""
+    lam, sigma = np.asarray(lam).reshape(-1, 3), np.asarray(sigma).reshape(-1, 3)
+    worst = 0.0
+    for (lx, ly, ln), (_, _, an) in zip(lam, sigma, strict=True):
+        worst = max(worst, math.hypot(lx, ly) - mu * ln, -ln, -an, abs(ln * an) / max(ln, 1e-300))
+    return worst
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.6 the error of (5.6.1) and its rate; the problem's constraints
+# ---------------------------------------------------------------------------------------------------------
+
+
+def printed_error_rate(v: np.ndarray, v_star: np.ndarray) -> np.ndarray:
+    """§5.6 as printed: ė = v − v* (the twists of M and M*, each in its own local frame) (6,)."""
+    return np.asarray(v, dtype=float) - np.asarray(v_star, dtype=float)
+
+
+def error_rate(M: pin.SE3, M_star: pin.SE3, v: np.ndarray, v_star: np.ndarray) -> np.ndarray:
+    """The rate of e = log₆(M*⁻¹M) (5.6.1) when M moves with body twist v and M* with body twist v*:
+    ė = Jlog₆(M*⁻¹M) (v − Ad_{M⁻¹M*} v*) (``pin.Jlog6``); = v − v* at e = 0 only."""
+    E = M_star.inverse() * M
+    return np.asarray(pin.Jlog6(E) @ (np.asarray(v) - E.inverse().action @ np.asarray(v_star)))
+
+
+def _tsid_solve(
+    M: np.ndarray,
+    h: np.ndarray,
+    Jc: np.ndarray,
+    gamma: np.ndarray,
+    Jt: np.ndarray,
+    target: np.ndarray,
+    constrained: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """min over x = (q̈, τ, λ_c) of ½‖J_t q̈ − target‖² subject to M q̈ + h = τ + J_cᵀλ_c (h = C + G), and, if
+    ``constrained``, J_c q̈ + γ_c = 0 and τ on the free-flyer's 6 rows = 0 (an unactuated base). The
+    minimum-norm solution of the KKT system (``numpy.linalg.lstsq``). Returns (q̈, τ, λ_c)."""
+    nv, m = M.shape[0], Jc.shape[0]
+    rows = [np.hstack([M, -np.eye(nv), -Jc.T])]
+    rhs = [-h]
+    if constrained:
+        rows += [
+            np.hstack([Jc, np.zeros((m, nv + m))]),
+            np.hstack([np.zeros((6, nv)), np.eye(nv)[:6], np.zeros((6, m))]),
+        ]
+        rhs += [-gamma, np.zeros(6)]
+    A, b = np.vstack(rows), np.concatenate(rhs)
+    n = 2 * nv + m
+    H = np.zeros((n, n))
+    H[:nv, :nv] = Jt.T @ Jt
+    g = np.zeros(n)
+    g[:nv] = -Jt.T @ target
+    K = np.block([[H + 1e-12 * np.eye(n), A.T], [A, np.zeros((A.shape[0], A.shape[0]))]])
+    x = np.linalg.lstsq(K, np.concatenate([-g, b]), rcond=None)[0][:n]
+    return x[:nv], x[nv : 2 * nv], x[2 * nv :]
+
+
+def printed_task_space_dynamics(
+    M: np.ndarray, h: np.ndarray, Jc: np.ndarray, gamma: np.ndarray, Jt: np.ndarray, target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """§5.6's problem as printed: min_{q̈, τ, λ_c} of the task error subject only to M q̈ + C + G = τ + J_cᵀλ_c
+    (the task J_t q̈ = target; τ free on all nv rows, no contact constraint). Returns (q̈, τ, λ_c), the
+    minimum-norm solution (the problem has a continuum of them)."""
+    return _tsid_solve(M, h, Jc, gamma, Jt, target, constrained=False)
+
+
+def task_space_dynamics(
+    M: np.ndarray, h: np.ndarray, Jc: np.ndarray, gamma: np.ndarray, Jt: np.ndarray, target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The corrected problem: the dynamics, plus the contacts held (J_c q̈ + γ_c = 0) and no torque on the
+    unactuated base (τ = Sᵀτ_a); friction cones and torque limits as inequalities are not needed here."""
+    return _tsid_solve(M, h, Jc, gamma, Jt, target, constrained=True)
+
+
+# ---------------------------------------------------------------------------------------------------------
 # Checks: each returns (printed_error, corrected_error)
 # ---------------------------------------------------------------------------------------------------------
 
@@ -659,6 +1084,191 @@ def _check_task_space_gains(rng: np.random.Generator) -> tuple[float, float]:
                 k4 = rate(x + h * k3)
                 x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
             out.append(np.linalg.norm(point(x[:2], np.zeros(2))[0] - p_star - profile) / np.linalg.norm(e0))
+    return min_error(printed), max_error(corrected)
+
+
+def _check_soft_stiffness(rng: np.random.Generator) -> tuple[float, float]:
+    mass = rng.uniform(0.5, 2.0)
+    zeta = rng.uniform(0.05, 0.2)
+    stiffnesses = 10.0 ** np.sort(rng.uniform([2.0, 4.0, 6.0], [2.5, 4.5, 6.5]))
+    limits: dict[bool, list[float]] = {True: [], False: []}
+    linear = []
+    for k in stiffnesses:
+        b = 2.0 * zeta * math.sqrt(k * mass)
+        h_lin = linear_stable_step(mass, k, b)  # the spring-damper without the max: eigenvalues of the step
+        linear.append(h_lin)
+        grid = h_lin * np.linspace(0.8, 1.1, 151)
+        for clamp, out in limits.items():  # the drop simulated with and without the max
+            out.append(soft_drop_stable_step(mass, k, b, grid, clamp))
+    logk = np.log(stiffnesses)
+    # printed: the stiffness is "because of the max function": without the max, the step limit would not
+    # shrink with k. Measured: the exponent s of h_max ∝ k^s without the max, |s|
+    printed = abs(float(np.polyfit(logk, np.log(limits[False]), 1)[0]))
+    # corrected: h_max ∝ k^(−½) with and without the max (simulated), as the eigenvalues say
+    corrected = [abs(float(np.polyfit(logk, np.log(h), 1)[0]) + 0.5) for h in (*limits.values(), linear)]
+    return printed, max_error(corrected)
+
+
+def _at_acceleration(
+    L: Callable[..., float],
+    M: np.ndarray,
+    J: np.ndarray,
+    gamma: np.ndarray,
+    qdd_f: np.ndarray,
+    lam: np.ndarray,
+    qdd: np.ndarray,
+) -> float:
+    return L(M, J, gamma, qdd_f, qdd, lam)
+
+
+def _check_lagrangian_sign(rng: np.random.Generator) -> tuple[float, float]:
+    robot = _solo12()
+    model, data = robot.model, robot.model.createData()
+    feet = [robot.frame_id(f) for f in _FEET]
+    printed: list[float] = []
+    corrected: list[float] = []
+    for _ in range(4):
+        q, v, tau = _solo12_state(rng)
+        J, gamma = _point_contacts(model, data, q, v, feet)
+        qdd = pin.forwardDynamics(model, data, q, v, tau, J, gamma, 0.0).copy()  # the truth: KKT by Pinocchio
+        lam = data.lambda_c.copy()  # the contact force: M q̈ + C + G = τ + J_cᵀλ_c
+        M, qdd_f = _mass_matrix(model, q), pin.aba(model, model.createData(), q, v, tau)
+        scale = np.linalg.norm(J.T @ lam)
+        for L, out in ((printed_lagrangian, printed), (lagrangian, corrected)):
+            grad = gradient(functools.partial(_at_acceleration, L, M, J, gamma, qdd_f, lam), qdd)
+            out.append(np.linalg.norm(grad) / scale)
+    return min_error(printed), max_error(corrected)
+
+
+def _check_dual_objective(rng: np.random.Generator) -> tuple[float, float]:
+    robot = _solo12()
+    model, data = robot.model, robot.model.createData()
+    feet = [robot.frame_id(f) for f in _FEET]
+    printed, corrected = [], []
+    for _ in range(4):
+        q, v, tau = _solo12_state(rng)
+        J, gamma = _point_contacts(model, data, q, v, feet)
+        qdd = pin.forwardDynamics(model, data, q, v, tau, J, gamma, 0.0).copy()
+        lam = data.lambda_c.copy()
+        M = _mass_matrix(model, q)
+        qdd_f = pin.aba(model, model.createData(), q, v, tau)
+        G = J @ np.linalg.solve(M, J.T)
+        a = J @ qdd_f + gamma
+        primal = 0.5 * (qdd - qdd_f) @ M @ (qdd - qdd_f)  # the primal's optimal value (strong duality)
+        printed.append(float(np.max(np.abs(printed_dual_objective(G, a, lam) - primal))) / primal)
+        # corrected: its maximum is the primal optimum, reached at Pinocchio's λ_c (gradient −(G λ + a) = 0)
+        corrected.append(
+            max(
+                abs(dual_objective(G, a, lam) - primal) / primal,
+                float(np.linalg.norm(G @ lam + a) / np.linalg.norm(a)),
+            )
+        )
+    return min_error(printed), max_error(corrected)
+
+
+def _box_on_corner(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, float]:
+    """G_c, a_{c,f} (3) and μ of a box of random size and mass resting on its lowest corner in a random
+    orientation, pushed horizontally at its centre, at rest: a contact that starts to slide."""
+    mass, sides = rng.uniform(0.5, 2.0), rng.uniform(0.1, 0.4, 3)
+    model, jid = _box(mass, sides)
+    push = np.zeros(3)
+    push[:2] = rng.normal(scale=2.0 * mass * _GRAVITY, size=2)
+    points = _corners(sides)
+    R = _random_rotation(rng)
+    lowest = points[np.argmin((points @ R.T)[:, 2])]
+    G, a = _box_contact_problem(model, jid, R, lowest[None, :], push)
+    return G, a, rng.uniform(0.3, 0.6)
+
+
+def _check_contact_problem(rng: np.random.Generator) -> tuple[float, float]:
+    readings: dict[str, list[float]] = {"signorini": [], "cone": []}
+    corrected: list[float] = []
+    sliding = 0
+    while sliding < 6:
+        G, a, mu = _box_on_corner(rng)
+        lam = _pinocchio_ncp(G, a, mu)  # the truth
+        sigma = G @ lam + a
+        if np.linalg.norm(sigma[:2]) < 1e-3 * np.linalg.norm(a) or lam[2] <= 0.0:
+            continue  # sticking or open: the printed problem agrees there; the entry is about sliding
+        sliding += 1
+        for reading, out in readings.items():
+            out.append(np.linalg.norm(printed_contact_problem(G, a, mu, reading) - lam) / np.linalg.norm(lam))
+        corrected.append(np.linalg.norm(coulomb_contact(G, a, mu) - lam) / np.linalg.norm(lam))
+    # the better of the two readings of the print (with or without its Signorini line)
+    return min(max_error(v) for v in readings.values()), max_error(corrected)
+
+
+def _check_relaxed(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for _ in range(4):
+        mass, sides = rng.uniform(0.5, 2.0), rng.uniform(0.1, 0.4, 3)
+        mu = rng.uniform(0.4, 0.8)
+        model, jid = _box(mass, sides)
+        push = np.zeros(3)
+        push[:2] = rng.normal(size=2)
+        push *= (
+            rng.uniform(0.1, 0.3) * mu * mass * _GRAVITY / np.linalg.norm(push)
+        )  # well below μ m g: sticks
+        points = _corners(sides)
+        bottom = points[points[:, 2] < 0.0]  # the 4 corners of its bottom face, resting flat
+        G, a = _box_contact_problem(model, jid, np.eye(3), bottom, push)
+        r = rng.uniform(0.05, 0.2) * float(np.mean(np.diag(G)))
+        lam = relaxed_forces(G, a, r * np.eye(12), mu)  # the relaxed problem, as its text describes it
+        sigma = G @ lam + a
+        printed.append(printed_relaxed_violation(lam, sigma, mu) / _GRAVITY)
+        # corrected: the convex problem's solution accelerates the contacts by σ = −Rλ (it sinks and slides)
+        corrected.append(np.linalg.norm(sigma + r * lam) / np.linalg.norm(r * lam))
+    return min_error(printed), max_error(corrected)
+
+
+def _check_tsid_constraints(rng: np.random.Generator) -> tuple[float, float]:
+    robot = _solo12()
+    model, data = robot.model, robot.model.createData()
+    feet = [robot.frame_id(f) for f in _FEET]
+    base = robot.frame_id("base_link")
+    printed: list[float] = []
+    corrected: list[float] = []
+    for _ in range(3):
+        q, v, _ = _solo12_state(rng)
+        v *= 0.2
+        J, gamma = _point_contacts(model, data, q, v, feet)
+        M = _mass_matrix(model, q)
+        h = pin.nonLinearEffects(model, model.createData(), q, v)
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        Jt = pin.computeFrameJacobian(model, data, q, base, pin.LOCAL)
+        drift = pin.getFrameAcceleration(model, data, base, pin.LOCAL).vector
+        target = rng.normal(size=6) - drift  # ë = J_t q̈ + J̇_t q̇ − a* = 0 for a random a* (e = ė = 0)
+        for solve, out in ((printed_task_space_dynamics, printed), (task_space_dynamics, corrected)):
+            qdd, tau, _ = solve(M, h, J, gamma, Jt, target)
+            actuated = tau.copy()
+            actuated[:6] = 0.0  # solo12's motors: no torque on the free-flyer
+            true = pin.forwardDynamics(
+                model, data, q, v, actuated, J, gamma, 0.0
+            )  # the robot, feet on the ground
+            out.append(np.linalg.norm(qdd - true) / np.linalg.norm(qdd))
+    return min_error(printed), max_error(corrected)
+
+
+def _check_error_rate(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for _ in range(10):
+        M_star = pin.SE3(_random_rotation(rng), rng.normal(size=3))
+        e0 = rng.normal(size=6)
+        e0 *= rng.uniform(0.5, 1.5) / np.linalg.norm(e0)  # an error of 0.5–1.5 (rad, m)
+        M = M_star * pin.exp6(e0)
+        v, v_star = rng.normal(size=6), rng.normal(size=6)
+        dt = 1e-5
+
+        def e(t: float, M=M, M_star=M_star, v=v, v_star=v_star) -> np.ndarray:
+            return np.asarray(
+                pin.log6((M_star * pin.exp6(t * v_star)).inverse() * (M * pin.exp6(t * v))).vector
+            )
+
+        rate = (e(dt) - e(-dt)) / (2.0 * dt)  # the truth: d/dt of (5.6.1) along the two motions
+        scale = np.linalg.norm(rate)
+        printed.append(np.linalg.norm(printed_error_rate(v, v_star) - rate) / scale)
+        corrected.append(np.linalg.norm(error_rate(M, M_star, v, v_star) - rate) / scale)
     return min_error(printed), max_error(corrected)
 
 
@@ -871,6 +1481,207 @@ ERRATA: tuple[Erratum, ...] = (
         ),
     ),
     Erratum(
+        section="5.3",
+        title="the soft contact is stiff because of k, not because of the max",
+        printed=(
+            "Despite being simple and easy, the soft contact model is not relevant for rigid interfaces (when "
+            "k → +∞). Furthermore, it requires a very stable integrator, since the equation is stiff (because "
+            "of the max function)."
+        ),
+        corrected=(
+            "it requires small time steps (or an implicit integrator), since the equation is stiff because of "
+            "the stiffness k: the contact oscillates at ω = √(k/m), and semi-implicit Euler is stable only for "
+            "h ≲ 2/ω ∝ k^(−½), with or without the max; the max only makes the force non-smooth (at the "
+            "step limit, the contact's entry and exit cost up to ~10 % of it)"
+        ),
+        explanation=(
+            "The spring-damper −k p − b ṗ without the max has the same step limit, shrinking as k^(−½): the "
+            "stiffness is k's. The max makes (5.3.1) piecewise linear, which the eigenvalues of one step do not"
+            " see; simulated drops lose stability at 0.9–1.0 of the linear limit, not at a smaller power of k."
+        ),
+        metric=(
+            "a mass m ∈ [0.5, 2] kg dropped from 2 cm on the soft floor (5.3.1) under gravity, damping ratio ζ ∈"
+            " [0.05, 0.2] (b = 2ζ√(km)), three stiffnesses k spanning 10²–10⁶·⁵ N/m; the largest stable step "
+            "of semi-implicit Euler, by simulation (4000 steps, 151 steps h on [0.8, 1.1]× the linear limit; "
+            "stable: the energy above rest falls below 1e-3 of its start) with and without the max, and from "
+            "the eigenvalues of the linear step matrix (numpy); printed: |s| for h_max ∝ k^s without the max "
+            "(the print's cause removed: 0 if the max made it stiff); corrected: max |s + ½| over the three "
+            "(with the max, without, eigenvalues)"
+        ),
+        check=_check_soft_stiffness,
+        threshold=0.25,
+        tolerance=0.05,
+        kind="error",
+        evaluates=(
+            "the claim that the equation is stiff “because of the max function”: the step limit of "
+            "semi-implicit Euler on the spring-damper with the max removed, as a function of k"
+        ),
+        truth=(
+            "the largest stable step from the eigenvalues of the semi-implicit Euler step matrix (numpy), ∝ "
+            "k^(−½), and the simulated drops with and without the max"
+        ),
+    ),
+    Erratum(
+        section="5.4.2",
+        title="the Lagrangian's sign: +λ_cᵀ(J_c q̈ + γ_c) does not give (5.4.3)",
+        printed=(
+            "ℒ(q̈, λ_c) = ½‖q̈ − q̈_f‖²_M(q) + λ_cᵀ(J_c(q)q̈ + γ_c(q, q̇)) where λ_c, the dual variable (or "
+            "Lagrange multiplier), corresponds to the contact forces. The KKT conditions of the QP problem are "
+            "given by: ∇_q̈ ℒ = M(q)(q̈ − q̈_f) − J_cᵀ(q)λ_c = 0 (5.4.3)"
+        ),
+        corrected=(
+            "ℒ(q̈, λ_c) = ½‖q̈ − q̈_f‖²_M − λ_cᵀ(J_c q̈ + γ_c), whose gradient is (5.4.3) M(q̈ − q̈_f) − J_cᵀλ_c "
+            "= 0, with λ_c the contact force of §5.2 (M q̈ + C + G = τ + J_cᵀλ_c); (5.4.3)–(5.4.5) and λ_c = "
+            "−G_c⁻¹a_{c,f} are right as printed"
+        ),
+        explanation=(
+            "The gradient of the printed ℒ is M(q̈ − q̈_f) + J_cᵀλ_c, not (5.4.3): at the true motion and "
+            "contact forces it is 2J_cᵀλ_c, not 0. The printed ℒ is stationary at the multiplier −λ_c, the "
+            "opposite of the contact force it says λ_c is; the sign slip is in ℒ, every line after it holds."
+        ),
+        metric=(
+            "solo12, 4 point feet (world-aligned, J_c and γ_c by Pinocchio), 4 random states (q near q0, q̇, "
+            "τ random); (q̈, λ_c) by pin.forwardDynamics (the KKT system, λ_c = data.lambda_c, checked to "
+            "satisfy M q̈ + C + G = τ + J_cᵀλ_c); ‖∇_q̈ ℒ(q̈, λ_c)‖/‖J_cᵀλ_c‖ by central differences (exact on "
+            "a quadratic); printed: ℒ as printed, min over the states (= 2); corrected: ℒ with −λ_cᵀ, max"
+        ),
+        check=_check_lagrangian_sign,
+        threshold=0.5,
+        tolerance=1e-09,
+        kind="error",
+        evaluates=(
+            "printed_lagrangian: the gradient in q̈ of ℒ as printed (central differences), at the true motion "
+            "and contact forces of solo12 on its four feet"
+        ),
+        truth=(
+            "the KKT solution of pin.forwardDynamics with the feet's J_c, γ_c (q̈ and λ_c = data.lambda_c), at "
+            "which the Lagrangian's gradient must vanish"
+        ),
+    ),
+    Erratum(
+        section="5.4.4",
+        title="the dual objective −½(G_cλ_c + 2λ_cᵀa_{c,f}) misses a λ_cᵀ and is not a_c",
+        printed=(
+            "This corresponds to the dual problem of the least-action principle, formally: max_{λ_c} −½ "
+            "(G_c(q)λ_c + 2λ_cᵀa_{c,f}(q, q̇, q̈_f)), the bracket labelled a_c(q, q̇, q̈_f), which is the dual "
+            "of the least-action principle (primal)"
+        ),
+        corrected=(
+            "max_{λ_c} −½(λ_cᵀG_c(q)λ_c + 2λ_cᵀa_{c,f}) = −(½λ_cᵀG_cλ_c + λ_cᵀa_{c,f}), the scalar of the "
+            "minimisation printed just above it with its sign changed; its maximum, at λ_c = −G_c⁻¹a_{c,f}, "
+            "is the primal's optimal value ½‖q̈ − q̈_f‖²_M. The contact acceleration a_c = G_cλ_c + a_{c,f} "
+            "(0 at the solution) is its gradient's opposite, not the objective"
+        ),
+        explanation=(
+            "G_cλ_c is a vector and 2λ_cᵀa_{c,f} a scalar: the printed bracket is no objective (numpy adds the "
+            "scalar to every entry) and the underbrace names it a_c, the contact acceleration G_cλ_c + a_{c,f}. "
+            "With the missing λ_cᵀ it is the dual, and its value at the solution equals the primal optimum."
+        ),
+        metric=(
+            "solo12, 4 point feet, 4 random states; G_c = J_c M⁻¹J_cᵀ, a_{c,f} = J_c q̈_f + γ_c (pin.crba, "
+            "pin.aba), λ_c and q̈ by pin.forwardDynamics; the primal's optimal value p* = ½‖q̈ − q̈_f‖²_M; "
+            "printed: max over the entries of |−½(G_cλ_c + 2λ_cᵀa_{c,f}) − p*|/p* (strong duality, entry by "
+            "entry), min over the states; corrected: max of |dual(λ_c) − p*|/p* and ‖G_cλ_c + a_{c,f}‖/‖a_{c,f}‖"
+            " (the dual's gradient at Pinocchio's λ_c)"
+        ),
+        check=_check_dual_objective,
+        threshold=0.1,
+        tolerance=1e-09,
+        kind="error",
+        evaluates=(
+            "printed_dual_objective(G_c, a_{c,f}, λ_c) = −½(G_cλ_c + 2λ_cᵀa_{c,f}) at the contact forces of "
+            "solo12 on its four feet, compared with the primal's optimum (strong duality)"
+        ),
+        truth=(
+            "the primal optimum ½‖q̈ − q̈_f‖²_M of the KKT solution by pin.forwardDynamics (q̈_f by pin.aba, M "
+            "by pin.crba)"
+        ),
+    ),
+    Erratum(
+        section="5.5.1",
+        title="Coulomb's law is not a minimisation: the printed problem's friction does not oppose sliding",
+        printed=(
+            "The contact problem then corresponds to a Nonlinear Complementarity Problem (NCP): { min_{λ_c} "
+            "½λ_cᵀG_c(q)λ_c + λ_cᵀa_{c,f}(q, q̇, q̈_f); 0 ≤ λ_{c,n} ⊥ a_{c,n} ≥ 0; √(λ_{c,x}² + λ_{c,y}²) ≤ "
+            "μλ_{c,n} } which is non-convex, hence hard to solve."
+        ),
+        corrected=(
+            "the NCP on the contact forces λ_c and accelerations a_c = G_cλ_c + a_{c,f}, per contact: λ_c ∈ "
+            "K_μ = {‖λ_T‖ ≤ μλ_n}, ã_c = a_c + μ‖a_T‖e_n ∈ K_μ* and λ_c ⊥ ã_c (De Saxcé's correction), i.e. "
+            "Signorini, and either sticking (a_T = 0) or sliding with λ_T = −μλ_n a_T/‖a_T‖ (maximum "
+            "dissipation: the friction opposes the sliding). It is no minimisation: minimising ½λᵀG_cλ + "
+            "λᵀa_{c,f} over the cone (the convex, Anitescu, problem) makes a sliding contact separate, a_n = "
+            "μ‖a_T‖ > 0, and adding Signorini's line does not orient the friction against the sliding"
+        ),
+        explanation=(
+            "On a sliding contact the two problems differ. Without the Signorini line, the minimiser's optimality"
+            " a_c ∈ K_μ* lifts the contact off (a_n = μ‖a_T‖). With it, the minimum over the closed contact "
+            "(a_n = 0) puts λ_T where the ellipse ‖λ_T‖ ≤ μλ_n(λ_T) meets the objective, so λ_T is not opposite "
+            "to a_T whenever G_c couples the normal and tangential rows."
+        ),
+        metric=(
+            "a box (sides 0.1–0.4 m, 0.5–2 kg) at rest on its lowest corner in a random orientation, pushed "
+            "horizontally at its centre (~N(0, (2mg)²) per axis), μ ∈ [0.3, 0.6]; G_c, a_{c,f} of the corner "
+            "by Pinocchio; the first 6 samples whose true contact slides; ‖λ − λ*‖/‖λ*‖, λ* by Pinocchio's "
+            "ADMMConstraintSolver (tolerances 1e-13); printed: the exact minimiser of the printed problem, "
+            "max over the samples, under the better of its two readings (with its Signorini line, or the "
+            "minimisation over the cone alone); corrected: the NCP solved from Coulomb's law (numpy, scipy "
+            "brentq), max"
+        ),
+        check=_check_contact_problem,
+        threshold=0.01,
+        tolerance=1e-08,
+        kind="error",
+        evaluates=(
+            "printed_contact_problem(G_c, a_{c,f}, μ): the exact minimiser of the printed problem (with its "
+            "Signorini line, or over the cone alone), on a box sliding on one corner"
+        ),
+        truth=(
+            "the NCP solution by Pinocchio's ADMMConstraintSolver (Signorini, Coulomb's cone, De Saxcé's "
+            "correction)"
+        ),
+    ),
+    Erratum(
+        section="5.5.2",
+        title="the relaxed problem still lists the complementarity it removes: R > 0 violates it",
+        printed=(
+            "This is done by removing the complementarity condition, and by regularizing the forces: { min_{λ_c}"
+            " ½λ_cᵀ(G_c(q) + R)λ_c + λ_cᵀa_{c,f}(q, q̇, q̈_f); √(λ_{c,x}² + λ_{c,y}²) ≤ μλ_{c,n}; 0 ≤ λ_{c,n} ⊥"
+            " a_{c,n} ≥ 0 } where R is a regularization term. This problem becomes convex"
+        ),
+        corrected=(
+            "{ min_{λ_c} ½λ_cᵀ(G_c + R)λ_c + λ_cᵀa_{c,f}; ‖λ_T‖ ≤ μλ_n } without the complementarity line, a "
+            "convex problem; its solution accelerates the contacts by a_c = G_cλ_c + a_{c,f} = −Rλ_c where the "
+            "forces are inside the cone: a resting box sinks (a_n = −Rλ_n < 0) and slides (a_T = −Rλ_T), the "
+            "“physical inconsistencies”, which vanish as R → 0"
+        ),
+        explanation=(
+            "The printed system keeps 0 ≤ λ_n ⊥ a_n ≥ 0 that the sentence says is removed; with it the problem is"
+            " not convex, and the solution of the convex problem violates it: on a box resting flat, every "
+            "contact pushes (λ_n > 0) while its normal acceleration is −Rλ_n < 0."
+        ),
+        metric=(
+            "a box (sides 0.1–0.4 m, 0.5–2 kg) resting flat on its 4 bottom corners, pushed horizontally at "
+            "10–30 % of μmg (it sticks), μ ∈ [0.4, 0.8], R = r I with r ∈ [0.05, 0.2]× the mean diagonal of "
+            "G_c (Pinocchio); λ the relaxed problem's solution (ProxSuite, friction pyramid, eps 1e-12); printed:"
+            " the violation of the printed lines at λ, max over the contacts of the cone's and "
+            "Signorini's violations (the complementarity as |λ_n a_n|/λ_n), over g, min over 4 boxes; "
+            "corrected: ‖a_c + Rλ‖/‖Rλ‖, max"
+        ),
+        check=_check_relaxed,
+        threshold=0.01,
+        tolerance=1e-08,
+        kind="error",
+        evaluates=(
+            "the printed relaxed system, its complementarity line included (printed_relaxed_violation), at the "
+            "solution of the convex relaxed problem its text describes, on a box resting flat"
+        ),
+        truth=(
+            "the relaxed problem solved by ProxSuite on Pinocchio's Delassus matrix and free contact "
+            "acceleration (numpy), a convex QP"
+        ),
+    ),
+    Erratum(
         section="5.6",
         title="the objective ‖ë + K_p ė + K_v e‖ swaps the gains of its own profile (5.6.2)",
         printed=(
@@ -907,6 +1718,78 @@ ERRATA: tuple[Erratum, ...] = (
         truth=(
             "the error profile (5.6.2) ë = −K_p e − K_v ė by scipy solve_ivp (DOP853), against e(T) of the "
             "robot by Pinocchio's forward kinematics (pin.aba moving it)"
+        ),
+    ),
+    Erratum(
+        section="5.6",
+        title="the problem constrains only the dynamics: the contacts slip and the base is actuated",
+        printed=(
+            "We can then solve the following optimization problem: min_{q̈, τ, λ_c} ½‖ë + K_p ė + K_v e‖² "
+            "s.t. M(q)q̈ + C(q, q̇) + G(q) = τ + J_cᵀ(q)λ_c with λ_c the contact forces."
+        ),
+        corrected=(
+            "the same objective subject to M q̈ + C + G = Sᵀτ + J_cᵀλ_c (no torque on the unactuated "
+            "free-flyer), the contacts held, J_c q̈ + γ_c = 0, and, as inequalities, λ_c in the friction "
+            "cones (pyramids) and τ within its limits"
+        ),
+        explanation=(
+            "With the dynamics as the only constraint, τ ∈ ℝ^nv is free, so any q̈ satisfies it (τ = M q̈ + C + "
+            "G − J_cᵀλ_c for any λ_c): the problem ignores the contacts, λ_c is arbitrary, and the solution "
+            "pushes the floating base with torques no motor has; applied to the robot standing on its feet, "
+            "that τ gives another motion."
+        ),
+        metric=(
+            "solo12 near q0, 4 point feet on the ground, 3 random states (q̇ ~ N(0, 0.2²)), a random base "
+            "acceleration task (6-D, LOCAL, e = ė = 0 so only the constraints matter); the problem's "
+            "minimum-norm solution (q̈, τ, λ_c) (numpy lstsq on its KKT system); ‖q̈ − q̈_true‖/‖q̈‖ with "
+            "q̈_true = pin.forwardDynamics(q, q̇, τ with its base rows zeroed, J_c, γ_c), the motion of the "
+            "robot on its feet; printed: the problem as printed, min; corrected: with J_c q̈ + γ_c = 0 and "
+            "τ_base = 0, max"
+        ),
+        check=_check_tsid_constraints,
+        threshold=0.1,
+        tolerance=1e-08,
+        kind="error",
+        evaluates=(
+            "printed_task_space_dynamics: the solution of the problem as printed (dynamics the only "
+            "constraint), its τ applied to solo12 standing on its four feet"
+        ),
+        truth=(
+            "the rigid-contact motion of solo12 under that τ (unactuated base) by pin.forwardDynamics with the "
+            "feet's J_c, γ_c"
+        ),
+    ),
+    Erratum(
+        section="5.6",
+        title="ė = v − v* holds at e = 0 only: ė = Jlog₆(e)(v − Ad v*)",
+        printed=(
+            "Consider the actual position and speed of the end effector, (M, v, a). … e := M ⊖ M* = "
+            "log_SE(3)((M*)⁻¹M) (5.6.1). The error in velocity space is given by: ė = v − v* and the "
+            "acceleration of the error is: ë = a − a* = J(q)q̈ + J̇(q, q̇)q̇ − a*"
+        ),
+        corrected=(
+            "ė = Jlog₆(M*⁻¹M)(v − Ad_{M⁻¹M*}v*), v and v* the twists of M and M* in their own local frames, "
+            "which is v − v* at e = 0; likewise ë = a − a* only to first order in e. v − v* is the usual "
+            "velocity error of task-space control, whose law (5.6.2) still drives e to 0"
+        ),
+        explanation=(
+            "The log is not linear: away from the target the derivative of (5.6.1) is Jlog₆(e) applied to the "
+            "relative twist, with v* moved to M's frame by the adjoint; for an error of 0.5–1.5 rad or m, "
+            "v − v* is off by about 10 %."
+        ),
+        metric=(
+            "10 random targets M* (uniform rotation, N(0, 1) translation), M = M* exp₆(e₀) with ‖e₀‖ ∈ [0.5, "
+            "1.5], random body twists v, v* ~ N(0, 1); the truth: d/dt log₆((M* exp₆(t v*))⁻¹ M exp₆(t v)) "
+            "at t = 0 (central difference, 1e-5, pin.log6); relative error; printed: ė = v − v*, min; corrected:"
+            " Jlog₆ (pin.Jlog6) of the relative twist, max"
+        ),
+        check=_check_error_rate,
+        threshold=0.01,
+        tolerance=1e-07,
+        kind="remark",
+        hypothesis=(
+            "a small error e (near the target), where Jlog₆(e) ≈ I and Ad_{M⁻¹M*} ≈ I, or the velocity error "
+            "taken as the twist difference v − v* by definition rather than as the derivative of (5.6.1)"
         ),
     ),
 )

@@ -48,8 +48,16 @@ def test_each_chapter5_erratum_is_confirmed(erratum: errata.Erratum, seed: int) 
 
 def test_chapter5_errata_sections() -> None:
     """The merged table (order, counts, fields, sections in the notes) is checked in test_errata_ch2_ch3.py."""
-    assert [e.section for e in ch5.ERRATA] == ["5.1", "5.1", "5.1", "5.2", "5.2", "5.6"]
-    assert [e.kind for e in ch5.ERRATA] == ["remark", "error", "remark", "error", "error", "error"]
+    assert [e.section for e in ch5.ERRATA] == [
+        *("5.1", "5.1", "5.1", "5.2", "5.2"),
+        *("5.3", "5.4.2", "5.4.4", "5.5.1", "5.5.2"),
+        *("5.6", "5.6", "5.6"),
+    ]
+    assert [e.kind for e in ch5.ERRATA] == [
+        *("remark", "error", "remark", "error", "error"),
+        *("error",) * 5,
+        *("error", "error", "remark"),
+    ]
 
 
 @pytest.mark.parametrize("erratum", ch5.ERRATA, ids=[f"{e.section} {e.title}" for e in ch5.ERRATA])
@@ -60,11 +68,14 @@ def test_each_check_is_deterministic_for_a_seed(erratum: errata.Erratum) -> None
 
 
 def test_errors_come_out_of_the_data() -> None:
-    # the density of a serial chain's M is 1 whatever the chain: the one printed error that cannot change
+    # printed errors that are constants of the mathematics, whatever the inputs: the density of a serial
+    # chain's M (1), the printed Lagrangian's gradient at the truth (2 J_cᵀλ_c: 2), the exponent of the soft
+    # contact's step limit without the max (k^(−½): ½)
+    constant = ("sparse M", "Lagrangian's sign", "because of k")
     for e in ch5.ERRATA:
         runs = [e.check(np.random.default_rng(seed)) for seed in range(3)]
         assert len({c for _, c in runs}) > 1, e.title
-        if "sparse M" not in e.title:
+        if not any(word in e.title for word in constant):
             assert len({p for p, _ in runs}) > 1, e.title
 
 
@@ -99,6 +110,18 @@ def test_quotes_are_in_the_notes() -> None:
         r"I_k \dot{\omega}_k + \underline{\omega}_k \times I_k \underline{\omega}_k = \tau_k",
         r"$$\ddot{e} = -K_p e - K_v \dot{e} \quad (5.6.2)$$",
         r"\min_{\ddot{q}, \tau, \lambda_c} \frac{1}{2} \|\ddot{e} + K_p \dot{e} + K_v e\|_2^2",
+        "it requires a very stable integrator, since the equation is stiff (because of the max function).",
+        r"\lambda_c^\top \underbrace{(J_c(q)\ddot{q} + \gamma_c(q, \dot{q}))}_{\text{equality constraint}}",
+        r"\nabla_{\ddot{q}} \mathcal{L} = M(q)(\ddot{q} - \ddot{q}_f) - J_c^\top(q)\lambda_c = 0 \quad (5.4.3)",
+        r"\left(G_c(q)\lambda_c + 2\lambda_c^\top a_{c,f}(q, \dot{q}, \ddot{q}_f) \right)}_{a_c(q, \dot{q}, "
+        r"\ddot{q}_f)}",
+        "The contact problem then corresponds to a *Nonlinear Complementarity Problem (NCP)*:",
+        "This is done by removing the complementarity condition, and by regularizing the forces:",
+        r"\sqrt{\lambda_{c,x}^2 + \lambda_{c,y}^2} \leq \mu \lambda_{c,n} \\ 0 \leq \lambda_{c,n} \perp a_{c,n} "
+        r"\geq 0 \end{cases}$$",
+        "This problem becomes convex, which makes it much easier to solve.",
+        r"$$\dot{e} = v - v^*$$",
+        r"\text{s.t.} \quad M(q)\ddot{q} + C(q, \dot{q}) + G(q) = \tau + J_c^\top(q) \lambda_c$$",
     ):
         assert quote in text, quote
 
@@ -453,3 +476,94 @@ def test_task_space_objective_imposes_the_swapped_profile(rng: np.random.Generat
         ch5.task_space_acceleration(J, drift, e, e_dot, a_star, 5.0, 5.0),
         atol=1e-12,
     )
+
+
+# -- §5.3–5.6 (issue 12) ---------------------------------------------------------------------------------------
+
+
+def test_soft_contact_step_limit_is_two_over_omega_without_damping() -> None:
+    for mass, k in ((1.0, 1e4), (0.5, 1e6)):
+        assert abs(ch5.linear_stable_step(mass, k, 0.0) - 2.0 * math.sqrt(mass / k)) < 1e-9 * math.sqrt(
+            mass / k
+        )
+    np.testing.assert_allclose(
+        ch5.soft_contact_force(np.array([-0.1, 0.1]), np.zeros(2), 10.0, 1.0), [1.0, 0.0]
+    )
+    assert ch5.soft_contact_force(np.array(0.1), np.array(0.0), 10.0, 1.0, clamp=False) == -1.0
+
+
+def test_lagrangian_gradients_and_dual_objective_shapes(rng: np.random.Generator) -> None:
+    n, m = 5, 3
+    B = rng.normal(size=(n, n))
+    M, J = B @ B.T + np.eye(n), rng.normal(size=(m, n))
+    gamma, qdd_f, qdd, lam = rng.normal(size=m), rng.normal(size=n), rng.normal(size=n), rng.normal(size=m)
+    g_printed = ch5.gradient(lambda x: ch5.printed_lagrangian(M, J, gamma, qdd_f, x, lam), qdd)
+    g_right = ch5.gradient(lambda x: ch5.lagrangian(M, J, gamma, qdd_f, x, lam), qdd)
+    np.testing.assert_allclose(g_printed, M @ (qdd - qdd_f) + J.T @ lam, atol=1e-9)
+    np.testing.assert_allclose(g_right, M @ (qdd - qdd_f) - J.T @ lam, atol=1e-9)  # (5.4.3)
+    G, a = J @ np.linalg.solve(M, J.T), rng.normal(size=m)
+    assert ch5.printed_dual_objective(G, a, lam).shape == (m,)  # a vector: no objective
+    star = -np.linalg.solve(G, a)
+    assert ch5.dual_objective(G, a, star) >= ch5.dual_objective(G, a, star + rng.normal(size=m))
+
+
+def test_contact_problem_agrees_when_sticking_and_readings_differ_when_sliding(
+    rng: np.random.Generator,
+) -> None:
+    B = rng.normal(size=(3, 3))
+    G = B @ B.T + np.eye(3)
+    a = G @ np.array([0.0, 0.0, -1.0])  # sticking: λ = [0, 0, 1] in the cone
+    for lam in (
+        ch5.coulomb_contact(G, a, 0.5),
+        ch5.printed_contact_problem(G, a, 0.5, "signorini"),
+        ch5.printed_contact_problem(G, a, 0.5, "cone"),
+        ch5._pinocchio_ncp(G, a, 0.5),
+    ):
+        np.testing.assert_allclose(lam, [0.0, 0.0, 1.0], atol=1e-8)
+    with pytest.raises(InvalidArgument):
+        ch5.printed_contact_problem(G, a, 0.5, "least")
+    # sliding: the cone-only minimiser separates (a_n = μ‖a_T‖ > 0), Coulomb's law keeps a_n = 0 and opposes
+    G, a, mu = ch5._box_on_corner(np.random.default_rng(3))
+    lam = ch5.coulomb_contact(G, a, mu)
+    sigma = G @ lam + a
+    if np.linalg.norm(sigma[:2]) > 1e-3:
+        assert abs(sigma[2]) < 1e-9 * np.linalg.norm(a)
+        np.testing.assert_allclose(lam[:2], -mu * lam[2] * sigma[:2] / np.linalg.norm(sigma[:2]), atol=1e-9)
+        cone = ch5.printed_contact_problem(G, a, mu, "cone")
+        s_cone = G @ cone + a
+        assert s_cone[2] > 0.0
+        np.testing.assert_allclose(s_cone[2], mu * np.linalg.norm(s_cone[:2]), rtol=1e-6)
+
+
+def test_relaxed_solution_accelerates_the_contacts_by_minus_r_lambda() -> None:
+    model, jid = ch5._box(1.0, np.array([0.2, 0.2, 0.2]))
+    bottom = ch5._corners(np.array([0.2, 0.2, 0.2]))[::2]  # z = −0.1: the bottom face
+    G, a = ch5._box_contact_problem(model, jid, np.eye(3), bottom, np.zeros(3))
+    for r in (1e-3, 1e-2):
+        lam = ch5.relaxed_forces(G, a, r * np.eye(12), 0.5)
+        np.testing.assert_allclose(lam.reshape(4, 3).sum(0), [0.0, 0.0, 9.81], rtol=0.02, atol=1e-9)
+        sigma = G @ lam + a
+        np.testing.assert_allclose(sigma, -r * lam, atol=1e-9)
+        assert ch5.printed_relaxed_violation(lam, sigma, 0.5) > 0.0
+    assert ch5.printed_relaxed_violation(np.array([0.0, 0.0, 1.0]), np.zeros(3), 0.5) == 0.0
+
+
+def test_error_rate_is_the_twist_difference_at_the_target(rng: np.random.Generator) -> None:
+    M = pin.SE3(ch5._random_rotation(rng), rng.normal(size=3))
+    v, v_star = rng.normal(size=6), rng.normal(size=6)
+    np.testing.assert_allclose(ch5.error_rate(M, M, v, v_star), ch5.printed_error_rate(v, v_star), atol=1e-12)
+
+
+def test_task_space_dynamics_holds_the_feet(rng: np.random.Generator) -> None:
+    robot = ch5._solo12()
+    model, data = robot.model, robot.model.createData()
+    q, v, _ = ch5._solo12_state(rng)
+    J, gamma = ch5._point_contacts(model, data, q, v, [robot.frame_id(f) for f in ch5._FEET])
+    M, h = ch5._mass_matrix(model, q), pin.nonLinearEffects(model, model.createData(), q, v)
+    Jt, target = np.eye(model.nv)[:6], rng.normal(size=6)
+    qdd, tau, lam = ch5.task_space_dynamics(M, h, J, gamma, Jt, target)
+    np.testing.assert_allclose(J @ qdd + gamma, 0.0, atol=1e-8)
+    np.testing.assert_allclose(tau[:6], 0.0, atol=1e-8)
+    np.testing.assert_allclose(M @ qdd + h, tau + J.T @ lam, atol=1e-7)
+    qdd, tau, lam = ch5.printed_task_space_dynamics(M, h, J, gamma, Jt, target)
+    assert np.linalg.norm(J @ qdd + gamma) > 1e-3  # the printed problem lets the feet accelerate
