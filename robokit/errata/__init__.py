@@ -1,4 +1,4 @@
-"""Errata of the course notes, found by computation (Chapters 2, 3, 4, 5 (§5–5.2, §5.6) and 7, with §6.2).
+"""Errata of the course notes, found by computation (Chapters 2, 3, 4, 5 (§5–5.6) and 7, with §6.2).
 
 Each printed formula of the notes is transcribed as printed (``printed_<thing>`` in :mod:`.chapter2`,
 :mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` and :mod:`.chapter7`) and evaluated against Pinocchio or
@@ -28,7 +28,7 @@ came out empty measured nothing, and :func:`compute` raises :class:`EmptySample`
 - :class:`ErratumResult`  an entry with the errors measured on one run, and whether it is ``confirmed``.
 - :func:`max_error`, :func:`min_error`  the reductions the checks use (NaN-propagating; empty raises).
 - :class:`EmptySample`    raised when a check's sample is empty (a check that tested nothing).
-- :data:`ERRATA`          all entries of Chapters 2, 3, 4, 5 (§5–5.2, §5.6) and 7 (with §6.2): errors, then remarks.
+- :data:`ERRATA`          all entries of Chapters 2, 3, 4, 5 (§5–5.6) and 7 (with §6.2): errors, then remarks.
 - :func:`compute`         runs every check with a seeded generator; :func:`to_records` (JSON-ready dicts);
   :func:`format_table` (the plain-text table of the CLI); :func:`counts` (errors and remarks per chapter).
 """
@@ -189,7 +189,7 @@ def _order(erratum: Erratum) -> tuple[int, tuple[int, ...]]:
     return KINDS.index(erratum.kind), _section_key(erratum.section)
 
 
-#: Every entry of Chapters 2, 3, 4, 5 (§5–5.2, §5.6) and 7 (with §6.2): the errors first, then the remarks, each
+#: Every entry of Chapters 2, 3, 4, 5 (§5–5.6) and 7 (with §6.2): the errors first, then the remarks, each
 #: group sorted by section (stable: a section keeps its printed order).
 ERRATA: tuple[Erratum, ...] = tuple(
     sorted(
