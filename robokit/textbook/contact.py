@@ -84,10 +84,10 @@ DELASSUS_METHODS = ("cholesky", "dense")
 BILATERAL_METHODS = ("kkt", "schur")
 UNILATERAL_SOLVERS = ("pgs",)
 
-#: Default proximal weight ρ of a redundant bilateral solve, relative to the largest diagonal entry of G_c:
-#: small enough that the proximal iterations converge in a few steps on the range of G_c, large enough that
-#: K(q) with −ρI in its corner stays well conditioned (cond ≈ ‖G_c‖/ρ).
-PROXIMAL_WEIGHT = 1e-6
+#: Default proximal weight ρ of a redundant bilateral solve, relative to the largest diagonal entry of G_c (the
+#: fast path's value): each proximal step contracts the error by ρ/(ρ + g) on an eigenvalue g of G_c, and K(q)
+#: with −ρI in its corner stays well conditioned (cond ≈ ‖G_c‖/ρ, rounding ~1e-16/ρ in λ).
+PROXIMAL_WEIGHT = 1e-4
 #: Singular values of J_c below this fraction of the largest make J_c rank-deficient (redundant contacts).
 RANK_TOLERANCE = 1e-9
 #: A proximal bilateral solve stops when ‖J_c q̈ + γ_c + Baumgarte‖∞ ≤ this · max(1, ‖a_{c,f}‖∞, ‖rhs‖∞).
@@ -663,7 +663,8 @@ def bilateral(
     G, factor = _delassus(robot, M, J, "cholesky" if method == "schur" else "dense")
     redundant = _redundant(J)
     if redundant and not rho:
-        rho = PROXIMAL_WEIGHT * max(1.0, float(np.max(np.diag(G))))
+        scale = float(np.max(np.diag(G)))
+        rho = PROXIMAL_WEIGHT * (scale if scale > 0.0 else 1.0)
     rho = rho or 0.0
     tol = BILATERAL_TOLERANCE * max(1.0, float(np.max(np.abs(rhs))), float(np.max(np.abs(J @ free))))
     lam = np.zeros(m)

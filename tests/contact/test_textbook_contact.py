@@ -578,13 +578,26 @@ def test_kinematics_and_delassus_agree_with_the_fast_path() -> None:
             )
 
 
-def test_bilateral_agrees_with_the_fast_path() -> None:
-    for robot, q, v, tau, contacts in fast_cases()[:1]:
+def test_bilateral_and_soft_agree_with_the_fast_path() -> None:
+    solo, q, v, tau, contacts = fast_cases()[0]
+    cube, qc = cube_at_rest()
+    zero = np.zeros(6)
+    cases = [(solo, q, v, tau, contacts), (cube, qc, zero, zero, cube_corners(None))]  # full rank, redundant
+    for robot, q_, v_, tau_, cs in cases:
         for method in ("kkt", "schur"):
-            a = fast("bilateral")(robot, q, v, tau, contacts, method=method)
-            b = tc.bilateral(robot, q, v, tau, contacts, method=method)
-            assert a.acceleration is not None and b.acceleration is not None
-            assert rel_err(a.acceleration, b.acceleration) < 1e-8 and rel_err(a.forces, b.forces) < 1e-8
+            for options in ({}, {"baumgarte": (100.0, 20.0)}, {"dt": 1e-3, "baumgarte": (100.0, 0.0)}):
+                a = fast("bilateral")(robot, q_, v_, tau_, cs, method=method, **options)
+                b = tc.bilateral(robot, q_, v_, tau_, cs, method=method, **options)
+                ma, mb = (acc(a), acc(b)) if "dt" not in options else (vel(a), vel(b))
+                assert rel_err(mb, ma) < 1e-8 and rel_err(b.forces, a.forces) < 1e-8
+                assert (a.redundant, a.converged) == (b.redundant, b.converged)
+                assert np.isclose(a.regularization, b.regularization, rtol=1e-6)
+    soft_contacts = [Contact("cube", c.placement, penetration=0.001, mu=0.3) for c in cube_corners()]
+    twist = np.array([0.3, 0.1, -0.1, 0.2, -0.1, 0.3])
+    gains = {"stiffness": 1e4, "damping": 50.0, "tangential_damping": 20.0}
+    a = fast("soft")(cube, qc, twist, zero, soft_contacts, **gains)
+    b = tc.soft(cube, qc, twist, zero, soft_contacts, **gains)
+    assert rel_err(b.forces, a.forces) < 1e-12 and rel_err(acc(b), acc(a)) < 1e-12
 
 
 @pytest.mark.parametrize("dt", [None, 1e-3])
