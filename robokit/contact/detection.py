@@ -122,6 +122,11 @@ class _Detector:
             self.mu_names.append((geoms[body].name, geoms[other].name))
         self.friction_version = -1
         self.mu = np.full(len(self.pairs), np.nan)
+        table = np.array([p[:6] for p in self.pairs], dtype=np.intp).reshape(-1, 6)
+        self.pair, self.frame, self.joint = table[:, 0], table[:, 2], table[:, 3]
+        self.other, self.other_joint = table[:, 4], table[:, 5]
+        self.sign = table[:, 1].astype(float)
+        self.keys: list[list[str]] = [[f"{p[6]}{i}" for i in range(4)] for p in self.pairs]
         self.results = [self.gdata.collisionResults[k] for k, *_ in self.pairs]
         self.patches = [self.gdata.contactPatchResults[k] for k, *_ in self.pairs]
 
@@ -149,19 +154,18 @@ class _Detector:
     def run(self, robot: Robot, q: np.ndarray, patches: bool) -> RawContacts:
         """Broad + narrow phase at q (q already checked; the margin already set)."""
         gdata = self.gdata
-        self.refresh_friction(robot)
+        if self.friction_version != _FRICTION_VERSION[0]:
+            self.refresh_friction(robot)
         pin.computeCollisions(robot.model, robot.data, self.cmodel, gdata, q, False)
         if patches:
             pin.computeContactPatches(self.cmodel, gdata)
-        frame, joint, other, other_joint, pair, key = [], [], [], [], [], []
+        owner: list[int] = []  # per point: the index n of its pair in self.pairs
+        key: list[str] = []
         p1s: list[np.ndarray] = []
         p2s: list[np.ndarray] = []
         normals: list[np.ndarray] = []
-        signs: list[int] = []
-        mus: list[float] = []
-        mu_table = self.mu
-        for n, (k, sign, fb, jb, fo, jo, prefix) in enumerate(self.pairs):
-            res = self.results[n]
+        keys = self.keys
+        for n, res in enumerate(self.results):
             if not res.isCollision():
                 continue
             count = 0
@@ -174,43 +178,41 @@ class _Detector:
                         p1s.append(patch.getPointShape1(i))
                         p2s.append(patch.getPointShape2(i))
                         normals.append(normal)
-                        count += 1
+                    count += patch.size()
             else:
                 for c in range(res.numContacts()):
                     contact = res.getContact(c)
                     p1s.append(contact.getNearestPoint1())
                     p2s.append(contact.getNearestPoint2())
                     normals.append(contact.normal)
-                    count += 1
-            for i in range(count):
-                frame.append(fb)
-                joint.append(jb)
-                other.append(fo)
-                other_joint.append(jo)
-                pair.append(k)
-                signs.append(sign)
-                mus.append(mu_table[n])
-                key.append(f"{prefix}{i}")
+                count = res.numContacts()
+            names = keys[n]
+            while len(names) < count:
+                names.append(f"{self.pairs[n][6]}{len(names)}")
+            key.extend(names[:count])
+            owner.extend([n] * count)
         if not key:
             return _EMPTY
+        idx = np.array(owner, dtype=np.intp)
         P1, P2, N = np.array(p1s), np.array(p2s), np.array(normals)
-        penetration = np.einsum("ij,ij->i", P1 - P2, N)
-        normal = N * np.array(signs, dtype=float)[:, None]
+        penetration = ((P1 - P2) * N).sum(axis=1)
+        normal = N * self.sign[idx][:, None]
         point = 0.5 * (P1 + P2)
-        ok = np.isfinite(penetration) & np.isfinite(point).all(axis=1) & np.isfinite(normal).all(axis=1)
         raw = RawContacts(
-            np.array(frame, dtype=np.intp),
-            np.array(joint, dtype=np.intp),
-            np.array(other, dtype=np.intp),
-            np.array(other_joint, dtype=np.intp),
+            self.frame[idx],
+            self.joint[idx],
+            self.other[idx],
+            self.other_joint[idx],
             point,
             normal,
             penetration,
-            np.array(mus, dtype=float),
-            np.array(pair, dtype=np.intp),
+            self.mu[idx],
+            self.pair[idx],
             key,
         )
-        if not ok.all():  # a degenerate pair (two crossing meshes: no normal) gives no contact
+        if not math.isfinite(float(penetration.sum() + point.sum() + normal.sum())):
+            # a degenerate pair (two crossing meshes: no normal) gives no contact
+            ok = np.isfinite(penetration) & np.isfinite(point).all(axis=1) & np.isfinite(normal).all(axis=1)
             keep = np.flatnonzero(ok)
             raw = RawContacts(
                 raw.frame[keep],

@@ -222,11 +222,12 @@ class SimulationResult(Sampled):
         return len(self.time_s) / total if total > 0.0 else math.inf
 
 
+_I1, _I2 = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise a × b of two (K, 3) arrays (``np.cross`` costs ~60 µs here in axis bookkeeping)."""
-    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
-    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=1)
+    """a × b along the last axis (``np.cross`` costs ~60 µs here in axis bookkeeping; this is 5 operations)."""
+    return a[..., _I1] * b[..., _I2] - a[..., _I2] * b[..., _I1]
 
 
 def _tangents(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -789,7 +790,7 @@ def _contact_jacobian(J_world: np.ndarray, mask: np.ndarray, raw: RawContacts) -
     t1, t2 = _tangents(N)
     A = np.empty((K, 3, 6))
     A[:, 0, :3], A[:, 1, :3], A[:, 2, :3] = t1, t2, N
-    A[:, 0, 3:], A[:, 1, 3:], A[:, 2, 3:] = _cross(P, t1), _cross(P, t2), _cross(P, N)
+    A[:, :, 3:] = _cross(P[:, None, :], A[:, :, :3])  # rows p × tᵢ
     J = (A.reshape(3 * K, 6) @ J_world).reshape(K, 3, -1)
     J *= (mask[raw.joint] - mask[raw.other_joint])[:, None, :]
     return J.reshape(3 * K, -1)
