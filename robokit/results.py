@@ -9,6 +9,7 @@ A concept has one result type whichever layer computes it, so that a test or a b
 - :class:`ContactSolution`  q̈ (or v⁺) and the contact forces λ of one contact solve (§5.3–5.5), with the
   :class:`ContactResiduals` that certify it: every model of ``robokit.contact`` and of
   ``robokit.textbook.contact`` returns it.
+- :class:`FreeMotion`       q̈_f and the free contact acceleration a_{c,f} (§5.4.2).
 - :class:`Sampled`          what a motion sampled every ``dt`` offers (``len``, ``duration``): the base of
   ``robokit.dynamics.Trajectory`` and ``robokit.ik.TrackingResult``.
 """
@@ -22,7 +23,7 @@ import numpy as np
 
 from robokit._conventions import Contact
 
-__all__ = ["ContactResiduals", "ContactSolution", "HierarchyResult", "IKResult", "Sampled"]
+__all__ = ["ContactResiduals", "ContactSolution", "FreeMotion", "HierarchyResult", "IKResult", "Sampled"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,13 @@ class HierarchyResult:
     success: bool
     reason: str
     method: str
+
+
+class FreeMotion(NamedTuple):
+    """The motion with no contact force (§5.4.1–5.4.2), as ``free_acceleration`` of both layers returns it."""
+
+    acceleration: np.ndarray  #: q̈_f = M⁻¹(τ − C(q, q̇)q̇ − G(q)) ``(nv,)``
+    contact: np.ndarray  #: a_{c,f} = J_c q̈_f + γ_c ``(m,)``
 
 
 class ContactResiduals(NamedTuple):

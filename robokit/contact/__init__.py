@@ -25,13 +25,13 @@ from __future__ import annotations
 from robokit._conventions import CONTACT_SIZES, Contact, contact_rotation
 from robokit.contact import cones, ncp
 from robokit.contact.constraints import constraint_models, rigid_constraint_models
-from robokit.contact.delassus import DELASSUS_METHODS, FreeMotion, delassus, free_acceleration
+from robokit.contact.delassus import DELASSUS_METHODS, delassus, free_acceleration
 from robokit.contact.detection import detect
 from robokit.contact.friction import friction, set_friction
 from robokit.contact.kinematics import contact_velocity, drift, gap, jacobian, position_error
 from robokit.contact.relaxed import RELAXED_CONES, RelaxationGap, relaxation_gap, relaxed
 from robokit.contact.unilateral import RELAXED_QP_REGULARIZATION, UNILATERAL_SOLVERS, impact, unilateral
-from robokit.results import ContactResiduals, ContactSolution
+from robokit.results import ContactResiduals, ContactSolution, FreeMotion
 
 __all__ = [
     "CONTACT_SIZES",

@@ -14,7 +14,7 @@ a_{c,f} = J_c q̈_f + γ_c the contact acceleration the robot would have with no
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -23,6 +23,7 @@ from robokit import _validate
 from robokit._conventions import Contact
 from robokit.contact.constraints import constraint_models_raw
 from robokit.contact.kinematics import Resolved, check_contacts, drift_raw, jacobian_raw, resolve
+from robokit.results import FreeMotion
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -34,13 +35,6 @@ DELASSUS_METHODS = ("cholesky", "dense")
 #: The smallest diagonal shift the constraint Cholesky runs with (then removed): it keeps the factorisation of
 #: redundant contacts defined; the removed shift costs ~1e-13 in G_c (measured on a cube's 4 corner contacts).
 CHOLESKY_EPSILON = 1e-12
-
-
-class FreeMotion(NamedTuple):
-    """The motion with no contact force (§5.4.1–5.4.2)."""
-
-    acceleration: np.ndarray  #: q̈_f = M⁻¹(τ − C(q, q̇)q̇ − G(q)) ``(nv,)``
-    contact: np.ndarray  #: a_{c,f} = J_c q̈_f + γ_c ``(m,)``
 
 
 def delassus_dense(model: pin.Model, data: pin.Data, q: np.ndarray, J: np.ndarray) -> np.ndarray:

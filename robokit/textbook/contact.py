@@ -49,7 +49,7 @@ import numpy as np
 from robokit import _validate
 from robokit._conventions import Contact, contact_residuals
 from robokit.errors import InvalidArgument, UnsupportedJoint
-from robokit.results import ContactSolution
+from robokit.results import ContactSolution, FreeMotion
 from robokit.textbook.dynamics import (
     CONSTANT_SUBSPACE_JOINTS,
     SINGULAR_PIVOT,
@@ -66,6 +66,7 @@ if TYPE_CHECKING:
     from robokit.robot import Robot
 
 __all__ = [
+    "FreeMotion",
     "bilateral",
     "contact_velocity",
     "delassus",
@@ -94,13 +95,6 @@ RANK_TOLERANCE = 1e-9
 BILATERAL_TOLERANCE = 1e-13
 #: Proximal iterations of a redundant bilateral solve (each is one solve with the factorised K_ρ).
 PROXIMAL_ITERATIONS = 100
-
-
-class FreeMotion(NamedTuple):
-    """The unconstrained motion (§5.4.2): q̈_f ``(nv,)`` and a_{c,f} = J_c q̈_f + γ_c ``(m,)``."""
-
-    acceleration: np.ndarray
-    contact: np.ndarray
 
 
 # -- the kinematics of the contacts --------------------------------------------------------------------------
