@@ -31,7 +31,8 @@ floating base of a legged robot, free bodies) are unactuated: τ has zeros there
 Contacts (:class:`~robokit._conventions.Contact`, J_c and γ_c = J̇_c q̇ of :mod:`robokit.contact.kinematics`): a
 point contact is held (σ = 0) with its force in the pyramid of μ (``unilateral=True``, the default; μ from the
 contact or ``mu=``; λ_n ≥ 0 is implied, or added for μ = 0) or free (``unilateral=False``); a frame contact is a
-6-D weld with a free wrench. With an anchor, Baumgarte's gains ``baumgarte=(K_p, K_d)`` pull the contact back.
+6-D weld with a free wrench. With an anchor, Baumgarte's gains ``baumgarte=(K_p, K_d)`` pull the contact back
+[Baumgarte 1972]. The QP is ProxSuite's dense PROX-QP [Bambade et al. 2022].
 
 J̇_k q̇, the task's acceleration at q̈ = 0, from the kinematics at (q, q̇, q̈ = 0):
 
@@ -546,8 +547,9 @@ class InverseDynamics:
         finite = _validate.all_finite(x)
         if not finite:
             x = np.zeros(nv + na + m)
-            self._initialised = False  # do not warm start from garbage
         success = status == "solved" and finite
+        if not success:
+            self._initialised = False  # the next solve starts cold, not from a failed point
         reason = "converged" if success else (status if finite else f"{status}: non-finite solution")
 
         qdd, tau_a, lam = x[:nv], x[nv : nv + na], x[nv + na :]

@@ -283,16 +283,22 @@ def test_torque_limits_active(solo) -> None:
 
 
 def test_infeasible_limits_report_failure(solo) -> None:
-    """Torque limits of 1e-3 N·m cannot hold the contacts' pyramids and the EoM together: success False, a
-    reason, and no NaN (never an exception for a legitimate failure)."""
+    """Torque limits of 1e-3 N·m with μ = 0.01: the legs cannot carry the base, and letting it fall needs
+    tangential forces the pyramid refuses: success False with ProxSuite's reason, and no NaN (never an
+    exception for a legitimate failure); the same controller then solves a feasible problem again."""
     q, v = solo.q0.copy(), np.zeros(solo.nv)
-    sol = inverse_dynamics_qp(
-        solo, q, v, _standing_tasks(solo, q), _feet(solo, q, mu=0.01), torque_limits=np.full(12, 1e-3)
+    controller = InverseDynamics(
+        solo, _standing_tasks(solo, q), _feet(solo, q, mu=0.01), torque_limits=np.full(12, 1e-3)
     )
-    if not sol.success:
-        assert sol.reason != "converged" and sol.status != "solved"
+    sol = controller.solve(q, v)
+    assert not sol.success and sol.reason == sol.status == "primal_infeasible"
     for x in (sol.acceleration, sol.torque, sol.forces):
         assert np.all(np.isfinite(x))
+    np.testing.assert_array_equal(controller(0.0, q, v), np.zeros(solo.nv))  # no successful τ yet: zeros
+    relaxed = InverseDynamics(
+        solo, _standing_tasks(solo, q), _feet(solo, q, mu=0.7), torque_limits=np.full(12, 1e-3)
+    )
+    assert relaxed.solve(q, v).success  # μ = 0.7: the base may fall, the feet held without slipping
 
 
 # -- (iii) inverse and forward dynamics agree ------------------------------------------------------------------
@@ -482,3 +488,64 @@ def test_bad_inputs_raise_typed_errors(solo) -> None:
             solo, q, v, [AccelerationTask(ComTask(np.zeros(3)), kp=1.0, acceleration=np.zeros(2))], contacts
         )
     assert AccelerationTask(ComTask(np.zeros(3)), kp=16.0).kv == 8.0  # critical damping 2√K_p
+
+
+def _welded_box() -> robokit.Robot:
+    """A free 1 kg box of side 0.1 m with a frame at the centre of its bottom face."""
+    model = pin.Model()
+    jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "box")
+    model.appendBodyToJoint(jid, pin.Inertia.FromBox(1.0, 0.1, 0.1, 0.1), pin.SE3.Identity())
+    model.addFrame(pin.Frame("bottom", jid, pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.05])), pin.OP_FRAME))
+    q0 = pin.neutral(model)
+    q0[2] = 0.05
+    return robokit.Robot(model, name="welded_box", q0=q0)
+
+
+def test_frame_contact_weld_of_a_free_box() -> None:
+    """A free box welded by a 6-D frame contact (unactuated: the wrench alone carries it). At rest it holds
+    the box with λ = [0, 0, m g, 0, 0, 0] (its bottom's axes); tilted and moving, the wrench fed to the forward
+    dynamics (Pinocchio's CONTACT_6D) gives back the QP's q̈ and λ."""
+    box = _welded_box()
+    contact = [Contact("bottom", kind="frame")]
+    q, v = box.q0.copy(), np.zeros(6)
+    hold = [AccelerationTask(PostureTask(q), kp=10.0)]
+    sol = inverse_dynamics_qp(box, q, v, hold, contact)
+    assert sol.success
+    np.testing.assert_allclose(sol.forces, [0.0, 0.0, 9.81, 0.0, 0.0, 0.0], atol=1e-8)
+    np.testing.assert_allclose(sol.acceleration, 0.0, atol=1e-8)
+    np.testing.assert_array_equal(sol.torque, 0.0)
+    rng = np.random.default_rng(6)
+    q = pin.integrate(box.model, q, rng.normal(scale=0.3, size=6))
+    v = rng.normal(size=6)
+    sol = inverse_dynamics_qp(box, q, v, hold, contact, baumgarte=(50.0, 10.0))
+    assert sol.success
+    assert sol.residuals.dynamics < 1e-8 and sol.residuals.constraint < 1e-8
+    model, data = box.model, box.model.createData()
+    cms, cds = rigid_constraint_models(box, q, contact, baumgarte=(50.0, 10.0))
+    pin.initConstraintDynamics(model, data, cms, cds)
+    qdd = pin.constraintDynamics(
+        model, data, q, v, sol.torque, cms, cds, pin.ProximalSettings(1e-12, 1e-12, 0, 1)
+    )
+    np.testing.assert_allclose(qdd, sol.acceleration, atol=1e-8)
+    np.testing.assert_allclose(cds[0].contact_force.vector, sol.forces, atol=1e-8)
+
+
+def test_warm_start_and_options(solo) -> None:
+    q, v = _state(solo, np.random.default_rng(7))
+    contacts, tasks = _feet(solo, solo.q0), _standing_tasks(solo, solo.q0)
+    controller = InverseDynamics(solo, tasks, contacts)
+    first = controller.solve(q, v)
+    again = controller.solve(q, v)  # warm: from the previous solution
+    assert first.success and again.success and again.iterations <= first.iterations
+    np.testing.assert_allclose(again.torque, first.torque, atol=1e-8)
+    cold = InverseDynamics(solo, tasks, contacts, warm_start=False)
+    np.testing.assert_allclose(cold.solve(q, v).torque, first.torque, atol=1e-8)
+    np.testing.assert_allclose(controller(0.0, q, v), first.torque, atol=1e-8)
+    bilateral = inverse_dynamics_qp(solo, q, v, tasks, [Contact(f) for f in FEET], unilateral=False)
+    assert bilateral.success  # no μ needed when the point contacts are bilateral
+    with pytest.raises(InvalidArgument):
+        InverseDynamics(solo, tasks, contacts, schedule=3.0)  # type: ignore[arg-type]
+    with pytest.raises(InvalidArgument):
+        InverseDynamics(solo, tasks, contacts, facets=2)
+    with pytest.raises(InvalidArgument):
+        InverseDynamics(solo, tasks, contacts, baumgarte=(-1.0, 0.0))
