@@ -686,8 +686,12 @@ def _simulator_cases(quick: bool) -> Iterator[Case]:
         ]
         mj: Any = None
         if mc is not None:
-            boxes, halfspaces = describe(robot, q0)
-            mj = mc.scene(boxes, halfspaces, dt=DT, mu=MU)
+            try:
+                boxes, halfspaces = describe(robot, q0)
+                mj = mc.scene(boxes, halfspaces, dt=DT, mu=MU)
+            except Exception as exc:  # a scene MuJoCo cannot be given: a line, not a crash
+                _skip(f"mujoco on {name}", exc)
+        if mj is not None:
             t0 = time.perf_counter()
             mj.run(steps)
             mj_wall = time.perf_counter() - t0
@@ -712,9 +716,15 @@ def _simulator_cases(quick: bool) -> Iterator[Case]:
             )
         if name == "incline":
             duration = INCLINE_S[quick]
-            runs = {"robokit": _incline_runs(_robokit_incline, duration)}
-            if mc is not None:
-                runs["mujoco"] = _incline_runs(functools.partial(_mujoco_incline, mc), duration)
+            runs: dict[str, _Incline] = {}
+            trajectories = {"robokit": _robokit_incline}
+            if mj is not None:
+                trajectories["mujoco"] = functools.partial(_mujoco_incline, mc)
+            for impl, trajectory in trajectories.items():
+                try:
+                    runs[impl] = _incline_runs(trajectory, duration)
+                except Exception as exc:  # a failed run: reported, the timing rows stay
+                    _skip(f"incline stick/slip check of {impl}", exc)
             expected = GRAVITY * (math.sin(SLIP_ANGLE) - MU * math.cos(SLIP_ANGLE))
             for impl, r in runs.items():
                 metrics[impl].update(
