@@ -236,7 +236,7 @@ def _frame_reference(x: Any, name: str) -> str | int:
     return x if isinstance(x, str) else int(x)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Contact:
     """One contact of the robot with the world or with another of its bodies (§5.2: a block of J_c and of λ_c).
 
@@ -256,6 +256,9 @@ class Contact:
     None means "where C is at the state of the solve" (no position error). ``penetration`` [m] is the depth of
     overlap along the normal that detection measured (> 0: overlapping; ≤ 0: apart, within the margin).
 
+    Contacts compare by identity (they hold arrays and placements); two contacts are the same contact when
+    they are the same object.
+
     Raises:
         InvalidArgument: a bad frame reference or kind, μ < 0, a friction coefficient on a frame contact.
         InvalidConfiguration: a zero normal. DimensionError, NonFiniteInput, NotARotation: bad arrays.
@@ -271,6 +274,7 @@ class Contact:
     anchor: pin.SE3 | None = None
     penetration: float = 0.0
     name: str = ""
+    _rotation: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -287,6 +291,9 @@ class Contact:
         n = unit_vector(self.normal, 3, "Contact.normal", normalize=True)
         n.setflags(write=False)
         set_(self, "normal", n)
+        R = contact_rotation(n)
+        R.setflags(write=False)
+        set_(self, "_rotation", R)
         if self.other is not None:
             set_(self, "other", _frame_reference(self.other, "Contact.other"))
         if self.anchor is not None:
@@ -302,8 +309,9 @@ class Contact:
 
     @property
     def rotation(self) -> np.ndarray:
-        """R_c ``(3, 3)``: the world axes of a point contact's λ (:func:`contact_rotation` of the normal)."""
-        return contact_rotation(self.normal)
+        """R_c ``(3, 3)``: the world axes of a point contact's λ (:func:`contact_rotation` of the normal; read-only,
+        computed once)."""
+        return self._rotation
 
     def with_friction(self, mu: float | None) -> Contact:
         """This contact with Coulomb's μ (a point contact whose ``mu`` is None takes ``mu``)."""

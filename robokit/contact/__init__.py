@@ -24,28 +24,43 @@ from __future__ import annotations
 
 from robokit._conventions import CONTACT_SIZES, Contact, contact_rotation
 from robokit.contact import cones, ncp
+from robokit.contact.bilateral import BILATERAL_METHODS, bilateral, contact_rank
 from robokit.contact.constraints import constraint_models, rigid_constraint_models
 from robokit.contact.delassus import DELASSUS_METHODS, delassus, free_acceleration
 from robokit.contact.detection import detect
 from robokit.contact.friction import friction, set_friction
+from robokit.contact.inverse_dynamics import (
+    AccelerationTask,
+    InverseDynamics,
+    InverseDynamicsSolution,
+    inverse_dynamics_qp,
+)
 from robokit.contact.kinematics import contact_velocity, drift, gap, jacobian, position_error
 from robokit.contact.relaxed import RELAXED_CONES, RelaxationGap, relaxation_gap, relaxed
+from robokit.contact.soft import StableStep, largest_stable_step, measure_stable_step, soft, stable_step_bound
 from robokit.contact.unilateral import RELAXED_QP_REGULARIZATION, UNILATERAL_SOLVERS, impact, unilateral
 from robokit.results import ContactResiduals, ContactSolution, FreeMotion
 
 __all__ = [
+    "BILATERAL_METHODS",
     "CONTACT_SIZES",
     "DELASSUS_METHODS",
     "RELAXED_CONES",
     "RELAXED_QP_REGULARIZATION",
     "UNILATERAL_SOLVERS",
+    "AccelerationTask",
     "Contact",
     "ContactResiduals",
     "ContactSolution",
     "FreeMotion",
+    "InverseDynamics",
+    "InverseDynamicsSolution",
     "RelaxationGap",
+    "StableStep",
+    "bilateral",
     "cones",
     "constraint_models",
+    "contact_rank",
     "contact_rotation",
     "contact_velocity",
     "delassus",
@@ -55,12 +70,17 @@ __all__ = [
     "friction",
     "gap",
     "impact",
+    "inverse_dynamics_qp",
     "jacobian",
+    "largest_stable_step",
+    "measure_stable_step",
     "ncp",
     "position_error",
     "relaxation_gap",
     "relaxed",
     "rigid_constraint_models",
     "set_friction",
+    "soft",
+    "stable_step_bound",
     "unilateral",
 ]

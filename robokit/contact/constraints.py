@@ -29,21 +29,22 @@ if TYPE_CHECKING:
 __all__ = ["constraint_models", "rigid_constraint_models"]
 
 
-def _frames(data: pin.Data, r: Resolved) -> tuple[pin.SE3, pin.SE3]:
-    """(M1 in the other side's joint, M2 in the contact's joint): the two placements of the constraint frame.
+def _frames(data: pin.Data, r: Resolved, *, at_anchor: bool = False) -> tuple[pin.SE3, pin.SE3]:
+    """(M1 in the other side's joint, M2 in the contact's joint): the two placements of the constraint frame, with
+    the axes R_c for a point contact, C's own for a frame contact.
 
-    For a point contact both have the axes R_c at this instant and sit at C (M2) and at the anchor, or at C when
-    there is none (M1). For a frame contact, the frame C itself (M2) and the anchor (or C) in the other joint."""
+    M2 is C. M1 is C's current placement too — J_c and G_c do not depend on the anchor (robokit's rows compare C
+    with the point of the other side coincident with C), and robokit adds the anchor's position error itself —
+    except with ``at_anchor`` (the legacy models, whose Baumgarte correction reads the anchor from M1)."""
     oMj, oMo = data.oMi[r.joint], data.oMi[r.other_joint]
-    oMc = oMj * r.placement
-    if r.contact.kind == "point":
-        R = r.contact.rotation
-        M2 = pin.SE3(oMj.rotation.T @ R, r.placement.translation)
-        anchor = oMc.translation if r.other_placement is None else (oMo * r.other_placement).translation
-        M1 = oMo.actInv(pin.SE3(R, anchor))
-        return M1, M2
-    M1 = oMo.actInv(oMc) if r.other_placement is None else r.other_placement
-    return M1, r.placement
+    point = r.contact.kind == "point"
+    M2 = pin.SE3(oMj.rotation.T @ r.contact.rotation, r.placement.translation) if point else r.placement
+    if not at_anchor or r.other_placement is None:
+        return oMo.actInv(oMj * M2), M2
+    if point:
+        anchor = (oMo * r.other_placement).translation
+        return oMo.actInv(pin.SE3(r.contact.rotation, anchor)), M2
+    return r.other_placement, M2
 
 
 def constraint_models_raw(
@@ -88,7 +89,7 @@ def rigid_constraint_models_raw(
 ) -> tuple[list[Any], list[Any]]:
     cms = []
     for r in resolved:
-        M1, M2 = _frames(data, r)  # the legacy model puts the contact's joint first
+        M1, M2 = _frames(data, r, at_anchor=True)  # the legacy model puts the contact's joint first
         kind = pin.ContactType.CONTACT_3D if r.contact.kind == "point" else pin.ContactType.CONTACT_6D
         cm = pin.RigidConstraintModel(kind, model, r.joint, M2, r.other_joint, M1, pin.LOCAL)
         cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(*baumgarte))
