@@ -176,10 +176,6 @@ def test_baumgarte_frame_anchors_displaced() -> None:
         assert np.allclose(J @ s.acceleration, target, atol=1e-8), method
 
 
-@pytest.mark.xfail(
-    reason="core: the constraint models of anchored frame contacts give a wrong G_c (/tmp/issue12/bugs.md)",
-    strict=True,
-)
 def test_baumgarte_frame_anchors_displaced_delassus_routes() -> None:
     robot = cached_robot("talos")
     q, v, tau = state(robot, 11, scale=0.1)
