@@ -56,7 +56,7 @@ class Case:
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
-    from robokit.bench import collision, dynamics, ik, kinematics, spatial
+    from robokit.bench import collision, contact, dynamics, ik, kinematics, spatial
 
     return {
         "spatial": spatial.cases,
@@ -64,6 +64,7 @@ def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]
         "dynamics": dynamics.cases,
         "collision": collision.cases,
         "ik": ik.cases,
+        "contact": contact.cases,
     }
 
 
@@ -73,16 +74,17 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
     topic's table ("" for none). ``json_path``: the run's JSON file, beside which plots go."""
     from functools import partial
 
-    from robokit.bench import collision, dynamics, ik
+    from robokit.bench import collision, contact, dynamics, ik
 
     return {
         "collision": collision.summary,
         "dynamics": partial(dynamics.summary, json_path=json_path),
         "ik": ik.summary,
+        "contact": partial(contact.summary, json_path=json_path),
     }
 
 
-TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik")
+TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik", "contact")
 
 
 def run(
