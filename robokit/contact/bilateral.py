@@ -219,7 +219,34 @@ def _schur(s: _Solve, rho: float) -> tuple[np.ndarray, np.ndarray, int, bool, st
     return s.motion(lam), lam, iterations, ok, "converged" if ok else "max_iterations", rho
 
 
+def _pinocchio_kkt(s: _Solve, rho: float) -> tuple[np.ndarray, np.ndarray, int, bool, str, float]:
+    """Pinocchio's KKT forward dynamics ``pin.forwardDynamics(q, q̇, τ, J_c, γ, ρ)`` on robokit's J_c and the
+    right-hand side b (J_c q̈ = b ⇔ J_c q̈ + γ = 0 with γ = −b; at the velocity level q̈ = (v⁺ − q̇)/dt and
+    γ = (J_c q̇ − b)/dt). It solves (G_c + ρI)λ = −(J_c q̈_f + γ) once; the proximal term ρλ_k enters as γ − ρλ_k."""
+    model, data = s.model, s.data
+    gamma = -s.b if s.dt is None else (s.J @ s.v - s.b) / s.dt
+
+    def run(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        a = pin.forwardDynamics(model, data, s.q, s.v, s.tau, s.J, gamma - rho * lam, rho).copy()
+        return a, data.lambda_c.copy()
+
+    m = s.J.shape[0]
+    if rho == 0.0:
+        lam, iterations, ok = run(np.zeros(m))[1], 1, True
+    else:
+        lam, iterations, ok = _proximal(lambda lk: run(lk)[1], m)
+    a, lam = run(lam)
+    if s.dt is None:
+        return a, lam, iterations, ok, "converged" if ok else "max_iterations", rho
+    return s.v + s.dt * a, s.dt * lam, iterations, ok, "converged" if ok else "max_iterations", rho
+
+
 def _pinocchio(s: _Solve, rho: float) -> tuple[np.ndarray, np.ndarray, int, bool, str, float]:
+    if any(r.other_joint for r in s.resolved):
+        # body–body contacts: the legacy RigidConstraintModel with a second joint does not hold robokit's
+        # constraint (it moves the material point of the other body, robokit the coincident one: measured
+        # 0.04 m/s² apart on solo12's foot against its base), so Pinocchio's KKT routine gets robokit's J_c, γ_c
+        return _pinocchio_kkt(s, rho)
     model, data = s.model, s.data
     pin.forwardKinematics(model, data, s.q)
     cms, cds = rigid_constraint_models_raw(model, data, s.resolved, s.baumgarte)

@@ -72,6 +72,27 @@ def test_the_five_routes_agree(scene: str, dt: float | None) -> None:
         assert s.forces.shape == (sum(c.size for c in contacts),)
 
 
+@pytest.mark.parametrize("dt", [None, 1e-3])
+def test_body_to_body_contacts_agree(dt: float | None) -> None:
+    """solo12's foot held on its own base (point), another on a lower leg with an anchor there, a foot on the
+    ground: every route holds robokit's constraint (the body–body "pinocchio" route is forwardDynamics(J, γ))."""
+    robot = cached_robot("solo12")
+    q, v, tau = state(robot, 13)
+    anchor = pin.SE3(np.eye(3), np.array([0.01, 0.02, 0.03]))
+    contacts = [
+        Contact("FR_FOOT", other="base_link"),
+        Contact("FL_FOOT", other="HR_LOWER_LEG", anchor=anchor),
+    ]
+    contacts.append(Contact("HL_FOOT"))
+    sols = solutions(robot, q, v, tau, contacts, dt=dt, baumgarte=(10.0, 3.0))
+    ref = sols["kkt"]
+    x_ref = ref.acceleration if dt is None else ref.velocity
+    for method, s in sols.items():
+        x = s.acceleration if dt is None else s.velocity
+        assert s.converged and s.residuals.constraint < 1e-8, method
+        assert np.allclose(x, x_ref, atol=1e-8 * max(1.0, np.abs(x_ref).max())), method
+
+
 def test_kkt_satisfies_the_equations_of_5_4() -> None:
     robot, contacts = scenes()["talos_feet"]
     q, v, tau = state(robot, 5)
