@@ -216,18 +216,35 @@ def joint_configuration(jm: pin.JointModel, q_joint: Any, name: str = "q_joint")
 CONTACT_SIZES: dict[str, int] = {"point": 3, "frame": 6}
 
 
-def contact_rotation(normal: np.ndarray) -> np.ndarray:
-    """R_c = [t₁ t₂ n] ∈ SO(3): the axes of a point contact's frame in the world, z = the unit normal ``n``.
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b along the last axis, broadcast (five array operations: ``np.cross`` spends ~10× longer on its axis
+    bookkeeping for the few-row arrays of a contact step)."""
+    return a[..., _NEXT] * b[..., _NEXT2] - a[..., _NEXT2] * b[..., _NEXT]
+
+
+_NEXT, _NEXT2 = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def contact_rotations(normals: np.ndarray) -> np.ndarray:
+    """R_c = [t₁ t₂ n] ∈ SO(3) ``(K, 3, 3)`` for K unit normals ``(K, 3)`` (world): the axes of point contacts'
+    frames, z = the normal.
 
     t₁ is the world axis least aligned with n, made orthogonal to it (Gram-Schmidt), t₂ = n × t₁: a fixed rule,
-    so that both layers, the solvers and the viewer express the same λ = [λ_t1, λ_t2, λ_n] in the same axes.
+    so that both layers, the solvers, the simulator and the viewer express the same λ = [λ_t1, λ_t2, λ_n] in the
+    same axes.
     """
-    n = np.asarray(normal, dtype=float)
-    axis = np.zeros(3)
-    axis[int(np.argmin(np.abs(n)))] = 1.0
-    t1 = axis - (axis @ n) * n
-    t1 /= math.sqrt(float(t1 @ t1))
-    return np.column_stack([t1, np.cross(n, t1), n])
+    N = np.asarray(normals, dtype=float)
+    rows = np.arange(len(N))
+    axis = np.abs(N).argmin(axis=1)
+    t1 = N * (-N[rows, axis])[:, None]
+    t1[rows, axis] += 1.0
+    t1 /= np.sqrt((t1 * t1).sum(axis=1))[:, None]
+    return np.stack([t1, cross_rows(N, t1), N], axis=2)
+
+
+def contact_rotation(normal: np.ndarray) -> np.ndarray:
+    """R_c ``(3, 3)`` of one unit normal ``(3,)``: :func:`contact_rotations`' rule."""
+    return contact_rotations(np.asarray(normal, dtype=float)[None])[0]
 
 
 def _frame_reference(x: Any, name: str) -> str | int:

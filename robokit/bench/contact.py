@@ -591,7 +591,7 @@ def _mujoco_incline(mc: Any, angle: float, duration: float) -> tuple[np.ndarray,
 PROFILE_FUNCTIONS: dict[str, tuple[str, str]] = {
     "detection": ("detection.py", "_detect_raw"),
     "free_motion": ("simulator.py", "_free"),
-    "jacobian": ("simulator.py", "_contact_jacobian"),
+    "jacobian": ("kinematics.py", "point_jacobian"),
     "solver": ("simulator.py", "_ncp_solve"),
 }
 

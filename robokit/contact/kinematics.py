@@ -28,18 +28,69 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit._conventions import Contact
+from robokit._conventions import Contact, contact_rotations, cross_rows
 from robokit.errors import InvalidArgument
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
-__all__ = ["contact_velocity", "drift", "gap", "jacobian", "position_error"]
+__all__ = [
+    "contact_velocity",
+    "drift",
+    "gap",
+    "jacobian",
+    "point_jacobian",
+    "point_rows",
+    "position_error",
+    "support_masks",
+]
 
 
-def _skew(p: np.ndarray) -> np.ndarray:
-    x, y, z = p
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+def point_rows(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """A ``(K, 3, 6)``: the rows of K point contacts on the WORLD spatial Jacobian of their bodies.
+
+    A point p on a body of WORLD Jacobian J = [J_v; J_ω] moves at J_v q̇ + J_ω q̇ × p, so its rows R_cᵀ J_C of
+    J_c are A J with A = [R_cᵀ | (p × tᵢ)ᵢ]: row i is tᵢᵀ J_v + (p × tᵢ)ᵀ J_ω (t₃ = n). The one definition of a
+    point contact's rows; the other side uses the same A on its own body's Jacobian.
+    """
+    P = np.asarray(points, dtype=float).reshape(-1, 3)
+    R = contact_rotations(np.asarray(normals, dtype=float).reshape(-1, 3))
+    A = np.empty((len(P), 3, 6))
+    A[:, :, :3] = R.transpose(0, 2, 1)
+    A[:, :, 3:] = cross_rows(P[:, None, :], A[:, :, :3])
+    return A
+
+
+def point_jacobian(
+    J_world: np.ndarray,
+    masks: np.ndarray,
+    points: np.ndarray,
+    normals: np.ndarray,
+    joints: np.ndarray,
+    other_joints: np.ndarray,
+) -> np.ndarray:
+    """J_c ``(3K, nv)`` of K point contacts given as arrays (the simulator's detected points): world points,
+    world normals, the joint carrying each point and the joint of its other side (0: the world), from
+    ``data.J`` (after ``pin.computeJointJacobians``) and :func:`support_masks`. One (3K × 6)(6 × nv) product:
+    the rows :func:`point_rows` of every contact, restricted to the columns of its body minus its other side's.
+    """
+    K = len(joints)
+    J = (point_rows(points, normals).reshape(3 * K, 6) @ J_world).reshape(K, 3, -1)
+    J *= (masks[joints] - masks[other_joints])[:, None, :]
+    return J.reshape(3 * K, -1)
+
+
+def support_masks(model: pin.Model) -> np.ndarray:
+    """``(njoints, nv)``: row j is 1 on the velocity coordinates of the joints that support joint j (the columns
+    of joint j's Jacobian that may be non-zero), 0 elsewhere; row 0 (the world) is zero. ``mask[j] * data.J`` is
+    ``pin.getJointJacobian(model, data, j, pin.WORLD)``."""
+    mask = np.zeros((model.njoints, model.nv))
+    for j in range(1, model.njoints):
+        for s in model.supports[j]:
+            if s > 0:
+                jm = model.joints[s]
+                mask[j, jm.idx_v : jm.idx_v + jm.nv] = 1.0
+    return mask
 
 
 @dataclass(frozen=True)
@@ -121,11 +172,6 @@ def placements(data: pin.Data, r: Resolved) -> tuple[pin.SE3, pin.SE3 | None]:
     return oMc, data.oMi[r.other_joint] * r.other_placement
 
 
-def _point_rows(J_world: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Linear velocity Jacobian of the world point p of a body whose WORLD spatial Jacobian is J_world."""
-    return J_world[:3] - _skew(p) @ J_world[3:]
-
-
 def jacobian_raw(model: pin.Model, data: pin.Data, resolved: list[Resolved]) -> np.ndarray:
     """J_c, after ``pin.computeJointJacobians(model, data, q)``."""
     J = np.zeros((rows(resolved), model.nv))
@@ -134,11 +180,8 @@ def jacobian_raw(model: pin.Model, data: pin.Data, resolved: list[Resolved]) -> 
         Jj = pin.getJointJacobian(model, data, r.joint, pin.WORLD)
         Jo = pin.getJointJacobian(model, data, r.other_joint, pin.WORLD) if r.other_joint else None
         if r.contact.kind == "point":
-            p = oMc.translation
-            Jp = _point_rows(Jj, p)
-            if Jo is not None:
-                Jp = Jp - _point_rows(Jo, p)
-            J[r.rows] = r.contact.rotation.T @ Jp
+            A = point_rows(oMc.translation, r.contact.normal)[0]
+            J[r.rows] = A @ (Jj if Jo is None else Jj - Jo)
         else:
             action = oMc.inverse().action  # WORLD spatial → C's LOCAL axes (at C's origin)
             J[r.rows] = action @ (Jj if Jo is None else Jj - Jo)
@@ -148,7 +191,7 @@ def jacobian_raw(model: pin.Model, data: pin.Data, resolved: list[Resolved]) -> 
 def _velocity_point(data: pin.Data, joint: int, local_point: np.ndarray) -> np.ndarray:
     """World velocity of a point fixed on ``joint`` (local coordinates), from data.v."""
     v = data.v[joint]
-    return data.oMi[joint].rotation @ (v.linear + np.cross(v.angular, local_point))
+    return data.oMi[joint].rotation @ (v.linear + cross_rows(v.angular, local_point))
 
 
 def _classical_point(data: pin.Data, joint: int, local_point: np.ndarray) -> np.ndarray:
@@ -156,8 +199,8 @@ def _classical_point(data: pin.Data, joint: int, local_point: np.ndarray) -> np.
     oMj = data.oMi[joint]
     v, a = data.v[joint], data.a[joint]  # LOCAL spatial velocity and acceleration of the joint frame
     w = v.angular
-    vp = v.linear + np.cross(w, local_point)
-    ap = a.linear + np.cross(a.angular, local_point) + np.cross(w, vp)
+    vp = v.linear + cross_rows(w, local_point)
+    ap = a.linear + cross_rows(a.angular, local_point) + cross_rows(w, vp)
     return oMj.rotation @ ap
 
 
@@ -177,7 +220,7 @@ def drift_raw(model: pin.Model, data: pin.Data, resolved: list[Resolved]) -> np.
                 v_rel = _velocity_point(data, r.joint, r.placement.translation) - _velocity_point(
                     data, r.other_joint, p_o
                 )
-                a = a - _classical_point(data, r.other_joint, p_o) - np.cross(w_o, v_rel)
+                a = a - _classical_point(data, r.other_joint, p_o) - cross_rows(w_o, v_rel)
             gamma[r.rows] = c.rotation.T @ a
         else:
             aC = r.placement.actInv(data.a[r.joint]).vector

@@ -49,8 +49,9 @@ import pinocchio as pin
 from threadpoolctl import threadpool_limits
 
 from robokit import _validate
-from robokit._conventions import Contact
+from robokit._conventions import Contact, contact_rotations
 from robokit.contact.detection import RawContacts, _contacts, _detect_raw
+from robokit.contact.kinematics import point_jacobian, support_masks
 from robokit.errors import InvalidArgument
 from robokit.results import Sampled
 
@@ -159,7 +160,7 @@ class ContactPoints(NamedTuple):
         """(K, 3) the forces in world coordinates, R_c λ [N] (the arrows a viewer draws at ``point``)."""
         if not self.names:
             return np.zeros((0, 3))
-        return np.einsum("kij,kj->ki", _rotations(self.normal), self.forces)
+        return np.einsum("kij,kj->ki", contact_rotations(self.normal), self.forces)
 
 
 class StepResult(NamedTuple):
@@ -222,31 +223,6 @@ class SimulationResult(Sampled):
         return len(self.time_s) / total if total > 0.0 else math.inf
 
 
-_I1, _I2 = np.array([1, 2, 0]), np.array([2, 0, 1])
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b along the last axis (``np.cross`` costs ~60 µs here in axis bookkeeping; this is 5 operations)."""
-    return a[..., _I1] * b[..., _I2] - a[..., _I2] * b[..., _I1]
-
-
-def _tangents(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """t₁, t₂ (K, 3) of R_c = [t₁ t₂ n] for K unit normals: :func:`robokit._conventions.contact_rotation` row
-    by row (t₁ from the world axis least aligned with n, made orthogonal to n; t₂ = n × t₁)."""
-    rows = np.arange(len(N))
-    idx = np.abs(N).argmin(axis=1)
-    t1 = N * (-N[rows, idx])[:, None]
-    t1[rows, idx] += 1.0
-    t1 /= np.sqrt((t1 * t1).sum(axis=1))[:, None]
-    return t1, _cross(N, t1)
-
-
-def _rotations(N: np.ndarray) -> np.ndarray:
-    """R_c (K, 3, 3) for K unit normals (:func:`_tangents`)."""
-    t1, t2 = _tangents(N)
-    return np.stack([t1, t2, N], axis=2)
-
-
 def _no_contacts() -> ContactPoints:
     z = np.zeros(0)
     return ContactPoints(
@@ -269,13 +245,7 @@ class _Kernel:
     def __init__(self, robot: Robot, options: SimulatorOptions) -> None:
         model = robot.model
         self.model, self.data = model, robot.data
-        mask = np.zeros((model.njoints, model.nv))
-        for j in range(1, model.njoints):
-            for s in model.supports[j]:
-                if s > 0:
-                    jm = model.joints[s]
-                    mask[j, jm.idx_v : jm.idx_v + jm.nv] = 1.0
-        self.mask = mask
+        self.mask = support_masks(model)
         self.options = options
         self.pool: list[Any] = []
         self.pool_data: list[Any] = []
@@ -544,7 +514,7 @@ class Simulator:
         dt = opts.dt
         mus = self._mus(raw)
         pin.computeJointJacobians(model, data, q)
-        J = _contact_jacobian(data.J, kern.mask, raw)
+        J = point_jacobian(data.J, kern.mask, raw.point, raw.normal, raw.joint, raw.other_joint)
         Minv = pin.computeMinverse(model, data, q)
         MJt = Minv @ J.T
         G = dt * (J @ MJt)
@@ -775,25 +745,6 @@ class Simulator:
 
 
 _ZERO3 = np.zeros(3)
-
-
-def _contact_jacobian(J_world: np.ndarray, mask: np.ndarray, raw: RawContacts) -> np.ndarray:
-    """J_c (3K, nv) of K point contacts, rows R_cᵀ (J_C − J_O) (the SPEC's convention, as
-    :func:`robokit.contact.jacobian`), from the WORLD joint Jacobians ``data.J`` and the column masks.
-
-    With J_C = J_lin − [p]× J_ang for the world point p of the body: R_cᵀ J_C = A J_world restricted to the
-    body's columns, A = [R_cᵀ | (p × tᵢ)ᵢ] (3 × 6); the other side's rows use the same A on its columns, so
-    J_c = (A J_world) ∘ (mask_body − mask_other): one (3K × 6)(6 × nv) product for all contacts.
-    """
-    K = len(raw.key)
-    P, N = raw.point, raw.normal
-    t1, t2 = _tangents(N)
-    A = np.empty((K, 3, 6))
-    A[:, 0, :3], A[:, 1, :3], A[:, 2, :3] = t1, t2, N
-    A[:, :, 3:] = _cross(P[:, None, :], A[:, :, :3])  # rows p × tᵢ
-    J = (A.reshape(3 * K, 6) @ J_world).reshape(K, 3, -1)
-    J *= (mask[raw.joint] - mask[raw.other_joint])[:, None, :]
-    return J.reshape(3 * K, -1)
 
 
 def _touching(raw: RawContacts) -> RawContacts:

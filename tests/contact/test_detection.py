@@ -90,7 +90,7 @@ def test_jacobian_moves_the_contact_point_consistently():
     """J_c q̇ is the contact velocity R_cᵀ(v_C − v_O) (the SPEC's convention): a finite difference of the points,
     and the lead's contact.jacobian of the detected contacts equals the simulator's array Jacobian."""
     from robokit.contact import jacobian
-    from robokit.simulation.simulator import _contact_jacobian
+    from robokit.contact.kinematics import point_jacobian, support_masks
 
     robot, q, _ = scenes.boxes(2)
     q = q.copy()
@@ -114,14 +114,11 @@ def test_jacobian_moves_the_contact_point_consistently():
             rel -= data.oMf[robot.frame_id(c.other)].act(o_now) - p0
         np.testing.assert_allclose(J[3 * k : 3 * k + 3] @ v, Rc.T @ rel / eps, atol=1e-5)
     pin.computeJointJacobians(robot.model, robot.data, q)
-    sim_rows = _contact_jacobian(robot.data.J, _masks(robot), _detect_raw(robot, q, 0.0, True))
+    raw = _detect_raw(robot, q, 0.0, True)
+    sim_rows = point_jacobian(
+        robot.data.J, support_masks(robot.model), raw.point, raw.normal, raw.joint, raw.other_joint
+    )
     np.testing.assert_allclose(sim_rows, J, atol=1e-12)
-
-
-def _masks(robot) -> np.ndarray:
-    from robokit.simulation.simulator import SimulatorOptions, _Kernel
-
-    return _Kernel(robot, SimulatorOptions(dt=1e-3)).mask
 
 
 def test_friction_registry():
