@@ -223,7 +223,32 @@ def solve_problem(
     warm_start: np.ndarray | None,
     start: float,
 ) -> ContactSolution:
-    """Run one NCP solver on an assembled problem (inputs already checked)."""
+    """Run one NCP solver on an assembled problem (inputs already checked).
+
+    At the velocity level the solvers see the impulses p = dt λ, σ = G_c p + J_c v_f: the Delassus matrix in its
+    own units (1/kg), whatever dt (dt G_c with dt = 1e-3 is a thousand times smaller, far from the penalty and
+    step sizes the solvers start from: Pinocchio's ADMM ran out of its 2000 iterations on a Panda there). The
+    cone and the complementarity are the same for p and λ."""
+    scale = 1.0 if problem.dt is None else problem.dt
+    if scale != 1.0:
+        scaled = problem._replace(G=problem.G / scale)
+        impulses = solve_problem(
+            scaled._replace(dt=None),
+            solver,
+            tolerance=tolerance * scale,  # the residuals in impulse units: what ``tolerance`` asks of λ
+            max_iterations=max_iterations,
+            warm_start=None if warm_start is None else warm_start * scale,
+            start=start,
+        )
+        return finish(
+            problem,
+            impulses.forces / scale,
+            iterations=impulses.iterations,
+            converged=impulses.converged,
+            method=impulses.method,
+            reason=impulses.reason,
+            start=start,
+        )
     if solver in ("admm", "pgs"):
         structure = _ncp.blocks(problem.contacts)
         lam0 = np.zeros(problem.g.size) if warm_start is None else warm_start
