@@ -21,6 +21,7 @@ from scipy.linalg import cho_factor, cho_solve, lapack
 from robokit import bench, load, serial_chain
 from robokit.bench import peers
 from robokit.bench.dynamics import (
+    _SCALING,
     FIT_MIN_N,
     QUICK_SIZES,
     SCALING_IMPLS,
@@ -29,7 +30,6 @@ from robokit.bench.dynamics import (
     _check_lapack,
     _cholesky_solve,
     _exponent_lines,
-    _exponents,
     _inverse,
     scaling_plot_path,
     summary,
@@ -210,7 +210,7 @@ def test_exponents_recover_exact_power_laws() -> None:
     ks = {"aba": 1.0, "crba": 2.0, "inverse": 3.0, "textbook_aba": 1.0}
     times = _power_law(ks, (2, 5, 10, 20, 50, 100, 200))
     times["textbook_aba"] = {n: t for n, t in times["textbook_aba"].items() if n <= TEXTBOOK_MAX_N}
-    exponents = _exponents(times)
+    exponents = _SCALING.exponents(times)
     for impl, k in ks.items():
         e = exponents[impl]
         assert e.all_n == pytest.approx(k, abs=1e-12) and e.last_segment == pytest.approx(k, abs=1e-12)
@@ -221,7 +221,7 @@ def test_exponents_recover_exact_power_laws() -> None:
             assert e.large_n_sizes == (50, 100, 200) and e.last_segment_sizes == (100, 200)
     # a fixed per-call cost of 1 µs flattens the all-n fit far more than the fit over n ≥ 50
     overhead = {impl: {n: t + 1e-6 for n, t in by_n.items()} for impl, by_n in times.items()}
-    e = _exponents(overhead)["inverse"]
+    e = _SCALING.exponents(overhead)["inverse"]
     assert e.all_n is not None and e.large_n is not None and e.last_segment is not None
     assert e.all_n < e.large_n < e.last_segment < 3.0 and e.large_n > 2.9
 
@@ -229,11 +229,11 @@ def test_exponents_recover_exact_power_laws() -> None:
 def test_exponent_lines_flag_two_point_fits_and_skip_single_points() -> None:
     sizes = (2, 10, 50, 200)  # two sizes ≥ 50
     times = _power_law({"aba": 1.0, "inverse": 3.0}, sizes)
-    text = "\n".join(_exponent_lines(_exponents(times), {impl: list(sizes) for impl in times}))
+    text = "\n".join(_exponent_lines(_SCALING.exponents(times), {impl: list(sizes) for impl in times}))
     assert "n ≥ 50 (n = 50, 200) — two points only" in text and "aba 1.00" in text
     sizes = (2, 10, 50)
     times = _power_law({"aba": 1.0}, sizes)
-    lines = _exponent_lines(_exponents(times), {"aba": list(sizes)})
+    lines = _exponent_lines(_SCALING.exponents(times), {"aba": list(sizes)})
     assert any("no fit (fewer than two sizes n ≥ 50" in x for x in lines)
     assert any(x.strip().startswith("last segment n = 10 → 50: aba 1.00") for x in lines)
 

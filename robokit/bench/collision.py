@@ -51,6 +51,7 @@ import pinocchio as pin
 
 from robokit import load
 from robokit.bench import Case, Target
+from robokit.bench.scaling import fit_exponent
 from robokit.collision import shapes
 from robokit.collision.checking import distance_to_collision, in_collision
 from robokit.collision.convex import convex_hulls
@@ -445,14 +446,6 @@ def _robot_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
 # -- summary ----------------------------------------------------------------------------------------------------
 
 
-def _fit_exponent(points: list[tuple[float, float]]) -> float | None:
-    """Slope k of the least-squares line log t = k log N + c through the points (N, t), t > 0 only."""
-    pts = [(n, t) for n, t in points if t > 0.0]
-    if len({n for n, _ in pts}) < 2:
-        return None
-    return float(np.polyfit(np.log([n for n, _ in pts]), np.log([t for _, t in pts]), 1)[0])
-
-
 def _scaling_exponents(records: list[dict[str, object]]) -> tuple[dict[str, float], dict[str, float]]:
     """Per broad-phase implementation, the fitted exponent of its median step time and that of the pair
     search alone (median minus the median of ``update_only`` at the same N)."""
@@ -464,11 +457,11 @@ def _scaling_exponents(records: list[dict[str, object]]) -> tuple[dict[str, floa
     update = times.get("update_only", {})
     whole, search = {}, {}
     for impl, by_n in times.items():
-        k = _fit_exponent(list(by_n.items()))
+        k = fit_exponent(list(by_n.items()))
         if k is not None:
             whole[impl] = k
         if impl != "update_only":
-            k = _fit_exponent([(n, t - update[n]) for n, t in by_n.items() if n in update])
+            k = fit_exponent([(n, t - update[n]) for n, t in by_n.items() if n in update])
             if k is not None:
                 search[impl] = k
     return whole, search

@@ -68,7 +68,6 @@ import functools
 import importlib
 import math
 import os
-import pathlib
 import pstats
 import time
 from collections.abc import Callable, Iterator
@@ -79,7 +78,7 @@ import pinocchio as pin
 
 from robokit import contact, load, serial_chain
 from robokit.bench import Case, Target, peers
-from robokit.bench.collision import _fit_exponent
+from robokit.bench.scaling import Exponents, Scaling
 from robokit.robot import Robot
 
 __all__ = [
@@ -775,96 +774,31 @@ def _simulator_cases(quick: bool) -> Iterator[Case]:
 # -- summary and plot ---------------------------------------------------------------------------------------------
 
 
-def scaling_plot_path(json_path: str | os.PathLike[str] | None) -> pathlib.Path:
-    """Where the Delassus scaling plot goes: ``<json stem>_contact_delassus_scaling.png`` beside the JSON file,
-    or ``bench-results/contact_delassus_scaling.png`` without one."""
-    if json_path is None:
-        return pathlib.Path("bench-results") / "contact_delassus_scaling.png"
-    p = pathlib.Path(json_path)
-    return p.with_name(f"{p.stem}_contact_delassus_scaling.png")
+def _legend(impl: str, e: Exponents) -> str:
+    """The plot's legend entry: k over n ≥ FIT_MIN_N, the textbook's over all n."""
+    if impl in _SCALING.textbook:
+        return impl + (f": k = {e.all_n:.2f} over all n (Python)" if e.all_n is not None else "")
+    return impl + (f": k = {e.large_n:.2f} for n ≥ {FIT_MIN_N}" if e.large_n is not None else "")
 
 
-class Exponents(NamedTuple):
-    """k of t ∝ n^k for one implementation: over n ≥ FIT_MIN_N, the last segment, all n (None: too few)."""
-
-    large_n: float | None
-    large_n_sizes: tuple[int, ...]
-    last_segment: float | None
-    last_segment_sizes: tuple[int, ...]
-    all_n: float | None
-
-
-def _scaling_times(records: list[dict[str, object]]) -> dict[str, dict[int, float]]:
-    """impl → {n: median time [s]} of the chain records."""
-    times: dict[str, dict[int, float]] = {}
-    for r in records:
-        metrics, t = r.get("metrics"), r.get("median_s")
-        if str(r["name"]).startswith(_SCALING_NAME) and isinstance(metrics, dict) and isinstance(t, float):
-            times.setdefault(str(r["impl"]), {})[int(metrics["n"])] = t
-    return {impl: times[impl] for impl in SCALING_IMPLS if impl in times}
-
-
-def _exponents(times: dict[str, dict[int, float]]) -> dict[str, Exponents]:
-    out: dict[str, Exponents] = {}
-    for impl, by_n in times.items():
-        sizes = sorted(by_n)
-        large = tuple(n for n in sizes if n >= FIT_MIN_N)
-        last = tuple(sizes[-2:]) if len(sizes) >= 2 else ()
-        out[impl] = Exponents(
-            _fit_exponent([(float(n), by_n[n]) for n in large]) if len(large) >= 2 else None,
-            large if len(large) >= 2 else (),
-            _fit_exponent([(float(n), by_n[n]) for n in last]) if last else None,
-            last,
-            _fit_exponent([(float(n), t) for n, t in by_n.items()]),
-        )
-    return out
-
-
-def scaling_plot(times: dict[str, dict[int, float]], exponents: dict[str, Exponents]) -> bytes:
-    """A PNG: log-log median time vs n per Delassus route, the fitted exponents in the legend, the fitted line
-    dotted, grey reference slopes n¹, n², n³ through the Cholesky route's time at the largest n."""
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(12.0, 6.0), dpi=100, layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.subplots()
-    for (impl, by_n), color in zip(times.items(), [f"C{i}" for i in range(10)], strict=False):
-        n = np.array(sorted(by_n), dtype=float)
-        t = np.array([by_n[int(x)] for x in n]) * 1e6
-        e = exponents[impl]
-        textbook = impl.startswith("textbook_")
-        k, fitted = (e.all_n, n) if textbook else (e.large_n, np.array(e.large_n_sizes, dtype=float))
-        label = impl
-        if k is not None:
-            label += f": k = {k:.2f} " + ("over all n (Python)" if textbook else f"for n ≥ {FIT_MIN_N}")
-        ax.loglog(n, t, "s--" if textbook else "o-", color=color, label=label, markersize=4)
-        if k is not None and len(fitted):
-            tf = np.array([by_n[int(x)] for x in fitted]) * 1e6
-            c = np.mean(np.log(tf) - k * np.log(fitted))
-            ax.loglog(fitted, np.exp(c) * fitted**k, ":", color=color, linewidth=1.5)
-    if "cholesky" in times:
-        ref = times["cholesky"]
-        n_max = max(ref)
-        n = np.array([max(min(ref), n_max / 10), n_max], dtype=float)
-        for k, power in ((1, ""), (2, "²"), (3, "³")):
-            t = ref[n_max] * 1e6 * (n / n_max) ** k
-            ax.loglog(n, t, "-", color="0.6", linewidth=0.8)
-            ax.annotate(f"∝ n{power}", (n[0], t[0]), color="0.4", fontsize=8, ha="right", va="center")
-    ax.set_xlabel("n (revolute links of the serial chain; one point contact at the tip)")
-    ax.set_ylabel("median time per call [µs]")
-    ax.set_title(
+#: The Delassus chains: their exponents, metrics and log-log plot (the textbook routes dashed, the reference
+#: slopes through the Cholesky route).
+_SCALING = Scaling(
+    prefix=_SCALING_NAME,
+    impls=SCALING_IMPLS,
+    fit_min_n=FIT_MIN_N,
+    plot_name="contact_delassus_scaling",
+    title=(
         "Delassus' matrix G_c = J_c M⁻¹ J_cᵀ on serial chains (§5.4.3): dense vs constraint Cholesky\n"
-        f"measured t ∝ n^k, k fitted over n ≥ {FIT_MIN_N} (dotted), one BLAS thread",
-        fontsize=10,
-    )
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    return buffer.getvalue()
+        f"measured t ∝ n^k, k fitted over n ≥ {FIT_MIN_N} (dotted), one BLAS thread"
+    ),
+    xlabel="n (revolute links of the serial chain; one point contact at the tip)",
+    legend=_legend,
+    reference="cholesky",
+    textbook=frozenset({"textbook_cholesky", "textbook_dense"}),
+    dashed=frozenset({"textbook_cholesky", "textbook_dense"}),
+)
+scaling_plot_path = _SCALING.plot_path
 
 
 def _sim_lines(records: list[dict[str, object]]) -> list[str]:
@@ -925,37 +859,20 @@ def summary(records: list[dict[str, object]], *, json_path: str | os.PathLike[st
     and the plot's path (raises :class:`~robokit.errors.OutputError` when it cannot be written), the
     simulator's steps/s (``steps_per_s`` written on every simulator record), the ratio to MuJoCo, the rest
     states, the incline checks, robokit's step profile, and what was skipped."""
-    from robokit._io import write_bytes_atomic
-
     lines: list[str] = []
-    times = _scaling_times(records)
-    if times:
-        exponents = _exponents(times)
-        for r in records:
-            impl = str(r["impl"])
-            if str(r["name"]).startswith(_SCALING_NAME) and impl in exponents:
-                e = exponents[impl]
-                derived = {
-                    "scaling_exponent": e.large_n,
-                    "scaling_exponent_points": float(len(e.large_n_sizes)) if e.large_n is not None else None,
-                    "last_segment_exponent": e.last_segment,
-                    "all_n_exponent": e.all_n,
-                }
-                for key, k in derived.items():
-                    if k is not None:
-                        r["metrics"][key] = k  # type: ignore[index]
-        fitted = {impl: e for impl, e in exponents.items() if e.large_n is not None}
+    fit = _SCALING.summarise(records, json_path=json_path)
+    if fit is not None:
+        fitted = {impl: e for impl, e in fit.exponents.items() if e.large_n is not None}
         lines.append(
             f"Delassus on serial chains: k of t ∝ n^k over n ≥ {FIT_MIN_N}: "
             + ", ".join(f"{impl} {e.large_n:.2f}" for impl, e in fitted.items())
         )
-        whole = {impl: e for impl, e in exponents.items() if e.all_n is not None}
+        whole = {impl: e for impl, e in fit.exponents.items() if e.all_n is not None}
         lines.append(
             "    all n (flattened by the fixed per-call cost at small n): "
             + ", ".join(f"{impl} {e.all_n:.2f}" for impl, e in whole.items())
         )
-        path = write_bytes_atomic(scaling_plot_path(json_path), scaling_plot(times, exponents))
-        lines.append(f"scaling plot: {path}")
+        lines.append(f"scaling plot: {fit.plot}")
     for r in records:
         t = r.get("median_s")
         if str(r["name"]) in SIM_SCENES and isinstance(t, float) and t > 0.0:

@@ -66,10 +66,9 @@ from __future__ import annotations
 
 import functools
 import os
-import pathlib
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -78,8 +77,8 @@ from scipy.linalg import lapack  # imported with the topic, before robokit.bench
 from robokit import dynamics as fast
 from robokit import load, serial_chain
 from robokit.bench import Case, Target, peers
-from robokit.bench.collision import _fit_exponent
 from robokit.bench.peers import urdf
+from robokit.bench.scaling import Exponents, Scaling
 from robokit.robot import Robot
 
 __all__ = [
@@ -516,124 +515,41 @@ def _scaling_cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
 # -- summary and plot ---------------------------------------------------------------------------------------------
 
 
-def scaling_plot_path(json_path: str | os.PathLike[str] | None) -> pathlib.Path:
-    """Where the scaling plot goes: ``<json stem>_dynamics_scaling.png`` beside the JSON file, or
-    ``bench-results/dynamics_scaling.png`` (relative to the working folder) without one."""
-    if json_path is None:
-        return pathlib.Path("bench-results") / "dynamics_scaling.png"
-    p = pathlib.Path(json_path)
-    return p.with_name(f"{p.stem}_dynamics_scaling.png")
-
-
-def _scaling_times(records: list[dict[str, object]]) -> dict[str, dict[int, float]]:
-    """impl → {n: median time [s]} of the scaling records."""
-    times: dict[str, dict[int, float]] = {}
-    for r in records:
-        metrics, t = r.get("metrics"), r.get("median_s")
-        if str(r["name"]).startswith(_SCALING_NAME) and isinstance(metrics, dict) and isinstance(t, float):
-            times.setdefault(str(r["impl"]), {})[int(metrics["n"])] = t
-    return {impl: times[impl] for impl in SCALING_IMPLS if impl in times}
-
-
-class Exponents(NamedTuple):
-    """The exponents k of t ∝ n^k of one scaling implementation (``None``: too few sizes)."""
-
-    #: least-squares k over n ≥ :data:`FIT_MIN_N` (at least two sizes), and those sizes
-    large_n: float | None
-    large_n_sizes: tuple[int, ...]
-    #: slope log(t₂/t₁) / log(n₂/n₁) between the two largest sizes (n₁, n₂)
-    last_segment: float | None
-    last_segment_sizes: tuple[int, ...]
-    #: least-squares k over every size (flattened by the fixed per-call cost at small n)
-    all_n: float | None
-
-
-def _exponents(times: dict[str, dict[int, float]]) -> dict[str, Exponents]:
-    """impl → its :class:`Exponents`."""
-    out: dict[str, Exponents] = {}
-    for impl, by_n in times.items():
-        sizes = sorted(by_n)
-        large = tuple(n for n in sizes if n >= FIT_MIN_N)
-        last = tuple(sizes[-2:]) if len(sizes) >= 2 else ()
-        out[impl] = Exponents(
-            large_n=_fit_exponent([(float(n), by_n[n]) for n in large]) if len(large) >= 2 else None,
-            large_n_sizes=large if len(large) >= 2 else (),
-            last_segment=_fit_exponent([(float(n), by_n[n]) for n in last]) if last else None,
-            last_segment_sizes=last,
-            all_n=_fit_exponent([(float(n), t) for n, t in by_n.items()]),
+def _legend(impl: str, e: Exponents) -> str:
+    """The plot's legend entry: n ≥ FIT_MIN_N (flagged on two points) and the last segment; the textbook's all n."""
+    if impl in _SCALING.textbook:
+        return impl + (f": k = {e.all_n:.2f} over all n (Python overhead)" if e.all_n is not None else "")
+    parts = []
+    if e.large_n is not None:
+        parts.append(
+            f"k = {e.large_n:.2f} for n ≥ {FIT_MIN_N}" + (" (2 points)" if len(e.large_n_sizes) == 2 else "")
         )
-    return out
+    if e.last_segment is not None:
+        a, z = e.last_segment_sizes
+        parts.append(f"{e.last_segment:.2f} for n = {a}→{z}")
+    return impl + (": " + ", ".join(parts) if parts else "")
 
 
-def _is_textbook(impl: str) -> bool:
-    return impl.startswith("textbook_")
-
-
-def scaling_plot(times: dict[str, dict[int, float]], exponents: dict[str, Exponents]) -> bytes:
-    """A PNG: log-log median time vs n per implementation, the exponents in the legend (n ≥ :data:`FIT_MIN_N`
-    and the last segment; the textbook's over all n), the fitted line dotted over the sizes it was fitted on,
-    the sizes below :data:`FIT_MIN_N` shaded, and grey reference slopes n¹, n², n³ over the last decade,
-    through ABA's time at the largest n."""
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # the Agg backend, no pyplot, no display
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13.0, 6.5), dpi=100, layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.subplots()
-    sizes = sorted({n for by_n in times.values() for n in by_n})
-    if sizes and sizes[0] < FIT_MIN_N:
-        ax.axvspan(sizes[0], min(FIT_MIN_N, sizes[-1]), color="0.93", zorder=0)
-        ax.annotate(
-            f"n < {FIT_MIN_N}: fixed per-call cost dominates, not fitted",
-            (sizes[0], 0.98),
-            xycoords=("data", "axes fraction"),
-            fontsize=8,
-            color="0.4",
-            va="top",
-        )
-    for (impl, by_n), color in zip(times.items(), [f"C{i}" for i in range(10)], strict=False):
-        n = np.array(sorted(by_n), dtype=float)
-        t = np.array([by_n[int(x)] for x in n]) * 1e6
-        e = exponents[impl]
-        if _is_textbook(impl):
-            k, fitted = e.all_n, n
-            label = impl + (f": k = {k:.2f} over all n (Python overhead)" if k is not None else "")
-        else:
-            k, fitted = e.large_n, np.array(e.large_n_sizes, dtype=float)
-            parts = []
-            if k is not None:
-                parts.append(f"k = {k:.2f} for n ≥ {FIT_MIN_N}" + (" (2 points)" if len(fitted) == 2 else ""))
-            if e.last_segment is not None:
-                a, z = e.last_segment_sizes
-                parts.append(f"{e.last_segment:.2f} for n = {a}→{z}")
-            label = impl + (": " + ", ".join(parts) if parts else "")
-        style = "s--" if impl in ("cholesky_factor", "inverse") else "o-"  # the O(n³) parts alone
-        ax.loglog(n, t, style, color=color, label=label, markersize=4)
-        if k is not None:
-            tf = np.array([by_n[int(x)] for x in fitted]) * 1e6
-            c = np.mean(np.log(tf) - k * np.log(fitted))
-            ax.loglog(fitted, np.exp(c) * fitted**k, ":", color=color, linewidth=1.5)
-    if "aba" in times:
-        n_max = max(times["aba"])
-        n = np.array([max(min(times["aba"]), n_max / 10), n_max], dtype=float)  # one decade
-        for k, power in ((1, ""), (2, "²"), (3, "³")):
-            t = times["aba"][n_max] * 1e6 * (n / n_max) ** k
-            ax.loglog(n, t, "-", color="0.6", linewidth=0.8)
-            ax.annotate(f"∝ n{power}", (n[0], t[0]), color="0.4", fontsize=8, ha="right", va="center")
-    ax.set_xlabel("n (revolute links of the serial chain)")
-    ax.set_ylabel("median time per call [µs]")
-    ax.set_title(
+#: The scaling cases: their exponents, metrics and log-log plot (the sizes below FIT_MIN_N shaded, the O(n³)
+#: parts alone dashed, the reference slopes through ABA).
+_SCALING = Scaling(
+    prefix=_SCALING_NAME,
+    impls=SCALING_IMPLS,
+    fit_min_n=FIT_MIN_N,
+    plot_name="dynamics_scaling",
+    title=(
         "Forward dynamics on serial chains (§5.2): ABA against CRBA + LAPACK Cholesky / LU inverse\n"
-        f"measured t ∝ n^k, k fitted over n ≥ {FIT_MIN_N} (dotted); LAPACK called directly, one BLAS thread",
-        fontsize=10,
-    )
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)  # outside: no line hidden
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    return buffer.getvalue()
+        f"measured t ∝ n^k, k fitted over n ≥ {FIT_MIN_N} (dotted); LAPACK called directly, one BLAS thread"
+    ),
+    xlabel="n (revolute links of the serial chain)",
+    legend=_legend,
+    reference="aba",
+    textbook=frozenset({"textbook_aba", "textbook_naive"}),
+    dashed=frozenset({"cholesky_factor", "inverse"}),
+    figsize=(13.0, 6.5),
+    shade_unfitted=True,
+)
+scaling_plot_path = _SCALING.plot_path
 
 
 def _sizes_text(sizes: Sequence[int]) -> str:
@@ -643,8 +559,8 @@ def _sizes_text(sizes: Sequence[int]) -> str:
 def _exponent_lines(exponents: dict[str, Exponents], sizes: dict[str, list[int]]) -> list[str]:
     """The printed exponents: n ≥ FIT_MIN_N first, then the last segment, all n, and the textbook's
     (``sizes``: impl → the n it was timed at)."""
-    dense = {impl: e for impl, e in exponents.items() if not _is_textbook(impl)}
-    textbook = {impl: e for impl, e in exponents.items() if _is_textbook(impl)}
+    dense = {impl: e for impl, e in exponents.items() if impl not in _SCALING.textbook}
+    textbook = {impl: e for impl, e in exponents.items() if impl in _SCALING.textbook}
     lines = [
         "forward dynamics on serial chains: exponent k of t ∝ n^k (least squares on log t vs log n; the dense "
         "routes call LAPACK directly: dpotrf/dpotrs, dgetrf/dgetri)"
@@ -707,28 +623,11 @@ def summary(records: list[dict[str, object]], *, json_path: str | os.PathLike[st
     ``last_segment_exponent`` and ``all_n_exponent``), the path of the scaling plot (written here; raises
     :class:`~robokit.errors.OutputError` when it cannot be), the peers' speed and accuracy against Pinocchio,
     and the peers skipped."""
-    from robokit._io import write_bytes_atomic
-
     lines: list[str] = []
-    times = _scaling_times(records)
-    if times:
-        exponents = _exponents(times)
-        for r in records:
-            impl = str(r["impl"])
-            if str(r["name"]).startswith(_SCALING_NAME) and impl in exponents:
-                e = exponents[impl]
-                derived = {
-                    "scaling_exponent": e.large_n,
-                    "scaling_exponent_points": float(len(e.large_n_sizes)) if e.large_n is not None else None,
-                    "last_segment_exponent": e.last_segment,
-                    "all_n_exponent": e.all_n,
-                }
-                for key, k in derived.items():
-                    if k is not None:
-                        r["metrics"][key] = k  # type: ignore[index]
-        lines.extend(_exponent_lines(exponents, {impl: sorted(by_n) for impl, by_n in times.items()}))
-        path = write_bytes_atomic(scaling_plot_path(json_path), scaling_plot(times, exponents))
-        lines.append(f"scaling plot: {path}")
+    fit = _SCALING.summarise(records, json_path=json_path)
+    if fit is not None:
+        lines.extend(_exponent_lines(fit.exponents, {impl: sorted(by_n) for impl, by_n in fit.times.items()}))
+        lines.append(f"scaling plot: {fit.plot}")
     peers = []
     for r in records:
         ratio, err = r.get("ratio_to_baseline"), r.get("max_error")
