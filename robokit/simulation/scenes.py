@@ -25,7 +25,7 @@ import pinocchio as pin
 from robokit import _validate
 from robokit.collision.obstacles import add_obstacle
 from robokit.collision.pairs import self_collision_pairs, set_collision_pairs
-from robokit.collision.shapes import halfspace
+from robokit.collision.shapes import convex_hull_of, halfspace
 from robokit.contact.friction import set_friction
 from robokit.errors import InvalidArgument
 from robokit.robot import Robot, load
@@ -169,8 +169,9 @@ def solo12_standing(*, mu: float = 0.8, foot_radius: float = SOLO12_FOOT_RADIUS)
     """Solo-12 in its SRDF standing posture, its four feet (spheres of ``foot_radius`` [m] at the ``*_FOOT``
     frames: the collision meshes have no usable feet) touching the floor, at rest.
 
-    The collision model holds the four feet only (and the floor): the foot–floor pairs are the contacts of
-    standing; the visual model is Solo-12's.
+    The collision model holds the four feet and the convex hull of the base (and the floor): the foot–floor
+    pairs are the contacts of standing, the base lands on the floor if the legs fold; the visual model is
+    Solo-12's.
 
     Raises:
         InvalidArgument: μ < 0, a non-positive radius.
@@ -189,6 +190,13 @@ def solo12_standing(*, mu: float = 0.8, foot_radius: float = SOLO12_FOOT_RADIUS)
         )
         go.meshColor = np.array([0.9, 0.5, 0.1, 1.0])
         cmodel.addGeometryObject(go)
+    # the base, as the convex hull of its collision mesh: without a controller the legs fold and the base lands
+    base = next(g for g in solo.collision_model.geometryObjects if g.name.startswith("base_link"))
+    hull = pin.GeometryObject(
+        "base_hull", base.parentJoint, base.parentFrame, base.placement, convex_hull_of(base.geometry)
+    )
+    hull.meshColor = np.array([0.6, 0.6, 0.6, 1.0])
+    cmodel.addGeometryObject(hull)
     q0 = solo.q0.copy()
     data = model.createData()
     pin.framesForwardKinematics(model, data, q0)

@@ -15,8 +15,9 @@
    - ``"relaxed"``: §5.5.2's convex relaxation with regularisation R (:func:`robokit.contact.relaxed`).
    - ``"soft"``: §5.3's spring–damper λ_n = max(−k φ − b φ̇, 0) (:func:`robokit.contact.soft`), an
      acceleration, then semi-implicit Euler v⁺ = q̇ + dt q̈.
-   - ``"bilateral"``: §5.4, the contacts found at the first step held as bilateral constraints (anchored where
-     they were) for the whole run (:func:`robokit.contact.bilateral` at the velocity level).
+   - ``"bilateral"``: §5.4, each contact held as a bilateral constraint from the step it closes on, anchored
+     where it closed, for the rest of the run (:func:`robokit.contact.bilateral` at the velocity level: an
+     inelastic closing, then it never opens — "while all contacts are closed").
 
 3. **Integrate** on the manifold: q⁺ = q ⊕ dt v⁺ (``pin.integrate``), semi-implicit (symplectic) Euler.
 
@@ -102,7 +103,7 @@ class SimulatorOptions:
     stabilization: float = 0.2
     patches: bool = True
     max_speed: float = 1e3
-    on_failure: str = "stop"
+    on_failure: str = "continue"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -257,7 +258,8 @@ class _Kernel:
             settings = pin.PGSSolverSettings()
         tol = options.tolerance
         settings.absolute_feasibility_tol = settings.relative_feasibility_tol = tol
-        settings.absolute_complementarity_tol = settings.relative_complementarity_tol = tol
+        # the solvers see impulses p = dt λ (see _ncp_solve): λᵀσ = tol is pᵀσ = dt·tol
+        settings.absolute_complementarity_tol = settings.relative_complementarity_tol = tol * options.dt
         settings.max_iterations = options.max_iterations
         self.settings = settings
         self.solvers: dict[int, Any] = {}
@@ -320,8 +322,10 @@ class Simulator:
         stabilization: β ∈ [0, 1]: the fraction of a penetration pushed out per step (``ncp``).
         patches: contact patches (a box on a plane: its 4 corners) or one point per pair.
         max_speed: bound on |v⁺ᵢ|; beyond it the state has diverged.
-        on_failure: ``"stop"`` (default) ends a run at a failed solve; ``"continue"`` goes on with the solver's
-            last iterate (a non-finite state always stops).
+        on_failure: what a solve that stops before the tolerance does: ``"continue"`` (default) goes on with the
+            solver's last iterate (cone-feasible, counted in ``converged`` and in the run's ``reason``, as fixed-
+            iteration simulators do); ``"stop"`` ends the run there with ``success=False``. A non-finite or
+            diverging state (|v| > ``max_speed``) and a solver error always end the run with ``success=False``.
 
     Raises:
         InvalidArgument: dt ≤ 0, an unknown model or solver, μ < 0, a bad option.
@@ -345,7 +349,7 @@ class Simulator:
         stabilization: float = 0.2,
         patches: bool = True,
         max_speed: float = 1e3,
-        on_failure: str = "stop",
+        on_failure: str = "continue",
     ) -> None:
         from robokit.robot import Robot
 
@@ -548,9 +552,12 @@ class Simulator:
             return res.forces, int(res.iterations), bool(res.converged), res.reason
         cms, cds = kern.constraint_lists(mus)
         result: Any = pin.ADMMSolverResult() if opts.solver == "pinocchio_admm" else pin.PGSSolverResult()
-        result.setConstraintImpulseGuess(lam0)
-        kern.solver(g.size).solve(pin.DelassusOperatorDense(G), g, cms, cds, kern.settings, result)
-        lam = np.array(result.retrieveConstraintImpulses(), dtype=float)
+        # Pinocchio's solvers see the impulses p = dt λ and G_c in its own units (as robokit.contact.unilateral
+        # hands them): dt G_c, a thousand times smaller at dt = 1 ms, is far from where their penalties start
+        dt = opts.dt
+        result.setConstraintImpulseGuess(lam0 * dt)
+        kern.solver(g.size).solve(pin.DelassusOperatorDense(G / dt), g, cms, cds, kern.settings, result)
+        lam = np.array(result.retrieveConstraintImpulses(), dtype=float) / dt
         if not _validate.all_finite(lam):
             return np.zeros_like(lam), int(result.iterations), False, "diverged (non-finite forces)"
         ok = bool(result.converged)
@@ -622,8 +629,13 @@ class Simulator:
     ) -> tuple[np.ndarray, ContactPoints, int, bool, float, str]:
         bilateral = _model_function("bilateral")
         opts = self.options
-        if self._held is None:  # the first step: hold what touches now, anchored where it is
-            self._held = self._anchor(raw)
+        # a contact is held from the step it closes on, anchored where it closed (bilateral: it never opens)
+        if self._held is None:
+            self._held, self._held_points = [], []
+        known = {c.name for c in self._held}
+        fresh, points = self._anchor(raw, known)
+        self._held += fresh
+        self._held_points += points
         held = self._held
         if not held:
             return self._free(q, v, tau), _no_contacts(), 0, True, 0.0, "no contact"
@@ -642,15 +654,16 @@ class Simulator:
         )
         return sol.velocity, pts, sol.iterations, sol.converged, 0.0, sol.reason
 
-    def _anchor(self, raw: RawContacts) -> list[Contact]:
-        """The penetrating or touching contacts of the first step, with their anchors (world placement of C, or
-        its placement in the other body's frame) so that Baumgarte's correction holds them there."""
+    def _anchor(self, raw: RawContacts, known: set[str]) -> tuple[list[Contact], list[np.ndarray]]:
+        """The penetrating or touching contacts not held yet (names not in ``known``), with their anchors (world
+        placement of C, or its placement in the other body's frame) so that Baumgarte's correction holds them
+        there, and their world points."""
         from dataclasses import replace
 
         model, data = self.robot.model, self.robot.data
         out, points = [], []
         for k, c in enumerate(_contacts(self.robot, raw, None)):
-            if raw.penetration[k] < -1e-9:  # apart: not a contact to hold
+            if raw.penetration[k] < -1e-9 or c.name in known:  # apart, or held already
                 continue
             fr = model.frames[self.robot.frame_id(c.frame)]
             oMc = data.oMi[fr.parentJoint] * fr.placement * c.placement
@@ -661,8 +674,7 @@ class Simulator:
                 anchor = (data.oMi[fo.parentJoint] * fo.placement).actInv(oMc)
             out.append(replace(c, mu=None, anchor=anchor))
             points.append(oMc.translation.copy())
-        self._held_points = points
-        return out
+        return out, points
 
     # -- a run ----------------------------------------------------------------------------------------------
     def run(
@@ -709,6 +721,12 @@ class Simulator:
             times.append(step.time_s)
             del k
         taus.append(tangent(robot, u(self.t, self.q, self.v), "controller output at the final state"))
+        unconverged = len(conv) - sum(conv)
+        if success and unconverged:
+            reason += (
+                f"; {unconverged} of {len(conv)} solves stopped before the tolerance {opts.tolerance:g} "
+                f"(max_iterations = {opts.max_iterations}): their last iterates were used"
+            )
         T = len(qs)
         arrays = [
             np.arange(T) * opts.dt,

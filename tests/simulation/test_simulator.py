@@ -121,13 +121,18 @@ def test_solo12_stands_under_a_posture_controller():
 
 
 def test_solver_failure_ends_the_run():
+    """on_failure="stop": a solve that stops before the tolerance ends the run; by default ("continue") the run
+    goes on with the last iterates and its reason counts them."""
     robot, q0, v0 = scenes.cube_drop(A / 2)
-    result = Simulator(robot, dt=DT, max_iterations=1, tolerance=1e-14).run(q0, v0, duration=0.1)
+    result = Simulator(robot, dt=DT, max_iterations=1, tolerance=1e-14, on_failure="stop").run(q0, v0, 0.1)
     assert not result.success
     assert "failed" in result.reason and "max_iterations" in result.reason
     assert np.isfinite(result.q).all() and len(result) < 51
-    going_on = Simulator(robot, dt=DT, max_iterations=1, tolerance=1e-14, on_failure="continue")
-    assert going_on.run(q0, v0, duration=0.02).success
+    going_on = Simulator(robot, dt=DT, max_iterations=1, tolerance=1e-14).run(q0, v0, duration=0.02)
+    assert going_on.success and not going_on.converged.all()
+    assert (
+        f"{int((~going_on.converged).sum())} of {len(going_on.converged)} solves stopped" in going_on.reason
+    )
 
 
 def test_divergence_ends_the_run_without_nan():
