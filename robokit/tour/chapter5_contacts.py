@@ -64,11 +64,12 @@ COMPARE_STIFFNESSES, COMPARE_SOFT_DAMPING = (2e3, 2e4), 100.0
 COMPARE_REGULARIZATIONS = (1e-6, 1e-3)
 #: The cube has landed once its lowest corner is this close to the floor [m] (the hops are measured after).
 LANDED = 1e-4
-#: (g) The scenes: the step [s]; the incline's angles [rad] (one sticks, one slides), run [s] and the time after
-#: which its acceleration is fitted [s]; the boxes; the pendulum's run [s]; the arrows' scales [N per m drawn].
+#: (g) The scenes: the step [s]; the incline's angles [rad] (one sticks, one slides) and run [s]; the boxes; the pendulum's run [s]; the arrows' scales [N per m drawn].
 SCENE_DT = 2e-3
 INCLINE_ANGLES = (0.3, 0.6)
-INCLINE_DURATION, INCLINE_DURATION_QUICK, INCLINE_SETTLE = 1.0, 0.5, 0.05
+INCLINE_DURATION, INCLINE_DURATION_QUICK = 1.0, 0.5
+#: A contact at most this far apart counts as touching [m].
+TOUCHING = 1e-9
 BOXES, BOXES_DURATION, BOXES_DURATION_QUICK = 8, 1.0, 0.5
 PENDULUM_DURATION = 3.0
 CUBE_ARROW_N_PER_M, PENDULUM_ARROW_N_PER_M = 20.0, 100.0
@@ -704,15 +705,22 @@ def comparison_part(quick: bool, frame_dt: float) -> Part:
 # -- (g) the simulator's scenes --------------------------------------------------------------------------------
 
 
-def slope_acceleration(result: SimulationResult, direction: np.ndarray, after: float) -> float:
-    """The mean acceleration of a free-flyer's origin along ``direction`` after t = ``after`` [m/s²]: the
+def touched(result: SimulationResult) -> int:
+    """The first sample after the step in which the body touched (a contact at zero gap or closer): the samples
+    from it on have the touching step's impulse behind them."""
+    return 1 + next(
+        k for k, c in enumerate(result.contacts) if c.names and float(c.penetration.max()) >= -TOUCHING
+    )
+
+
+def slope_acceleration(result: SimulationResult, direction: np.ndarray, start: int) -> float:
+    """The mean acceleration of a free-flyer's origin along ``direction`` from sample ``start`` on [m/s²]: the
     least-squares slope of its velocity (world frame) against time."""
-    keep = result.t >= after
     speed = []
-    for q, v in zip(result.q[keep], result.v[keep], strict=True):
+    for q, v in zip(result.q[start:], result.v[start:], strict=True):
         R = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
         speed.append(float(direction @ (R @ v[:3])))  # the free-flyer's linear velocity is in its own axes
-    return float(np.polyfit(result.t[keep], speed, 1)[0])
+    return float(np.polyfit(result.t[start:], speed, 1)[0])
 
 
 def incline_part(quick: bool, frame_dt: float) -> Part:
@@ -720,21 +728,23 @@ def incline_part(quick: bool, frame_dt: float) -> Part:
     lines = [
         f"(g) The simulator (detect → resolve → integrate, NCP with Pinocchio's PGS, Δt = {SCENE_DT * 1e3:g} ms) "
         "on the shipped scenes:",
-        f"  box on an incline, μ = {MU:g}, {duration:g} s from rest: Coulomb says stick for tan θ ≤ μ, else slide "
-        "at g(sin θ − μ cos θ)",
+        f"  box on an incline, μ = {MU:g}, {duration:g} s from rest (travel and fitted acceleration from touchdown "
+        "on): Coulomb says stick for tan θ ≤ μ, else slide at g(sin θ − μ cos θ)",
     ]
     shown: tuple[Robot, SimulationResult] | None = None
     for angle in INCLINE_ANGLES:
         robot, q0, v0 = scenes.box_on_incline(angle=angle, mu=MU, size=CUBE_SIZE, mass=CUBE_MASS)
         result = Simulator(robot, dt=SCENE_DT).run(q0, v0, duration)
         down = scenes.incline_direction(angle)
-        travel = float(down @ (result.q[-1, :3] - q0[:3]))
+        start = touched(result)  # the box starts 0.1 mm above the plane: its fall onto it is left out
+        travel = float(down @ (result.q[-1, :3] - result.q[start, :3]))
         expected = max(GRAVITY * (math.sin(angle) - MU * math.cos(angle)), 0.0)
-        measured = slope_acceleration(result, down, INCLINE_SETTLE)
+        measured = slope_acceleration(result, down, start)
         verdict = "sticks" if math.tan(angle) <= MU else "slides"
         lines.append(
             f"    θ = {math.degrees(angle):4.1f}° (tan θ = {math.tan(angle):.3f}, {verdict}): down the slope "
-            f"{travel * 1e3:9.4f} mm, acceleration {measured:+.4f} m/s² (g(sin θ − μ cos θ)⁺ = {expected:.4f})"
+            f"{travel * 1e3:.4g} mm, acceleration {measured:+.4f} m/s² (g(sin θ − μ cos θ)⁺ = {expected:.4f}, "
+            f"|Δ| = {abs(measured - expected):.1e})"
         )
         shown = (robot, result)
     assert shown is not None
