@@ -6,7 +6,17 @@ found by computation.
 ``pin.ADMMConstraintSolver`` for the NCP), ProxSuite (the relaxed QP), ``pin.log6`` / ``pin.Jlog6`` and
 closed forms, on solo12's four point feet and on free boxes built here. Checked and right as printed there (no
 erratum): (5.4.3)–(5.4.5), q̈ = q̈_f + M⁻¹J_cᵀλ_c and λ_c = −G_c⁻¹a_{c,f} (the Lagrangian's sign aside); the
-primal of §5.4.4; "a trampoline … a very low d to allow the robot to bounce back"; the NCP's non-convexity.
+primal of §5.4.4; "a trampoline … a very low d to allow the robot to bounce back" (the restitution of (5.3.1)
+tends to 1 as the damping does to 0: measured by the §5.3 remark on d, which is (5.3.1)'s b); the NCP's
+non-convexity; §5.4.3's first three sentences, for the dense route (forming M⁻¹ is O(n³), G_c = J_cM⁻¹J_cᵀ
+then O(m n²), its inversion O(m³)), and "exploit the sparsity in the Cholesky factorization of M(q)".
+
+Also measured with robokit's own contact solvers (``robokit.contact.bilateral`` and ``unilateral``, on Talos's
+flat soles and on the simulation scenes' cube) and by counting: §5.4.3's complexity counts the floating-point
+operations a Cholesky of M performs (:func:`counted_cholesky`, dense or on the tree's sparsity
+:func:`tree_pattern`, against Pinocchio's factor :func:`pinocchio_factor`); the times are those of
+``robokit bench contact``. §5.3's restitution is :func:`soft_impact_restitution` (closed form) against
+:func:`simulated_restitution` (the impact integrated with the max).
 
 The ``printed_*`` functions transcribe what §5–5.2 and §5.6 print, in plain numpy on Pinocchio's kinematics; the
 ``corrected_*`` functions are the corrections. Each erratum of :data:`ERRATA` measures both against a ground
@@ -67,6 +77,7 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 import robokit
+from robokit._conventions import Contact
 from robokit.errata import Erratum, max_error, min_error
 from robokit.errors import InvalidArgument
 from robokit.textbook import dynamics as textbook
@@ -75,21 +86,30 @@ __all__ = [
     "ERRATA",
     "body_accelerations",
     "body_velocity_rate",
+    "contact_dissipation",
     "corrected_equation_of_motion_residual",
     "corrected_gauss_acceleration",
+    "counted_back_substitution",
+    "counted_cholesky",
+    "disc_samples",
     "euler_equation",
     "free_accelerations",
     "free_body_model",
     "gauss_deviation",
+    "growth_exponent",
     "kinetic_distance",
     "mass_matrix_density",
     "newton_equation",
     "oscillator_action",
     "oscillator_path",
+    "pinocchio_factor",
     "printed_equation_of_motion_residual",
     "printed_gauss_minimiser",
     "printed_task_space_acceleration",
+    "simulated_restitution",
+    "soft_impact_restitution",
     "task_space_acceleration",
+    "tree_pattern",
 ]
 
 _I3 = np.eye(3)
@@ -886,6 +906,199 @@ def task_space_dynamics(
 
 
 # ---------------------------------------------------------------------------------------------------------
+# §5.3 the restitution of one impact on the soft contact (5.3.1)
+# ---------------------------------------------------------------------------------------------------------
+
+
+def soft_impact_restitution(mass: float, k: float, b: float) -> float:
+    """The coefficient of restitution e of a mass m hitting the soft floor (5.3.1) (no gravity): the exit speed
+    over the impact speed, independent of the impact speed (the model is linear while it pushes).
+
+    The contact pushes, m p̈ = −k p − b ṗ, until its force −k p − b ṗ = m p̈ reaches 0 (the max of (5.3.1)
+    switches it off, at p < 0), and the mass leaves at that speed. With ω = √(k/m) and ζ = b/(2√(k m)) the
+    force vanishes at ω_d t* = 2 arccos ζ (ζ < 1, ω_d = ω√(1 − ζ²)), where ṗ = ṗ(0) e^{−ζωt*}, so
+
+        e = exp(−2ζ arccos ζ / √(1 − ζ²))   (ζ < 1),   e⁻² (ζ = 1),   exp(−2ζ arcosh ζ / √(ζ² − 1))   (ζ > 1):
+
+    a function of ζ alone, 1 at ζ = 0, decreasing to 0 as ζ → ∞; not exp(−πζ/√(1 − ζ²)), the ratio at p = 0
+    of the spring-damper that also pulls [Schwager, Pöschel 2007]. mass [kg], k [N/m], b [N·s/m]."""
+    zeta = b / (2.0 * math.sqrt(k * mass))
+    if zeta < 1.0:
+        ratio = math.acos(zeta) / math.sqrt(1.0 - zeta * zeta)
+    elif zeta == 1.0:
+        ratio = 1.0
+    else:
+        ratio = math.acosh(zeta) / math.sqrt(zeta * zeta - 1.0)
+    return math.exp(-2.0 * zeta * ratio)
+
+
+def simulated_restitution(mass: float, k: float, b: float, speed: float = 1.0) -> float:
+    """e of the same impact by integrating m p̈ = max(−k p − b ṗ, 0) (5.3.1) from p = 0, ṗ = −speed until p
+    returns to 0 (``scipy.integrate.solve_ivp``, DOP853, rtol 1e-12, an event at p = 0): the exit speed over
+    ``speed`` (0 if the mass does not come back within 40 periods)."""
+
+    def rhs(_t: float, y: np.ndarray) -> list[float]:
+        return [y[1], max(-k * y[0] - b * y[1], 0.0) / mass]
+
+    def leaves(_t: float, y: np.ndarray) -> float:
+        return float(y[0])
+
+    leaves.terminal = True  # type: ignore[attr-defined]
+    leaves.direction = 1.0  # type: ignore[attr-defined]
+    period = 2.0 * math.pi * math.sqrt(mass / k)
+    sol = solve_ivp(
+        rhs,
+        (0.0, 40.0 * period),
+        [0.0, -speed],
+        method="DOP853",
+        events=leaves,
+        rtol=1e-12,
+        atol=1e-14 * speed * period,
+        max_step=period / 20.0,
+    )
+    return float(sol.y_events[0][0][1]) / speed if sol.t_events[0].size else 0.0
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.4.3 the Cholesky factorisation of M(q), its operations counted
+# ---------------------------------------------------------------------------------------------------------
+
+
+def tree_pattern(robot: robokit.Robot) -> np.ndarray:
+    """The structural sparsity of M(q) on the kinematic tree (nv, nv) bool: M_kj may be non-zero only if k = j
+    or one of k, j is an ancestor of the other ([Featherstone 2008] §6.5; the expanded parent array of
+    :func:`robokit.textbook.contact._dof_parents`)."""
+    from robokit.textbook.contact import _ancestors, _dof_parents
+
+    n = robot.model.nv
+    S = np.eye(n, dtype=bool)
+    for k, a in enumerate(_ancestors(_dof_parents(robot))):
+        S[k, a] = S[a, k] = True
+    return S
+
+
+def counted_cholesky(M: np.ndarray, pattern: np.ndarray | None = None) -> tuple[np.ndarray, int, int]:
+    """M = LᵀL (L lower triangular) eliminating from the last coordinate (the LTL order of [Featherstone 2008]
+    §6.5, from the leaves) and touching only the structurally non-zero entries, with the operations counted.
+
+    Args:
+        M: symmetric positive definite (n, n).
+        pattern: the structural non-zeros (n, n) bool (:func:`tree_pattern`); None: dense (every entry), the
+            dense Cholesky of the print.
+
+    Returns:
+        (L, flops, fill): the factor; the floating-point operations performed, a square root, |a| divisions
+        and |a|(|a| + 1) multiplications and subtractions per coordinate k, a = the non-zeros of row k left of
+        the diagonal, so Σ_k (|a_k| + 1)², i.e. n(n + 1)(2n + 1)/6 ≈ n³/3 dense; the number of entries the
+        elimination made non-zero outside ``pattern`` (0 on a tree in this order: no fill-in).
+    """
+    n = M.shape[0]
+    S = np.tril(np.ones((n, n), dtype=bool) if pattern is None else np.asarray(pattern, dtype=bool))
+    S |= np.eye(n, dtype=bool)
+    H = np.tril(M).astype(float)
+    flops = fill = 0
+    for k in range(n - 1, -1, -1):
+        H[k, k] = math.sqrt(H[k, k])
+        a = np.flatnonzero(S[k, :k])
+        H[k, a] /= H[k, k]
+        block = np.ix_(a, a)
+        lower = np.tril(np.ones((a.size, a.size), dtype=bool))
+        H[block] -= np.tril(np.outer(H[k, a], H[k, a]))
+        fill += int(np.count_nonzero(lower & ~S[block]))
+        S[block] = S[block] | lower
+        flops += 1 + a.size + 2 * int(np.count_nonzero(lower))
+    return H, flops, fill
+
+
+def counted_back_substitution(L: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, int]:
+    """W = L⁻ᵀ B (Lᵀ W = B) by back substitution from the leaves, skipping the zeros of L, with the operations
+    counted: per column of B, one division per coordinate k and 2 per non-zero of row k of L left of the
+    diagonal, Σ_k (1 + 2 d_k) — O(n d) per column, so W = L⁻ᵀJ_cᵀ costs O(m n d) and G_c = WᵀW another
+    m(m + 1)/2 dot products. Returns (W, flops)."""
+    W = np.array(B, dtype=float)
+    cols = W.shape[1]
+    flops = 0
+    for k in range(L.shape[0] - 1, -1, -1):
+        W[k] /= L[k, k]
+        a = np.flatnonzero(L[k, :k])
+        W[a] -= np.outer(L[k, a], W[k])
+        flops += cols * (1 + 2 * a.size)
+    return W, flops
+
+
+def pinocchio_factor(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """The factor L (M = LᵀL, lower triangular) from Pinocchio's sparse Cholesky: ``pin.crba`` then
+    ``pin.cholesky.decompose`` (M = U D Uᵀ, U unit upper triangular), L = √D Uᵀ."""
+    data = model.createData()
+    pin.crba(model, data, q)
+    pin.cholesky.decompose(model, data)
+    return np.sqrt(np.asarray(data.D))[:, None] * np.asarray(data.U).T
+
+
+def growth_exponent(sizes: np.ndarray, counts: np.ndarray) -> float:
+    """s of counts ∝ sizes^s, least squares on the logarithms (``numpy.polyfit``)."""
+    return float(np.polyfit(np.log(sizes), np.log(counts), 1)[0])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# §5.4.2, §5.5.1 a cube on its four bottom corners (robokit.contact)
+# ---------------------------------------------------------------------------------------------------------
+
+_CUBE = 0.1  # side [m] (the simulation scenes' cube: 1 kg)
+
+
+@functools.cache
+def _cube() -> robokit.Robot:
+    from robokit.simulation import scenes
+
+    return scenes.cube_drop(_CUBE)[0]
+
+
+def _cube_contacts(mu: float) -> list[Contact]:
+    h = _CUBE / 2.0
+    return [
+        Contact("box_0_link", placement=pin.SE3(np.eye(3), np.array([sx * h, sy * h, -h])), mu=mu)
+        for sx in (-1.0, 1.0)
+        for sy in (-1.0, 1.0)
+    ]
+
+
+def _cube_resting(yaw: float) -> np.ndarray:
+    """The cube's configuration resting flat on the floor z = 0, turned by ``yaw`` about z."""
+    q = _cube().q0.copy()
+    q[:3] = [0.0, 0.0, _CUBE / 2.0]
+    q[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, yaw)).coeffs()
+    return q
+
+
+def contact_dissipation(
+    M: np.ndarray, J: np.ndarray, v_free: np.ndarray, impulses: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """The velocity after one step's contact impulses p, v⁺ = v_f + M⁻¹J_cᵀp, and the kinetic energy they
+    remove, D(p) = ½v_fᵀMv_f − ½v⁺ᵀMv⁺ [J] (< 0: the impulses inject energy). Returns (v⁺, D)."""
+    v_plus = v_free + np.linalg.solve(M, J.T @ impulses)
+    return v_plus, float(0.5 * v_free @ M @ v_free - 0.5 * v_plus @ M @ v_plus)
+
+
+def disc_samples(rng: np.random.Generator, impulses: np.ndarray, mu: float, count: int) -> list[np.ndarray]:
+    """``count`` impulses with the normal parts of ``impulses`` (k contacts, [t1, t2, n] each) and random
+    tangential parts in the friction discs ‖p_T‖ ≤ μp_n (uniform angle, radius μp_n√u), then the tangential
+    parts reversed (−p_T: friction along the slip) and removed (p_T = 0)."""
+    p = np.asarray(impulses, dtype=float).reshape(-1, 3)
+    out = []
+    for _ in range(count):
+        c = p.copy()
+        t = rng.uniform(0.0, 2.0 * np.pi, len(p))
+        r = mu * p[:, 2] * np.sqrt(rng.uniform(size=len(p)))
+        c[:, 0], c[:, 1] = r * np.cos(t), r * np.sin(t)
+        out.append(c.ravel())
+    reversed_, frictionless = p.copy(), p.copy()
+    reversed_[:, :2] *= -1.0
+    frictionless[:, :2] = 0.0
+    return [*out, reversed_.ravel(), frictionless.ravel()]
+
+
+# ---------------------------------------------------------------------------------------------------------
 # Checks: each returns (printed_error, corrected_error)
 # ---------------------------------------------------------------------------------------------------------
 
@@ -1272,6 +1485,178 @@ def _check_error_rate(rng: np.random.Generator) -> tuple[float, float]:
     return min_error(printed), max_error(corrected)
 
 
+def _check_soft_damping(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for _ in range(3):
+        mass, k = rng.uniform(0.5, 2.0), 10.0 ** rng.uniform(3.0, 5.0)
+        b = 2.0 * rng.uniform(0.2, 0.6) * math.sqrt(k * mass)  # ζ ∈ [0.2, 0.6]
+        # printed: "higher d, higher dissipation" across contacts: twice the damping on a contact 16 times
+        # stiffer (half the damping ratio ζ) removes less of the impact's kinetic energy, 1 − e²
+        lost = [1.0 - soft_impact_restitution(mass, s, d) ** 2 for s, d in ((k, b), (16.0 * k, 2.0 * b))]
+        printed.append(lost[0] - lost[1])
+        # corrected: at fixed k and m, 1 − e² grows with b (ζ from 0, the trampoline's elastic bounce, to 3);
+        # e depends on ζ alone; the closed form is the simulated impact (with the max)
+        grid = np.linspace(0.0, 3.0, 31) * 2.0 * math.sqrt(k * mass)
+        e = np.array([soft_impact_restitution(mass, k, x) for x in grid])
+        scale = rng.uniform(0.2, 5.0)
+        e_b = soft_impact_restitution(mass, k, b)
+        corrected += [
+            float(np.max(np.maximum(-np.diff(1.0 - e**2), 0.0))),
+            abs(1.0 - e[0]),
+            abs(soft_impact_restitution(scale * mass, k, math.sqrt(scale) * b) - e_b),
+        ]
+        for x, ex in ((0.0, e[0]), (b, e_b), (grid[-1], e[-1])):
+            corrected.append(abs(simulated_restitution(mass, k, float(x), rng.uniform(0.5, 2.0)) - ex))
+    return min_error(printed), max_error(corrected)
+
+
+_SOLES = ("left_sole_link", "right_sole_link")
+
+
+def _sole_corners(mu: float) -> list[Contact]:
+    """Talos's two flat soles, each on the 4 corners of a 0.2 m × 0.1 m rectangle in its sole frame (point
+    contacts, normal z): 24 rows of rank 12, every sole's 4 corners sharing its 6 degrees of freedom."""
+    return [
+        Contact(sole, placement=pin.SE3(np.eye(3), np.array([sx * 0.1, sy * 0.05, 0.0])), mu=mu)
+        for sole in _SOLES
+        for sx in (-1.0, 1.0)
+        for sy in (-1.0, 1.0)
+    ]
+
+
+def _check_redundant_contacts(rng: np.random.Generator) -> tuple[float, float]:
+    from scipy.linalg import null_space
+
+    from robokit import contact
+    from robokit.errata.chapter3 import _robot
+
+    robot = _robot("talos")
+    model, data = robot.model, robot.model.createData()
+    contacts = _sole_corners(0.5)
+    printed, corrected = [], []
+    for corner in rng.permutation(len(contacts))[:3]:
+        q = robot.q0.copy()
+        q[7:] += rng.normal(scale=0.1, size=model.nq - 7)
+        J = contact.jacobian(robot, q, contacts)
+        N = null_space(J.T)  # ker J_cᵀ: the forces that move nothing (J_c has rank 12 < 24)
+        K = null_space(J)
+        v = K @ rng.normal(scale=0.5, size=K.shape[1])  # a velocity the soles allow (J_c q̇ = 0)
+        gamma = contact.drift(robot, q, v, contacts)
+        tau = np.concatenate([np.zeros(6), rng.normal(scale=5.0, size=model.nv - 6)])  # the motors only
+        solution = contact.bilateral(robot, q, v, tau, contacts)  # the minimum-norm λ_c
+        lam = np.asarray(solution.forces)
+        rows = slice(3 * int(corner), 3 * int(corner) + 3)
+        other = lam + N @ np.linalg.lstsq(N[rows], -lam[rows], rcond=None)[0]  # that corner unloaded
+        printed.append(float(np.linalg.norm(other - lam) / np.linalg.norm(lam)))
+        accelerations = [pin.aba(model, data, q, v, tau + J.T @ f).copy() for f in (lam, other)]
+        scale = float(np.linalg.norm(accelerations[0]))
+        free = float(np.linalg.norm(J @ pin.aba(model, data, q, v, tau) + gamma))
+        corrected += [
+            float(np.linalg.norm(accelerations[1] - accelerations[0])) / scale,
+            float(np.linalg.norm(accelerations[0] - solution.acceleration)) / scale,
+            float(np.linalg.norm(other[rows]) / np.linalg.norm(lam)),
+            *(float(np.linalg.norm(J @ a + gamma)) / free for a in accelerations),
+        ]
+    return min_error(printed), max_error(corrected)
+
+
+_CHAINS = (16, 32, 64)
+
+
+def _check_cholesky_complexity(rng: np.random.Generator) -> tuple[float, float]:
+    from robokit.errata.chapter3 import _robot
+    from robokit.textbook.contact import _ancestors, _dof_parents, _tree_cholesky
+
+    dense_chain, tree_chain = [], []
+    corrected: list[float] = []
+    robots = [robokit.serial_chain(n, axes="random", rng=rng) for n in _CHAINS]
+    robots += [_robot("solo12"), _robot("talos")]
+    for robot in robots:
+        model, n = robot.model, robot.model.nv
+        q = robot.random_configuration(rng)
+        M = _mass_matrix(model, q)
+        S = tree_pattern(robot)
+        truth = pinocchio_factor(model, q)
+        L_dense, dense, _ = counted_cholesky(M)
+        L_tree, tree, fill = counted_cholesky(M, S)
+        depth = np.array([a.size for a in _ancestors(_dof_parents(robot))])
+        L_textbook = _tree_cholesky(robot, M, _ancestors(_dof_parents(robot)))
+        scale = float(np.linalg.norm(truth))
+        corrected += [
+            float(np.abs(M[~S]).max(initial=0.0) / np.abs(M).max()),  # M has the tree's sparsity
+            abs(dense - n * (n + 1) * (2 * n + 1) / 6) / dense,  # a dense Cholesky: ≈ n³/3 flops
+            abs(tree - float(np.sum((depth + 1) ** 2))) / tree,  # the tree's: Σ (d_k + 1)²
+            float(fill),
+            *(float(np.linalg.norm(L - truth)) / scale for L in (L_dense, L_tree, L_textbook)),
+        ]
+        if model.name.startswith("serial_chain"):
+            dense_chain.append(dense)
+            tree_chain.append(tree)
+            continue
+        # G_c given the factor: W = L⁻ᵀJ_cᵀ (O(m n d)), G_c = WᵀW, against J_c M⁻¹ J_cᵀ by Pinocchio
+        frames = list(_FEET) if robot.name == "solo12" else ["left_sole_link", "right_sole_link"]
+        J, _ = _point_contacts(model, model.createData(), q, np.zeros(n), [robot.frame_id(f) for f in frames])
+        W, flops = counted_back_substitution(L_tree, J.T)
+        G = J @ pin.computeMinverse(model, model.createData(), q) @ J.T
+        G = np.triu(G) + np.triu(G, 1).T
+        corrected += [
+            float(np.linalg.norm(W.T @ W - G) / np.linalg.norm(G)),
+            abs(flops - J.shape[0] * float(np.sum(1 + 2 * depth))) / flops,
+        ]
+    sizes = np.array(_CHAINS, dtype=float)
+    # printed: "O(n²) when using a dense Cholesky" (or, read as the sparse one: O(n²)): the growth exponent of
+    # the counted flops on serial chains, dense and tree-sparse (a chain has no sparsity: the same count)
+    printed = min(growth_exponent(sizes, np.array(c, dtype=float)) for c in (dense_chain, tree_chain)) - 2.0
+    return printed, max_error(corrected)
+
+
+def _check_maximum_dissipation(rng: np.random.Generator) -> tuple[float, float]:
+    from robokit import contact
+
+    robot = _cube()
+    model, data = robot.model, robot.model.createData()
+    dt = 1e-3
+    printed, corrected = [], []
+    for _ in range(3):
+        mu = rng.uniform(0.3, 0.8)
+        contacts = _cube_contacts(mu)
+        q = _cube_resting(rng.uniform(-np.pi, np.pi))
+        v = np.zeros(6)  # sliding on the floor (body axes: horizontal) and spinning about z; every corner
+        heading = rng.uniform(0.0, 2.0 * np.pi)  # slides (|v| ≥ 0.3 m/s > |ω| · 0.071 m)
+        v[:2] = rng.uniform(0.3, 1.5) * np.array([math.cos(heading), math.sin(heading)])
+        v[5] = rng.uniform(-3.0, 3.0)
+        solution = contact.unilateral(
+            robot, q, v, np.zeros(6), contacts, dt=dt, solver="pinocchio_admm", tolerance=1e-12
+        )
+        p = dt * np.asarray(solution.forces)
+        J = contact.jacobian(robot, q, contacts)
+        M = _mass_matrix(model, q)
+        v_free = v + dt * pin.aba(model, data, q, v, np.zeros(6))
+        kinetic = float(0.5 * v_free @ M @ v_free)
+        v_plus, best = contact_dissipation(M, J, v_free, p)
+        sigma = (J @ v_plus).reshape(4, 3)
+        samples = [contact_dissipation(M, J, v_free, c)[1] for c in disc_samples(rng, p, mu, 200)]
+        # printed: "dissipate at most the kinetic energy" admits every force of the friction discs (with the
+        # normal impulses of the solution): how far below the contact's dissipation D* they go, relative
+        admitted = [d for d in samples if d <= kinetic]
+        printed.append((best - min_error(admitted, "admitted forces")) / best)
+        # corrected: each corner's friction opposes its slip at the cone's boundary, and no force of the discs
+        # dissipates more (maximum dissipation); v⁺ is the solver's
+        tangential = p.reshape(4, 3)
+        for (pt1, pt2, pn), (s1, s2, _) in zip(tangential, sigma, strict=True):
+            if pn <= 1e-9 * tangential[:, 2].max():
+                continue  # an unloaded corner (the normal impulses of 4 corners are not unique): no friction
+            slip = np.array([s1, s2])
+            corrected.append(
+                float(np.linalg.norm(np.array([pt1, pt2]) / (mu * pn) + slip / np.linalg.norm(slip)))
+            )
+        corrected += [
+            max(max(samples) - best, 0.0) / best,
+            float(np.linalg.norm(v_plus - solution.velocity) / np.linalg.norm(v)),
+        ]
+    return min_error(printed), max_error(corrected)
+
+
 # ---------------------------------------------------------------------------------------------------------
 # The errata
 # ---------------------------------------------------------------------------------------------------------
@@ -1522,6 +1907,45 @@ ERRATA: tuple[Erratum, ...] = (
         ),
     ),
     Erratum(
+        section="5.3",
+        title="“d” is (5.3.1)'s b, and what an impact dissipates grows with ζ = b/(2√(km)), not with b alone",
+        printed=(
+            "Lower values of k correspond to softer contacts, while higher values of k correspond to harder "
+            "objects. Higher values of d also mean higher energy dissipation; in the case of a trampoline, for "
+            "instance, we would have a very low d to allow the robot to bounce back."
+        ),
+        corrected=(
+            "Higher values of the damping b of (5.3.1) (the notes' d) mean higher energy dissipation at a given "
+            "stiffness k and mass m: an impact gives back the fraction e² of its kinetic energy, the restitution "
+            "e a function of the damping ratio ζ = b/(2√(km)) alone, decreasing from e = 1 at b = 0 (the "
+            "trampoline's elastic bounce: right) through e = e⁻² at ζ = 1 to 0 as ζ → ∞ (the max ends the push "
+            "when the force reaches 0, before p = 0 [Schwager, Pöschel 2007]); a contact 16 times stiffer "
+            "needs 4 times the damping to dissipate as much"
+        ),
+        explanation=(
+            "(5.3.1) names the damping b; d appears in this sentence only. The claim holds at fixed k and m (1 − "
+            "e² increases with b, measured up to ζ = 3), but the dissipation is ζ's: twice the damping on a "
+            "contact 16 times stiffer halves ζ and dissipates less."
+        ),
+        metric=(
+            "a mass m ∈ [0.5, 2] kg hitting the floor (5.3.1) without gravity, k ∈ 10³–10⁵ N/m, ζ ∈ [0.2, 0.6], "
+            "3 samples; e = exit over impact speed in closed form (soft_impact_restitution: the speed at the force's "
+            "zero), checked against the impact integrated with the max (scipy solve_ivp, DOP853, "
+            "an event at p = 0) at b = 0, b and ζ = 3; printed: the fraction 1 − e² dissipated by (k, b) minus "
+            "that by (16k, 2b), where the larger b dissipates less, min over the samples; corrected: max of "
+            "the decrease of 1 − e² along 31 values of b (ζ ∈ [0, 3]) at fixed k and m, |1 − e(b = 0)|, "
+            "|e(m, k, b) − e(sm, k, √s b)| (the same ζ) and |e_closed − e_simulated|"
+        ),
+        check=_check_soft_damping,
+        threshold=0.05,
+        tolerance=1e-06,
+        kind="remark",
+        hypothesis=(
+            "d is the damping coefficient b of (5.3.1), and the stiffness k and the mass m are held fixed: "
+            "what one impact dissipates is set by the damping ratio ζ = b/(2√(km)), not by b alone"
+        ),
+    ),
+    Erratum(
         section="5.4.2",
         title="the Lagrangian's sign: +λ_cᵀ(J_c q̈ + γ_c) does not give (5.4.3)",
         printed=(
@@ -1556,6 +1980,93 @@ ERRATA: tuple[Erratum, ...] = (
         truth=(
             "the KKT solution of pin.forwardDynamics with the feet's J_c, γ_c (q̈ and λ_c = data.lambda_c), at "
             "which the Lagrangian's gradient must vanish"
+        ),
+    ),
+    Erratum(
+        section="5.4.2",
+        title="one, multiple or no solution: q̈ is unique whenever feasible, only λ_c can be multiple",
+        printed=(
+            "Note that there might be one, multiple, or no solution to this problem. This depends on whether "
+            "J_c(q) is full rank, not full rank, or if γ_c(q, q̇) is not in the range space of J_c(q)."
+        ),
+        corrected=(
+            "(5.4.2) has exactly one solution q̈ whenever J_c q̈ = −γ_c is feasible (M(q) ≻ 0 makes it strictly "
+            "convex in q̈), and none when −γ_c is not in the range of J_c; the KKT system (5.4.5) has one "
+            "solution (q̈, λ_c) when J_c has full row rank, and when it has not, λ_c is defined up to ker J_cᵀ "
+            "(forces that cancel, J_cᵀn = 0) while q̈ = q̈_f + M⁻¹J_cᵀλ_c stays the same"
+        ),
+        explanation=(
+            "Redundant contacts (a flat foot on its four corners) leave the forces undetermined, not the motion:"
+            " every λ_c + n with J_cᵀn = 0 gives the same J_cᵀλ_c, hence the same q̈. “Multiple solutions” is "
+            "true of λ_c only; the motion a simulator needs is unique."
+        ),
+        metric=(
+            "Talos near q0 (joints + N(0, 0.1²)), each sole on the 4 corners of a 0.2 m × 0.1 m rectangle (8 "
+            "point contacts held bilaterally: J_c 24 × 38 of rank 12, robokit.contact.jacobian), q̇ random in "
+            "ker J_c, random motor torques, 3 samples; λ₁ the minimum-norm forces of robokit.contact.bilateral, "
+            "λ₂ = λ₁ + n, n ∈ ker J_cᵀ (scipy null_space) unloading one random corner; q̈ᵢ = pin.aba(q, q̇, τ + "
+            "J_cᵀλᵢ); printed: ‖λ₂ − λ₁‖/‖λ₁‖ (the forces are multiple), min; corrected: max of ‖q̈₂ − q̈₁‖/‖q̈₁‖,"
+            " ‖q̈₁ − q̈_bilateral‖/‖q̈₁‖, the unloaded corner's force over ‖λ₁‖ and ‖J_c q̈ᵢ + γ_c‖/‖J_c q̈_f + "
+            "γ_c‖ (both hold the soles)"
+        ),
+        check=_check_redundant_contacts,
+        threshold=0.02,
+        tolerance=1e-09,
+        kind="remark",
+        hypothesis=(
+            "the multiplicity is that of the contact forces λ_c only: the motion q̈ is unique whenever the "
+            "constraint J_c q̈ + γ_c = 0 is feasible, because M(q) ≻ 0 makes (5.4.2) strictly convex in q̈"
+        ),
+    ),
+    Erratum(
+        section="5.4.3",
+        title="a dense Cholesky is O(n³), not O(n²); the sparse one costs Σ(d_k + 1)², O(n d²)",
+        printed=(
+            "The bottleneck of this method is the computation and inversion of G_c(q), which has a complexity "
+            "of O(n³): G_c(q) := J_c(q)M(q)⁻¹J_c(q)ᵀ. This is prohibitive for large systems, as the inversion "
+            "of M(q) has a complexity of O(n³). A solution is to exploit the sparsity in the Cholesky "
+            "factorization of M(q). This reduced the complexity to O(n²) when using a dense Cholesky "
+            "decomposition."
+        ),
+        corrected=(
+            "A dense Cholesky of M costs n(n + 1)(2n + 1)/6 ≈ n³/3 flops: O(n³), like the inversion. The sparse "
+            "one (LTL from the leaves, [Featherstone 2008] §6.5: no fill-in, L has the sparsity of M) costs "
+            "Σ_k (d_k + 1)², d_k the number of ancestors of coordinate k: O(n d²) on a tree of depth d, O(n) at "
+            "bounded depth (a legged robot) but n³/3 on a serial chain (d = n), no better than dense. Given the "
+            "factor, W = L⁻ᵀJ_cᵀ costs m Σ_k (1 + 2d_k) = O(m n d) and G_c = WᵀW O(m² n), then its inversion "
+            "O(m³) in the m contact rows. The first three sentences are right (for the dense route)"
+        ),
+        explanation=(
+            "A dense Cholesky is never O(n²): it does n³/3 flops whatever the robot. The sparse factorisation's "
+            "cost is the tree's, not n's: on a serial chain M is full and it does exactly the dense count; on "
+            "Solo-12 or Talos a fraction of it (the timings are in `robokit bench contact`)."
+        ),
+        metric=(
+            "the Cholesky of M = pin.crba at a random q performed with its operations counted (counted_cholesky:"
+            " a square root, |a| divisions and |a|(|a| + 1) multiply-subtracts per coordinate), dense and "
+            "restricted to the tree's sparsity (tree_pattern), on random serial chains of n = 16, 32, 64 "
+            "revolute joints (robokit.serial_chain, random axes), solo12 and talos; printed: the growth "
+            "exponent s of the counted flops (∝ n^s, least squares on the chains) under the better of the two "
+            "readings (dense, or sparse), minus the printed 2; corrected: max over the robots of the relative "
+            "gaps between the counts and n(n + 1)(2n + 1)/6 (dense) and Σ(d_k + 1)² (tree), the fill-in (0), "
+            "the entries of M outside the tree's pattern, the factors (both counted ones and robokit.textbook."
+            "contact's tree Cholesky) against Pinocchio's, and on solo12 (4 feet) and talos (2 soles) G_c = WᵀW "
+            "against J_c M⁻¹J_cᵀ (pin.computeMinverse), W's count against m Σ(1 + 2d_k). Counts, not times: "
+            "the timings are `robokit bench contact` (its Delassus section: dense vs cholesky on serial chains "
+            "and Talos, metric scaling_exponent)"
+        ),
+        check=_check_cholesky_complexity,
+        threshold=0.5,
+        tolerance=1e-09,
+        kind="error",
+        evaluates=(
+            "the claim that the complexity is O(n²) when using a dense Cholesky decomposition (or the sparse "
+            "one): the growth exponent of the flops counted in a Cholesky of M on serial chains n = 16, 32, 64"
+        ),
+        truth=(
+            "the factor of Pinocchio's sparse Cholesky (pin.cholesky.decompose after pin.crba, M = U D Uᵀ, L = "
+            "√D Uᵀ), which the counted factorisations reproduce, and their counts against n(n + 1)(2n + 1)/6 "
+            "and Σ(d_k + 1)² (numpy)"
         ),
     ),
     Erratum(
@@ -1595,6 +2106,51 @@ ERRATA: tuple[Erratum, ...] = (
         truth=(
             "the primal optimum ½‖q̈ − q̈_f‖²_M of the KKT solution by pin.forwardDynamics (q̈_f by pin.aba, M "
             "by pin.crba)"
+        ),
+    ),
+    Erratum(
+        section="5.5.1",
+        title="maximum dissipation is a maximum over the friction disc, not “at most the kinetic energy”",
+        printed=(
+            "When dealing with unilateral contact conditions, three conditions must be satisfied: 1. Maximum "
+            "dissipation states that the contact forces should dissipate at most the kinetic energy: min_{λ_c} "
+            "½λ_cᵀG_c(q)λ_c + λ_cᵀa_{c,f}(q, q̇, q̈_f)"
+        ),
+        corrected=(
+            "Maximum dissipation states that, given the normal force, friction is the force of the disc ‖λ_T‖ ≤ "
+            "μλ_n that dissipates the most power, λ_T = argmax −λ_Tᵀσ_T: it opposes the slip at the disc's "
+            "boundary, λ_T = −μλ_n σ_T/‖σ_T‖ (or σ_T = 0: sticking) [Moreau 1988]; at the velocity level the "
+            "friction impulses minimise the kinetic energy left after the step. “At most the kinetic energy” is "
+            "passivity, which every force of the disc satisfies"
+        ),
+        explanation=(
+            "Any contact impulse leaves a non-negative kinetic energy, so it “dissipates at most the kinetic "
+            "energy”: the bound holds for every force of the friction disc, friction pushing along the slip "
+            "(which injects energy) included, and selects none. On a sliding, spinning cube the solved friction "
+            "opposes each corner's slip, and no force of the discs dissipates more."
+        ),
+        metric=(
+            "a 0.1 m, 1 kg cube flat on its 4 bottom corners (robokit.simulation.scenes.cube_drop), sliding at "
+            "0.3–1.5 m/s and spinning at up to 3 rad/s about z (every corner slides), μ ∈ [0.3, 0.8], one step dt = 1 ms by "
+            "robokit.contact.unilateral (solver pinocchio_admm, tolerance 1e-12), 3 samples; D(p) = ½v_fᵀMv_f − "
+            "½v⁺ᵀMv⁺, the energy impulses p remove; 200 random impulses with the solution's normal parts and "
+            "tangential parts in the discs, then its friction reversed and removed; printed: (D* − min D)/D* "
+            "over those that satisfy the printed bound D ≤ ½v_fᵀMv_f (all of them), min over the samples; "
+            "corrected: max of ‖p_T/(μp_n) + σ_T/‖σ_T‖‖ per loaded corner, (max D − D*)⁺/D* over the sampled impulses "
+            "and ‖v⁺ − v⁺_solver‖/‖q̇‖"
+        ),
+        check=_check_maximum_dissipation,
+        threshold=0.5,
+        tolerance=1e-08,
+        kind="error",
+        evaluates=(
+            "the claim that maximum dissipation is the condition that the contact forces dissipate at most the "
+            "kinetic energy, as a condition on the friction of a sliding cube: which impulses of the friction "
+            "discs it admits"
+        ),
+        truth=(
+            "the NCP solution by Pinocchio's ADMMConstraintSolver (robokit.contact.unilateral, solver "
+            "pinocchio_admm): the energy D* its impulses remove and each corner's slip σ_T = J_c v⁺"
         ),
     ),
     Erratum(

@@ -50,12 +50,12 @@ def test_chapter5_errata_sections() -> None:
     """The merged table (order, counts, fields, sections in the notes) is checked in test_errata_ch2_ch3.py."""
     assert [e.section for e in ch5.ERRATA] == [
         *("5.1", "5.1", "5.1", "5.2", "5.2"),
-        *("5.3", "5.4.2", "5.4.4", "5.5.1", "5.5.2"),
+        *("5.3", "5.3", "5.4.2", "5.4.2", "5.4.3", "5.4.4", "5.5.1", "5.5.1", "5.5.2"),
         *("5.6", "5.6", "5.6"),
     ]
     assert [e.kind for e in ch5.ERRATA] == [
         *("remark", "error", "remark", "error", "error"),
-        *("error",) * 5,
+        *("error", "remark", "error", "remark", "error", "error", "error", "error", "error"),
         *("error", "error", "remark"),
     ]
 
@@ -70,8 +70,9 @@ def test_each_check_is_deterministic_for_a_seed(erratum: errata.Erratum) -> None
 def test_errors_come_out_of_the_data() -> None:
     # printed errors that are constants of the mathematics, whatever the inputs: the density of a serial
     # chain's M (1), the printed Lagrangian's gradient at the truth (2 J_cᵀλ_c: 2), the exponent of the soft
-    # contact's step limit without the max (k^(−½): ½)
-    constant = ("sparse M", "Lagrangian's sign", "because of k")
+    # contact's step limit without the max (k^(−½): ½), the growth exponent of the flops a Cholesky of M
+    # counts on serial chains (n(n + 1)(2n + 1)/6 whatever the chain: 2.95 over n = 16, 32, 64)
+    constant = ("sparse M", "Lagrangian's sign", "because of k", "dense Cholesky")
     for e in ch5.ERRATA:
         runs = [e.check(np.random.default_rng(seed)) for seed in range(3)]
         assert len({c for _, c in runs}) > 1, e.title
@@ -122,6 +123,18 @@ def test_quotes_are_in_the_notes() -> None:
         "This problem becomes convex, which makes it much easier to solve.",
         r"$$\dot{e} = v - v^*$$",
         r"\text{s.t.} \quad M(q)\ddot{q} + C(q, \dot{q}) + G(q) = \tau + J_c^\top(q) \lambda_c$$",
+        "Higher values of d also mean higher energy dissipation; in the case of a trampoline, for instance, we "
+        "would have a very low d to allow the robot to bounce back.",
+        r"\lambda_c = \max(-k \cdot p - b \cdot \dot{p}, 0) \tag{5.3.1}",
+        "Note that there might be one, multiple, or no solution to this problem. This depends on whether "
+        r"$J_c(q)$ is full rank, not full rank, or if $\gamma_c(q, \dot{q})$ is not in the range space of "
+        "$J_c(q)$.",
+        "The bottleneck of this method is the computation and inversion of $G_c(q)$, which has a complexity of "
+        "$O(n^3)$",
+        "as the inversion of $M(q)$ has a complexity of $O(n^3)$. A solution is to exploit the sparsity in the "
+        "Cholesky factorization of $M(q)$.",
+        "This reduced the complexity to $O(n^2)$ when using a dense Cholesky decomposition.",
+        "**Maximum dissipation** states that the contact forces should dissipate at most the kinetic energy:",
     ):
         assert quote in text, quote
 
@@ -567,3 +580,163 @@ def test_task_space_dynamics_holds_the_feet(rng: np.random.Generator) -> None:
     np.testing.assert_allclose(M @ qdd + h, tau + J.T @ lam, atol=1e-7)
     qdd, tau, lam = ch5.printed_task_space_dynamics(M, h, J, gamma, Jt, target)
     assert np.linalg.norm(J @ qdd + gamma) > 1e-3  # the printed problem lets the feet accelerate
+
+
+# -- §5.3 the restitution of the soft contact, §5.4.2 redundant contacts -----------------------------------------
+
+
+def test_soft_restitution_is_a_function_of_the_damping_ratio(rng: np.random.Generator) -> None:
+    mass, k = 1.3, 2e4
+    b_of = 2.0 * math.sqrt(k * mass)  # b of ζ = 1
+    assert ch5.soft_impact_restitution(mass, k, 0.0) == 1.0  # the trampoline: an elastic bounce
+    assert ch5.soft_impact_restitution(mass, k, b_of) == pytest.approx(math.exp(-2.0), rel=1e-14)
+    zetas = np.linspace(0.0, 5.0, 101)
+    e = np.array([ch5.soft_impact_restitution(mass, k, z * b_of) for z in zetas])
+    assert np.all(np.diff(e) < 0.0) and e[-1] < 1e-2  # more damping, more dissipation, at fixed k and m
+    for z in (0.05, 0.5, 0.999, 1.001, 2.0):  # the closed form against the impact integrated with the max
+        sim = ch5.simulated_restitution(mass, k, z * b_of, speed=rng.uniform(0.5, 2.0))
+        assert sim == pytest.approx(ch5.soft_impact_restitution(mass, k, z * b_of), abs=1e-8)
+    # the max ends the push at the force's zero, before p = 0: not the spring-damper's exp(−πζ/√(1 − ζ²))
+    assert ch5.soft_impact_restitution(mass, k, 0.5 * b_of) > 1.5 * math.exp(-math.pi * 0.5 / math.sqrt(0.75))
+    # the same ζ, the same e; twice b on a contact 16 times stiffer dissipates less
+    assert ch5.soft_impact_restitution(4 * mass, k, 2 * 0.3 * b_of) == pytest.approx(
+        ch5.soft_impact_restitution(mass, k, 0.3 * b_of), rel=1e-13
+    )
+    assert ch5.soft_impact_restitution(mass, 16 * k, 0.6 * b_of) > ch5.soft_impact_restitution(
+        mass, k, 0.3 * b_of
+    )
+
+
+def test_redundant_soles_minimum_norm_forces_are_orthogonal_to_the_null_space(
+    rng: np.random.Generator,
+) -> None:
+    from scipy.linalg import null_space
+
+    from robokit import contact
+
+    robot = ch3._robot("talos")
+    contacts = ch5._sole_corners(0.5)
+    q = robot.q0.copy()
+    J = contact.jacobian(robot, q, contacts)
+    assert J.shape == (24, robot.model.nv) and np.linalg.matrix_rank(J) == 12
+    tau = np.concatenate([np.zeros(6), rng.normal(size=robot.model.nv - 6)])
+    solution = contact.bilateral(robot, q, np.zeros(robot.model.nv), tau, contacts)
+    assert solution.redundant
+    N = null_space(J.T)
+    assert N.shape[1] == 12
+    np.testing.assert_allclose(N.T @ solution.forces, 0.0, atol=1e-8 * np.linalg.norm(solution.forces))
+
+
+# -- §5.4.3 the Cholesky of M, counted --------------------------------------------------------------------------
+
+
+def _legged(legs: int, rng: np.random.Generator) -> robokit.Robot:
+    """A free-flyer with ``legs`` legs of 3 revolute joints about random axes: depth 6 + 3 whatever the legs."""
+    model = pin.Model()
+    base = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    model.appendBodyToJoint(base, ch5._random_inertia(rng), pin.SE3.Identity())
+    for leg in range(legs):
+        parent = base
+        for i in range(3):
+            axis = rng.normal(size=3)
+            parent = model.addJoint(
+                parent,
+                pin.JointModelRevoluteUnaligned(axis / np.linalg.norm(axis)),
+                pin.SE3(np.eye(3), rng.normal(scale=0.1, size=3)),
+                f"leg{leg}_{i}",
+            )
+            model.appendBodyToJoint(parent, ch5._random_inertia(rng), pin.SE3.Identity())
+    return robokit.Robot(model, name=f"legged_{legs}")
+
+
+def test_counted_dense_cholesky_is_a_third_of_n_cubed(rng: np.random.Generator) -> None:
+    for n in (1, 5, 12):
+        B = rng.normal(size=(n, n))
+        M = B @ B.T + n * np.eye(n)
+        L, flops, fill = ch5.counted_cholesky(M)
+        np.testing.assert_allclose(L.T @ L, M, atol=1e-12 * np.abs(M).max())
+        assert np.allclose(L, np.tril(L)) and flops == n * (n + 1) * (2 * n + 1) // 6 and fill == 0
+
+
+def test_tree_cholesky_has_no_fill_in_and_costs_linearly_in_the_legs(rng: np.random.Generator) -> None:
+    tree, dense, sizes = [], [], []
+    for legs in (2, 4, 6, 8):
+        robot = _legged(legs, rng)
+        q = robot.random_configuration(rng)
+        M = ch5._mass_matrix(robot.model, q)
+        S = ch5.tree_pattern(robot)
+        assert not M[~S].any()  # M has the sparsity of the tree (exact zeros)
+        L, flops, fill = ch5.counted_cholesky(M, S)
+        assert fill == 0 and not L[~np.tril(S)].any()  # L has the sparsity of M
+        np.testing.assert_allclose(L, ch5.pinocchio_factor(robot.model, q), atol=1e-12 * np.abs(L).max())
+        assert flops == 91 + 194 * legs  # Σ (d_k + 1)²: the base's 1 … 36, then 49 + 64 + 81 per leg
+        tree.append(flops)
+        dense.append(ch5.counted_cholesky(M)[1])
+        sizes.append(robot.model.nv)
+        # the order matters: eliminating from the root (a dense-style LLᵀ on this ordering) fills in
+        reverse = np.arange(robot.model.nv)[::-1]
+        _, root_first, root_fill = ch5.counted_cholesky(
+            M[np.ix_(reverse, reverse)], S[np.ix_(reverse, reverse)]
+        )
+        assert root_fill > 0 and root_first > flops
+    # O(n) at bounded depth: every two legs added (6 coordinates) cost the same, while the dense count is cubic
+    assert len(set(np.diff(sizes).tolist())) == 1 and len(set(np.diff(tree).tolist())) == 1
+    assert ch5.growth_exponent(np.array(sizes), np.array(dense)) > 2.5  # dense: O(n³)
+
+
+def test_serial_chain_has_no_sparsity_to_exploit() -> None:
+    chain = robokit.serial_chain(20, axes="random", rng=3)
+    q = chain.random_configuration(np.random.default_rng(3))
+    M = ch5._mass_matrix(chain.model, q)
+    assert ch5.tree_pattern(chain).all()
+    assert (
+        ch5.counted_cholesky(M, ch5.tree_pattern(chain))[1] == ch5.counted_cholesky(M)[1] == 20 * 21 * 41 // 6
+    )
+
+
+def test_back_substitution_gives_the_delassus_matrix(rng: np.random.Generator) -> None:
+    robot = ch5._solo12()
+    model = robot.model
+    q, v, _ = ch5._solo12_state(rng)
+    M = ch5._mass_matrix(model, q)
+    L, _, _ = ch5.counted_cholesky(M, ch5.tree_pattern(robot))
+    J, _ = ch5._point_contacts(model, model.createData(), q, v, [robot.frame_id(f) for f in ch5._FEET])
+    W, flops = ch5.counted_back_substitution(L, J.T)
+    np.testing.assert_allclose(W.T @ W, J @ np.linalg.solve(M, J.T), atol=1e-10)
+    assert flops < J.shape[0] * model.nv**2  # O(m n d), d = 9 < n = 18
+
+
+def test_the_complexity_erratum_cites_the_benchmark() -> None:
+    (e,) = [e for e in ch5.ERRATA if e.section == "5.4.3"]
+    assert e.kind == "error" and "robokit bench contact" in e.metric and "Counts, not times" in e.metric
+    assert "O(n²) when using a dense Cholesky" in e.printed and "n³/3" in e.corrected
+
+
+# -- §5.5.1 maximum dissipation ----------------------------------------------------------------------------------
+
+
+def test_friction_along_the_slip_injects_energy_yet_meets_the_printed_bound(rng: np.random.Generator) -> None:
+    from robokit import contact
+
+    robot = ch5._cube()
+    model = robot.model
+    mu, dt = 0.5, 1e-3
+    contacts = ch5._cube_contacts(mu)
+    q = ch5._cube_resting(0.4)
+    v = np.array([0.8, -0.3, 0.0, 0.0, 0.0, 1.5])
+    solution = contact.unilateral(robot, q, v, np.zeros(6), contacts, dt=dt, solver="pinocchio_admm")
+    p = dt * np.asarray(solution.forces)
+    J = contact.jacobian(robot, q, contacts)
+    M = ch5._mass_matrix(model, q)
+    v_free = v + dt * pin.aba(model, model.createData(), q, v, np.zeros(6))
+    kinetic = 0.5 * v_free @ M @ v_free
+    _, best = ch5.contact_dissipation(M, J, v_free, p)
+    *_, reversed_, frictionless = ch5.disc_samples(rng, p, mu, 10)
+    d_reversed = ch5.contact_dissipation(M, J, v_free, reversed_)[1]
+    d_none = ch5.contact_dissipation(M, J, v_free, frictionless)[1]
+    assert best > 0.0 > d_reversed and abs(d_none) < 1e-2 * best  # the normal impulses do little work
+    assert best <= kinetic and d_reversed <= kinetic  # both "dissipate at most the kinetic energy"
+    for sample in ch5.disc_samples(rng, p, mu, 50)[:-2]:
+        tangential = sample.reshape(4, 3)
+        assert np.all(np.hypot(tangential[:, 0], tangential[:, 1]) <= mu * tangential[:, 2] * (1 + 1e-12))
+        assert ch5.contact_dissipation(M, J, v_free, sample)[1] <= best * (1 + 1e-9)
