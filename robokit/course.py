@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 #: The numbered entries of the notes' table of contents, from 2.2 to 8, with their titles.
 SECTIONS: tuple[tuple[str, str], ...] = (
@@ -159,6 +160,12 @@ _T_JNT = ("tests/kinematics/test_kinematics_joints.py",)
 _T_JAC = ("tests/kinematics/test_kinematics_jacobian.py",)
 
 
+def _with(c: Coverage, **more: tuple[str, ...]) -> Coverage:
+    """``c`` with more names, tests, benchmarks or examples appended (a section served by two chapters)."""
+    changes: dict[str, Any] = {k: (*getattr(c, k), *v) for k, v in more.items()}
+    return replace(c, **changes)
+
+
 def _chapter(package: str, topic: str, examples: str) -> Callable[..., Coverage]:
     """The Coverage builder of one chapter: ``robokit.<package>.`` names, ``robokit.textbook.<package>.``
     twins, benchmark ``topic``, examples in ``examples/``."""
@@ -231,6 +238,32 @@ _T_DYN = (
 )
 _T_SIM = ("tests/dynamics/test_dynamics_integration.py", "tests/dynamics/test_dynamics_textbook.py")
 
+
+_contact = _chapter("contact", "contact", "examples/ch5_contacts")
+_T_CKIN = ("tests/contact/test_kinematics.py", "tests/contact/test_textbook_contact.py")
+_T_SOFT = ("tests/contact/test_soft.py", "tests/contact/test_textbook_contact.py")
+_T_BIL = ("tests/contact/test_bilateral.py", "tests/contact/test_textbook_contact.py", *_T_CKIN[:1])
+_T_NCP = (
+    "tests/contact/test_unilateral.py",
+    "tests/contact/test_textbook_contact.py",
+    "tests/contact/test_detection.py",
+    "tests/simulation/test_simulator.py",
+)
+_T_REL = ("tests/contact/test_relaxed.py", "tests/simulation/test_simulator.py")
+_T_ID = ("tests/contact/test_inverse_dynamics.py",)
+_KINEMATICS = ("jacobian", "drift", "contact_velocity", "position_error")
+#: §5.5.2 has no textbook twin, and this is why.
+_RELAXED_IS_A_QP = (
+    "no textbook twin is needed: the relaxed problem is one convex QP, ½λᵀ(G_c + R)λ + λᵀa_cf over the friction "
+    "pyramid, handed to ProxSuite (or over the exact cone to robokit's ADMM), whose G_c and a_cf are the ones "
+    "the textbook layer computes and whose limit R → 0 is checked against the NCP solutions"
+)
+#: §5.6 has no textbook twin, and this is why.
+_INVERSE_DYNAMICS_IS_A_QP = (
+    "no textbook twin is needed: the inverse-dynamics problem is one QP in (q̈, τ, λ_c) handed to ProxSuite, "
+    "whose rows are the Chapter 4 tasks and the contact terms of the other sections, and whose solution is "
+    "certified by the equation of motion and by Pinocchio's contact forward dynamics"
+)
 
 _DONE: dict[str, Coverage] = {
     "2.2": _spatial("homogeneous", "act", tests=_T_SE3, example="frames.py"),
@@ -396,11 +429,67 @@ _DONE: dict[str, Coverage] = {
         tests=(*_T_DYN, "tests/dynamics/test_dynamics_derivatives.py"),
         example="forward_dynamics.py",
     ),
-    "7": _collision(
-        ("broad_phase", "distance", "in_collision", "distance_to_collision", "segment_in_collision"),
-        ("sweep_and_prune", "gjk", "frank_wolfe"),
-        tests=(*_T_BROAD, *_T_NARROW, *_T_ROBOT),
-        example="robot_collision.py",
+    "5.3": _contact(
+        ("soft", "largest_stable_step", "measure_stable_step", "gap"),
+        ("soft", "gap"),
+        tests=_T_SOFT,
+        example="soft_vs_rigid.py",
+    ),
+    "5.4": _contact(
+        ("bilateral", "delassus", "free_acceleration", *_KINEMATICS),
+        ("bilateral", "delassus", "free_acceleration", *_KINEMATICS),
+        tests=_T_BIL,
+        example="soft_vs_rigid.py",
+    ),
+    "5.4.1": _contact(
+        ("bilateral", "jacobian", "drift"),
+        ("bilateral", "jacobian", "drift"),
+        tests=_T_BIL,
+        example="soft_vs_rigid.py",
+    ),
+    "5.4.2": _contact(
+        ("bilateral", "delassus", "free_acceleration"),
+        ("bilateral", "delassus", "free_acceleration"),
+        tests=_T_BIL,
+        example="soft_vs_rigid.py",
+    ),
+    "5.4.3": _contact(("delassus", "bilateral"), ("delassus",), tests=_T_BIL, example="soft_vs_rigid.py"),
+    "5.4.4": _contact(("bilateral", "delassus"), ("delassus",), tests=_T_BIL, example="soft_vs_rigid.py"),
+    "5.5": _contact(
+        ("unilateral", "impact", "detect", "set_friction"),
+        ("unilateral",),
+        tests=_T_NCP,
+        example="incline.py",
+    ),
+    "5.5.1": _contact(
+        ("unilateral", "impact", "detect"), ("unilateral",), tests=_T_NCP, example="incline.py"
+    ),
+    "5.5.2": _contact(
+        ("relaxed", "relaxation_gap"),
+        (),
+        tests=_T_REL,
+        example="soft_vs_rigid.py",
+        no_textbook=_RELAXED_IS_A_QP,
+    ),
+    "5.6": _contact(
+        ("inverse_dynamics_qp", "InverseDynamics", "AccelerationTask"),
+        (),
+        tests=_T_ID,
+        example="solo12_standing.py",
+        no_textbook=_INVERSE_DYNAMICS_IS_A_QP,
+    ),
+    # §7's introduction: the simulator's loop, detect → resolve (Chapter 5's models) → integrate
+    "7": _with(
+        _collision(
+            ("broad_phase", "distance", "in_collision", "distance_to_collision", "segment_in_collision"),
+            ("sweep_and_prune", "gjk", "frank_wolfe"),
+            tests=(*_T_BROAD, *_T_NARROW, *_T_ROBOT),
+            example="robot_collision.py",
+        ),
+        fast=("robokit.simulation.Simulator", "robokit.contact.detect"),
+        tests=("tests/simulation/test_simulator.py", "tests/contact/test_detection.py"),
+        benchmark=("contact",),
+        example=("examples/ch5_contacts/incline.py",),
     ),
     "7.1": _collision(
         ("broad_phase", "BroadPhase", "world_aabbs"),
@@ -453,7 +542,6 @@ _DONE: dict[str, Coverage] = {
 }
 
 _PLANNED: dict[str, str] = {
-    "5": "a later issue: contact models (§5.3–5.5) and task-space inverse dynamics (§5.6)",
     "6": "a later issue: robokit.planning (configuration space, PRM, RRT) on robokit.collision",
     "8": "a later issue: robokit.control (optimal control)",
 }
