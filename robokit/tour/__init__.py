@@ -47,13 +47,14 @@ class Chapter:
 
 
 def chapters(quick: bool = False) -> list[Chapter]:
-    from robokit.tour import chapter2, chapter3, chapter4, chapter5, chapter7
+    from robokit.tour import chapter2, chapter3, chapter4, chapter5, chapter5_contacts, chapter7
 
     return [
         chapter2.build(quick),
         chapter3.build(quick),
         chapter4.build(quick),
         chapter5.build(quick),
+        chapter5_contacts.build(quick),
         chapter7.build(quick),
         errata_chapter(),
     ]

@@ -59,7 +59,7 @@ SOFT_MEASURE_STEPS, SOFT_MEASURE_RTOL, SOFT_KICK = 150, 2e-2, -0.01
 #: the soft model's two stiffnesses [N/m] and damping [N·s/m], the relaxed model's two R [s/kg].
 COMPARE_DT = 2e-3
 DROP_HEIGHT, DROP_SPEED = 0.07, 1.5
-COMPARE_DURATION, COMPARE_DURATION_QUICK = 0.5, 0.3
+COMPARE_DURATION, COMPARE_DURATION_QUICK = 0.5, 0.4
 COMPARE_STIFFNESSES, COMPARE_SOFT_DAMPING = (2e3, 2e4), 100.0
 COMPARE_REGULARIZATIONS = (1e-6, 1e-3)
 #: The cube has landed once its lowest corner is this close to the floor [m] (the hops are measured after).
@@ -79,7 +79,7 @@ CUBE_ARROW_N_PER_M, PENDULUM_ARROW_N_PER_M = 20.0, 100.0
 SOLO_MU = 0.8
 SWAY_AMPLITUDE, SWAY_PERIOD, SWAY_KP = 0.03, 1.0, 100.0
 SWAY_POSTURE_KP, SWAY_POSTURE_WEIGHT = 10.0, 1e-4
-SOLO_DT, SOLO_DURATION, SOLO_DURATION_QUICK = 5e-3, 2.0, 1.0
+SOLO_DT, SOLO_DURATION, SOLO_DURATION_QUICK = 5e-3, 2.0, 1.5
 SOLO_ARROW_N_PER_M = 40.0
 
 
@@ -124,17 +124,22 @@ def _median_s(f: Callable[[], Any], rounds: int) -> float:
 # -- (a) the soft contact's stiffness lesson (§5.3) ----------------------------------------------------------
 
 
-def sprung_cube(stiffness: float) -> tuple[Robot, np.ndarray, list[Contact]]:
-    """The cube on four soft corners at its equilibrium under gravity: each corner anchored on the floor below
-    it (so p = its height, :func:`robokit.contact.gap`), the centre lowered by m g / 4k."""
+def sprung_cube() -> tuple[Robot, np.ndarray, list[Contact]]:
+    """The cube on four soft corners, each anchored on the floor below it (so p is its height,
+    :func:`robokit.contact.gap`): (robot, q resting on the corners, contacts)."""
     robot, q, _ = scenes.cube_drop(height=0.5 * CUBE_SIZE, size=CUBE_SIZE, mass=CUBE_MASS, mu=MU)
     corners = []
     for c in cube_corners(CUBE_SIZE, MU):
         below = c.placement.translation * np.array([1.0, 1.0, 0.0])
         corners.append(Contact(c.frame, c.placement, mu=MU, anchor=pin.SE3(np.eye(3), below), name=c.name))
-    q = q.copy()
-    q[2] -= CUBE_MASS * GRAVITY / (4.0 * stiffness)
     return robot, q, corners
+
+
+def equilibrium(q: np.ndarray, stiffness: float) -> np.ndarray:
+    """The resting q of :func:`sprung_cube` lowered by the springs' static sink m g / 4k."""
+    out = q.copy()
+    out[2] -= CUBE_MASS * GRAVITY / (4.0 * stiffness)
+    return out
 
 
 @dataclass(frozen=True)
@@ -156,8 +161,9 @@ def stable_steps(stiffnesses: Sequence[float] | np.ndarray, measured: Sequence[f
     rows = []
     kick = np.zeros(6)
     kick[2] = SOFT_KICK
+    robot, rest, corners = sprung_cube()
     for k in stiffnesses:
-        robot, q, corners = sprung_cube(k)
+        q = equilibrium(rest, k)
         bound = largest_stable_step(robot, q, corners, stiffness=k, damping=SOFT_DAMPING)
         found = math.nan
         if k in measured:
