@@ -240,8 +240,8 @@ def soft_part(quick: bool) -> Part:
     lines.append(
         f"  slope of log Δt_max against log k for k ≥ {SOFT_STIFF:.0e} N/m (where ζ → 0): {slope:.3f}, i.e. "
         f"k^(−1/2): a contact 100× stiffer needs a {10 ** (-2 * slope):.1f}× shorter "
-        "step; the rigid limit k → ∞ has no stable step. The measured step lies between the coupled bound "
-        "(conservative) and one corner's"
+        "step; the rigid limit k → ∞ has no stable step. The measured step is at or above the coupled bound "
+        "(conservative), near one corner's"
     )
     image = Image(
         "ch5c_soft_stable_step",
@@ -387,7 +387,8 @@ def unilateral_part() -> Part:
     limit = MU * weight
     lines = [
         f"(c) Unilateral contacts with Coulomb friction (§5.5.1): the {CUBE_MASS:g} kg, {CUBE_SIZE:g} m cube on "
-        f"its four bottom corners (μ = {MU:g}, G_c {3 * len(corners)}×{3 * len(corners)} of rank 6: redundant), "
+        f"its four bottom corners (μ = {MU:g}, G_c {3 * len(corners)}×{3 * len(corners)} of rank "
+        f"{contact_rank(contact.jacobian(robot, q, corners))}: redundant), "
         f"pushed along x at its centre; μ m g = {limit:.3f} N",
         "  solver           push   q̈_x [m/s²] (Coulomb)   q̈_z [m/s²]  iterations  complementarity   cone"
         "      time",
@@ -438,7 +439,7 @@ def relaxed_part() -> Part:
         "  sticking: the relaxed cube slides at rest (‖σ_T‖ ∝ R) and sinks (−σ_n ∝ R); sliding: it slides slower "
         "than Coulomb's law and lifts off (σ_n = μ‖σ_T‖) even as R → 0: no complementarity, no Signorini",
         f"  exact cones (ADMM) vs the friction pyramid (ProxSuite QP): ‖Δq̈‖∞ gaps within {cone_gap:.1e} (the "
-        "push is along one of the pyramid's axes)",
+        "push is along t₁, where the 4-facet pyramid's vertex lies on the cone)",
     ]
     return Part(lines)
 
@@ -823,8 +824,9 @@ def build(quick: bool = False) -> Chapter:
         pendulum_part(quick, frame_dt),
     ]
     lines: list[str] = [
-        "M q̈ + C(q, q̇)q̇ + G(q) = τ + J_cᵀλ (§5.2); each model of §5.3–5.5 is one way to find λ, "
-        "G_c = J_c M⁻¹ J_cᵀ is Delassus' matrix, a_{c,f} = J_c q̈_f + γ_c the free contact acceleration."
+        "M q̈ + C(q, q̇)q̇ + G(q) = τ + J_cᵀλ (§5.2); each model of §5.3–5.5 is one way to find λ (§5.6 asks "
+        "for τ and λ together), G_c = J_c M⁻¹ J_cᵀ is Delassus' matrix, a_{c,f} = J_c q̈_f + γ_c the free contact "
+        "acceleration."
     ]
     images: list[Image] = []
     scenes_: list[Scene] = []
