@@ -223,8 +223,8 @@ def test_legacy_rigid_constraint_jacobian_equals_robokit_jacobian_for_world_cont
 
 
 @pytest.mark.xfail(
-    reason="legacy RigidConstraintModel Jacobian of body–body / anchored frame contacts differs from J_c "
-    "(/tmp/issue12/bugs.md); bilateral's pinocchio route avoids it",
+    reason="by design of the legacy models (robokit.contact.rigid_constraint_models says how): their rows of "
+    "body–body and anchored frame contacts differ from J_c; bilateral's pinocchio route avoids them",
     strict=True,
 )
 def test_legacy_rigid_constraint_jacobian_of_body_to_body_and_anchored_frames() -> None:
