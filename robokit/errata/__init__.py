@@ -1,9 +1,9 @@
 """Errata of the course notes, found by computation (Chapters 2, 3, 4, 5 (§5–5.6) and 7, with §6.2).
 
 Each printed formula of the notes is transcribed as printed (``printed_<thing>`` in :mod:`.chapter2`,
-:mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` and :mod:`.chapter7`) and evaluated against Pinocchio or
-Coal (the ground truth), or against ``scipy``, exact geometry, closed forms or finite differences where that
-is the truth, on random and near-singular inputs.
+:mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` (§5–5.2), :mod:`.chapter5_contacts` (§5.3–5.6) and
+:mod:`.chapter7`) and evaluated against Pinocchio or Coal (the ground truth), or against ``scipy``, exact
+geometry, closed forms or finite differences where that is the truth, on random and near-singular inputs.
 Where the printed formula and the truth disagree, the textbook layer (:mod:`robokit.textbook`) keeps the
 corrected formula, and an :class:`Erratum` here records both, with a ``check`` that measures the error of each
 on the same inputs.
@@ -182,7 +182,14 @@ def _section_key(section: str) -> tuple[int, ...]:
     return tuple(int(part) for part in section.split("."))
 
 
-from robokit.errata import chapter2, chapter3, chapter4, chapter5, chapter7  # noqa: E402  (the chapters import Erratum from here)
+from robokit.errata import (  # noqa: E402  (the chapters import Erratum from here)
+    chapter2,
+    chapter3,
+    chapter4,
+    chapter5,
+    chapter5_contacts,
+    chapter7,
+)
 
 
 def _order(erratum: Erratum) -> tuple[int, tuple[int, ...]]:
@@ -193,7 +200,14 @@ def _order(erratum: Erratum) -> tuple[int, tuple[int, ...]]:
 #: group sorted by section (stable: a section keeps its printed order).
 ERRATA: tuple[Erratum, ...] = tuple(
     sorted(
-        (*chapter2.ERRATA, *chapter3.ERRATA, *chapter4.ERRATA, *chapter5.ERRATA, *chapter7.ERRATA),
+        (
+            *chapter2.ERRATA,
+            *chapter3.ERRATA,
+            *chapter4.ERRATA,
+            *chapter5.ERRATA,
+            *chapter5_contacts.ERRATA,
+            *chapter7.ERRATA,
+        ),
         key=_order,
     )
 )

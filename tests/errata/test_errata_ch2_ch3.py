@@ -19,6 +19,7 @@ from robokit.errata import chapter2 as ch2
 from robokit.errata import chapter3 as ch3
 from robokit.errata import chapter4 as ch4
 from robokit.errata import chapter5 as ch5
+from robokit.errata import chapter5_contacts as ch5c
 from robokit.errata import chapter7 as ch7
 from robokit.errors import RobokitError
 from robokit.textbook import kinematics as tbk
@@ -62,7 +63,12 @@ def test_errata_cover_every_chapter_and_are_sorted() -> None:
     sections = [e.section for e in errata.ERRATA]
     assert {s.split(".")[0] for s in sections} == {"2", "3", "4", "5", "6", "7"}
     assert len(errata.ERRATA) == (
-        len(ch2.ERRATA) + len(ch3.ERRATA) + len(ch4.ERRATA) + len(ch5.ERRATA) + len(ch7.ERRATA)
+        len(ch2.ERRATA)
+        + len(ch3.ERRATA)
+        + len(ch4.ERRATA)
+        + len(ch5.ERRATA)
+        + len(ch5c.ERRATA)
+        + len(ch7.ERRATA)
     )
     assert len({e.title for e in errata.ERRATA}) == len(errata.ERRATA)
     for e in errata.ERRATA:
