@@ -34,7 +34,10 @@ up to the last good one (never NaN).
 
 Speed: the step works on arrays (no :class:`~robokit.contact.Contact` objects in the ``ncp`` loop; they are
 built for the other models, whose functions take them): ids and Jacobian column masks are computed at
-construction, Pinocchio's data are reused, and inputs are validated only at the public boundary.
+construction, Pinocchio's data are reused, and inputs are validated only at the public boundary. Where it is
+built, ``model="ncp"`` with ``solver="pinocchio_pgs"`` or ``"pgs"`` runs a compiled step instead
+(``backend``, :mod:`robokit.simulation._compiled`): the same step in C++, a whole run in one call when τ is
+constant, tested against this loop on outcomes.
 """
 
 from __future__ import annotations
@@ -80,6 +83,9 @@ SOLVERS: dict[str, tuple[str, ...]] = {
 }
 #: What a failure does: end the run (``"stop"``) or go on with the solver's last iterate (``"continue"``).
 ON_FAILURE = ("stop", "continue")
+#: Who runs the steps: ``"auto"`` (the compiled step where it is built and covers the model and solver, else the
+#: Python loop), ``"compiled"`` (an error where it cannot), ``"python"``.
+BACKENDS = ("auto", "compiled", "python")
 
 #: u(t, q, q̇) -> τ ``(nv,)`` (as :data:`robokit.dynamics.integration.Controller`).
 Controller = Callable[[float, np.ndarray, np.ndarray], Any]
@@ -104,6 +110,7 @@ class SimulatorOptions:
     patches: bool = True
     max_speed: float = 1e3
     on_failure: str = "continue"
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -135,6 +142,7 @@ class SimulatorOptions:
         set_(self, "patches", _validate.flag(self.patches, "patches"))
         set_(self, "max_speed", _validate.scalar(self.max_speed, "max_speed", positive=True))
         set_(self, "on_failure", _validate.choice(self.on_failure, ON_FAILURE, "on_failure"))
+        set_(self, "backend", _validate.choice(self.backend, BACKENDS, "backend"))
 
 
 class ContactPoints(NamedTuple):
@@ -216,6 +224,7 @@ class SimulationResult(Sampled):
     solver: str
     success: bool
     reason: str
+    backend: str = "python"  #: who ran the steps: ``"python"`` or ``"compiled"``
 
     @property
     def steps_per_s(self) -> float:
@@ -326,6 +335,9 @@ class Simulator:
             solver's last iterate (cone-feasible, counted in ``converged`` and in the run's ``reason``, as fixed-
             iteration simulators do); ``"stop"`` ends the run there with ``success=False``. A non-finite or
             diverging state (|v| > ``max_speed``) and a solver error always end the run with ``success=False``.
+        backend: ``"auto"`` (default): the compiled step (:mod:`robokit.simulation._compiled`) where it is built
+            and covers the model and solver (``ncp`` with ``pinocchio_pgs`` or ``pgs``), else the Python loop;
+            ``"compiled"``: that step or an error; ``"python"``: the Python loop. :attr:`backend` says which runs.
 
     Raises:
         InvalidArgument: dt ≤ 0, an unknown model or solver, μ < 0, a bad option.
@@ -350,6 +362,7 @@ class Simulator:
         patches: bool = True,
         max_speed: float = 1e3,
         on_failure: str = "continue",
+        backend: str = "auto",
     ) -> None:
         from robokit.robot import Robot
 
@@ -372,7 +385,15 @@ class Simulator:
             patches,
             max_speed,
             on_failure,
+            backend,
         )
+        self._compiled: Any = None
+        if self.options.backend != "python":
+            from robokit.simulation._compiled import compiled_step
+
+            self._compiled = compiled_step(robot, self.options)
+        #: Who runs the steps: ``"compiled"`` or ``"python"``.
+        self.backend = "python" if self._compiled is None else "compiled"
         self._kernel = _Kernel(robot, self.options)
         self._resolve = {
             "ncp": self._resolve_ncp,
@@ -396,6 +417,8 @@ class Simulator:
         self.t = 0.0
         self._warm = {}
         self._held = None
+        if self._compiled is not None:
+            self._compiled.reset()
 
     def contacts(self) -> list[Contact]:
         """The contacts detected at the current q (with this simulator's margin and μ)."""
@@ -412,6 +435,11 @@ class Simulator:
         return self._step(tau_)
 
     def _step(self, tau: np.ndarray) -> StepResult:
+        if self._compiled is not None:
+            step = self._compiled.step(self.t, self.q, self.v, tau)
+            if step.ok:
+                self.q, self.v, self.t = step.q, step.v, step.t
+            return step
         start = time.perf_counter()
         opts = self.options
         robot, q, v = self.robot, self.q, self.v
@@ -692,6 +720,8 @@ class Simulator:
         """
         self.reset(q0, v0)
         span = _validate.scalar(duration, "duration [s]", positive=True)
+        if self._compiled is not None:  # no BLAS in the compiled step
+            return self._run(span, controller)
         with threadpool_limits(limits=1):  # small dense products: BLAS threads only cost (a shared machine)
             return self._run(span, controller)
 
@@ -699,6 +729,10 @@ class Simulator:
         robot, opts = self.robot, self.options
         u = _controller(robot, controller)
         n_steps = max(1, math.ceil(span / opts.dt - 1e-9))
+        if self._compiled is not None and not callable(controller):  # τ constant: the whole run in one call
+            result, self.t = self._compiled.run(self.t, self.q, self.v, u(self.t, self.q, self.v), n_steps)
+            self.q, self.v = result.q[-1].copy(), result.v[-1].copy()
+            return result
         qs, vs, taus = [self.q], [self.v], []
         forces, points, iters, conv, comps, pens, times = [], [], [], [], [], [], []
         success, reason = True, f"{n_steps} steps of {opts.dt:g} s"
@@ -759,6 +793,7 @@ class Simulator:
             str(opts.solver),
             success,
             reason,
+            self.backend,
         )
 
 
