@@ -33,4 +33,4 @@ bench: $(STAMP)
 	$(BIN)/robokit bench --json bench-results/bench.json
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info tour bench-results .pytest_cache .ruff_cache robokit/ik/_lm.*.so
+	rm -rf $(VENV) build dist *.egg-info tour bench-results .pytest_cache .ruff_cache robokit/ik/_lm.*.so robokit/simulation/_step.*.so
