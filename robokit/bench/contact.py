@@ -680,7 +680,8 @@ def _simulator_cases(quick: bool) -> Iterator[Case]:
             f"{name}: {len(exact)} box(es) 0.1 m, 1 kg, μ = {MU}, dt = {DT} s, g = 9.81; first {settle} s from "
             "the scene's initial state (the drop), then single steps timed side by side at the rest state; "
             "robokit = Simulator(robot, dt, mu, on_failure='continue') defaults (NCP at the velocity level, "
-            "pinocchio_pgs, tolerance 1e-8, 500 iterations, margin 1 cm); unconverged_steps = steps whose solver "
+            f"pinocchio_pgs, tolerance 1e-8, 500 iterations, margin 1 cm; backend: {sim.backend}); "
+            "unconverged_steps = steps whose solver "
             "stopped at its iteration budget (the run goes on with its last iterate)"
         ]
         mj: Any = None
@@ -742,14 +743,17 @@ def _simulator_cases(quick: bool) -> Iterator[Case]:
             )
         targets = (Target("robokit", "mujoco", 1.0 / STEPS_TARGET),) if name in TARGET_SCENES and mj else ()
         if name in TARGET_SCENES:
-            sim.reset(result.q[-1], result.v[-1])
+            # the profile of the Python loop (the compiled step, the default backend, is one call to cProfile)
+            py = Simulator(robot, dt=DT, mu=MU, on_failure="continue", backend="python")
+            py.reset(result.q[-1], result.v[-1])
             metrics["robokit"].update(
-                {f"profile_{k}": v for k, v in profile_step(sim.step, PROFILE_STEPS[quick]).items()}
+                {f"profile_{k}": v for k, v in profile_step(py.step, PROFILE_STEPS[quick]).items()}
             )
             metrics["robokit"]["pinocchio_calls_s"] = pinocchio_calls(robot, result.q[-1], result.v[-1])
             sim.reset(result.q[-1], result.v[-1])
             notes.append(
-                "profile_* (robokit): cProfile of the rest-state step, fractions of the profiled time: detection "
+                "profile_* (robokit): cProfile of the rest-state step of the Python loop (backend='python'), "
+                "fractions of the profiled time: detection "
                 "(_detect_raw: Coal's broad and narrow phases, patches, to arrays), free_motion (pin.aba), "
                 "jacobian (J_c from data.J, R_c), solver (Pinocchio's PGS and its constraint lists), "
                 "resolve_other (computeJointJacobians, computeMinverse, G = dt J M⁻¹Jᵀ, g, v⁺, warm starts), "
