@@ -43,7 +43,7 @@ def _by_pair(p) -> tuple[np.ndarray, ...]:
     may start a patch's polygon at another corner, and then PGS visits the corners in another order and shares
     the load of a redundant patch another way (the same total)."""
     pairs = np.array([n.split("#")[0] for n in p.names])
-    out = [], [], []
+    out: tuple[list[np.ndarray], ...] = ([], [], [])
     for name in sorted(set(pairs)):
         k = pairs == name
         order = np.lexsort(np.round(p.point[k] / 1e-3).T[::-1])
@@ -132,6 +132,16 @@ def test_eight_boxes_agree_until_the_boxes_touch_with_pinocchios_pgs() -> None:
         assert a.contacts[k].names == b.contacts[k].names
     assert np.abs(b.q - a.q).max() < 1e-3
     assert b.success and b.converged.all()
+
+
+@needs_core
+@pytest.mark.parametrize(("scene", "duration"), [(scenes.solo12_standing, 0.1), (scenes.pendulum_wall, 0.9)])
+def test_articulated_robots_agree(scene, duration: float) -> None:
+    """Solo-12 standing on its four feet (a free flyer and its legs: J_c on the supports of each foot) and the
+    double pendulum hitting the wall (a fixed base): the same trajectories to 1e-12."""
+    a, b = _both(scene, duration)
+    assert a.success and any(len(p.names) for p in b.contacts)
+    _agree(a, b, q_tol=1e-12, force_tol=1e-8)
 
 
 @needs_core
