@@ -180,6 +180,7 @@ class CompiledStep:
                 np.full(len(det.pairs), mu) if mu is not None else np.where(np.isnan(det.mu), 0.0, det.mu)
             )
             self._mu_version = det.friction_version
+            self._names = {}  # their μ changed
         return det
 
     def reset(self) -> None:

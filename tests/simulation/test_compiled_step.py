@@ -228,6 +228,28 @@ def test_continue_goes_on_with_the_last_iterate() -> None:
     _agree(a, b, q_tol=1e-12, force_tol=1e-8)
 
 
+@needs_core
+def test_the_friction_registry_reaches_the_step() -> None:
+    """μ from robokit.contact.set_friction, changed between runs: the compiled step reads the new μ (the
+    contacts report it) and slides where the Python loop does."""
+    from robokit.contact import set_friction
+
+    out = []
+    for backend in ("python", "compiled"):
+        robot, q0, v0 = scenes.box_on_incline(0.3, mu=0.5)
+        sim = Simulator(robot, dt=DT, backend=backend)
+        sticks = sim.run(q0, v0, 0.05)
+        set_friction(robot, 0.1)
+        slides = sim.run(q0, v0, 0.05)
+        out.append((sticks, slides))
+    (a1, a2), (b1, b2) = out
+    _agree(a1, b1, q_tol=1e-9, force_tol=1e-6)
+    _agree(a2, b2, q_tol=1e-9, force_tol=1e-6)
+    assert b1.contacts[-1].mu[0] == 0.5 and b2.contacts[-1].mu[0] == 0.1
+    d = incline_direction(0.3)
+    assert abs(b2.v[-1, :3] @ d) > 10 * abs(b1.v[-1, :3] @ d)
+
+
 def test_the_backend_option() -> None:
     robot, _, _ = scenes.cube_drop(0.1)
     assert Simulator(robot, dt=DT, backend="python").backend == "python"
