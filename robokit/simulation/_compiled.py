@@ -6,7 +6,8 @@ solvers ``"pinocchio_pgs"`` (the default: Pinocchio's PGS, its own cone step and
 (robokit's :func:`robokit.contact.ncp.pgs`): the same detection on the detector's GeometryData
 (:mod:`robokit.contact.detection`: its requests, margin and pair table), the same J_c (R_c by
 :func:`robokit._conventions.contact_rotation`), G_c, stabilised free term, solver with its stopping rule and
-warm start by contact key, integration and failure rules — in C++, so that a run costs one call, not one per
+warm start by position (the simulator's rule: the nearest previous point of the pair within WARM_RADIUS, its
+normal within WARM_ANGLE), integration and failure rules — in C++, so that a run costs one call, not one per
 step. A Python controller runs the compiled step once per step; a constant τ (or none) runs the whole run in
 one call. It is refused when it was built against another Pinocchio than the one imported, or from another
 version of ``_step.cpp`` (``API_VERSION``).
@@ -40,7 +41,7 @@ if TYPE_CHECKING:
 __all__ = ["BACKENDS", "COMPILED_STEP", "COVERED", "CompiledStep", "compiled_step", "load_core"]
 
 #: The interface version of robokit/simulation/_step.cpp that this module calls.
-_CORE_API = 1
+_CORE_API = 2
 
 #: The configurations the compiled step runs: model → its solvers.
 COVERED: dict[str, tuple[str, ...]] = {"ncp": ("pinocchio_pgs", "pgs")}

@@ -22,7 +22,8 @@
 //      solver="pgs" (robokit.contact.ncp._pgs, step "cone", ω = 1: warm start projected on the cones, then
 //      sweeps λᵢ ← P_{K_μ}(λᵢ − σ̃ᵢ / λ_max(G_ii)), σ̃ᵢ = σᵢ + μ‖σ_{i,T}‖ e_n, stopping when the NCP residual —
 //      the worst of the cone violation, the distance of σ̃ to K_μ* and |λᵢᵀσ̃ᵢ| — is at most the tolerance);
-//      the warm start is the previous step's λ of the same (pair, point), the Python loop's "geomA|geomB#k";
+//      the warm start of a point is the previous step's λ of the nearest previous point of the same pair within
+//      kWarmRadius (2 mm) whose normal is within 0.1 rad of its own (0 when none), Simulator's rule (_warm_start);
 //   5. v⁺ = v_f + dt M⁻¹J_cᵀλ, q⁺ = integrate(q, dt v⁺) (normalised), with the Python loop's failure rules: a
 //      solver that did not converge (when the run stops on failures), |v⁺| > max_speed or non-finite, a
 //      non-finite q⁺ leave the state where it was and say why.
@@ -78,7 +79,7 @@ using Vector3d = Eigen::Vector3d;
 using Matrix3d = Eigen::Matrix3d;
 using Clock = std::chrono::steady_clock;
 
-constexpr int kApiVersion = 1;  // robokit/simulation/_compiled.py's _CORE_API
+constexpr int kApiVersion = 2;  // robokit/simulation/_compiled.py's _CORE_API (2: the warm start by position)
 constexpr const char* kCapsule = "robokit.simulation._step.Stepper";
 constexpr int kPerStep = 7, kPerContact = 10;  // numbers per step and per contact in run()'s output
 
@@ -302,13 +303,25 @@ struct Stepper {
   long long max_iter = 0;
   bool patches = true, stop = true, normalize = false;
   int solver = kPGS;
-  std::unordered_map<long long, Vector3d> warm;  // (pair n, point k) → λ of the previous step with contacts
+  // the previous step's contacts (pair, point, normal, λ): the warm start by position
+  std::vector<int> warm_pair;
+  std::vector<Vector3d> warm_point, warm_normal, warm_lam;
   StepOut out;     // the buffers of the steps, kept between calls
   Workspace work;
   VectorXd q_next, v_next;
 };
 
-long long key(int n, int k) { return (static_cast<long long>(n) << 20) | k; }
+// The warm start's rule, robokit.simulation.simulator.WARM_RADIUS and WARM_ANGLE: a point takes the λ of the
+// nearest previous point of its pair within 2 mm whose normal is within 0.1 rad of its own.
+constexpr double kWarmRadius = 2e-3;
+const double kWarmCos = std::cos(0.1);
+
+void clear_warm(Stepper& S) {
+  S.warm_pair.clear();
+  S.warm_point.clear();
+  S.warm_normal.clear();
+  S.warm_lam.clear();
+}
 
 void destroy(PyObject* capsule) {
   delete static_cast<Stepper*>(PyCapsule_GetPointer(capsule, kCapsule));
@@ -453,11 +466,20 @@ void step(Stepper& S, Workspace& W, const Model& model, Data& data, const Geomet
         if (j != i) P.rows[j].emplace_back(i, B.transpose());
       }
     }
-    // 4. the NCP by PGS, warm-started by (pair, point)
+    // 4. the NCP by PGS, warm-started by position (the nearest previous point of the pair, see kWarmRadius)
     out.lam.setZero(m);
     for (int k = 0; k < K; ++k) {
-      auto it = S.warm.find(key(out.pair[k], out.index[k]));
-      if (it != S.warm.end()) out.lam.segment<3>(3 * k) = it->second;
+      double best = kWarmRadius * kWarmRadius;
+      int found = -1;
+      for (size_t w = 0; w < S.warm_pair.size(); ++w) {
+        if (S.warm_pair[w] != out.pair[k] || S.warm_normal[w].dot(out.normal[k]) < kWarmCos) continue;
+        const double d = (S.warm_point[w] - out.point[k]).squaredNorm();
+        if (d < best) {
+          best = d;
+          found = static_cast<int>(w);
+        }
+      }
+      if (found >= 0) out.lam.segment<3>(3 * k) = S.warm_lam[found];
     }
     out.solver_reason = S.solver == kPinocchioPGS
                             ? pinocchio_pgs(P, W.g, out.lam, dt, S.tol, S.max_iter, out.iterations)
@@ -480,8 +502,11 @@ void step(Stepper& S, Workspace& W, const Model& model, Data& data, const Geomet
       const double c = std::abs(out.lam[3 * k] * s1 + out.lam[3 * k + 1] * s2 + out.lam[3 * k + 2] * (sn + P.mu[k] * slip));
       out.complementarity = std::max(out.complementarity, c);
     }
-    S.warm.clear();
-    for (int k = 0; k < K; ++k) S.warm[key(out.pair[k], out.index[k])] = out.lam.segment<3>(3 * k);
+    S.warm_pair.assign(out.pair.begin(), out.pair.end());
+    S.warm_point.assign(out.point.begin(), out.point.end());
+    S.warm_normal.assign(out.normal.begin(), out.normal.end());
+    S.warm_lam.resize(K);
+    for (int k = 0; k < K; ++k) S.warm_lam[k] = out.lam.segment<3>(3 * k);
   }
   // the failure rules of Simulator._step
   if (!out.converged && S.stop) {
@@ -651,7 +676,7 @@ const char* reset_doc = "reset(stepper) -> None\n\nForget the warm starts (Simul
 PyObject* reset(PyObject*, PyObject* capsule) {
   auto* S = static_cast<Stepper*>(PyCapsule_GetPointer(capsule, kCapsule));
   if (!S) return nullptr;
-  S->warm.clear();
+  clear_warm(*S);
   Py_RETURN_NONE;
 }
 
@@ -787,10 +812,14 @@ PyModuleDef module = {
 }  // namespace
 
 // API_VERSION: the interface of make/reset/run; robokit.simulation._compiled uses a core whose number it expects.
+// WARM_RADIUS, WARM_COS: the warm start's rule (tests/simulation/test_compiled_step.py checks it is the Python
+// loop's).
 PyMODINIT_FUNC PyInit__step(void) {
   PyObject* mod = PyModule_Create(&module);
   if (mod && (PyModule_AddStringConstant(mod, "PINOCCHIO_VERSION", PINOCCHIO_VERSION) < 0 ||
-              PyModule_AddIntConstant(mod, "API_VERSION", kApiVersion) < 0)) {
+              PyModule_AddIntConstant(mod, "API_VERSION", kApiVersion) < 0 ||
+              PyModule_AddObject(mod, "WARM_RADIUS", PyFloat_FromDouble(kWarmRadius)) < 0 ||
+              PyModule_AddObject(mod, "WARM_COS", PyFloat_FromDouble(kWarmCos)) < 0)) {
     Py_DECREF(mod);
     return nullptr;
   }

@@ -11,7 +11,7 @@
      NCP λ ∈ K_μ, σ + μ‖σ_T‖e_n ∈ K_μ*, λ ⊥ σ + μ‖σ_T‖e_n; then v⁺ = v_f + dt M⁻¹ J_cᵀ λ. Solvers:
      ``"pinocchio_pgs"`` (default), ``"pinocchio_admm"`` (Pinocchio 4's constraint solvers on the same G, g)
      and robokit's own ``"pgs"`` / ``"admm"`` (:mod:`robokit.contact.ncp`), warm-started with the previous
-     step's λ matched by contact name.
+     step's λ matched by position (below).
    - ``"relaxed"``: §5.5.2's convex relaxation with regularisation R (:func:`robokit.contact.relaxed`).
    - ``"soft"``: §5.3's spring–damper λ_n = max(−k φ − b φ̇, 0) (:func:`robokit.contact.soft`), an
      acceleration, then semi-implicit Euler v⁺ = q̇ + dt q̈.
@@ -27,6 +27,18 @@ Penetration and gaps (``ncp``): the shift s of the normal rows makes the normal 
 penetration decays by a factor (1 − β) per step). So resting contacts settle with penetrations that vanish
 geometrically (well below 1 mm), and a body falling at speed u touches without penetrating as long as
 u·dt ≤ ``margin``.
+
+Warm start (``ncp``): each point starts from the λ of the nearest point of the previous step with contacts
+that belongs to the same collision pair, lies within :data:`WARM_RADIUS` = 2 mm of it and has a normal within
+:data:`WARM_ANGLE` = 0.1 rad of its own; a point without one starts from 0. Not by name: Coal's contact
+patch of two touching boxes starts its polygon at another corner from one step to the next (the same 4–8
+points in another order), so point ``#k`` of a step is not point ``#k`` of the previous one. 2 mm is far
+below a patch's corner spacing (the 0.1 m boxes' corners are ≥ 1 cm apart even for a sliver of overlap) and
+far above how far a resting or slowly sliding point moves in a step (mm/s·dt); the normal's test keeps the
+guess of a point whose patch turned (an impact, or Coal's ill-conditioned normal of faces touching at 1e-12 m)
+from being handed to a contact in another direction. Measured at the 8-box rest (dt = 2 ms, 34–39 points,
+Pinocchio's PGS): 1 sweep per step instead of 80–150 by name. The warm start only changes where the solver
+starts: a converged solve meets the same tolerance either way. The compiled step applies the same rule.
 
 A step whose solver fails (not converged, or non-finite forces) or whose state becomes non-finite or faster
 than ``max_speed`` ends :meth:`Simulator.run` with ``success=False`` and the reason; the result keeps the states
@@ -86,6 +98,12 @@ ON_FAILURE = ("stop", "continue")
 #: Who runs the steps: ``"auto"`` (the compiled step where it is built and covers the model and solver, else the
 #: Python loop), ``"compiled"`` (an error where it cannot), ``"python"``.
 BACKENDS = ("auto", "compiled", "python")
+
+#: The warm start's rule (module docstring): a point takes the λ of the nearest previous point of its collision
+#: pair within WARM_RADIUS [m] whose normal is within WARM_ANGLE [rad] of its own (the compiled step's
+#: kWarmRadius, kWarmCos).
+WARM_RADIUS = 2e-3
+WARM_ANGLE = 0.1
 
 #: u(t, q, q̇) -> τ ``(nv,)`` (as :data:`robokit.dynamics.integration.Controller`).
 Controller = Callable[[float, np.ndarray, np.ndarray], Any]
@@ -401,7 +419,7 @@ class Simulator:
             "soft": self._resolve_soft,
             "bilateral": self._resolve_bilateral,
         }[self.options.model]
-        self._warm: dict[str, np.ndarray] = {}
+        self._warm: _Warm | None = None
         self._held: list[Contact] | None = None
         self._held_points: list[np.ndarray] = []
         self._zero = np.zeros(robot.nv)
@@ -415,7 +433,7 @@ class Simulator:
         self.q = _validate.configuration(self.robot, q, "q").copy()
         self.v = np.zeros(self.robot.nv) if v is None else _validate.tangent(self.robot, v, "v").copy()
         self.t = 0.0
-        self._warm = {}
+        self._warm = None
         self._held = None
         if self._compiled is not None:
             self._compiled.reset()
@@ -553,15 +571,14 @@ class Simulator:
         g = J @ v_free
         gap = -raw.penetration
         g[2::3] += np.where(gap > 0.0, gap, opts.stabilization * gap) / dt
-        warm = self._warm
-        lam0 = np.concatenate([warm.get(key, _ZERO3) for key in raw.key])
+        lam0 = _warm_start(self._warm, raw)
         lam, iterations, converged, reason = self._ncp_solve(G, g, mus, lam0)
         v_next = v_free + dt * (MJt @ lam)
         sigma = G @ lam + g
         L, S = lam.reshape(K, 3), sigma.reshape(K, 3)
         slip = np.sqrt(S[:, 0] ** 2 + S[:, 1] ** 2)
         comp = float(np.abs(L[:, 0] * S[:, 0] + L[:, 1] * S[:, 1] + L[:, 2] * (S[:, 2] + mus * slip)).max())
-        self._warm = dict(zip(raw.key, L, strict=True))
+        self._warm = _Warm(raw.pair.copy(), raw.point.copy(), raw.normal.copy(), L.copy())
         return v_next, _points(raw, L, mus), iterations, converged, comp, reason
 
     def _ncp_solve(
@@ -797,7 +814,34 @@ class Simulator:
         )
 
 
-_ZERO3 = np.zeros(3)
+class _Warm(NamedTuple):
+    """The previous step's contacts that the warm start matches by position: pair (W,), point (W, 3),
+    normal (W, 3), λ (W, 3)."""
+
+    pair: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    lam: np.ndarray
+
+
+_WARM_COS = math.cos(WARM_ANGLE)
+
+
+def _warm_start(warm: _Warm | None, raw: RawContacts) -> np.ndarray:
+    """(3K,) the warm start of the K points of ``raw``: the λ of the nearest previous point of the same pair
+    within :data:`WARM_RADIUS` whose normal is within :data:`WARM_ANGLE` of its own, else 0 (the first such
+    point on a tie, as the compiled step)."""
+    K = len(raw.key)
+    lam0 = np.zeros((K, 3))
+    if warm is None or len(warm.pair) == 0:
+        return lam0.reshape(-1)
+    d2 = ((raw.point[:, None, :] - warm.point[None, :, :]) ** 2).sum(axis=2)
+    ok = (raw.pair[:, None] == warm.pair[None, :]) & (raw.normal @ warm.normal.T >= _WARM_COS)
+    d2 = np.where(ok, d2, np.inf)
+    best = d2.argmin(axis=1)
+    hit = d2[np.arange(K), best] < WARM_RADIUS**2
+    lam0[hit] = warm.lam[best[hit]]
+    return lam0.reshape(-1)
 
 
 def _touching(raw: RawContacts) -> RawContacts:

@@ -9,6 +9,7 @@ contact normals then differ at 1e-6 and the stack's trajectory with them)."""
 
 from __future__ import annotations
 
+import math
 import shutil
 from dataclasses import replace
 from pathlib import Path
@@ -41,11 +42,14 @@ def _both(make, duration: float, **options):
 def _by_pair(p) -> tuple[np.ndarray, ...]:
     """Per collision pair (name "geomA|geomB"): the sorted points, penetrations and the sum of the forces. Coal
     may start a patch's polygon at another corner, and then PGS visits the corners in another order and shares
-    the load of a redundant patch another way (the same total)."""
+    the load of a redundant patch another way (the same total). The points apart (within the margin) that carry
+    no force are left out: at the same state to 1e-16 the two detections once reported a separated box–box patch
+    with 4 and with 5 vertices (a vertex twice, 7.8 mm apart, no force)."""
     pairs = np.array([n.split("#")[0] for n in p.names])
+    acting = (p.penetration >= 0.0) | np.any(p.forces != 0.0, axis=1)
     out: tuple[list[np.ndarray], ...] = ([], [], [])
     for name in sorted(set(pairs)):
-        k = pairs == name
+        k = (pairs == name) & acting
         order = np.lexsort(np.round(p.point[k] / 1e-3).T[::-1])
         out[0].append(p.point[k][order])
         out[1].append(p.penetration[k][order])
@@ -61,9 +65,13 @@ def _agree(a, b, *, q_tol: float, force_tol: float, patch_order: bool = True) ->
     np.testing.assert_array_equal(b.t, a.t)
     np.testing.assert_array_equal(b.tau, a.tau)
     for pa, pb in zip(a.contacts, b.contacts, strict=True):
-        assert pa.names == pb.names
-        np.testing.assert_array_equal(pb.frame, pa.frame)
-        np.testing.assert_array_equal(pb.other, pa.other)
+        if patch_order:
+            assert pa.names == pb.names
+            np.testing.assert_array_equal(pb.frame, pa.frame)
+            np.testing.assert_array_equal(pb.other, pa.other)
+            np.testing.assert_array_equal(pb.mu, pa.mu)
+        else:  # the same pairs (see _by_pair)
+            assert {n.split("#")[0] for n in pa.names} == {n.split("#")[0] for n in pb.names}
         if patch_order:
             xa, fa, da = pa.point, pa.forces, pa.penetration
             xb, fb, db = pb.point, pb.forces, pb.penetration
@@ -72,7 +80,6 @@ def _agree(a, b, *, q_tol: float, force_tol: float, patch_order: bool = True) ->
         np.testing.assert_allclose(xb, xa, atol=q_tol, rtol=0)
         np.testing.assert_allclose(db, da, atol=q_tol, rtol=0)
         np.testing.assert_allclose(fb, fa, atol=force_tol, rtol=0)
-        np.testing.assert_array_equal(pb.mu, pa.mu)
     np.testing.assert_array_equal(b.converged, a.converged)
     np.testing.assert_allclose(b.penetration, a.penetration, atol=q_tol, rtol=0)
     assert a.backend == "python" and b.backend == "compiled"
@@ -107,7 +114,7 @@ def test_incline_agrees_on_stick_and_slip(solver: str, theta: float, sticks: boo
 @needs_core
 def test_eight_boxes_agree() -> None:
     """The 2×2×2 stack for 0.2 s (the fall, the bottom layer's impact, the top layer's) with robokit's PGS:
-    the same contacts every step and states within 1e-6 (a box–box patch's points may come in another order:
+    the same contact pairs every step and states within 1e-6 (a box–box patch's points may come in another order:
     the same points, the same total force)."""
     a, b = _both(lambda: scenes.boxes(8), 0.2, solver="pgs")
     assert a.success
@@ -371,3 +378,12 @@ def test_options_reach_the_step() -> None:
     assert replace(opts, backend="python").backend == "python"
     with pytest.raises(InvalidArgument):
         replace(opts, backend="gpu")
+
+
+@needs_core
+def test_the_warm_start_rule_is_the_python_loops() -> None:
+    """The compiled step matches the warm start by position with the simulator's radius and angle."""
+    from robokit.simulation import simulator
+
+    assert core.WARM_RADIUS == simulator.WARM_RADIUS
+    assert pytest.approx(math.cos(simulator.WARM_ANGLE), rel=0, abs=1e-15) == core.WARM_COS
