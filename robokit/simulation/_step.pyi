@@ -9,6 +9,9 @@ import pinocchio as pin
 PINOCCHIO_VERSION: str
 #: The interface of make, reset and run (robokit.simulation._compiled expects its own number).
 API_VERSION: int
+#: The warm start's matching rule (robokit.simulation.simulator.WARM_RADIUS [m], cos of WARM_ANGLE).
+WARM_RADIUS: float
+WARM_COS: float
 
 def make(model: pin.Model, pairs: np.ndarray, options: np.ndarray) -> Any:
     """A stepper capsule: pairs (n, 4) [collision pair, sign, joint, other joint], options (9,)."""
