@@ -427,7 +427,8 @@ def pyramid(mu: float, k: int) -> np.ndarray:
 
 def relaxed_forces(G: np.ndarray, a: np.ndarray, R: np.ndarray, mu: float) -> np.ndarray:
     """§5.5.2's relaxed problem without the complementarity line (as its text says): min ½λᵀ(G_c + R)λ +
-    λᵀa_{c,f} over the friction pyramid, a convex QP solved by ProxSuite (eps_abs 1e-12). Returns λ."""
+    λᵀa_{c,f} over the friction pyramid, a convex QP solved by ProxSuite (eps_abs 1e-12), then polished on the
+    active set it found. Returns λ."""
     import proxsuite
 
     k = len(a) // 3
@@ -441,7 +442,14 @@ def relaxed_forces(G: np.ndarray, a: np.ndarray, R: np.ndarray, mu: float) -> np
         eps_abs=1e-12,
         eps_rel=0.0,
     )
-    return np.asarray(result.x)
+    # ProxSuite's last digits vary from call to call (~1e-16): the active set it finds is kept, and λ is the
+    # equality-constrained minimiser on it, a deterministic least-squares solve of the KKT system
+    H = np.asarray(G + R, dtype=float)
+    active = C[C @ result.x < 1e-9 * max(1.0, float(np.abs(result.x).max()))]
+    m = len(active)
+    K = np.block([[H, active.T], [active, np.zeros((m, m))]])
+    rhs = np.concatenate([-np.asarray(a, dtype=float), np.zeros(m)])
+    return np.linalg.lstsq(K, rhs, rcond=None)[0][: len(a)]
 
 
 def printed_relaxed_violation(lam: np.ndarray, sigma: np.ndarray, mu: float) -> float:
