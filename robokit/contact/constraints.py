@@ -103,12 +103,10 @@ def rigid_constraint_models(
     """Pinocchio's legacy ``RigidConstraintModel`` list (``CONTACT_3D`` / ``CONTACT_6D``, reference frame LOCAL,
     whose axes are R_c at q for point contacts) and data, with Baumgarte gains (K_p, K_d) ≥ 0.
 
-    For contacts with the world their Jacobian is robokit's J_c. Two cases differ (by design of the legacy
-    models, measured in ``tests/contact/test_kinematics.py``): a body–body contact compares C with a material
-    point of the other body (no re-selection of the coincident point, so its drift lacks −ω_O × (v_C − v_O)),
-    and an anchored frame contact's rows are expressed at the anchor, equal to J_c only when C is at its anchor.
-    ``bilateral(method="pinocchio")`` therefore hands body–body contacts to ``pin.forwardDynamics`` with
-    robokit's J_c and γ_c."""
+    Their Jacobian is robokit's J_c, body–body and anchored contacts included (tested; read it with the columns
+    of the two sides' joints only: ``cm.jacobian`` returns a matrix whose other columns it leaves unwritten).
+    ``bilateral(method="pinocchio")`` hands body–body contacts to ``pin.forwardDynamics`` with robokit's J_c
+    and γ_c: ``constraintDynamics`` gave them a q̈ that differed from the KKT solve, and from run to run."""
     q = _validate.configuration(robot, q)
     resolved = resolve(robot, check_contacts(contacts))
     gains = baumgarte_gains(baumgarte)

@@ -21,6 +21,7 @@ from robokit.contact import (
     position_error,
     rigid_constraint_models,
 )
+from robokit.contact.kinematics import support_masks
 from robokit.errors import DimensionError, FrameNotFound, InvalidArgument, NonFiniteInput
 
 STEP = 1e-6
@@ -205,10 +206,15 @@ def _legacy_jacobians(robot: robokit.Robot, q: np.ndarray, contacts: list[Contac
     model, data = robot.model, robot.data
     pin.forwardKinematics(model, data, q)
     pin.computeJointJacobians(model, data, q)
+    masks = support_masks(model)
     out = []
     for cm, cd in zip(cms, cds, strict=True):
         cm.calc(model, data, cd)
-        out.append(cm.jacobian(model, data, cd))
+        J = np.array(cm.jacobian(model, data, cd))
+        # the binding returns a matrix it does not zero: only the columns of the joints that move either side are
+        # written (a no-compiler CI run once found garbage in Talos' arm columns of a sole's rows)
+        J[:, (masks[cm.joint1_id] + masks[cm.joint2_id]) == 0.0] = 0.0
+        out.append(J)
     return out
 
 
@@ -222,11 +228,6 @@ def test_legacy_rigid_constraint_jacobian_equals_robokit_jacobian_for_world_cont
         assert np.allclose(J, jacobian(robot, q, [c]), atol=1e-12), (name, c)
 
 
-@pytest.mark.xfail(
-    reason="by design of the legacy models (robokit.contact.rigid_constraint_models says how): their rows of "
-    "body–body and anchored frame contacts differ from J_c; bilateral's pinocchio route avoids them",
-    strict=True,
-)
 def test_legacy_rigid_constraint_jacobian_of_body_to_body_and_anchored_frames() -> None:
     robot = cached_robot("solo12")
     q, _ = random_state(robot, 6)
