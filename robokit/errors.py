@@ -14,6 +14,8 @@ The tree::
     │   ├── InvalidArgument                not a number, or an option or number outside its valid set
     │   ├── NotARotation                   a 3×3 matrix not in SO(3)
     │   └── InvalidConfiguration           not a point of the configuration space (a quaternion not unit)
+    │       ├── OutsideLimits              a planning endpoint outside the joint limits or bounds (names the joint)
+    │       └── ConfigurationInCollision   a planning endpoint in C_obs (names the colliding pair)
     ├── NameNotFound (KeyError)            FrameNotFound, JointNotFound, GeometryNotFound, ModelNotFound
     ├── UnsupportedJoint (NotImplementedError), SingularMassMatrix (ValueError)
     ├── ModelFileNotFound (FileNotFoundError), ModelLoadError (ValueError), OutputError (OSError)
@@ -52,6 +54,24 @@ class DimensionError(InvalidInput):
 
 class InvalidConfiguration(InvalidInput):
     """A configuration (or velocity) of the right size is not a point of the configuration space."""
+
+
+class OutsideLimits(InvalidConfiguration):
+    """A configuration that a planner must start or end at lies outside the joint limits (or the bounds of the
+    configuration space): ``joint`` names the first joint out, ``value`` and ``limits`` say by how much."""
+
+    def __init__(self, message: str, *, joint: str, value: float, limits: tuple[float, float]) -> None:
+        self.joint, self.value, self.limits = joint, value, limits
+        super().__init__(message)
+
+
+class ConfigurationInCollision(InvalidConfiguration):
+    """A configuration that a planner must start or end at is in C_obs (§6.2.1): ``pair`` holds the names of the
+    two colliding geometries and ``links`` the links (frames) that carry them."""
+
+    def __init__(self, message: str, *, pair: tuple[str, str], links: tuple[str, str]) -> None:
+        self.pair, self.links = pair, links
+        super().__init__(message)
 
 
 class InvalidArgument(InvalidInput):

@@ -10,6 +10,8 @@ A concept has one result type whichever layer computes it, so that a test or a b
   :class:`ContactResiduals` that certify it: every model of ``robokit.contact`` and of
   ``robokit.textbook.contact`` returns it.
 - :class:`FreeMotion`       q̈_f and the free contact acceleration a_{c,f} (§5.4.2).
+- :class:`PlanResult`       the outcome of a motion planner (§6.3–6.4): every planner of ``robokit.planning`` and
+  of ``robokit.textbook.planning`` returns it.
 - :class:`Sampled`          what a motion sampled every ``dt`` offers (``len``, ``duration``): the base of
   ``robokit.dynamics.Trajectory`` and ``robokit.ik.TrackingResult``.
 """
@@ -23,7 +25,15 @@ import numpy as np
 
 from robokit._conventions import Contact
 
-__all__ = ["ContactResiduals", "ContactSolution", "FreeMotion", "HierarchyResult", "IKResult", "Sampled"]
+__all__ = [
+    "ContactResiduals",
+    "ContactSolution",
+    "FreeMotion",
+    "HierarchyResult",
+    "IKResult",
+    "PlanResult",
+    "Sampled",
+]
 
 
 @dataclass(frozen=True)
@@ -172,3 +182,36 @@ class Sampled:
     def duration(self) -> float:
         """t[-1] − t[0] [s]."""
         return float(self.t[-1] - self.t[0])
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """Outcome of a motion planner (§6.3–6.4): a path in C_free from q_start to q_goal, or why there is none.
+
+    Attributes:
+        success: a path was found; then every straight segment (geodesic of the manifold, ``pin.interpolate``)
+            between consecutive rows of ``path`` is collision-free as the planner's edge check states.
+        path: (k, nq) read-only waypoints, first row q_start and last row q_goal; (0, nq) on failure.
+        length: Σ of the distances between consecutive rows (the planner's metric on the manifold); ``inf``
+            on failure.
+        reason: ``"solved"``, or why not (``"time limit"``, ``"iteration limit"``, ``"no path in the roadmap"``,
+            ``"no path exists"`` for a complete planner).
+        iterations: iterations of the planner's main loop.
+        nodes: configurations in the roadmap or tree(s) when it stopped.
+        collision_checks: configurations and edge pieces checked (the edge check's count of distance or
+            collision queries).
+        time_s: wall-clock time of the call [s].
+        planner: the planner's name.
+        history: planner-specific series (RRT*: ``(time_s, best length)`` pairs), empty when none.
+    """
+
+    success: bool
+    path: np.ndarray
+    length: float
+    reason: str
+    iterations: int
+    nodes: int
+    collision_checks: int
+    time_s: float
+    planner: str
+    history: tuple[tuple[float, float], ...] = ()
