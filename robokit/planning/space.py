@@ -26,7 +26,7 @@ thousands of times, so these are *raw*: they do not validate their arguments (pa
 planner's start and goal) and :meth:`~ConfigurationSpace.path_length` validate theirs.
 
 :meth:`~ConfigurationSpace.distances` and :meth:`~ConfigurationSpace.embedding` are vectorised over rows in
-numpy, with the closed forms of Pinocchio's logarithms (S¹: atan2; SO(3): the quaternion logarithm; SE(3):
+numpy, with the closed forms of Pinocchio's logarithms (S¹: its branches of asin / acos; SO(3): the quaternion logarithm; SE(3):
 log₆ = (V(ω)⁻¹ p, ω); SE(2): its planar analogue); they agree with ``pin.difference`` to rounding.
 """
 
@@ -116,6 +116,25 @@ def _rotate_inverse(a: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarra
         vx + uw * tx + (uy * tz - uz * ty),
         vy + uw * ty + (uz * tx - ux * tz),
         vz + uw * tz + (ux * ty - uy * tx),
+    )
+
+
+def _so2_log(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The angle of the rotation [[c, −s], [s, c]] (c = q₀·q₁, s = q₀ × q₁ of two unit complex numbers) as
+    Pinocchio's SO(2) ``log`` computes it: 0 when the trace exceeds 2 (|θ| ≲ 1e-8 with rounding), ±π below −2,
+    asin s when the trace exceeds 2 − 10⁻², ±acos c otherwise."""
+    tr = 2.0 * c
+    sign = np.where(s >= 0.0, 1.0, -1.0)
+    return np.where(
+        tr > 2.0,
+        0.0,
+        np.where(
+            tr < -2.0,
+            sign * math.pi,
+            np.where(
+                tr > 2.0 - 1e-2, np.arcsin(np.clip(s, -1.0, 1.0)), sign * np.arccos(np.clip(c, -1.0, 1.0))
+            ),
+        ),
     )
 
 
@@ -306,7 +325,7 @@ class ConfigurationSpace:
             V[:, self._vec_v] = q[:, self._vec_q] - Q[:, self._vec_q]
         for i, k in self._s1:
             c0, s0, c1, s1 = Q[:, i], Q[:, i + 1], q[:, i], q[:, i + 1]
-            V[:, k] = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
+            V[:, k] = _so2_log(c0 * c1 + s0 * s1, c0 * s1 - s0 * c1)
         for i, k in self._so3:
             wx, wy, wz, _ = _log3(*_quat_conj_mul(Q[:, i : i + 4], q[:, i : i + 4]))
             V[:, k], V[:, k + 1], V[:, k + 2] = wx, wy, wz
@@ -329,7 +348,7 @@ class ConfigurationSpace:
             V[:, k + 3], V[:, k + 4], V[:, k + 5] = wx, wy, wz
         for i, k in self._se2:
             c0, s0, c1, s1 = Q[:, i + 2], Q[:, i + 3], q[:, i + 2], q[:, i + 3]
-            t = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
+            t = _so2_log(c0 * c1 + s0 * s1, c0 * s1 - s0 * c1)
             dx, dy = q[:, i] - Q[:, i], q[:, i + 1] - Q[:, i + 1]
             px, py = c0 * dx + s0 * dy, -s0 * dx + c0 * dy
             # Pinocchio's SE(2) log: α = |t| sin|t| / (2 (1 − cos t)), its Taylor series below 1e-4
