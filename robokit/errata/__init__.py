@@ -1,12 +1,12 @@
-"""Errata of the course notes, found by computation (Chapters 2, 3, 4, 5 (§5–5.6) and 7, with §6.2).
+"""Errata of the course notes, found by computation (Chapters 2, 3, 4, 5 (§5–5.6), 6 and 7).
 
 Each printed formula of the notes is transcribed as printed (``printed_<thing>`` in :mod:`.chapter2`,
-:mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` (§5–5.2), :mod:`.chapter5_contacts` (§5.3–5.6) and
-:mod:`.chapter7`) and evaluated against Pinocchio or Coal (the ground truth), or against ``scipy``, exact
-geometry, closed forms or finite differences where that is the truth, on random and near-singular inputs.
-Where the printed formula and the truth disagree, the textbook layer (:mod:`robokit.textbook`) keeps the
-corrected formula, and an :class:`Erratum` here records both, with a ``check`` that measures the error of each
-on the same inputs.
+:mod:`.chapter3`, :mod:`.chapter4`, :mod:`.chapter5` (§5–5.2), :mod:`.chapter5_contacts` (§5.3–5.6),
+:mod:`.chapter6` (§6.1, §6.3, §6.4) and :mod:`.chapter7` (with §6.2)) and evaluated against Pinocchio or Coal
+(the ground truth), or against ``scipy``, exact geometry, closed forms or finite differences where that is the
+truth, on random and near-singular inputs. Where the printed formula and the truth disagree, the textbook layer
+(:mod:`robokit.textbook`) keeps the corrected formula, and an :class:`Erratum` here records both, with a
+``check`` that measures the error of each on the same inputs.
 
 Every entry has a ``kind``, read under the notes' most natural reading:
 
@@ -28,7 +28,7 @@ came out empty measured nothing, and :func:`compute` raises :class:`EmptySample`
 - :class:`ErratumResult`  an entry with the errors measured on one run, and whether it is ``confirmed``.
 - :func:`max_error`, :func:`min_error`  the reductions the checks use (NaN-propagating; empty raises).
 - :class:`EmptySample`    raised when a check's sample is empty (a check that tested nothing).
-- :data:`ERRATA`          all entries of Chapters 2, 3, 4, 5 (§5–5.6) and 7 (with §6.2): errors, then remarks.
+- :data:`ERRATA`          all entries of Chapters 2, 3, 4, 5 (§5–5.6), 6 and 7: errors, then remarks.
 - :func:`compute`         runs every check with a seeded generator; :func:`to_records` (JSON-ready dicts);
   :func:`format_table` (the plain-text table of the CLI); :func:`counts` (errors and remarks per chapter).
 """
@@ -188,6 +188,7 @@ from robokit.errata import (  # noqa: E402  (the chapters import Erratum from he
     chapter4,
     chapter5,
     chapter5_contacts,
+    chapter6,
     chapter7,
 )
 
@@ -196,7 +197,7 @@ def _order(erratum: Erratum) -> tuple[int, tuple[int, ...]]:
     return KINDS.index(erratum.kind), _section_key(erratum.section)
 
 
-#: Every entry of Chapters 2, 3, 4, 5 (§5–5.6) and 7 (with §6.2): the errors first, then the remarks, each
+#: Every entry of Chapters 2, 3, 4, 5 (§5–5.6), 6 and 7: the errors first, then the remarks, each
 #: group sorted by section (stable: a section keeps its printed order).
 ERRATA: tuple[Erratum, ...] = tuple(
     sorted(
@@ -206,6 +207,7 @@ ERRATA: tuple[Erratum, ...] = tuple(
             *chapter4.ERRATA,
             *chapter5.ERRATA,
             *chapter5_contacts.ERRATA,
+            *chapter6.ERRATA,
             *chapter7.ERRATA,
         ),
         key=_order,

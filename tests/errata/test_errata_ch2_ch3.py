@@ -20,6 +20,7 @@ from robokit.errata import chapter3 as ch3
 from robokit.errata import chapter4 as ch4
 from robokit.errata import chapter5 as ch5
 from robokit.errata import chapter5_contacts as ch5c
+from robokit.errata import chapter6 as ch6
 from robokit.errata import chapter7 as ch7
 from robokit.errors import RobokitError
 from robokit.textbook import kinematics as tbk
@@ -68,6 +69,7 @@ def test_errata_cover_every_chapter_and_are_sorted() -> None:
         + len(ch4.ERRATA)
         + len(ch5.ERRATA)
         + len(ch5c.ERRATA)
+        + len(ch6.ERRATA)
         + len(ch7.ERRATA)
     )
     assert len({e.title for e in errata.ERRATA}) == len(errata.ERRATA)

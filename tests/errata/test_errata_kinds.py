@@ -18,13 +18,13 @@ import pytest
 
 from robokit import errata
 from robokit.cli import main
-from robokit.errata import chapter2, chapter3, chapter4, chapter5, chapter5_contacts, chapter7
+from robokit.errata import chapter2, chapter3, chapter4, chapter5, chapter5_contacts, chapter6, chapter7
 from robokit.errors import InvalidArgument, RobokitError
 
 NOTES = Path(
     os.environ.get("ROBOKIT_NOTES", Path(__file__).resolve().parents[2].parent / "shared" / "course-notes.md")
 )
-CHAPTERS = (chapter2, chapter3, chapter4, chapter5, chapter5_contacts, chapter7)
+CHAPTERS = (chapter2, chapter3, chapter4, chapter5, chapter5_contacts, chapter6, chapter7)
 MODULE_OF = {id(e): module for module in CHAPTERS for e in module.ERRATA}
 ERRORS = [e for e in errata.ERRATA if e.kind == "error"]
 REMARKS = [e for e in errata.ERRATA if e.kind == "remark"]
