@@ -9,9 +9,10 @@ Scene layout (Meshcat paths under ``/meshcat``):
 - ``pinocchio/visuals/<geometry name>``, ``pinocchio/collisions/<geometry name>``: the robot's geometries,
   placed at ``oMg`` (world placement of each geometry, Pinocchio's ``updateGeometryPlacements``);
 - ``pinocchio/frames/<frame name>``: the triads of :meth:`Viewer.show_frames`, placed at ``oMf``;
-- ``robokit/markers/<name>``, ``robokit/triads/<name>``, ``robokit/shapes/<name>``, ``robokit/paths/<name>``:
-  what :meth:`Viewer.add_marker`, :meth:`Viewer.add_triad`, :meth:`Viewer.add_shape` and
-  :meth:`Viewer.add_path` draw, in world coordinates;
+- ``robokit/markers/<name>``, ``robokit/triads/<name>``, ``robokit/shapes/<name>``, ``robokit/paths/<name>``,
+  ``robokit/segments/<name>``, ``robokit/points/<name>``: what :meth:`Viewer.add_marker`,
+  :meth:`Viewer.add_triad`, :meth:`Viewer.add_shape`, :meth:`Viewer.add_path`, :meth:`Viewer.add_segments`
+  and :meth:`Viewer.add_points` draw, in world coordinates;
 - ``robokit/collisions/<k>/...``: the colliding geometries, witness points and normals of
   :meth:`Viewer.show_collisions`.
 
@@ -571,6 +572,60 @@ class Viewer:
         node.set_object(line(mg.PointsGeometry(np.ascontiguousarray(P.T)), mg.LineBasicMaterial(color=rgb)))
         node.set_transform(np.eye(4))
 
+    def add_segments(self, name: str, starts: Any, ends: Any, *, color: int = 0x3C78D8) -> None:
+        """Line segments from ``starts[k]`` to ``ends[k]`` (two (N, 3) arrays of world points [m], N ≥ 1), drawn
+        as one object: the edges of a roadmap or a tree (§6.4.4, §6.4.5) mapped to the workspace, e.g. the
+        end-effector positions of the two nodes of each edge.
+
+        Calling again with the same ``name`` replaces them. The lines are one pixel wide (WebGL ignores
+        widths); an edge whose image is not straight (a joint-space segment) is drawn as its chord.
+
+        Raises:
+            DimensionError: ``starts`` or ``ends`` is not of shape (N, 3) with N ≥ 1, or their shapes differ.
+            NonFiniteInput: a NaN or inf. InvalidArgument: a bad name or colour.
+        """
+        self._check_open()
+        path = f"{ROBOKIT_GROUP}/segments/{_check_name(name, 'name')}"
+        A = _validate._as_float_array(starts, "starts")
+        B = _validate._as_float_array(ends, "ends")
+        if A.ndim != 2 or A.shape[1] != 3 or A.shape[0] < 1:
+            raise DimensionError("starts (N ≥ 1 world points, shape (N, 3))", (-1, 3), A.shape)
+        if B.shape != A.shape:
+            raise DimensionError("ends (one end per start)", A.shape, B.shape)
+        _validate.check_finite(A, "starts")
+        _validate.check_finite(B, "ends")
+        rgb = _color(color)
+        vertices = np.empty((2 * len(A), 3))
+        vertices[0::2], vertices[1::2] = A, B  # three.js LineSegments: vertex pairs
+        geometry = mg.PointsGeometry(np.ascontiguousarray(vertices.T))
+        node = self.vis[path]
+        node.set_object(mg.LineSegments(geometry, mg.LineBasicMaterial(color=rgb)))
+        node.set_transform(np.eye(4))
+
+    def add_points(self, name: str, points: Any, *, color: int = 0x222222, size: float = 0.015) -> None:
+        """World points ``points`` (N, 3) [m], N ≥ 1, drawn as square dots of side ``size`` [m] (one object,
+        cheap for thousands): the nodes of a roadmap or a tree, samples.
+
+        Calling again with the same ``name`` replaces them.
+
+        Raises:
+            DimensionError: ``points`` is not of shape (N, 3) with N ≥ 1. NonFiniteInput: a NaN or inf.
+            InvalidArgument: a bad name, colour or size.
+        """
+        self._check_open()
+        path = f"{ROBOKIT_GROUP}/points/{_check_name(name, 'name')}"
+        P = _validate._as_float_array(points, "points")
+        if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 1:
+            raise DimensionError("points (N ≥ 1 world points, shape (N, 3))", (-1, 3), P.shape)
+        _validate.check_finite(P, "points")
+        rgb = _color(color)
+        side = _validate.scalar(size, "size", positive=True)
+        node = self.vis[path]
+        node.set_object(
+            mg.Points(mg.PointsGeometry(np.ascontiguousarray(P.T)), mg.PointsMaterial(size=side, color=rgb))
+        )
+        node.set_transform(np.eye(4))
+
     def add_shape(
         self, name: str, shape: Any, placement: Any, *, color: int = 0x4C9BE8, opacity: float = 1.0
     ) -> None:
@@ -692,10 +747,11 @@ class Viewer:
         self.viz.display(self.q)
 
     def remove(self, name: str) -> None:
-        """Delete the marker, triad, shape or path called ``name`` (nothing happens if there is none)."""
+        """Delete the marker, triad, shape, path, segments or points called ``name`` (nothing happens if there
+        is none)."""
         self._check_open()
         name = _check_name(name, "name")
-        for group in ("markers", "triads", "shapes", "paths"):
+        for group in ("markers", "triads", "shapes", "paths", "segments", "points"):
             self.vis[f"{ROBOKIT_GROUP}/{group}/{name}"].delete()
 
     def set_camera(self, position: Any, target: Any = (0.0, 0.0, 0.0)) -> None:
