@@ -182,27 +182,26 @@ def c_obstacle(robot: Any, obstacle: Any) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------------------
 
 
-def _trapezoid(xl: float, xr: float, b: np.ndarray, t: np.ndarray) -> np.ndarray:
-    def y(seg: np.ndarray, x: float) -> float:
-        (x1, y1), (x2, y2) = seg
-        if x == x1:
-            return float(y1)
-        if x == x2:
-            return float(y2)
-        return float(y1 + (x - x1) * (y2 - y1) / (x2 - x1))
-
-    return np.array([[xl, y(b, xl)], [xr, y(b, xr)], [xr, y(t, xr)], [xl, y(t, xl)]])
+def _heights(seg: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Heights (c,) of the segments seg (c, 2, 2) (left end first) at the abscissae x (c,) within them, the
+    end heights exactly at the ends."""
+    (x1, y1), (x2, y2) = seg[:, 0].T, seg[:, 1].T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        y = y1 + (x - x1) * (y2 - y1) / (x2 - x1)
+    return np.where(x == x1, y1, np.where(x == x2, y2, y))
 
 
-def _centroid(quad: np.ndarray) -> np.ndarray:
-    """Centroid of a convex quadrilateral (possibly with two coincident corners)."""
-    x, y = quad[:, 0], quad[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+def _centroids(quads: np.ndarray) -> np.ndarray:
+    """Centroids (c, 2) of convex quadrilaterals (c, 4, 2) (two corners may coincide)."""
+    x, y = quads[..., 0], quads[..., 1]
+    xn, yn = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
     cross = x * yn - xn * y
-    a = cross.sum() / 2.0
-    if abs(a) < 1e-300:
-        return quad.mean(axis=0)
-    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
+    a = cross.sum(axis=1) / 2.0
+    safe = np.where(np.abs(a) > 1e-300, a, 1.0)
+    c = np.column_stack([((x + xn) * cross).sum(axis=1), ((y + yn) * cross).sum(axis=1)]) / (
+        6.0 * safe[:, None]
+    )
+    return np.where(np.abs(a)[:, None] > 1e-300, c, quads.mean(axis=1))
 
 
 def _components(n: int, pairs: list[tuple[int, int]]) -> np.ndarray:
@@ -230,10 +229,20 @@ def assemble_decomposition(
     """The :class:`CellDecomposition` of cells (x_l, x_r, bottom segment, top segment) and walls (left cell,
     right cell, x, y_bottom, y_top): the roadmap of centroids and wall midpoints (shared by both layers)."""
     c = len(records)
-    cells = np.array([_trapezoid(xl, xr, b, t) for xl, xr, b, t in records]).reshape(c, 4, 2)
-    bottom = np.array([b for _, _, b, _ in records]).reshape(c, 2, 2)
-    top = np.array([t for _, _, _, t in records]).reshape(c, 2, 2)
-    centroids = np.array([_centroid(q) for q in cells]).reshape(c, 2)
+    xl = np.array([r[0] for r in records], dtype=float)
+    xr = np.array([r[1] for r in records], dtype=float)
+    bottom = np.array([r[2] for r in records], dtype=float).reshape(c, 2, 2)
+    top = np.array([r[3] for r in records], dtype=float).reshape(c, 2, 2)
+    cells = np.stack(
+        [
+            np.column_stack([xl, _heights(bottom, xl)]),
+            np.column_stack([xr, _heights(bottom, xr)]),
+            np.column_stack([xr, _heights(top, xr)]),
+            np.column_stack([xl, _heights(top, xl)]),
+        ],
+        axis=1,
+    ).reshape(c, 4, 2)
+    centroids = _centroids(cells).reshape(c, 2)
     w = len(walls)
     wall_pairs = np.array([(a, b) for a, b, *_ in walls], dtype=int).reshape(w, 2)
     wall_segments = np.array([[[x, y0], [x, y1]] for *_, x, y0, y1 in walls]).reshape(w, 2, 2)

@@ -466,3 +466,20 @@ def test_figures_return_a_figure_and_write_pngs(tmp_path: object) -> None:
         blocked, result=cells.plan_cells(blocked, NOTES_START, NOTES_GOAL), save=out / "no.png"
     )
     assert all((out / f).stat().st_size > 1000 for f in ("cells.png", "vg.png", "no.png"))
+
+
+def test_the_textbook_twins_have_the_fast_names_and_signatures() -> None:
+    import inspect
+
+    pairs = [
+        (minkowski.c_obstacle, textbook.c_obstacle),
+        (cells.vertical_decomposition, textbook.vertical_decomposition),
+        (cells.plan_cells, textbook.plan_cells),
+        (visibility_graph.visibility_graph, textbook.visibility_graph),
+        (visibility_graph.shortest_path, textbook.shortest_path),
+    ]
+    for fast, slow in pairs:
+        assert fast.__name__ == slow.__name__
+        assert list(inspect.signature(fast).parameters) == list(inspect.signature(slow).parameters)
+    assert cells.CellDecomposition is textbook.CellDecomposition  # one result type, both layers
+    assert visibility_graph.VisibilityGraph is textbook.VisibilityGraph
