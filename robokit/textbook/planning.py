@@ -33,7 +33,7 @@ Options: None, or the fast path's options dataclass of the planner (``robokit.pl
 ``RRTOptions``, ...: its fields are read by name), or a mapping of field names. Fields read: ``k``, ``batch``
 (PRM family); ``max_failures``, ``batch`` (Visibility-PRM); ``step``, ``goal_bias`` (RRT, RRT*); ``gamma``
 (RRT*); and ``resolution``, this layer's own: the step of the sampled edge check (default
-:data:`RESOLUTION`). The first argument is a Robot, or a ``robokit.planning.ConfigurationSpace`` whose
+:data:`FIXED_RESOLUTION`). The first argument is a Robot, or a ``robokit.planning.ConfigurationSpace`` whose
 ``robot``, ``lower``, ``upper`` and ``weights`` are read.
 
 Every planner returns a :class:`~robokit.results.PlanResult` (the type the fast path returns): a path from
@@ -59,7 +59,7 @@ from robokit.results import PlanResult
 from robokit.robot import Robot
 
 __all__ = [
-    "RESOLUTION",
+    "FIXED_RESOLUTION",
     "PlanResult",
     "dijkstra",
     "edge_free",
@@ -73,7 +73,7 @@ __all__ = [
 ]
 
 #: Default step of the sampled edge check (the tangent norm ‖pin.difference‖ between two samples).
-RESOLUTION = 0.05
+FIXED_RESOLUTION = 0.05
 
 _PLANNERS = ("rrt_connect", "rrt", "rrt_star", "prm", "lazy_prm", "visibility_prm")
 _DEFAULTS: dict[str, Any] = {
@@ -84,7 +84,7 @@ _DEFAULTS: dict[str, Any] = {
     "goal_bias": 0.05,
     "gamma": None,
     "gamma_factor": 1.1,
-    "resolution": RESOLUTION,
+    "resolution": FIXED_RESOLUTION,
 }
 
 
@@ -219,7 +219,7 @@ class _Space:
         return q
 
 
-def edge_free(robot: Robot, q1: Any, q2: Any, *, resolution: float = RESOLUTION) -> bool:
+def edge_free(robot: Robot, q1: Any, q2: Any, *, resolution: float = FIXED_RESOLUTION) -> bool:
     """Whether the geodesic q₁ → q₂ is free at the samples γ(k/n), n = ⌈‖q₂ ⊖ q₁‖ / resolution⌉ (§6.4.3):
     the fixed-resolution check this layer's planners use (endpoints included here).
 

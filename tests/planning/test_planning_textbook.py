@@ -85,7 +85,7 @@ def test_both_layers_find_paths_on_the_same_scenes(
         space = ConfigurationSpace(robot)
         assert result.length == pytest.approx(space.path_length(result.path))
     for a, b in itertools.pairwise(ours.path):  # free at the textbook's own resolution
-        assert textbook.edge_free(robot, a, b, resolution=textbook.RESOLUTION)
+        assert textbook.edge_free(robot, a, b, resolution=textbook.FIXED_RESOLUTION)
     assert colliding_segments(robot, theirs.path) == []  # the fast path: free at a fine raw re-check
 
 
@@ -174,7 +174,7 @@ def test_a_fixed_resolution_lets_a_thin_obstacle_through() -> None:
     space = ConfigurationSpace(robot)
     for i in crossing:  # the certified check refuses each of those segments
         assert not space.edge_free(ours.path[i], ours.path[i + 1])
-        assert textbook.edge_free(robot, ours.path[i], ours.path[i + 1], resolution=textbook.RESOLUTION)
+        assert textbook.edge_free(robot, ours.path[i], ours.path[i + 1], resolution=textbook.FIXED_RESOLUTION)
         assert not textbook.edge_free(robot, ours.path[i], ours.path[i + 1], resolution=1e-3)
     theirs = fast.rrt_connect(
         robot, START, GOAL, rng=0, max_iterations=300, options=RRTConnectOptions(step=0.3)
