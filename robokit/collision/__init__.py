@@ -20,6 +20,7 @@ algorithms (support functions, Frank-Wolfe, GJK, naive and sweep-and-prune broad
 - :mod:`.convex`            ``convex_hulls(robot)``: a conservative, faster collision model
 - :mod:`.checking`          q ∈ C_obs: ``in_collision``, ``collisions``, ``distances``, ``distance_to_collision``
 - :mod:`.segment`           ``segment_in_collision(robot, q1, q2, resolution)``, ``check_segment``
+- :mod:`.certified`         ``certified_segment(robot, q1, q2)``: a segment proved free by motion bounds (§6.4.3)
 
 Example::
 
@@ -38,6 +39,7 @@ Example::
 from __future__ import annotations
 
 from robokit.collision.bounding_volumes import AABB, OBB, BoundingSphere, ConvexHullBV
+from robokit.collision.certified import CertifiedSegment, MotionBounds, certified_segment, motion_bounds
 from robokit.collision.checking import (
     NO_PAIR,
     PairResult,
@@ -97,16 +99,19 @@ __all__ = [
     "OBB",
     "BoundingSphere",
     "BroadPhase",
+    "CertifiedSegment",
     "CollisionResult",
     "Contact",
     "ConvexHullBV",
     "DistanceResult",
+    "MotionBounds",
     "PairResult",
     "SegmentResult",
     "add_obstacle",
     "box",
     "broad_phase",
     "capsule",
+    "certified_segment",
     "check_segment",
     "collide",
     "collisions",
@@ -125,6 +130,7 @@ __all__ = [
     "in_collision",
     "load_mesh",
     "mesh",
+    "motion_bounds",
     "obstacle_names",
     "obstacle_placement",
     "pair_names",
