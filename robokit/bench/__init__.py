@@ -56,7 +56,7 @@ class Case:
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
-    from robokit.bench import collision, contact, dynamics, ik, kinematics, spatial
+    from robokit.bench import collision, contact, dynamics, ik, kinematics, planning, spatial
 
     return {
         "spatial": spatial.cases,
@@ -65,6 +65,7 @@ def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]
         "collision": collision.cases,
         "ik": ik.cases,
         "contact": contact.cases,
+        "planning": planning.cases,
     }
 
 
@@ -74,17 +75,18 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
     topic's table ("" for none). ``json_path``: the run's JSON file, beside which plots go."""
     from functools import partial
 
-    from robokit.bench import collision, contact, dynamics, ik
+    from robokit.bench import collision, contact, dynamics, ik, planning
 
     return {
         "collision": collision.summary,
         "dynamics": partial(dynamics.summary, json_path=json_path),
         "ik": ik.summary,
         "contact": partial(contact.summary, json_path=json_path),
+        "planning": planning.summary,
     }
 
 
-TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik", "contact")
+TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik", "contact", "planning")
 
 
 def run(

@@ -13,6 +13,10 @@ What an adapter offers:
   :class:`robokit.bench.ik.Prepared` — the solver of one :class:`robokit.bench.ik.Problem` (target index →
   :class:`robokit.bench.ik.Outcome`), the sentence describing it that goes into the record's note, and its
   forward kinematics' largest error against Pinocchio's. ``pink_`` takes ``qp_solver="daqp" | "proxqp"``.
+- the planning peers (``ompl_``, ``pyroboplan_``): ``make_planner(space, ...) ->``
+  :class:`robokit.bench.planning.Prepared` — the planner on one scene's ConfigurationSpace
+  ((q_start, q_goal, seed) → :class:`robokit.bench.planning.Outcome`) and the sentence describing it.
+  pyroboplan is not in the extra (its metadata pins Pinocchio 4.0): :data:`INSTALL_HINTS` gives its command.
 - the dynamics peers: ``mujoco_.dynamics(urdf_xml, robot)`` (``mj_inverse`` and ``mj_forward`` as functions of
   (q, v, a) and (q, v, τ)), ``roboticstoolbox_.robot(urdf_tree)`` (whose ``rne`` is timed).
 
@@ -31,6 +35,7 @@ from robokit.errors import RobokitError
 __all__ = [
     "ADAPTERS",
     "INSTALL_HINT",
+    "INSTALL_HINTS",
     "PeerUnavailable",
     "adapter",
     "available",
@@ -47,6 +52,14 @@ ADAPTERS: dict[str, tuple[str, str]] = {
     "mink": ("mink_", "mink"),
     "mujoco": ("mujoco_", "mujoco"),
     "roboticstoolbox": ("roboticstoolbox_", "roboticstoolbox-python"),
+    "ompl": ("ompl_", "ompl"),
+    "pyroboplan": ("pyroboplan_", "pyroboplan"),
+}
+
+#: Peers that the ``[peers]`` extra cannot carry, with their own install command: pyroboplan's metadata pins
+#: Pinocchio 4.0 (its code runs on 4.1), so it is installed without its dependencies.
+INSTALL_HINTS: dict[str, str] = {
+    "pyroboplan": f"pip install --no-deps pyroboplan==1.3.1 (its metadata pins Pinocchio 4.0; not in {INSTALL_HINT})",
 }
 
 
@@ -72,7 +85,7 @@ def adapter(peer: str) -> ModuleType:
         if isinstance(exc, PeerUnavailable) or (exc.name or "").split(".")[0] == "robokit":
             raise
         raise PeerUnavailable(
-            f"{dist} is not importable ({type(exc).__name__}: {exc}); {INSTALL_HINT} to compare"
+            f"{dist} is not importable ({type(exc).__name__}: {exc}); {INSTALL_HINTS.get(peer, INSTALL_HINT)} to compare"
         ) from exc
 
 
