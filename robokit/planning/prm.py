@@ -42,8 +42,10 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 
 from robokit import _validate
 from robokit.errors import InvalidArgument
+from robokit.planning import sampling
 from robokit.planning.neighbors import NearestNeighbors
 from robokit.planning.planner import Planner, Run, _generator
+from robokit.planning.sampling import SAMPLERS
 from robokit.planning.space import ConfigurationSpace
 from robokit.results import PlanResult
 from robokit.robot import Robot
@@ -66,6 +68,10 @@ NO_PATH = "no path in the roadmap"
 _NEIGHBORS = ("kdtree", "brute")
 
 _UNKNOWN, _FREE, _BLOCKED = 0, 1, -1
+#: The samplers that return free configurations near C_obs (they need ``sigma``).
+_NEAR_OBSTACLES = ("gaussian", "bridge_test", "obstacle_based")
+#: Configurations a sequence or collision-aware sampler is asked for at once.
+_DRAWS = 32
 
 
 @dataclass(frozen=True)
@@ -82,9 +88,16 @@ class PRMOptions:
             Overmars 1996], only to neighbours in other components (a forest: fewer checks, longer paths).
             Lazy PRM ignores it (its components are unknown until the edges are checked).
         neighbors: ``"kdtree"`` (default) or ``"brute"``: the nearest-neighbour structure.
+        sampler: where the nodes come from (§6.4.2): ``"uniform"`` (default), ``"halton"``, ``"sobol"``, or the
+            collision-aware ``"gaussian"``, ``"bridge_test"``, ``"obstacle_based"`` of
+            :mod:`robokit.planning.sampling` (one iteration = one configuration they return; their own
+            attempts are counted in ``collision_checks``).
+        sigma: σ of ``"gaussian"`` and ``"bridge_test"``, the step of ``"obstacle_based"`` (> 0, the metric's
+            units); required for those three.
 
     Raises:
-        InvalidArgument: a value of the wrong type or out of range; ``connection="radius"`` without a radius.
+        InvalidArgument: a value of the wrong type or out of range; ``connection="radius"`` without a radius;
+            a collision-aware sampler without sigma.
     """
 
     connection: str = "k_nearest"
@@ -93,6 +106,8 @@ class PRMOptions:
     batch: int = 50
     cycles: bool = True
     neighbors: str = "kdtree"
+    sampler: str = "uniform"
+    sigma: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -105,6 +120,15 @@ class PRMOptions:
             set_(self, "radius", _validate.scalar(self.radius, "PRMOptions.radius", positive=True))
         elif self.connection == "radius":
             raise InvalidArgument("PRMOptions: connection='radius' needs a radius (> 0)")
+        _sampler_options(self, "PRMOptions")
+
+
+def _sampler_options(options: Any, name: str) -> None:
+    _validate.choice(options.sampler, SAMPLERS, f"{name}.sampler")
+    if options.sigma is not None:
+        object.__setattr__(options, "sigma", _validate.scalar(options.sigma, f"{name}.sigma", positive=True))
+    elif options.sampler in _NEAR_OBSTACLES:
+        raise InvalidArgument(f"{name}: sampler={options.sampler!r} needs sigma (> 0)")
 
 
 @dataclass(frozen=True)
@@ -115,6 +139,7 @@ class VisibilityPRMOptions:
         max_failures: ``build`` stops after this many consecutive samples that became neither guard nor
             connector (M of [Siméon, Laumond, Nissoux 2000]: the guards then see about 1 − 1/M of C_free), ≥ 1.
         batch: samples drawn between two checks of the budget in ``solve``, ≥ 1.
+        sampler, sigma: as :class:`PRMOptions`.
 
     Raises:
         InvalidArgument: a value of the wrong type or out of range.
@@ -122,6 +147,8 @@ class VisibilityPRMOptions:
 
     max_failures: int = 100
     batch: int = 10
+    sampler: str = "uniform"
+    sigma: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -131,6 +158,7 @@ class VisibilityPRMOptions:
             _validate.integer(self.max_failures, "VisibilityPRMOptions.max_failures", minimum=1),
         )
         set_(self, "batch", _validate.integer(self.batch, "VisibilityPRMOptions.batch", minimum=1))
+        _sampler_options(self, "VisibilityPRMOptions")
 
 
 class _Roadmap(Planner):
@@ -148,6 +176,7 @@ class _Roadmap(Planner):
         self._weights: list[float] = []
         self._parent: list[int] = []  # union-find over the nodes
         self._rng = _generator(rng)
+        self._buffer: list[np.ndarray] = []
         self.samples = 0  #: samples drawn by ``build`` and ``solve`` (free or not)
 
     # -- the graph ----------------------------------------------------------------------------------------
@@ -195,10 +224,27 @@ class _Roadmap(Planner):
         self._union(i, j)
 
     def _sample_free(self, rng: np.random.Generator) -> np.ndarray | None:
-        """One sample of the space; None when it is not in C_free."""
+        """The next sample of the options' sampler; None when it is not in C_free."""
         self.samples += 1
-        q = self.space.sample(rng)
-        return q if self.space.is_valid(q) else None
+        sampler = self.options.sampler
+        space = self.space
+        if sampler == "uniform":
+            q = space.sample(rng)
+            return q if space.is_valid(q) else None
+        if not self._buffer:
+            if sampler in ("halton", "sobol"):
+                draws = getattr(sampling, sampler)(space, _DRAWS, rng)
+            elif sampler == "obstacle_based":
+                draws = sampling.obstacle_based(space, _DRAWS, rng, step=self.options.sigma)
+            else:
+                draws = getattr(sampling, sampler)(space, _DRAWS, rng, sigma=self.options.sigma)
+            self._buffer = list(draws[::-1])
+            if not self._buffer:
+                return None
+        q = self._buffer.pop()
+        if sampler in _NEAR_OBSTACLES:
+            return q  # free already
+        return q if space.is_valid(q) else None
 
     def _grow(self, rng: np.random.Generator) -> None:  # pragma: no cover - each roadmap writes it
         raise NotImplementedError

@@ -57,6 +57,9 @@ def _check_path(robot: robokit.Robot, space: ConfigurationSpace, result, qs, qg)
         {"batch": 0},
         {"cycles": 1},
         {"neighbors": "octree"},
+        {"sampler": "random"},
+        {"sampler": "gaussian"},
+        {"sampler": "bridge_test", "sigma": 0.0},
     ],
 )
 def test_bad_prm_options_raise(kwargs: dict) -> None:
@@ -117,6 +120,20 @@ def test_no_path_through_a_closed_wall_is_a_failure_with_its_reason(cls: type) -
     assert result.reason == "iteration limit"
     assert result.path.shape == (0, 2) and result.length == np.inf
     assert result.iterations == 150
+
+
+@pytest.mark.parametrize(
+    ("sampler", "sigma"),
+    [("halton", None), ("sobol", None), ("gaussian", 0.05), ("bridge_test", 0.1), ("obstacle_based", 0.02)],
+)
+def test_the_samplers_of_section_6_4_2_feed_the_roadmaps(passage: robokit.Robot, sampler: str, sigma) -> None:
+    space = ConfigurationSpace(passage)
+    for cls, options in (
+        (PRM, PRMOptions(sampler=sampler, sigma=sigma)),
+        (VisibilityPRM, VisibilityPRMOptions(sampler=sampler, sigma=sigma)),
+    ):
+        result = cls(space, options).solve(START, GOAL, rng=0, time_limit=60.0)
+        _check_path(passage, space, result, START, GOAL)
 
 
 # -- build once, query many ---------------------------------------------------------------------------------
