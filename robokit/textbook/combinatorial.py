@@ -169,8 +169,12 @@ def c_obstacle(robot: Any, obstacle: Any) -> np.ndarray:
     Returns:
         (k, 2) CCW vertices (no collinear vertex), starting at the lowest (then leftmost) vertex.
     """
-    r = _validate.matrix(np.asarray(robot, dtype=float), (len(np.asarray(robot)), 2), "robot")
-    o = _validate.matrix(np.asarray(obstacle, dtype=float), (len(np.asarray(obstacle)), 2), "obstacle")
+    r, o = (
+        _validate._as_float_array(np.asarray(x), name)
+        for x, name in ((robot, "robot"), (obstacle, "obstacle"))
+    )
+    r = _validate.matrix(r, (len(r), 2) if r.ndim == 2 else (-1, 2), "robot")
+    o = _validate.matrix(o, (len(o), 2) if o.ndim == 2 else (-1, 2), "obstacle")
     diffs = (o[None, :, :] - r[:, None, :]).reshape(-1, 2)
     v = diffs[ConvexHull(diffs).vertices]  # counter-clockwise for 2-D input
     start = int(np.lexsort((v[:, 0], v[:, 1]))[0])

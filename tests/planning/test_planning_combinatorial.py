@@ -483,3 +483,17 @@ def test_the_textbook_twins_have_the_fast_names_and_signatures() -> None:
         assert list(inspect.signature(fast).parameters) == list(inspect.signature(slow).parameters)
     assert cells.CellDecomposition is textbook.CellDecomposition  # one result type, both layers
     assert visibility_graph.VisibilityGraph is textbook.VisibilityGraph
+
+
+def test_c_obstacle_inputs_are_checked() -> None:
+    L = [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]
+    square = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    with pytest.raises(InvalidArgument, match="not convex"):
+        minkowski.c_obstacle(L, square)
+    with pytest.raises(InvalidArgument, match="clockwise"):
+        minkowski.c_obstacle(square[::-1], square)
+    for impl in (minkowski.c_obstacle, textbook.c_obstacle):
+        with pytest.raises(NonFiniteInput):
+            impl([[0, 0], [1, 0], [np.nan, 1]], square)
+        with pytest.raises(DimensionError):
+            impl([0.0, 1.0, 2.0], square)
