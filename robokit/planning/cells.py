@@ -21,8 +21,10 @@ self-cross). Every search is O(log n) key comparisons, so the comparisons — th
 counted in ``CellDecomposition.operations`` — are O(n log n). A list insertion or deletion moves O(s)
 pointers (s ≤ n the edges crossing the line, a C ``memmove``): O(n²) pointer moves in the worst case, with
 a constant so small that it is invisible at the sizes planned here (and s ~ √n for scattered obstacles). A
-balanced search tree would make the moves O(log n) too; ``sortedcontainers.SortedKeyList`` cannot be used
-here as it caches a key that changes with x. The textbook twin
+balanced search tree would make the moves O(log n) too (``sortedcontainers.SortedKeyList`` would not do: it
+caches each key, and the key — the height at the current x — changes as the line moves; its ``SortedList`` of
+edge objects comparing themselves at the current x would, bounding the moves by its load factor, for a
+dependency that the sizes planned here do not call for). The textbook twin
 (:func:`robokit.textbook.combinatorial.vertical_decomposition`) tests every edge in every slab: O(n²)
 predicates.
 """
