@@ -480,7 +480,11 @@ def test_the_textbook_twins_have_the_fast_names_and_signatures() -> None:
     ]
     for fast, slow in pairs:
         assert fast.__name__ == slow.__name__
-        assert list(inspect.signature(fast).parameters) == list(inspect.signature(slow).parameters)
+        a, b = (
+            [(p.name, p.kind, p.default) for p in inspect.signature(f).parameters.values()]
+            for f in (fast, slow)
+        )
+        assert a == b, fast.__name__
     assert cells.CellDecomposition is textbook.CellDecomposition  # one result type, both layers
     assert visibility_graph.VisibilityGraph is textbook.VisibilityGraph
 
