@@ -12,7 +12,8 @@ short way round S¹, log₆ on SE(3)). Two methods, with the same answers:
   true k nearest lies within d ≤ r, hence in that ball; the ball's points are re-ranked by d. Answers are
   exact (on Euclidean coordinates the embedding is an isometry and the ball holds only ties). The tree is
   rebuilt when the points added since the last build exceed a quarter of those in it (amortised O(log n) per
-  point); the newest points are searched by brute force meanwhile.
+  point); the newest points are searched by brute force meanwhile, and so are all of them while they are
+  fewer than ``tree_min_points`` (a scipy query costs tens of µs: the vectorised metric is faster on small sets).
 
 Ties are broken by the smaller index in both methods. The query methods are raw (no validation of q; pass
 float64 arrays of shape (nq,)): a planner calls them in its inner loop.
@@ -33,8 +34,12 @@ __all__ = ["METHODS", "NearestNeighbors"]
 
 #: The methods of :class:`NearestNeighbors`.
 METHODS = ("kdtree", "brute")
-#: Below this many points the KD-tree method searches by brute force only (it is faster there).
-TREE_MIN_POINTS = 256
+#: Below this many points the KD-tree method searches by brute force only (faster there: one scipy query
+#: costs about as much as the vectorised metric on this many rows, measured on a Panda and a free-flyer).
+TREE_MIN_POINTS = 512
+#: The same threshold for a space of Euclidean coordinates only (no S¹, SO(3), SE(3), SE(2) blocks), where
+#: the metric is cheapest (a 9-D Panda: 0.03 µs a row against ~30 µs for one KD-tree query).
+TREE_MIN_POINTS_EUCLIDEAN = 4096
 #: Rebuild the tree when the points outside it exceed this fraction of those in it.
 REBUILD_FRACTION = 0.25
 # ball radii are widened by this relative slack so that points at exactly the k-th distance are not lost to
@@ -56,21 +61,29 @@ class NearestNeighbors:
     Args:
         space: the configuration space whose metric is used.
         method: ``"kdtree"`` (default) or ``"brute"``.
+        tree_min_points: the KD-tree method searches by brute force below this many points (default
+            :data:`TREE_MIN_POINTS`, or :data:`TREE_MIN_POINTS_EUCLIDEAN` for a Euclidean space); an int ≥ 1.
 
     Attributes:
         space, method. points: read-only (n, nq) view of the points, in the order added (index = row).
 
     Raises:
-        InvalidArgument: ``space`` not a ConfigurationSpace, unknown ``method``.
+        InvalidArgument: ``space`` not a ConfigurationSpace, unknown ``method``, a bad ``tree_min_points``.
     """
 
-    def __init__(self, space: ConfigurationSpace, *, method: str = "kdtree") -> None:
+    def __init__(
+        self, space: ConfigurationSpace, *, method: str = "kdtree", tree_min_points: int | None = None
+    ) -> None:
         if not isinstance(space, ConfigurationSpace):
             raise InvalidArgument(
                 f"space: expected a robokit.planning.ConfigurationSpace, received {type(space).__name__}"
             )
         self.space = space
         self.method: str = _validate.choice(method, METHODS, "method")
+        if tree_min_points is None:
+            euclidean = space.embedding_dimension == space.nv and space.nq == space.nv
+            tree_min_points = TREE_MIN_POINTS_EUCLIDEAN if euclidean else TREE_MIN_POINTS
+        self.tree_min_points = _validate.integer(tree_min_points, "tree_min_points", minimum=1)
         self._Q = np.empty((16, space.nq))
         self._n = 0
         self._tree: Any = None
@@ -113,7 +126,7 @@ class NearestNeighbors:
 
     def _maybe_rebuild(self) -> None:
         n = self._n
-        if self.method != "kdtree" or n < TREE_MIN_POINTS:
+        if self.method != "kdtree" or n < self.tree_min_points:
             return
         if self._tree is None or n - self._in_tree > REBUILD_FRACTION * self._in_tree:
             self._tree = cKDTree(self.space.embedding(self._Q[:n]))
@@ -129,8 +142,13 @@ class NearestNeighbors:
         Raises:
             InvalidArgument: no points yet.
         """
-        if self._n == 0:
+        n = self._n
+        if n == 0:
             raise InvalidArgument("nearest: the structure holds no points yet")
+        if self.method == "brute" or n < self.tree_min_points:
+            d = self.space.distances(self._Q[:n], q)
+            i = int(d.argmin())  # the first of equal minima: the smaller index
+            return i, float(d[i])
         idx, dist = self.k_nearest(q, 1)
         return int(idx[0]), float(dist[0])
 
@@ -148,6 +166,10 @@ class NearestNeighbors:
         self._maybe_rebuild()
         if self._tree is None:
             d = self._all(q)
+            if k < n:  # the k smallest (all the ties at the k-th value), then sorted
+                cut = np.partition(d, k - 1)[k - 1]
+                idx = np.flatnonzero(d <= cut)
+                return _ranked(idx, d[idx], k)
             return _ranked(np.arange(n), d, k)
         m, space = self._in_tree, self.space
         e = space.embedding(q)[0]
@@ -158,12 +180,10 @@ class NearestNeighbors:
         idx = np.concatenate([cand, newest])
         d = space.distances(self._Q[idx], q)
         r = float(np.partition(d, k - 1)[k - 1]) if idx.size > k else float(d.max())
+        # every tree point within d ≤ r is in the embedding's ball of radius r (it holds the candidates it needs)
         ball = np.asarray(self._tree.query_ball_point(e, r * (1.0 + _SLACK) + _SLACK), dtype=int)
-        extra = np.setdiff1d(ball, cand, assume_unique=True)
-        if extra.size:
-            idx = np.concatenate([idx, extra])
-            d = np.concatenate([d, space.distances(self._Q[extra], q)])
-        return _ranked(idx, d, k)
+        idx = np.concatenate([ball, newest])
+        return _ranked(idx, space.distances(self._Q[idx], q), k)
 
     def radius(self, q: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
         """(indices, distances) of the points within d ≤ r of q, sorted by distance (then index). Raw.

@@ -119,6 +119,42 @@ def _rotate_inverse(a: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarra
     )
 
 
+def _angles(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Angles θ_i ∈ [0, π] of the rotations between the unit quaternions A_i (rows, (x, y, z, w)) and b, and
+    the vector parts v_i of b ⊗ conj(A_i) (‖v_i‖ = sin(θ_i / 2), the axis in the world frame), each by one
+    product with a 4 × 4 matrix (the scalar part of b ⊗ conj(a) is the 4-D dot product a·b)."""
+    bx, by, bz, bw = b
+    # v = a_w b_v − b_w a_v + a_v × b_v, linear in a = (a_x, a_y, a_z, a_w)
+    M = np.array(
+        [
+            [-bw, bz, -by, bx],
+            [-bz, -bw, bx, by],
+            [by, -bx, -bw, bz],
+        ]
+    )
+    v = A @ M.T
+    s = np.abs(A @ b)
+    theta = 2.0 * np.arctan2(np.sqrt(np.einsum("ij,ij->i", v, v)), s)
+    return theta, v
+
+
+def _se2_log(Q: np.ndarray, q: np.ndarray, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pinocchio's SE(2) difference (v_x, v_y, θ) from the rows of Q to q (rows or one) for the planar joint
+    at q index i: θ by :func:`_so2_log`, v = α p' + (θ/2) J p', p' = R₀ᵀ Δp, α = |θ| sin|θ| / (2 (1 − cos θ))
+    (its Taylor series below 10⁻⁴, as Pinocchio)."""
+    c0, s0 = Q[:, i + 2], Q[:, i + 3]
+    c1, s1 = q[..., i + 2], q[..., i + 3]
+    t = _so2_log(c0 * c1 + s0 * s1, c0 * s1 - s0 * c1)
+    dx, dy = q[..., i] - Q[:, i], q[..., i + 1] - Q[:, i + 1]
+    px, py = c0 * dx + s0 * dy, -s0 * dx + c0 * dy
+    tabs = np.abs(t)
+    small = tabs < 1e-4
+    ta = np.where(small, 1.0, tabs)
+    t2 = t * t
+    alpha = np.where(small, 1.0 - t2 / 12.0 - t2 * t2 / 720.0, ta * np.sin(ta) / (2.0 * (1.0 - np.cos(ta))))
+    return alpha * px + 0.5 * t * py, alpha * py - 0.5 * t * px, t
+
+
 def _so2_log(c: np.ndarray, s: np.ndarray) -> np.ndarray:
     """The angle of the rotation [[c, −s], [s, c]] (c = q₀·q₁, s = q₀ × q₁ of two unit complex numbers) as
     Pinocchio's SO(2) ``log`` computes it: 0 when the trace exceeds 2 (|θ| ≲ 1e-8 with rounding), ±π below −2,
@@ -285,8 +321,15 @@ class ConfigurationSpace:
         self._lo_t, self._hi_t = lower - LIMIT_TOLERANCE, upper + LIMIT_TOLERANCE
         self._lo_b = lower[self._bounded].copy()
         self._span_b = upper[self._bounded] - self._lo_b
-        # embedding weights of the rotational blocks (the smallest weight of a block: a lower bound)
         self._emb_dim = len(vec_q) + 2 * len(s1) + 9 * len(so3) + 12 * len(se3) + 4 * len(se2)
+        # the norm-only route of distances(Q, q): rotation blocks whose weights are uniform per block
+        self._s1_cos = np.array([i for i, _ in s1], dtype=int)
+        self._s1_w2 = np.array([w[k] ** 2 for _, k in s1])
+        uniform = all(np.ptp(w[k : k + 3]) == 0.0 for _, k in so3) and all(
+            np.ptp(w[k : k + 3]) == 0.0 and np.ptp(w[k + 3 : k + 6]) == 0.0 for _, k in se3
+        )
+        self._norm_route = uniform and not self._vector_only
+        self._vec_w2 = w[self._vec_v] ** 2
 
     # -- the manifold --------------------------------------------------------------------------------------
     @property
@@ -347,29 +390,64 @@ class ConfigurationSpace:
             V[:, k + 2] = pz - 0.5 * cz + beta * (wx * cy - wy * cx)
             V[:, k + 3], V[:, k + 4], V[:, k + 5] = wx, wy, wz
         for i, k in self._se2:
-            c0, s0, c1, s1 = Q[:, i + 2], Q[:, i + 3], q[:, i + 2], q[:, i + 3]
-            t = _so2_log(c0 * c1 + s0 * s1, c0 * s1 - s0 * c1)
-            dx, dy = q[:, i] - Q[:, i], q[:, i + 1] - Q[:, i + 1]
-            px, py = c0 * dx + s0 * dy, -s0 * dx + c0 * dy
-            # Pinocchio's SE(2) log: α = |t| sin|t| / (2 (1 − cos t)), its Taylor series below 1e-4
-            tabs = np.abs(t)
-            small = tabs < 1e-4
-            ta = np.where(small, 1.0, tabs)
-            t2 = t * t
-            alpha = np.where(
-                small, 1.0 - t2 / 12.0 - t2 * t2 / 720.0, ta * np.sin(ta) / (2.0 * (1.0 - np.cos(ta)))
-            )
-            V[:, k] = alpha * px + 0.5 * t * py
-            V[:, k + 1] = alpha * py - 0.5 * t * px
-            V[:, k + 2] = t
+            V[:, k], V[:, k + 1], V[:, k + 2] = _se2_log(Q, q, i)
         return V
 
     def distances(self, Q: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """d(Q_i, q) for the rows of Q (n, nq): (n,), vectorised (equal to :meth:`distance` to rounding). Raw."""
+        """d(Q_i, q) for the rows of Q (n, nq) and one q (nq,): (n,), vectorised (equal to :meth:`distance` to
+        rounding). Raw.
+
+        With uniform weights inside each SO(3) / SE(3) block, only the norms are formed (fewer numpy calls):
+        for a relative rotation of angle θ (half angle h, unit quaternion with vector part v, ‖v‖ = sin h) and
+        a translation Δp, Pinocchio's log₆ = (ρ, ω) has ‖ω‖ = θ and, V(ω)⁻¹ scaling the component of Δp along
+        the axis by 1 and the orthogonal one by h / sin h,
+
+            ‖ρ‖² = ‖Δp‖² + ((h / sin h)² − 1) (‖v‖² ‖Δp‖² − (v·Δp)²) / sin² h.
+        """
+        if self._norm_route:
+            return np.sqrt(self._squared_norms(Q, q))
         V = self.tangents(Q, q)
         if not self._unit_weights:
             V = V * self.weights
         return np.sqrt(np.einsum("ij,ij->i", V, V))
+
+    def _squared_norms(self, Q: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """d(Q_i, q)² block by block (the route of :meth:`distances` when the rotation blocks have uniform
+        weights)."""
+        if self._vec_q.size:
+            D = q[self._vec_q] - Q[:, self._vec_q]
+            d2 = (
+                np.einsum("ij,ij->i", D * self._vec_w2, D)
+                if not self._unit_weights
+                else np.einsum("ij,ij->i", D, D)
+            )
+        else:
+            d2 = np.zeros(Q.shape[0])
+        if self._s1_cos.size:
+            c, s = self._s1_cos, self._s1_cos + 1
+            c0, s0, c1, s1 = Q[:, c], Q[:, s], q[c], q[s]
+            t = _so2_log(c0 * c1 + s0 * s1, c0 * s1 - s0 * c1)
+            d2 = d2 + (t * t) @ self._s1_w2
+        w = self.weights
+        for i, k in self._so3:
+            theta = _angles(Q[:, i : i + 4], q[i : i + 4])[0]
+            d2 = d2 + w[k] ** 2 * theta * theta
+        for i, k in self._se3:
+            theta, v = _angles(Q[:, i + 3 : i + 7], q[i + 3 : i + 7])
+            dp = q[i : i + 3] - Q[:, i : i + 3]
+            dp2 = np.einsum("ij,ij->i", dp, dp)
+            vp = np.einsum("ij,ij->i", v, dp)
+            v2 = np.einsum("ij,ij->i", v, v)
+            small = v2 < 1e-8
+            h = 0.5 * theta
+            sin2 = np.where(small, 1.0, v2)
+            g = np.where(small, 1.0 / 3.0 + 8.0 / 45.0 * h * h, (h * h / sin2 - 1.0) / sin2)
+            rho2 = dp2 + g * np.maximum(v2 * dp2 - vp * vp, 0.0)
+            d2 = d2 + w[k] ** 2 * rho2 + w[k + 3] ** 2 * theta * theta
+        for i, k in self._se2:
+            vx, vy, t = _se2_log(Q, q, i)
+            d2 = d2 + w[k] ** 2 * vx * vx + w[k + 1] ** 2 * vy * vy + w[k + 2] ** 2 * t * t
+        return d2
 
     def steer(self, q_from: np.ndarray, q_to: np.ndarray, step: float) -> np.ndarray:
         """q_to if d(q_from, q_to) ≤ ``step``, else γ(step / d), the point of the geodesic at distance ``step``

@@ -48,7 +48,8 @@ def brute_force(space: ConfigurationSpace, P: np.ndarray, q: np.ndarray) -> np.n
 def test_kdtree_and_brute_agree_with_the_scalar_metric(kind: str) -> None:
     space = _space(kind)
     rng = np.random.default_rng(2)
-    trees = {m: NearestNeighbors(space, method=m) for m in neighbors.METHODS}
+    trees = {m: NearestNeighbors(space, method=m, tree_min_points=64) for m in neighbors.METHODS}
+    trees["default"] = NearestNeighbors(space)
     P = space.samples(rng, 700)
     # points near one another too (the KD-tree's ball must not lose them)
     P[600:] = [space.integrate(P[0], 0.05 * rng.normal(size=space.nv)) for _ in range(100)]
@@ -78,7 +79,7 @@ def test_kdtree_and_brute_agree_with_the_scalar_metric(kind: str) -> None:
 def test_kdtree_stays_exact_while_points_are_added() -> None:
     space = _space("mixed")
     rng = np.random.default_rng(3)
-    nn, brute = NearestNeighbors(space), NearestNeighbors(space, method="brute")
+    nn, brute = NearestNeighbors(space, tree_min_points=100), NearestNeighbors(space, method="brute")
     for step in range(30):  # crosses TREE_MIN_POINTS and several rebuilds, with the newest in the buffer
         batch = space.samples(rng, 37)
         nn.extend(batch)
@@ -120,6 +121,10 @@ def test_bad_arguments() -> None:
         NearestNeighbors(space, method="octree")
     with pytest.raises(InvalidArgument):
         NearestNeighbors("space")  # type: ignore[arg-type]
+    with pytest.raises(InvalidArgument):
+        NearestNeighbors(space, tree_min_points=0)
+    assert NearestNeighbors(space).tree_min_points == neighbors.TREE_MIN_POINTS
+    assert NearestNeighbors(_space("panda")).tree_min_points == neighbors.TREE_MIN_POINTS_EUCLIDEAN
     nn = NearestNeighbors(space)
     nn.add(space.sample(np.random.default_rng(0)))
     q = space.sample(np.random.default_rng(1))

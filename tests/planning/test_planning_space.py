@@ -46,10 +46,16 @@ def mixed_robot() -> robokit.Robot:
     return robokit.Robot(model)
 
 
-def mixed_space(weights: bool = False) -> ConfigurationSpace:
+def mixed_space(weights: bool | str = False) -> ConfigurationSpace:
+    """The mixed robot in [−2, 2]; weights: False (all 1), True (random per coordinate), "blocks" (one weight
+    per SO(3) / linear / angular block: the norm-only route of distances)."""
     robot = mixed_robot()
     nq, nv = robot.nq, robot.nv
-    w = np.random.default_rng(5).uniform(0.3, 3.0, nv) if weights else None
+    w = None
+    if weights == "blocks":
+        w = np.repeat([1.5, 0.7, 2.0, 2.0, 0.3, 1.2, 0.4, 0.9, 1.1, 0.6], [3, 3, 2, 1, 1, 3, 1, 1, 1, 2])
+    elif weights:
+        w = np.random.default_rng(5).uniform(0.3, 3.0, nv)
     return ConfigurationSpace(robot, bounds=(-2.0 * np.ones(nq), 2.0 * np.ones(nq)), weights=w)
 
 
@@ -99,9 +105,10 @@ def pairs(space: ConfigurationSpace, n: int, seed: int) -> tuple[np.ndarray, np.
 
 
 # -- the metric -----------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("weights", [False, True])
-def test_distances_equal_pin_difference_on_every_joint_kind(weights: bool) -> None:
+@pytest.mark.parametrize("weights", [False, True, "blocks"])
+def test_distances_equal_pin_difference_on_every_joint_kind(weights: bool | str) -> None:
     space = mixed_space(weights)
+    assert space._norm_route == (weights is not True)  # both routes of distances are tested
     model, w = space.model, space.weights
     A, B = pairs(space, 400, 1)
     rng = np.random.default_rng(2)
@@ -110,7 +117,17 @@ def test_distances_equal_pin_difference_on_every_joint_kind(weights: bool) -> No
     near = np.array(
         [pin.integrate(model, q, 10.0 ** rng.uniform(-9, -2) * rng.normal(size=space.nv)) for _ in range(200)]
     )
-    for Q in (A, near):
+    # rotations by nearly a half turn (Pinocchio's branches near π)
+    half = []
+    for _ in range(200):
+        v = 0.01 * rng.normal(size=space.nv)
+        for _, k in space._so3 + [(i, k + 3) for i, k in space._se3]:
+            u = rng.normal(size=3)
+            v[k : k + 3] = u / np.linalg.norm(u) * (math.pi - 10 ** rng.uniform(-9, -1))
+        for _, k in space._s1 + [(i, k + 2) for i, k in space._se2]:
+            v[k] = (math.pi - 10 ** rng.uniform(-9, -1)) * rng.choice([-1.0, 1.0])
+        half.append(pin.integrate(model, q, v))
+    for Q in (A, near, np.array(half)):
         ref = np.array([np.linalg.norm(w * pin.difference(model, a, q)) for a in Q])
         one = np.array([space.distance(a, q) for a in Q])
         many = space.distances(Q, q)
