@@ -178,6 +178,9 @@ class _Roadmap(Planner):
         self._rng = _generator(rng)
         self._buffer: list[np.ndarray] = []
         self.samples = 0  #: samples drawn by ``build`` and ``solve`` (free or not)
+        self.edge_checks = (
+            0  #: edges checked (the certified check of the space) by builds, solves and queries
+        )
 
     # -- the graph ----------------------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -245,6 +248,10 @@ class _Roadmap(Planner):
         if sampler in _NEAR_OBSTACLES:
             return q  # free already
         return q if space.is_valid(q) else None
+
+    def _edge_free(self, q1: np.ndarray, q2: np.ndarray) -> bool:
+        self.edge_checks += 1
+        return self.space.edge_free(q1, q2)
 
     def _grow(self, rng: np.random.Generator) -> None:  # pragma: no cover - each roadmap writes it
         raise NotImplementedError
@@ -337,11 +344,11 @@ class _Roadmap(Planner):
                 if root in seen:  # one edge per component is enough for a path
                     continue
                 node = self._nn.points[i]
-                if space.edge_free(q, node):
+                if self._edge_free(q, node):
                     seen.add(root)
                     extra.append((terminal, int(i), space.distance(q, node)))
             reached.append(seen)
-        if space.edge_free(qs, qg):
+        if self._edge_free(qs, qg):
             extra.append((s, g, space.distance(qs, qg)))
         elif not reached[0] & reached[1]:
             return None
@@ -429,11 +436,11 @@ class PRM(_Roadmap, name="prm", options=PRMOptions):
         """Add the free configuration q and its free edges to its neighbours; its index."""
         idx, dist = self._neighbours(q)
         i = self._add_node(q)
-        points, space, cycles = self._nn.points, self.space, self.options.cycles
+        points, cycles = self._nn.points, self.options.cycles
         for j, d in zip(idx.tolist(), dist.tolist(), strict=True):
             if d == 0.0 or (not cycles and self._find(i) == self._find(j)):
                 continue
-            if space.edge_free(q, points[j]):
+            if self._edge_free(q, points[j]):
                 self._add_edge(i, j, d)
         return i
 
@@ -455,15 +462,13 @@ class LazyPRM(PRM, name="lazy_prm", options=PRMOptions):
     all free is the answer. Each roadmap edge is checked at most once over the roadmap's life.
 
     Attributes:
-        as :class:`PRM`; ``edges`` are those not found in collision (unchecked or free); ``checked_edges``
-        counts the edges checked.
+        as :class:`PRM`; ``edges`` are those not found in collision (unchecked or free).
     """
 
     def __init__(self, space: ConfigurationSpace | Robot, options: Any = None, *, rng: Any = 0) -> None:
         super().__init__(space, options, rng=rng)
         self._state: list[int] = []  # per edge: unknown, free or blocked
         self._index: dict[tuple[int, int], int] = {}
-        self.checked_edges = 0
 
     def _edge_list(self) -> list[tuple[int, int, float]]:
         return [e for e, s in zip(super()._edge_list(), self._state, strict=True) if s != _BLOCKED]
@@ -497,7 +502,7 @@ class LazyPRM(PRM, name="lazy_prm", options=PRMOptions):
         size: int,
     ) -> list[int] | None:
         """Shortest path over the edges not known to collide; check its unchecked edges; repeat."""
-        points, space = self._nn.points, self.space
+        points = self._nn.points
         states = self._state
         extra_state = [_UNKNOWN] * len(extra)
         extra_index = {(e[0], e[1]): k for k, e in enumerate(extra)}
@@ -523,8 +528,7 @@ class LazyPRM(PRM, name="lazy_prm", options=PRMOptions):
                     if states[k] != _UNKNOWN:
                         continue
                     qa, qb = points[a], points[b]
-                self.checked_edges += 1
-                state = _FREE if space.edge_free(qa, qb) else _BLOCKED
+                state = _FREE if self._edge_free(qa, qb) else _BLOCKED
                 if key in extra_index:
                     extra_state[k] = state
                 else:
@@ -588,11 +592,11 @@ class VisibilityPRM(_Roadmap, name="visibility_prm", options=VisibilityPRMOption
         if not self._guards:
             return seen
         order = np.argsort(self.space.distances(np.array(self._guard_points), q), kind="stable")
-        points, space = self._nn.points, self.space
+        points = self._nn.points
         for k in order.tolist():
             guard = self._guards[k]
             root = self._find(guard)
-            if root not in seen and space.edge_free(q, points[guard]):
+            if root not in seen and self._edge_free(q, points[guard]):
                 seen[root] = guard
         return seen
 

@@ -217,12 +217,16 @@ def test_without_cycles_the_roadmap_is_a_forest(rooms: robokit.Robot) -> None:
 
 def test_lazy_prm_checks_fewer_edges_than_prm_on_the_same_samples(rooms: robokit.Robot) -> None:
     for seed in range(3):
-        eager = PRM(rooms).solve(START, GOAL, rng=seed, time_limit=60.0)
-        lazy_planner = LazyPRM(rooms)
+        eager_planner, lazy_planner = PRM(rooms), LazyPRM(rooms)
+        eager = eager_planner.solve(START, GOAL, rng=seed, time_limit=60.0)
         lazy = lazy_planner.solve(START, GOAL, rng=seed, time_limit=60.0)
         assert eager.success and lazy.success
-        assert lazy.collision_checks < eager.collision_checks / 2
-        assert lazy_planner.checked_edges <= len(lazy_planner._rows)
+        assert lazy.nodes == eager.nodes  # the same samples; only the edges checked differ
+        # the shortest path over the free edges of the same roadmap: the same path
+        np.testing.assert_array_equal(lazy.path, eager.path)
+        assert lazy_planner.edge_checks < eager_planner.edge_checks / 2
+        assert lazy.collision_checks < eager.collision_checks
+        assert lazy_planner.edge_checks <= len(lazy_planner._rows)  # each edge checked at most once
 
 
 # -- Visibility-PRM ---------------------------------------------------------------------------------------
