@@ -6,9 +6,9 @@
 
 - :func:`uniform`: uniform on C within the bounds (S¹: a uniform angle; SO(3): the Haar measure); not
   filtered by collision.
-- :func:`halton`, :func:`sobol`: scrambled low-discrepancy sequences (``scipy.stats.qmc``) [Halton 1960;
-  Sobol 1967; Owen 1995] on the unit cube of :attr:`ConfigurationSpace.sample_dimension` coordinates, mapped
-  by :meth:`ConfigurationSpace.from_unit_cube` (bounded coordinates affinely, angles onto [−π, π), a
+- :func:`halton`, :func:`sobol`: scrambled low-discrepancy sequences (``scipy.stats.qmc``)
+  [Halton 1960; Sobol 1967; Owen 1995] on the unit cube of :attr:`ConfigurationSpace.sample_dimension`
+  coordinates, mapped by :meth:`ConfigurationSpace.from_unit_cube` (bounded coordinates affinely, angles onto [−π, π), a
   quaternion from three coordinates by Shoemake's map [Shoemake 1992]); not filtered by collision.
 - :func:`gaussian` [Boor, Overmars, van der Stappen 1999], :func:`bridge_test` [Hsu et al. 2003],
   :func:`obstacle_based` [Amato et al. 1998]: free configurations near the boundary of C_obs, where narrow

@@ -19,10 +19,11 @@ Raw and validated methods. Planners call the metric, the geodesics, the sampler 
 thousands of times, so these are *raw*: they do not validate their arguments (pass float64 arrays of shape
 (nq,) holding unit quaternions): :meth:`~ConfigurationSpace.distance`, :meth:`~ConfigurationSpace.distances`,
 :meth:`~ConfigurationSpace.difference`, :meth:`~ConfigurationSpace.integrate`,
-:meth:`~ConfigurationSpace.interpolate`, :meth:`~ConfigurationSpace.steer`, :meth:`~ConfigurationSpace.sample`,
-:meth:`~ConfigurationSpace.samples`, :meth:`~ConfigurationSpace.within_limits`,
+:meth:`~ConfigurationSpace.tangents`, :meth:`~ConfigurationSpace.interpolate`,
+:meth:`~ConfigurationSpace.steer`, :meth:`~ConfigurationSpace.sample`, :meth:`~ConfigurationSpace.samples`,
+:meth:`~ConfigurationSpace.from_unit_cube`, :meth:`~ConfigurationSpace.within_limits`,
 :meth:`~ConfigurationSpace.is_valid`, :meth:`~ConfigurationSpace.embedding`,
-:meth:`~ConfigurationSpace.edge_free`. The constructor, :meth:`~ConfigurationSpace.check_endpoint` (a
+:meth:`~ConfigurationSpace.edge_free`, :meth:`~ConfigurationSpace.free_prefix`. The constructor, :meth:`~ConfigurationSpace.check_endpoint` (a
 planner's start and goal) and :meth:`~ConfigurationSpace.path_length` validate theirs.
 
 :meth:`~ConfigurationSpace.distances` and :meth:`~ConfigurationSpace.embedding` are vectorised over rows in
@@ -450,8 +451,8 @@ class ConfigurationSpace:
         return d2
 
     def steer(self, q_from: np.ndarray, q_to: np.ndarray, step: float) -> np.ndarray:
-        """q_to if d(q_from, q_to) ≤ ``step``, else γ(step / d), the point of the geodesic at distance ``step``
-        from q_from (the notes' "steer with 1 unit", §6.4.5). Raw."""
+        """q_to (the same array) if d(q_from, q_to) ≤ ``step``, else γ(step / d), the point of the geodesic at
+        distance ``step`` from q_from (the notes' "steer with 1 unit", §6.4.5). Raw."""
         d = self.distance(q_from, q_to)
         if d <= step:
             return q_to
@@ -507,6 +508,8 @@ class ConfigurationSpace:
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One configuration uniform on C within the bounds, from the numpy Generator ``rng`` (not
         ``pin.randomConfiguration``, which is not seeded). Raw."""
+        if self._vector_only:
+            return self._lo_b + rng.random(self.nq) * self._span_b
         q = np.empty(self.nq)
         nb, nc, nk = self._bounded.size, self._circles.size, self._quats.size
         if nb:
