@@ -195,8 +195,8 @@ def test_path_length_is_the_sum_of_distances_and_validates(panda: robokit.Robot)
 
 
 # -- the embedding ----------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("weights", [False, True])
-def test_embedding_is_a_lower_bound_of_the_metric(weights: bool) -> None:
+@pytest.mark.parametrize("weights", [False, True, "blocks"])
+def test_embedding_is_a_lower_bound_of_the_metric(weights: bool | str) -> None:
     space = mixed_space(weights)
     A, B = pairs(space, 2000, 7)
     rng = np.random.default_rng(8)
