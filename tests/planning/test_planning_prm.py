@@ -284,3 +284,17 @@ def test_prm_plans_the_panda_around_a_box() -> None:
     for cls in (LazyPRM, VisibilityPRM):
         result = cls(space).solve(q_start, q_goal, rng=0, time_limit=30.0)
         _check_path(robot, space, result, q_start, q_goal)
+
+
+def test_lazy_and_visibility_prm_solve_the_pyroboplan_panda_problems() -> None:
+    """The benchmark's Panda scene (five obstacles, 74 pairs): valid paths at a 0.005 rad raw re-check."""
+    from robokit.planning import scenes
+
+    scene = scenes.panda_scene()
+    space = scene.space()
+    problems = scenes.problems(scene, 3, rng=0)
+    for (q_start, q_goal), seed in zip(problems, problems.seeds, strict=True):
+        for cls in (LazyPRM, VisibilityPRM):
+            result = cls(space).solve(q_start, q_goal, rng=seed, time_limit=30.0)
+            assert result.success, result.reason
+            assert colliding_segments(scene.robot, result.path, step=5e-3) == []
