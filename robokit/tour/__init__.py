@@ -47,7 +47,15 @@ class Chapter:
 
 
 def chapters(quick: bool = False) -> list[Chapter]:
-    from robokit.tour import chapter2, chapter3, chapter4, chapter5, chapter5_contacts, chapter7
+    from robokit.tour import (
+        chapter2,
+        chapter3,
+        chapter4,
+        chapter5,
+        chapter5_contacts,
+        chapter6_planning,
+        chapter7,
+    )
 
     return [
         chapter2.build(quick),
@@ -55,6 +63,7 @@ def chapters(quick: bool = False) -> list[Chapter]:
         chapter4.build(quick),
         chapter5.build(quick),
         chapter5_contacts.build(quick),
+        chapter6_planning.build(quick),
         chapter7.build(quick),
         errata_chapter(),
     ]
