@@ -178,9 +178,8 @@ class _Roadmap(Planner):
         self._rng = _generator(rng)
         self._buffer: list[np.ndarray] = []
         self.samples = 0  #: samples drawn by ``build`` and ``solve`` (free or not)
-        self.edge_checks = (
-            0  #: edges checked (the certified check of the space) by builds, solves and queries
-        )
+        #: edges checked (the certified check of the space) by builds, solves and queries
+        self.edge_checks = 0
 
     # -- the graph ----------------------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -359,6 +358,8 @@ class _Roadmap(Planner):
 
     def _solve(self, run: Run) -> PlanResult:
         """Add q_start and q_goal as nodes, grow the roadmap until they are joined (or the budget is spent)."""
+        if self.space.distance(run.q_start, run.q_goal) == 0.0:
+            return run.success([run.q_start, run.q_goal], iterations=0, nodes=len(self))
         s = self._insert(run.q_start)
         g = self._insert(run.q_goal)
         start = self.samples

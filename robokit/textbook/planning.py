@@ -661,6 +661,8 @@ def plan(
     """
     name = _validate.choice(planner, _PLANNERS, "planner")
     call = _Call(name, robot_or_space, q_start, q_goal, rng, time_limit, max_iterations, options)
+    if call.space.distance(call.qs, call.qg) == 0.0:  # already there
+        return call.result([call.qs, call.qg], "", 0, 1)
     return _RUN[name](call)
 
 

@@ -55,6 +55,15 @@ def test_every_planner_returns_a_valid_path(passage: robokit.Robot, name: str) -
     assert result.time_s > 0 and result.collision_checks > 0 and result.nodes >= 2
 
 
+@pytest.mark.parametrize("name", PLANNERS)
+def test_a_goal_equal_to_the_start_is_a_path_of_length_zero(passage: robokit.Robot, name: str) -> None:
+    result = plan(passage, START, START.copy(), planner=name, rng=0, max_iterations=50)
+    assert result.success and result.length == 0.0
+    assert len(result.path) >= 1
+    np.testing.assert_array_equal(result.path[0], START)
+    np.testing.assert_array_equal(result.path[-1], START)
+
+
 @pytest.mark.parametrize("name", ["prm", "rrt_connect"])
 def test_the_named_functions_are_plan(passage: robokit.Robot, name: str) -> None:
     a = getattr(planner_module, name)(passage, START, GOAL, rng=4, time_limit=30.0)

@@ -89,6 +89,13 @@ def test_both_layers_find_paths_on_the_same_scenes(
     assert colliding_segments(robot, theirs.path) == []  # the fast path: free at a fine raw re-check
 
 
+@pytest.mark.parametrize("name", fast.PLANNERS)
+def test_a_goal_equal_to_the_start_is_a_path_of_length_zero(passage: robokit.Robot, name: str) -> None:
+    result = textbook.plan(passage, START, START.copy(), planner=name, max_iterations=50)
+    assert result.success and result.length == 0.0
+    np.testing.assert_array_equal(result.path[-1], START)
+
+
 def test_rrt_steers_with_one_unit(rooms: robokit.Robot) -> None:
     """§6.4.5: each new node is at most one step from its parent (the last edge joins q_goal)."""
     for step in (0.1, 0.25):
