@@ -34,11 +34,11 @@ __all__ = ["METHODS", "NearestNeighbors"]
 
 #: The methods of :class:`NearestNeighbors`.
 METHODS = ("kdtree", "brute")
-#: Below this many points the KD-tree method searches by brute force only (faster there: one scipy query
-#: costs about as much as the vectorised metric on this many rows, measured on a Panda and a free-flyer).
-TREE_MIN_POINTS = 512
-#: The same threshold for a space of Euclidean coordinates only (no S¹, SO(3), SE(3), SE(2) blocks), where
-#: the metric is cheapest (a 9-D Panda: 0.03 µs a row against ~30 µs for one KD-tree query).
+#: Below this many points the KD-tree method searches by brute force only: faster there (measured: a query
+#: of a free-flyer's tree, its ball and the re-ranking cost as much as the vectorised metric on ~2000 rows).
+TREE_MIN_POINTS = 2048
+#: The same threshold for a space of Euclidean coordinates only (no S¹, SO(3), SE(3), SE(2) blocks), whose
+#: metric is cheapest (the 9-D Panda: brute force and the tree break even near 4000 points).
 TREE_MIN_POINTS_EUCLIDEAN = 4096
 #: Rebuild the tree when the points outside it exceed this fraction of those in it.
 REBUILD_FRACTION = 0.25
@@ -180,10 +180,15 @@ class NearestNeighbors:
         idx = np.concatenate([cand, newest])
         d = space.distances(self._Q[idx], q)
         r = float(np.partition(d, k - 1)[k - 1]) if idx.size > k else float(d.max())
-        # every tree point within d ≤ r is in the embedding's ball of radius r (it holds the candidates it needs)
+        # every tree point within d ≤ r is in the embedding's ball of radius r: add those not measured yet
         ball = np.asarray(self._tree.query_ball_point(e, r * (1.0 + _SLACK) + _SLACK), dtype=int)
-        idx = np.concatenate([ball, newest])
-        return _ranked(idx, space.distances(self._Q[idx], q), k)
+        seen = np.zeros(m, dtype=bool)
+        seen[cand] = True
+        extra = ball[~seen[ball]]
+        if extra.size:
+            idx = np.concatenate([idx, extra])
+            d = np.concatenate([d, space.distances(self._Q[extra], q)])
+        return _ranked(idx, d, k)
 
     def radius(self, q: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
         """(indices, distances) of the points within d ≤ r of q, sorted by distance (then index). Raw.
