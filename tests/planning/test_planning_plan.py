@@ -238,3 +238,35 @@ def test_a_planner_subclass_registers_and_runs_through_plan(passage: robokit.Rob
         register("", Straight)
     with pytest.raises(InvalidArgument):
         register("x", dict)  # type: ignore[arg-type]
+
+
+def _wheel() -> robokit.Robot:
+    """A bar on a continuous joint (S¹: q = (cos θ, sin θ)) with a pillar it must not sweep through."""
+    model = pin.Model()
+    j = model.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "spin")
+    model.appendBodyToJoint(j, pin.Inertia.FromBox(1.0, 0.6, 0.05, 0.05), pin.SE3.Identity())
+    cmodel = pin.GeometryModel()
+    bar = pin.SE3(np.eye(3), np.array([0.3, 0.0, 0.0]))
+    cmodel.addGeometryObject(pin.GeometryObject("bar", j, 0, bar, coal.Box(0.6, 0.05, 0.05)))
+    robot = robokit.Robot(model, cmodel, cmodel.copy(), name="wheel")
+    pillar = pin.SE3(np.eye(3), np.array([0.0, 0.4, 0.0]))  # at θ = π/2
+    robokit.collision.add_obstacle(robot, "pillar", coal.Box(0.1, 0.1, 0.5), pillar)
+    return robot
+
+
+@pytest.mark.parametrize("name", ["prm", "lazy_prm", "visibility_prm", "rrt_connect"])
+def test_a_continuous_joint_is_planned_on_the_circle(name: str) -> None:
+    """θ from 170° to −170°: the short way (20°) crosses ±π, and is free; from 10° to 170° the pillar at 90°
+    forces the long way round (200°, not 160°)."""
+    robot = _wheel()
+
+    def q(deg: float) -> np.ndarray:
+        return np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
+
+    short = plan(robot, q(170.0), q(-170.0), planner=name, rng=0)
+    assert short.success and short.length == pytest.approx(math.radians(20.0))
+    around = plan(robot, q(10.0), q(170.0), planner=name, rng=0, time_limit=30.0)
+    assert around.success
+    assert around.length >= math.radians(200.0) - 1e-9
+    assert colliding_segments(robot, around.path) == []
+    assert np.allclose(np.linalg.norm(around.path, axis=1), 1.0)
