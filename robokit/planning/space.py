@@ -396,7 +396,7 @@ class ConfigurationSpace:
 
     def distances(self, Q: np.ndarray, q: np.ndarray) -> np.ndarray:
         """d(Q_i, q) for the rows of Q (n, nq) and one q (nq,): (n,), vectorised (equal to :meth:`distance` to
-        rounding). Raw.
+        rounding; Q of shape (nq,) or (0,) is read as 1 or 0 rows). Raw.
 
         With uniform weights inside each SO(3) / SE(3) block, only the norms are formed (fewer numpy calls):
         for a relative rotation of angle θ (half angle h, unit quaternion with vector part v, ‖v‖ = sin h) and
@@ -405,6 +405,8 @@ class ConfigurationSpace:
 
             ‖ρ‖² = ‖Δp‖² + ((h / sin h)² − 1) (‖v‖² ‖Δp‖² − (v·Δp)²) / sin² h.
         """
+        if Q.ndim != 2:  # one configuration (nq,), or an empty list of them
+            Q = Q.reshape(-1, self.nq)
         if self._norm_route:
             return np.sqrt(self._squared_norms(Q, q))
         V = self.tangents(Q, q)

@@ -149,6 +149,8 @@ def test_metric_is_symmetric_and_zero_on_the_diagonal() -> None:
     d_ba = np.array([space.distance(b, a) for a, b in zip(A, B, strict=True)])
     np.testing.assert_allclose(d_ab, d_ba, rtol=1e-10, atol=1e-12)
     assert np.all(space.distances(A, A[3])[3:4] <= 1e-12)
+    assert space.distances(np.array([]), A[0]).shape == (0,)
+    assert space.distances(A[1], A[0]) == pytest.approx([space.distance(A[1], A[0])], rel=1e-12)
 
 
 def test_continuous_joint_goes_the_short_way_round() -> None:
