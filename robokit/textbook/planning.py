@@ -210,7 +210,12 @@ class _Space:
                 pair = self.cmodel.collisionPairs[k]
                 geoms = [self.cmodel.geometryObjects[pair.first], self.cmodel.geometryObjects[pair.second]]
                 names = (geoms[0].name, geoms[1].name)
-                links = tuple(self.model.frames[g.parentFrame].name for g in geoms)
+                links = tuple(  # the body frame carrying it, else its joint ("universe" for the world)
+                    self.model.frames[g.parentFrame].name
+                    if g.parentFrame > 0 or g.parentJoint == 0
+                    else self.model.names[g.parentJoint]
+                    for g in geoms
+                )
                 raise ConfigurationInCollision(
                     f"{name} is in collision: {names[0]!r} on {links[0]!r} and {names[1]!r} on {links[1]!r}",
                     pair=names,
