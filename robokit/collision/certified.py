@@ -71,7 +71,7 @@ import math
 import weakref
 from collections import OrderedDict, deque
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import coal
 import numpy as np
@@ -83,9 +83,7 @@ from robokit.collision.obstacles import _obstacle_ids
 from robokit.collision.pairs import link_name
 from robokit.collision.shapes import BOX_CORNERS
 from robokit.errors import InvalidArgument, UnsupportedJoint
-
-if TYPE_CHECKING:
-    from robokit.robot import Robot
+from robokit.robot import Robot
 
 __all__ = [
     "DEFAULT_FLOOR",
@@ -191,9 +189,11 @@ def _support_points(shape: Any) -> tuple[np.ndarray, float]:
         return np.array(shape.points(), dtype=float), 0.0
     if isinstance(shape, coal.BVHModelBase):
         return np.array(shape.vertices(), dtype=float), 0.0
-    shape.computeLocalAABB()  # anything else: its local bounding box (infinite for half-spaces and planes)
+    if isinstance(shape, (coal.Halfspace, coal.Plane)):
+        return np.zeros((1, 3)), math.inf
+    shape.computeLocalAABB()  # anything else: its local bounding box (±DBL_MAX when unbounded)
     lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+    if not (np.all(np.abs(lo) < 1e10) and np.all(np.abs(hi) < 1e10)):
         return np.zeros((1, 3)), math.inf
     centre, half = (lo + hi) / 2.0, (hi - lo) / 2.0
     return centre + BOX_CORNERS * half, 0.0
@@ -483,9 +483,10 @@ class _Engine:
                     f"to the other geometry of pair ({geoms[a].name!r}, {geoms[b].name!r}): no motion bound "
                     f"exists; use a bounded shape or deactivate the pair"
                 )
-        # geometries on a moving joint whose placement may be edited (obstacles attached to links)
-        attached = [g for g in _obstacle_ids(robot) if geoms[g].parentJoint != 0]
-        self.attached = [(g, np.array(geoms[g].placement.homogeneous)) for g in attached]
+        # the obstacles' placements (set_obstacle_placement moves them): a change clears the endpoint cache, and
+        # rebuilds the bounds for an obstacle attached to a link
+        self.watched = [(g, geoms[g].parentJoint != 0) for g in sorted(_obstacle_ids(robot))]
+        self.placements = self._placements()
         self.cache: OrderedDict[bytes, tuple[list[float], int]] = OrderedDict()
         self.margin_written = 0.0
         self.names = [(geoms[a].name, geoms[b].name) for a, b in pairs]
@@ -493,7 +494,13 @@ class _Engine:
         self.queries = 0
         self.samples = 0
 
+    def _placements(self) -> list[bytes]:
+        geoms = self.cmodel.geometryObjects
+        return [geoms[g].placement.homogeneous.tobytes() for g, _ in self.watched]
+
     def stale(self, robot: Robot) -> bool:
+        """Whether the engine no longer matches the robot (rebuild it); clears the endpoint cache when an
+        obstacle moved."""
         cmodel = robot.collision_model
         if (
             cmodel is not self.cmodel
@@ -502,8 +509,19 @@ class _Engine:
             or robot.collision_data is not self.source_cdata
         ):
             return True
-        geoms = cmodel.geometryObjects
-        return any(not np.array_equal(geoms[g].placement.homogeneous, M) for g, M in self.attached)
+        if not self.watched:
+            return False
+        now = self._placements()
+        if now == self.placements:
+            return False
+        if any(
+            attached and a != b
+            for (_, attached), a, b in zip(self.watched, now, self.placements, strict=True)
+        ):
+            return True
+        self.cache.clear()
+        self.placements = now
+        return False
 
     # -- distances at one configuration --------------------------------------------------------------------
     def evaluate(self, q: np.ndarray, pairs: list[int], d: Any, margin: float, tol: float, stop: bool) -> int:
@@ -691,7 +709,8 @@ def motion_bounds(robot: Robot) -> MotionBounds:
         UnsupportedJoint: a joint type without a motion bound (composite, mimic, ellipsoid joints).
         InvalidArgument: an unbounded geometry (half-space, plane) that moves with the robot in an active pair.
     """
-    _validate.configuration(robot, robot.q0)  # a Robot (raises InvalidArgument otherwise)
+    if not isinstance(robot, Robot):
+        raise InvalidArgument(f"motion_bounds: expected a Robot, received {type(robot).__name__}")
     return _engine(robot).bounds
 
 
