@@ -11,8 +11,8 @@ returned path is collision-free along every geodesic segment between consecutive
   (the tree then steers towards it), a node within ``step`` of q_goal tries the edge to q_goal.
 - :class:`RRTConnect` [Kuffner, LaValle 2000]: a tree at each end; each iteration *extends* one tree by one step
   towards a random q_dir and *connects* the other greedily towards the new node (it keeps stepping while the
-  edge is free: here one edge check of the whole segment, since the steps lie on one geodesic), then the trees
-  swap roles. The default planner of :func:`robokit.planning.plan`.
+  steps are free), then the trees swap roles; optionally the straight edge q_start → q_goal is tried first.
+  The default planner of :func:`robokit.planning.plan`.
 - :class:`RRTStar` [Karaman, Frazzoli 2011]: RRT whose new node takes, among the nodes within
   r_n = min(γ (log n / n)^{1/d}, step) (d = nv), the parent of least cost-to-come, and then *rewires* those
   nodes through itself when that shortens their path; the cost of the path to q_goal decreases as the tree
@@ -53,6 +53,8 @@ __all__ = [
 DEFAULT_STEP = 1.0
 
 _NEIGHBOR_METHODS = METHODS
+#: The greedy CONNECT's ways of checking its steps (:class:`RRTConnectOptions`).
+CONNECT_MODES = ("steps", "prefix")
 
 
 def _step(value: Any, name: str) -> float:
@@ -98,16 +100,25 @@ class RRTConnectOptions:
         step: the extension step (§6.4.5's unit), in the space's metric (> 0); the greedy connection also
             leaves a node every ``step`` along the free part of its segment.
         direct: first try the straight edge q_start → q_goal (one edge check; the answer when it is free).
+        connect: how the greedy CONNECT checks its steps: ``"steps"`` (Kuffner and LaValle's repeated EXTEND,
+            one ``is_free`` per step of length ``step``, stopping at the first step that is not free) or
+            ``"prefix"`` (one ``free_prefix`` query on the whole segment, nodes every ``step`` along the free
+            part: the same nodes, but the boundary of the free part is located to the edge check's
+            resolution, which costs more distance queries than failing one step).
         neighbors: ``"kdtree"`` or ``"brute"``.
     """
 
     step: float = DEFAULT_STEP
     direct: bool = True
+    connect: str = "steps"
     neighbors: str = "kdtree"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "step", _step(self.step, "RRTConnectOptions.step"))
         object.__setattr__(self, "direct", _validate.flag(self.direct, "RRTConnectOptions.direct"))
+        object.__setattr__(
+            self, "connect", _validate.choice(self.connect, CONNECT_MODES, "RRTConnectOptions.connect")
+        )
         object.__setattr__(
             self, "neighbors", _validate.choice(self.neighbors, _NEIGHBOR_METHODS, "neighbors")
         )
@@ -230,10 +241,12 @@ class RRTConnect(Planner, name="rrt_connect", options=RRTConnectOptions):
     """RRT-Connect [Kuffner, LaValle 2000]: two trees, extend one towards a sample, connect the other greedily.
 
     The greedy CONNECT repeats EXTEND towards the same target q_new while the steps are free; the steps lie on
-    the geodesic from the other tree's nearest node q_b to q_new, so this is one edge query on the whole
-    segment: ``free_prefix(q_b, q_new)`` (the largest t with γ([0, t]) certified free) when the edge check
-    offers it, else one ``is_free`` per step. Nodes are left every ``step`` along the free part (what the
-    repeated EXTEND would have added); t = 1 joins the trees.
+    the geodesic from the other tree's nearest node q_b to q_new. ``connect="steps"`` (default) checks them one
+    by one (``is_free`` per step, the first step not free ends it: a certified check fails fast, the midpoint
+    first); ``connect="prefix"`` asks ``free_prefix(q_b, q_new)`` once (the largest t with γ([0, t]) certified
+    free) and leaves a node every ``step`` along the free part. Both add the same nodes; on the Panda scene
+    the steps cost fewer distance queries (locating the end of the free part precisely is what costs).
+    Reaching q_new joins the trees.
     """
 
     def _solve(self, run: Run) -> PlanResult:
@@ -244,7 +257,7 @@ class RRTConnect(Planner, name="rrt_connect", options=RRTConnectOptions):
         sample, steer, distance, interpolate = space.sample, space.steer, space.distance, space.interpolate
         edges = space.edges
         is_free = edges.is_free
-        free_prefix = getattr(edges, "free_prefix", None)
+        free_prefix = edges.free_prefix if opts.connect == "prefix" else None
         if distance(qs, qg) == 0.0:
             return run.success([qs, qg], iterations=0, nodes=2)
         if opts.direct and is_free(qs, qg):

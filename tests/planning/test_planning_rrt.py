@@ -188,6 +188,18 @@ def test_planar_joint_body_around_a_box() -> None:
         assert np.allclose(np.hypot(result.path[:, 2], result.path[:, 3]), 1.0)
 
 
+@pytest.mark.parametrize("connect", ["steps", "prefix"])
+def test_rrt_connect_modes(connect: str) -> None:
+    robot = wall_world(gap=0.15)
+    space = ConfigurationSpace(robot)
+    for seed in range(3):
+        result = RRTConnect(space, RRTConnectOptions(step=0.25, connect=connect)).solve(START, GOAL, rng=seed)
+        _check_path(robot, result, START, GOAL, space)
+        # every edge is one EXTEND or CONNECT step: at most ``step`` long
+        gaps = np.linalg.norm(np.diff(result.path, axis=0), axis=1)
+        assert np.all(gaps <= 0.25 + 1e-9)
+
+
 def test_rrt_connect_on_the_panda_scene() -> None:
     robot = panda_world()
     space = ConfigurationSpace(robot)
@@ -213,6 +225,8 @@ def test_bad_options_and_endpoints() -> None:
             options(goal_bias=-0.1)
     with pytest.raises(InvalidArgument):
         RRTConnectOptions(direct=1)  # type: ignore[arg-type]
+    with pytest.raises(InvalidArgument, match="steps"):
+        RRTConnectOptions(connect="bisect")
     with pytest.raises(InvalidArgument):
         RRTStarOptions(gamma=-1.0)
     with pytest.raises(InvalidArgument):
