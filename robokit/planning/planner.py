@@ -48,7 +48,9 @@ from robokit.results import PlanResult
 from robokit.robot import Robot
 
 __all__ = [
+    "ITERATION_LIMIT",
     "PLANNERS",
+    "TIME_LIMIT",
     "Planner",
     "Run",
     "as_space",
