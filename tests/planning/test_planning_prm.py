@@ -3,6 +3,7 @@ queried many times, the connection rules, lazy checking, and Visibility-PRM's no
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import coal
@@ -197,6 +198,16 @@ def test_roadmap_edges_are_free_and_join_near_nodes(rooms: robokit.Robot) -> Non
     assert len(edges) <= 6 * len(nodes)
     for i, j in edges[::5]:
         assert colliding_segments(rooms, np.array([nodes[i], nodes[j]])) == []
+
+
+def test_the_kdtree_and_brute_force_build_the_same_roadmap(rooms: robokit.Robot) -> None:
+    """Both neighbour structures are exact: the same samples give the same edges, and the same path."""
+    for options in (PRMOptions(), PRMOptions(connection="radius", radius=0.2)):
+        kd = PRM(rooms, options).build(150)
+        brute = PRM(rooms, dataclasses.replace(options, neighbors="brute")).build(150)
+        np.testing.assert_array_equal(kd.nodes, brute.nodes)
+        np.testing.assert_array_equal(kd.edges, brute.edges)
+        np.testing.assert_array_equal(kd.query(START, GOAL).path, brute.query(START, GOAL).path)
 
 
 def test_radius_connection_joins_only_nodes_within_the_radius(rooms: robokit.Robot) -> None:
