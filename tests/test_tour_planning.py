@@ -86,7 +86,7 @@ def test_images_are_pngs(chapter: Chapter) -> None:
     assert {"ch6_cspace_torus", "ch6_samplers", "ch6_c_obstacles", "ch6_no_path", "ch6_cells"} <= names
     for image in chapter.images:
         with PILImage.open(io.BytesIO(image.png)) as png:
-            assert png.format == "PNG" and png.size[0] >= 500 and png.size[1] >= 300
+            assert png.format == "PNG" and png.size[0] >= 600 and png.size[1] >= 400  # as test_tour's
     assert {s.name for s in chapter.scenes} == {"ch6_roadmaps", "ch6_panda_rrt_connect"}
 
 

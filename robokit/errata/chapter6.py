@@ -3,7 +3,8 @@
 
 Each printed claim of §6.1 (configuration spaces), §6.3 (combinatorial planning) and §6.4 (sampling-based
 planning) is measured here on the model or the geometry it speaks of: Pinocchio's Lie groups (``SO2``,
-``pin.interpolate`` and ``pin.difference`` on Talos and the Panda), closed-form planar geometry in numpy,
+``pin.interpolate`` and ``pin.difference`` on Talos and the Panda), Coal's signed distances (the boundary of a
+translating disc's C-obstacle), closed-form planar geometry in numpy,
 ``scipy.spatial`` (``cKDTree`` for nearest neighbours, ``Voronoi`` and ``ConvexHull`` for the cells of a tree)
 and ``scipy.ndimage`` (a grid's connected components). The planners measured are small ones written in this
 module (a PRM's candidate edges in the plane, RRT's nearest-node rule), so that an erratum measures the notes'
@@ -34,6 +35,7 @@ import functools
 import itertools
 import math
 
+import coal
 import numpy as np
 import pinocchio as pin
 from scipy import ndimage
@@ -43,6 +45,7 @@ from robokit.errata import Erratum, max_error
 
 __all__ = [
     "ERRATA",
+    "c_obstacle_boundary",
     "candidate_edges",
     "comb_polygon",
     "comb_witnesses_disjoint",
@@ -283,6 +286,67 @@ def _check_sweep_list(rng: np.random.Generator) -> tuple[float, float]:
         ratios["tree"].append(tree_work / (n * math.log2(n)))
     # O(n log n) means work / (n log n) stays bounded: its growth from n = 200 to 1600
     return ratios["array"][1] / ratios["array"][0] - 1.0, abs(ratios["tree"][1] / ratios["tree"][0] - 1.0)
+
+
+def _prism_distance(shape: coal.CollisionGeometry, t: np.ndarray, obstacle: coal.CollisionGeometry) -> float:
+    """Coal's signed distance [m] between ``shape`` translated to (t, 0) and ``obstacle`` at the origin."""
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    T = coal.Transform3s(np.eye(3), np.array([t[0], t[1], 0.0]))
+    return float(coal.distance(shape, T, obstacle, coal.Transform3s(), req, coal.DistanceResult()))
+
+
+def c_obstacle_boundary(
+    robot: coal.CollisionGeometry, obstacle: coal.CollisionGeometry, angles: np.ndarray, reach: float = 3.0
+) -> np.ndarray:
+    """Points (k, 2) of the boundary of the C-obstacle of a translating ``robot`` (a prism over its planar
+    shape) around ``obstacle`` (centred at the origin), one along each ray from the origin at ``angles``:
+    where Coal's signed distance changes sign, by bisection to 1e-11 m."""
+    out = np.empty((len(angles), 2))
+    for k, a in enumerate(angles):
+        u = np.array([math.cos(a), math.sin(a)])
+        lo, hi = 0.0, reach  # in collision at the centre, free at the reach
+        while hi - lo > 1e-11:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _prism_distance(robot, mid * u, obstacle) < 0.0 else (lo, mid)
+        out[k] = 0.5 * (lo + hi) * u
+    return out
+
+
+def _curved_fraction(
+    robot: coal.CollisionGeometry, obstacle: coal.CollisionGeometry, angles: np.ndarray
+) -> float:
+    """The fraction of the rays at ``angles`` at which the C-obstacle's boundary is curved: the middle of three
+    boundary points 1e-3 rad apart lies off the chord of the other two by more than 1e-8 m (a straight edge
+    gives 0)."""
+    curved = 0
+    for a in angles:
+        p1, p2, p3 = c_obstacle_boundary(robot, obstacle, np.array([a - 1e-3, a, a + 1e-3]))
+        chord = p3 - p1
+        off = abs(chord[0] * (p2[1] - p1[1]) - chord[1] * (p2[0] - p1[0])) / float(np.linalg.norm(chord))
+        curved += off > 1e-8
+    return curved / len(angles)
+
+
+def _check_disc_robot(rng: np.random.Generator) -> tuple[float, float]:
+    printed, corrected = [], []
+    for _ in range(2):
+        a, b = rng.uniform(0.3, 0.8, 2)
+        obstacle = coal.Box(2 * a, 2 * b, 1.0)  # an axis-aligned rectangle (a prism), centred at the origin
+        r = rng.uniform(0.1, 0.3)
+        phi = rng.uniform(
+            0.1, 0.5 * math.pi - 0.1, 20
+        )  # rays aimed at the C-obstacle's corner (a, b) + r u(φ)
+        rays = np.arctan2(b + r * np.sin(phi), a + r * np.cos(phi))
+        printed.append(_curved_fraction(coal.Cylinder(r, 1.0), obstacle, rays))  # a disc robot
+        sx, sy = rng.uniform(
+            0.1, 0.3, 2
+        )  # a rectangular robot: its C-obstacle is the rectangle (a + sx, b + sy)
+        P = c_obstacle_boundary(coal.Box(2 * sx, 2 * sy, 1.0), obstacle, rng.uniform(0.0, 2.0 * math.pi, 20))
+        corrected.append(
+            float(np.max(np.abs(np.maximum(np.abs(P[:, 0]) - a - sx, np.abs(P[:, 1]) - b - sy))))
+        )
+    return float(np.min(printed)), max_error(corrected)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -654,6 +718,43 @@ ERRATA: tuple[Erratum, ...] = (
         hypothesis=(
             "the 'sorted list of edges' is a balanced binary search tree (or any ordered structure with "
             "logarithmic insertion, deletion and neighbour search), not an array"
+        ),
+    ),
+    Erratum(
+        section="6.3.2",
+        title="a disc robot's C-obstacles have circular arcs: C_free is not piecewise linear",
+        printed=(
+            "In the following, we will assume that 𝒞_free is piecewise linear, that is, it is the union of a "
+            "finite number of polytopes. The robot can be either a point, a polygonal, or even a disc, which "
+            "has the ability to move without rotation (that is, it can be translated)."
+        ),
+        corrected=(
+            "for a point or a polygonal robot translating among polygons, 𝒞_obs = ∪ K_o ⊕ (−K_r) is a union "
+            "of polygons and 𝒞_free is piecewise linear; a disc of radius r gives K_o ⊕ D_r, whose boundary has "
+            "a circular arc of radius r at every convex corner of K_o: replace the disc by a circumscribed "
+            "polygon (conservative) or use algorithms for arcs"
+        ),
+        explanation=(
+            "The two sentences do not hold together for a disc: the translations t at which a disc touches a "
+            "rectangle are the points at distance r from it, whose boundary is straight along the sides and "
+            "round at the corners. No finite union of polytopes is that set; the decomposition and visibility "
+            "algorithms of the section need their edges straight."
+        ),
+        metric=(
+            "2 random rectangles (half sides U(0.3, 0.8) [m]); boundary points of the C-obstacle found along "
+            "rays by bisection on Coal's signed distance (prisms); printed: the smallest fraction, over the 2, "
+            "of 20 rays aimed at a corner at which the boundary of a disc's C-obstacle (radius U(0.1, 0.3) m) "
+            "is curved (the middle of 3 points 1e-3 rad apart off their chord by > 1e-8 m); corrected: for a "
+            "rectangular robot (half sides U(0.1, 0.3) m), the largest distance [m] of 20 boundary points from "
+            "the rectangle K_o ⊕ (−K_r)"
+        ),
+        check=_check_disc_robot,
+        threshold=0.5,
+        tolerance=1e-5,
+        kind="remark",
+        hypothesis=(
+            "the robot is a point or a polygon (then every C-obstacle K_o ⊕ (−K_r) is a polygon); a disc is "
+            "replaced by a polygon that contains it, or the algorithms handle circular arcs"
         ),
     ),
     Erratum(

@@ -65,9 +65,9 @@ def _figure(size: tuple[float, float]) -> tuple[Figure, Any]:
     return fig, fig.subplots()
 
 
-def _png(fig: Figure) -> bytes:
+def _png(fig: Figure, dpi: float | None = None) -> bytes:
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
+    fig.savefig(buffer, format="png", dpi=dpi)
     return buffer.getvalue()
 
 
@@ -241,8 +241,8 @@ def _samplers(quick: bool) -> tuple[list[str], list[Image]]:
         f"(b) Samplers (§6.4.2) on {scene.description}, {n} draws each (rows returned / median clearance of the "
         f"free ones): {cells}. Gaussian, bridge test and OBPRM concentrate near C_obs.",
     ]
-    fig = sampling.sampler_figure(space, samples)
-    return lines, [Image("ch6_samplers", "six samplers on a 2-D scene (Figure 6.7)", _png(fig))]
+    fig = sampling.sampler_figure(space, samples)  # one row of panels 3.4 in high: 130 dpi for ≥ 400 pixels
+    return lines, [Image("ch6_samplers", "six samplers on a 2-D scene (Figure 6.7)", _png(fig, dpi=130))]
 
 
 # -- (c) combinatorial planning in the plane -------------------------------------------------------------------

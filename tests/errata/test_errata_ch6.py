@@ -59,9 +59,13 @@ def test_each_check_is_deterministic_for_a_seed(erratum: errata.Erratum) -> None
 
 
 def test_errors_come_out_of_the_data() -> None:
+    # the disc's: every ray aimed at a corner meets an arc, whatever the inputs (the fraction is 1)
     for e in ch6.ERRATA:
-        printed = {e.check(np.random.default_rng(seed))[0] for seed in range(3)}
-        assert len(printed) > 1, e.title
+        runs = [e.check(np.random.default_rng(seed)) for seed in range(3)]
+        if "disc" in e.title:
+            assert {p for p, _ in runs} == {1.0} and len({c for _, c in runs}) > 1
+            continue
+        assert len({p for p, _ in runs}) > 1, e.title
 
 
 def test_reading_based_notes_are_marked() -> None:
@@ -167,6 +171,24 @@ def test_sweep_with_a_tree_is_n_log_n_and_a_list_is_too_when_few_edges_are_activ
     lefts = np.arange(100.0)
     array_work, tree_work = ch6.sweep_work(lefts, lefts + 0.5, rng.uniform(size=100))
     assert array_work <= tree_work == 200  # nothing moved: at most a comparison per event
+
+
+def test_a_disc_c_obstacle_is_the_rectangle_grown_by_r(rng: np.random.Generator) -> None:
+    """The boundary points found by bisection on Coal's signed distance lie at distance r from the rectangle:
+    straight along its sides, on arcs of radius r at its corners."""
+    import coal
+
+    a, b, r = 0.5, 0.3, 0.2
+    P = ch6.c_obstacle_boundary(
+        coal.Cylinder(r, 1.0), coal.Box(2 * a, 2 * b, 1.0), rng.uniform(0, 2 * np.pi, 40)
+    )
+    d = np.hypot(np.maximum(np.abs(P[:, 0]) - a, 0.0), np.maximum(np.abs(P[:, 1]) - b, 0.0))
+    np.testing.assert_allclose(d, r, atol=1e-6)
+    corner = (np.abs(P[:, 0]) > a) & (np.abs(P[:, 1]) > b)
+    side = ~corner
+    assert np.all(
+        np.isclose(np.abs(P[side, 0]), a + r, atol=1e-6) | np.isclose(np.abs(P[side, 1]), b + r, atol=1e-6)
+    )
 
 
 def test_growth_exponent() -> None:
