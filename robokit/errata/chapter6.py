@@ -34,6 +34,7 @@ import bisect
 import functools
 import itertools
 import math
+from collections.abc import Callable
 
 import coal
 import numpy as np
@@ -45,6 +46,7 @@ from robokit.errata import Erratum, max_error
 
 __all__ = [
     "ERRATA",
+    "ONE_DOF_JOINTS",
     "c_obstacle_boundary",
     "candidate_edges",
     "comb_polygon",
@@ -52,6 +54,7 @@ __all__ = [
     "fisk_guards",
     "grid_planner_succeeds",
     "growth_exponent",
+    "joint_placement",
     "numerical_dimensions",
     "printed_square_distance",
     "rrt_extension_counts",
@@ -76,6 +79,46 @@ def numerical_dimensions(model: pin.Model) -> list[tuple[str, int, int]]:
     dimension of the manifold".
     """
     return [(joint.shortname(), joint.nq, joint.nv) for joint in model.joints[1:]]
+
+
+def joint_placement(joint: pin.JointModel, v: np.ndarray) -> pin.SE3:
+    """§6.1.2's map of a joint into SE(3): the placement of a joint of kind ``joint`` (alone on a model, at the
+    origin) at the configuration neutral ⊕ v, ``v`` in its tangent space (nv,), by ``pin.forwardKinematics``."""
+    model = pin.Model()
+    model.addJoint(0, joint, pin.SE3.Identity(), "joint")
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.integrate(model, pin.neutral(model), np.asarray(v, dtype=float)))
+    return data.oMi[1].copy()
+
+
+#: The one-DoF joints compared by §6.1.2's erratum, with their placement at the angle or length x in closed form.
+ONE_DOF_JOINTS: tuple[tuple[str, Callable[[], pin.JointModel], Callable[[float], pin.SE3]], ...] = (
+    ("revolute z", pin.JointModelRZ, lambda x: pin.SE3(pin.exp3(np.array([0.0, 0.0, x])), np.zeros(3))),
+    ("revolute x", pin.JointModelRX, lambda x: pin.SE3(pin.exp3(np.array([x, 0.0, 0.0])), np.zeros(3))),
+    ("prismatic z", pin.JointModelPZ, lambda x: pin.SE3(np.eye(3), np.array([0.0, 0.0, x]))),
+    ("continuous z", pin.JointModelRUBZ, lambda x: pin.SE3(pin.exp3(np.array([0.0, 0.0, x])), np.zeros(3))),
+)
+
+
+def _check_joint_maps(rng: np.random.Generator) -> tuple[float, float]:
+    xs = rng.uniform(-2.0, 2.0, 20)
+    placements = {
+        name: [joint_placement(make(), np.array([x])) for x in xs] for name, make, _ in ONE_DOF_JOINTS
+    }
+    differ = []
+    for a, b in itertools.combinations(("revolute z", "revolute x", "prismatic z"), 2):
+        differ.append(
+            max(
+                float(np.linalg.norm(pin.log6(Ma.inverse() * Mb)))
+                for Ma, Mb in zip(placements[a], placements[b], strict=True)
+            )
+        )
+    closed_form = [
+        float(np.linalg.norm(pin.log6(M.inverse() * form(x))))
+        for name, _, form in ONE_DOF_JOINTS
+        for M, x in zip(placements[name], xs, strict=True)
+    ]
+    return min(differ), max_error(closed_form)
 
 
 _TORUS = pin.liegroups.SO2() * pin.liegroups.SO2()
@@ -575,6 +618,41 @@ def _check_unit_step(rng: np.random.Generator) -> tuple[float, float]:
 # ---------------------------------------------------------------------------------------------------------
 
 ERRATA: tuple[Erratum, ...] = (
+    Erratum(
+        section="6.1.2",
+        title="joints of one dimension differ by their map into SE(3), not only by the dimension",
+        printed=(
+            "Formally, a joint is a mapping from a manifold of dimension 1 ≤ p ≤ 6 into the solid placement "
+            "SE(3). The difference between the joints is the dimension of the manifold, which can also be seen "
+            "as the number of degrees of freedom of the joint."
+        ),
+        corrected=(
+            "a joint is its manifold 𝒬 (dimension p = nv, its topology: an interval, S¹, SO(3), ...) and its "
+            "map 𝒬 → SE(3): a revolute and a prismatic joint (p = 1 both) move the child differently, two "
+            "revolute joints about different axes too, and a continuous joint (S¹) differs from a bounded "
+            "revolute one (an interval) by its manifold, not its dimension"
+        ),
+        explanation=(
+            "The dimension is one difference between joints, not the only one: the revolute and prismatic "
+            "joints, both of dimension 1, map the same coordinate to a rotation or to a translation. What "
+            "tells joints of the same dimension apart is the map (Pinocchio's joint models: RX, RY, RZ, PX, "
+            "..., the continuous RUBZ)."
+        ),
+        metric=(
+            "placements by pin.forwardKinematics of one-joint models at 20 random coordinates x ∈ [−2, 2]; "
+            "printed: the smallest, over the pairs of revolute z, revolute x and prismatic z (all of dimension "
+            "1), of the largest ‖log₆(M_a⁻¹ M_b)‖ (0 if joints of one dimension were alike); corrected: the "
+            "largest ‖log₆‖ between each joint's placement and its map in closed form (exp3(x axis), x axis)"
+        ),
+        check=_check_joint_maps,
+        threshold=0.1,
+        tolerance=1e-12,
+        kind="remark",
+        hypothesis=(
+            "'the difference' as one difference among others: two joints of one dimension still differ by "
+            "their map into SE(3) (axis, rotation or translation) and by their manifold's topology"
+        ),
+    ),
     Erratum(
         section="6.1.3",
         title="the double pendulum's [0, 2π] × [0, 2π] is the torus only with its opposite edges identified",

@@ -91,6 +91,9 @@ def test_quotes_are_in_the_notes() -> None:
         "collision checking time.",
         "it statistically explores in the *biggest Voronoï cell* of the tree.",
         "3. Steer with 1 unit towards q_{dir}",
+        "The difference between the joints is the dimension of the manifold, which can also be seen as the "
+        "number of degrees of freedom of the joint.",
+        "The robot can be either a point, a polygonal, or even a disc,",
         "The *Probabilistic Roadmap* (PRM) algorithm was introduced in 1994.",
         "the Visibility-PRM algorithm, introduced by Laumond in 2000",
         "guards are always sufficient and sometimes necessary",
@@ -126,6 +129,24 @@ def test_talos_revolute_joints_all_have_limits_some_wider_than_pi() -> None:
     fingers = [j.idx_q for j in panda.model.joints[1:] if j.shortname().startswith("JointModelP")]
     assert len(fingers) == 2
     assert np.all(panda.model.upperPositionLimit[fingers] - panda.model.lowerPositionLimit[fingers] < 0.1)
+
+
+def test_joint_maps_of_one_dimension_differ() -> None:
+    """§6.1.2: "a mapping from a manifold of dimension 1 ≤ p ≤ 6 into SE(3)" (right: every joint of the
+    models has 1 ≤ nv ≤ 6); revolute and prismatic joints share p = 1 and differ by their map."""
+    for name in ("talos", "panda", "solo12"):
+        assert all(1 <= nv <= 6 for _, _, nv in ch6.numerical_dimensions(robokit.load(name).model))
+    v = np.array([0.7])
+    revolute = ch6.joint_placement(pin.JointModelRZ(), v)
+    prismatic = ch6.joint_placement(pin.JointModelPZ(), v)
+    np.testing.assert_allclose(revolute.translation, 0.0, atol=1e-15)
+    np.testing.assert_allclose(prismatic.translation, [0.0, 0.0, 0.7], atol=1e-15)
+    continuous = ch6.joint_placement(pin.JointModelRUBZ(), v)  # same map as RZ, another manifold (S¹)
+    np.testing.assert_allclose(continuous.homogeneous, revolute.homogeneous, atol=1e-15)
+    free = ch6.joint_placement(pin.JointModelFreeFlyer(), np.arange(6) * 0.1)
+    np.testing.assert_allclose(
+        free.homogeneous, pin.exp6(pin.Motion(np.arange(6) * 0.1)).homogeneous, atol=1e-12
+    )
 
 
 def test_numerical_dimension_of_a_quaternion_is_4_for_3() -> None:
