@@ -408,14 +408,20 @@ def _build_bounds(robot: Robot) -> MotionBounds:
 
 
 class _Sample:
-    """A configuration γ(t) with the distances d[k] computed there (inf where not computed)."""
+    """A configuration γ(t) with the distances d[k] computed there (inf where not computed). At an endpoint,
+    ``inferred`` holds the pairs whose d[k] is only the lower bound d_other − B_k carried over from the other
+    endpoint (computed when a test needs it); ``key`` is its cache key."""
 
-    __slots__ = ("d", "q", "t")
+    __slots__ = ("d", "inferred", "key", "q", "t")
 
-    def __init__(self, t: float, q: np.ndarray, d: Any) -> None:
+    def __init__(
+        self, t: float, q: np.ndarray, d: Any, inferred: set[int] | None = None, key: Any = None
+    ) -> None:
         self.t = t
         self.q = q
         self.d = d
+        self.inferred = inferred
+        self.key = key
 
 
 class _Outcome:
@@ -486,8 +492,10 @@ class _Engine:
         # the obstacles' placements (set_obstacle_placement moves them): a change clears the endpoint cache, and
         # rebuilds the bounds for an obstacle attached to a link
         self.watched = [(g, geoms[g].parentJoint != 0) for g in sorted(_obstacle_ids(robot))]
+        self.watched_objects = [geoms[g] for g, _ in self.watched]  # references into cmodel
         self.placements = self._placements()
-        self.cache: OrderedDict[bytes, tuple[list[float], int]] = OrderedDict()
+        #: endpoint distances by (margin, bytes of q): (d, inferred pairs, closest computed pair)
+        self.cache: OrderedDict[tuple[float, bytes], tuple[list[float], set[int], int]] = OrderedDict()
         self.margin_written = 0.0
         self.names = [(geoms[a].name, geoms[b].name) for a, b in pairs]
         self.links = [(link_name(robot, a), link_name(robot, b)) for a, b in pairs]
@@ -495,8 +503,7 @@ class _Engine:
         self.samples = 0
 
     def _placements(self) -> list[bytes]:
-        geoms = self.cmodel.geometryObjects
-        return [geoms[g].placement.homogeneous.tobytes() for g, _ in self.watched]
+        return [go.placement.homogeneous.tobytes() for go in self.watched_objects]
 
     def stale(self, robot: Robot) -> bool:
         """Whether the engine no longer matches the robot (rebuild it); clears the endpoint cache when an
@@ -567,31 +574,136 @@ class _Engine:
         self.queries += n
         return hit
 
-    def endpoint(self, q: np.ndarray, margin: float, tol: float) -> tuple[list[float], int]:
-        """Distances of every active pair at q (cached by the bytes of q) and a colliding pair (or −1)."""
-        key = q.tobytes()
+    def _store(self, key: Any, entry: tuple[list[float], set[int], int]) -> None:
         cache = self.cache
-        entry = cache.get(key)
-        if entry is not None:
-            cache.move_to_end(key)
-            d, closest = entry
-            if closest >= 0 and d[closest] <= margin:
-                return d, next(k for k in self.active_list if d[k] <= margin)
-            return d, -1
-        d = [math.inf] * self.npairs
-        hit = self.evaluate(q, self.active_list, d, margin, tol, False)
-        closest = min(self.active_list, key=d.__getitem__) if self.active_list else -1
-        cache[key] = (d, closest)
+        cache[key] = entry
         if len(cache) > CACHE_SIZE:
             cache.popitem(last=False)
-        return d, hit
+
+    def _lookup(self, key: Any, margin: float) -> tuple[list[float], set[int], int] | None:
+        entry = self.cache.get(key)
+        if entry is not None:
+            self.cache.move_to_end(key)
+        return entry
+
+    def endpoint(self, q: np.ndarray, margin: float, tol: float) -> tuple[_Sample, int]:
+        """Every active pair's distance at q (cached), and a colliding pair (or −1)."""
+        key = (margin, q.tobytes())
+        entry = self._lookup(key, margin)
+        if entry is None:
+            d = [math.inf] * self.npairs
+            hit = self.evaluate(q, self.active_list, d, margin, tol, False)
+            closest = min(self.active_list, key=d.__getitem__) if self.active_list else -1
+            entry = (d, set(), closest)
+            self._store(key, entry)
+        d, inferred, closest = entry
+        hit = closest if closest >= 0 and d[closest] <= margin else -1
+        return _Sample(0.0, q, d, inferred, key), hit
+
+    def _inferred_endpoint(
+        self, q: np.ndarray, ref: _Sample, B: list[float], margin: float, tol: float
+    ) -> tuple[_Sample, int]:
+        """The distances at a new endpoint q from those at the other endpoint ``ref``: a pair with
+        d_ref − B_k − tol > margin is free on the whole segment (one cone suffices) and gets the lower bound
+        d_ref − B_k; the others are computed. A colliding q is not cached."""
+        key = (margin, q.tobytes())
+        entry = self._lookup(key, margin)
+        if entry is not None:
+            d, inferred, closest = entry
+            return _Sample(1.0, q, d, inferred, key), (
+                closest if closest >= 0 and d[closest] <= margin else -1
+            )
+        dr = ref.d
+        limit = margin + tol
+        d = [math.inf] * self.npairs
+        need = []
+        inferred = set()
+        for k in self.active_list:
+            lower = dr[k] - B[k]
+            if lower > limit:
+                d[k] = lower
+                inferred.add(k)
+            else:
+                need.append(k)
+        hit = self.evaluate(q, need, d, margin, tol, True) if need else -1
+        if hit >= 0:
+            return _Sample(1.0, q, d, inferred, None), hit
+        closest = min(need, key=d.__getitem__) if need else -1
+        self._store(key, (d, inferred, closest))
+        return _Sample(1.0, q, d, inferred, key), -1
 
     def _start(self, q1: np.ndarray, q2: np.ndarray, margin: float, tol: float) -> tuple[Any, ...]:
-        d0, hit0 = self.endpoint(q1, margin, tol)
-        d1, hit1 = self.endpoint(q2, margin, tol)
         delta = pin.difference(self.model, q1, q2)
         B = (self.bounds.pair_coefficients @ self.bounds.features(q1, q2, delta)).tolist()
-        return _Sample(0.0, q1, d0), _Sample(1.0, q2, d1), hit0, hit1, B, delta
+        k1, k2 = (margin, q1.tobytes()), (margin, q2.tobytes())
+        if k1 in self.cache or k2 not in self.cache:
+            s0, hit0 = self.endpoint(q1, margin, tol)
+            if hit0 >= 0:
+                return s0, None, hit0, -1, B, delta
+            s1, hit1 = self._inferred_endpoint(q2, s0, B, margin, tol)
+        else:
+            s1, hit1 = self.endpoint(q2, margin, tol)
+            if hit1 >= 0:
+                s1.t = 1.0
+                return None, s1, -1, hit1, B, delta
+            s0, hit0 = self._inferred_endpoint(q1, s1, B, margin, tol)
+        s0.t, s1.t = 0.0, 1.0
+        return s0, s1, hit0, hit1, B, delta
+
+    def _refine(self, s: _Sample, pairs: list[int], margin: float, tol: float) -> int:
+        """Compute at the endpoint s the distances of ``pairs`` that were only inferred; a colliding pair or −1
+        (the endpoint then leaves the cache)."""
+        assert s.inferred is not None
+        s.inferred.difference_update(pairs)
+        hit = self.evaluate(s.q, pairs, s.d, margin, tol, True)
+        if hit >= 0 and s.key is not None:
+            self.cache.pop(s.key, None)
+        return hit
+
+    def _split(
+        self, a: _Sample, b: _Sample, P: list[int], B: list[float], margin: float, tol: float, floor: float
+    ) -> tuple[list[int], int, int, float, _Sample | None]:
+        """Test the pairs P on [a, b]: (the uncertified ones, one of them below the floor or −1, a colliding
+        pair found while computing an inferred endpoint distance or −1, the smallest slack, that endpoint)."""
+        dt = b.t - a.t
+        twice = 2.0 * (margin + tol)
+        ad, bd = a.d, b.d
+        ai, bi = a.inferred, b.inferred
+        F: list[int] = []
+        low = -1
+        best = math.inf
+        redo: list[int] = []
+        for k in P:
+            bk = B[k] * dt
+            slack = ad[k] + bd[k] - bk - twice
+            if slack > 0.0:
+                if slack < best:
+                    best = slack
+            elif (ai and k in ai) or (bi and k in bi):
+                redo.append(k)
+            else:
+                F.append(k)
+                if bk < floor and low < 0:
+                    low = k
+        if redo:
+            for s, inferred in ((a, ai), (b, bi)):
+                if inferred:
+                    ks = [k for k in redo if k in inferred]
+                    if ks:
+                        hit = self._refine(s, ks, margin, tol)
+                        if hit >= 0:
+                            return F, low, hit, best, s
+            for k in redo:
+                bk = B[k] * dt
+                slack = ad[k] + bd[k] - bk - twice
+                if slack > 0.0:
+                    if slack < best:
+                        best = slack
+                else:
+                    F.append(k)
+                    if bk < floor and low < 0:
+                        low = k
+        return F, low, -1, best, None
 
     # -- one segment ---------------------------------------------------------------------------------------
     def check(
@@ -606,35 +718,26 @@ class _Engine:
             return out.collide(0.0, q1, hit0, float(s0.d[hit0]))
         if hit1 >= 0:
             return out.collide(1.0, q2, hit1, float(s1.d[hit1]))
-        twice = 2.0 * (margin + tol)
-        model, interpolate, evaluate = self.model, pin.interpolate, self.evaluate
+        model, interpolate, evaluate, split = self.model, pin.interpolate, self.evaluate, self._split
         queue: deque[tuple[_Sample, _Sample, list[int]]] = deque([(s0, s1, self.active_list)])
         best = math.inf
         intervals = 0
         while queue:
             a, b, P = queue.popleft()
             intervals += 1
-            dt = b.t - a.t
-            ad, bd = a.d, b.d
-            F = []
-            low = -1
-            for k in P:
-                bk = B[k] * dt
-                slack = ad[k] + bd[k] - bk - twice
-                if slack > 0.0:
-                    if slack < best:
-                        best = slack
-                else:
-                    F.append(k)
-                    if bk < floor and low < 0:
-                        low = k
+            F, low, hit, slack, at = split(a, b, P, B, margin, tol, floor)
+            if slack < best:
+                best = slack
+            if at is not None:
+                out.intervals = intervals
+                return out.collide(at.t, at.q, hit, float(at.d[hit]))
             if not F:
                 continue
             tm = 0.5 * (a.t + b.t)
             qm = interpolate(model, q1, q2, tm)
             if low >= 0:
                 out.intervals = intervals
-                return out.collide(tm, qm, low, float(min(ad[low], bd[low])), floor=True)
+                return out.collide(tm, qm, low, float(min(a.d[low], b.d[low])), floor=True)
             dm: dict[int, float] = {}
             hit = evaluate(qm, F, dm, margin, tol, True)
             if hit >= 0:
@@ -653,29 +756,34 @@ class _Engine:
     ) -> float:
         """The largest t (within ``step`` in the norm of q₂ ⊖ q₁, or exactly 1) with γ([0, t]) certified
         free: intervals left to right (depth first), a colliding sample discards everything to its right."""
-        s0, s1, hit0, _, B, delta = self._start(q1, q2, margin, tol)
+        s0, s1, hit0, hit1, B, delta = self._start(q1, q2, margin, tol)
+        if s0 is None:  # q2 (cached) collides: q1's distances are needed in full
+            s0, hit0 = self.endpoint(q1, margin, tol)
         if hit0 >= 0:
             return 0.0
+        if hit1 >= 0:  # q2 collides: its distances are incomplete, compute them all (not cached)
+            d1 = [math.inf] * self.npairs
+            self.evaluate(q2, self.active_list, d1, margin, tol, False)
+            s1 = _Sample(1.0, q2, d1)
         length = float(np.linalg.norm(delta))
-        twice = 2.0 * (margin + tol)
-        model, interpolate, evaluate = self.model, pin.interpolate, self.evaluate
+        model, interpolate, evaluate, split = self.model, pin.interpolate, self.evaluate, self._split
         stack: list[tuple[_Sample, _Sample, list[int]]] = [(s0, s1, self.active_list)]
         reached = 0.0
         while stack:
             a, b, P = stack.pop()
-            dt = b.t - a.t
-            ad, bd = a.d, b.d
-            F = []
-            low = False
-            for k in P:
-                bk = B[k] * dt
-                if ad[k] + bd[k] - bk - twice <= 0.0:
-                    F.append(k)
-                    low = low or bk < floor
+            F, low, _, _, at = split(a, b, P, B, margin, tol, floor)
+            if at is not None:  # an inferred distance at q2 turned out colliding
+                if at.t == 0.0:
+                    return 0.0
+                d1 = [math.inf] * self.npairs
+                self.evaluate(q2, self.active_list, d1, margin, tol, False)
+                stack = [(s0, _Sample(1.0, q2, d1), self.active_list)]
+                reached = 0.0
+                continue
             if not F:
                 reached = b.t
                 continue
-            if low or dt * length < step:
+            if low >= 0 or (b.t - a.t) * length < step:
                 return a.t
             tm = 0.5 * (a.t + b.t)
             qm = interpolate(model, q1, q2, tm)
