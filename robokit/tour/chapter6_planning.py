@@ -184,7 +184,7 @@ def _cspace(quick: bool) -> tuple[list[str], list[Image]]:
     for periodic in (False, True):
         labels = grid_components(~grid, periodic)
         together[periodic] = (int(labels.max()), bool(labels[cell[0]] == labels[cell[1]]))
-    limited = plan(robot, ARM_START, ARM_GOAL, planner="rrt_connect", rng=0, time_limit=0.3 if quick else 1.0)
+    limited = plan(robot, ARM_START, ARM_GOAL, planner="rrt_connect", rng=0, time_limit=0.3 if quick else 0.5)
     circle = arm_with_obstacles(continuous_2r())
     space = ConfigurationSpace(circle)
     torus = plan(
