@@ -16,6 +16,7 @@ from rrt_scenes import (
     closed_world,
     free_configurations,
     panda_world,
+    planar_disc,
     raw_path_collides,
     wall_world,
 )
@@ -23,6 +24,7 @@ from rrt_scenes import (
 import robokit
 from robokit import collision
 from robokit.errors import ConfigurationInCollision, InvalidArgument, OutsideLimits
+from robokit.planning.edges import EdgeChecker
 from robokit.planning.planner import plan
 from robokit.planning.rrt import (
     RRT,
@@ -162,6 +164,24 @@ def test_rrt_connect_direct_edge_and_identical_endpoints() -> None:
     for name in PLANNERS:
         same = plan(robot, q1, q1, planner=name, max_iterations=10)
         assert same.success and same.length == 0.0
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_a_thin_wall_that_a_sampled_check_misses_is_never_crossed(name: str) -> None:
+    """A wall 2 mm thick at x = 0.025, a disc of radius 2 mm: samples every 0.05 along y = 0 step over it."""
+    robot = planar_disc(radius=0.002)
+    wall = pin.SE3(np.eye(3), np.array([0.025, 0.0, 0.0]))  # across y ∈ [−1.3, 1.3]: pass at |y| > 1.3
+    collision.add_obstacle(robot, "wall", collision.box(0.002, 2.6, 1.0), wall)
+    space = ConfigurationSpace(robot)
+    sampled = EdgeChecker(space, certified=False, resolution=0.05)
+    assert sampled.is_free(START, GOAL)  # the sampled check lets the straight edge through the wall
+    assert raw_path_collides(robot, np.array([START, GOAL]), step=1e-4)  # which collides
+    opts = PLANNERS[name][1](step=1.0)
+    limit = {"max_iterations": 300} if name == "rrt_star" else {}
+    result = plan(space, START, GOAL, planner=name, rng=0, options=opts, **limit)
+    assert result.success
+    assert not raw_path_collides(robot, result.path, step=1e-4)
+    assert np.max(np.abs(result.path[:, 1])) > 1.3  # it goes round the wall's end
 
 
 def test_planar_joint_body_around_a_box() -> None:
