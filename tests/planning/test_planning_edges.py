@@ -3,6 +3,7 @@ the counters and the endpoint cache, bad inputs."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -138,3 +139,59 @@ def test_a_sphere_obstacle_dropped_on_a_free_edge_is_seen() -> None:
         robot, "ball", shapes.sphere(0.02), pin.SE3(np.eye(3), np.array([0.88, 0.48, 0.0]))
     )
     assert not edges.is_free(q1, q2)  # a new obstacle: the engine is rebuilt, the cache dropped
+
+
+def test_a_chain_of_edges_through_inferred_endpoints_agrees_with_fresh_checks() -> None:
+    """Each new endpoint of a walk q0 → q1 → q2 ... carries inferred lower bounds from the previous one; the
+    verdicts equal those of a checker whose cache is cleared before every edge."""
+    from robokit.collision.certified import _engine
+
+    robot = panda_scene()
+    rng = np.random.default_rng(8)
+    m = robot.model
+    walk = [free_configurations(robot, 1, rng)[0]]
+    for _ in range(30):
+        walk.append(toward(robot, walk[-1], rng.uniform(m.lowerPositionLimit, m.upperPositionLimit), 0.6))
+    edges = EdgeChecker(robot)
+    verdicts = [edges.is_free(a, b) for a, b in itertools.pairwise(walk)]
+    prefixes = [edges.free_prefix(a, b) for a, b in itertools.pairwise(walk)]
+    eng = _engine(robot)
+    fresh = []
+    for a, b in itertools.pairwise(walk):
+        eng.cache.clear()
+        fresh.append(edges.is_free(a, b))
+    assert verdicts == fresh
+    assert [p == 1.0 for p in prefixes] == verdicts
+    assert any(verdicts) and not all(verdicts)
+
+
+def test_free_prefix_when_the_far_end_collides() -> None:
+    robot = panda_scene()
+    rng = np.random.default_rng(4)
+    edges = EdgeChecker(robot, resolution=0.005)
+    m = robot.model
+    found = 0
+    for q1 in free_configurations(robot, 30, rng):
+        q2 = rng.uniform(m.lowerPositionLimit, m.upperPositionLimit)
+        if not collision.in_collision(robot, q2):
+            continue
+        found += 1
+        t = edges.free_prefix(q1, q2)
+        assert 0.0 <= t < 1.0
+        hits = fine_collides(robot, q1, q2, 400)
+        assert t <= hits[0]
+        if t > 0.0:
+            assert not collision.certified_segment(robot, q1, pin.interpolate(m, q1, q2, t)).in_collision
+    assert found >= 5
+
+
+def test_checkers_with_different_margins_share_the_engine_safely() -> None:
+    robot = panda_scene()
+    rng = np.random.default_rng(13)
+    Q = free_configurations(robot, 16, rng)
+    tight, wide = EdgeChecker(robot), EdgeChecker(robot, margin=0.05)
+    for i in range(0, 16, 2):
+        q2 = toward(robot, Q[i], Q[i + 1], 0.4)
+        for edges, margin in ((tight, 0.0), (wide, 0.05), (tight, 0.0)):
+            expected = not collision.certified_segment(robot, Q[i], q2, margin=margin).in_collision
+            assert edges.is_free(Q[i], q2) is expected
