@@ -299,3 +299,41 @@ def test_unrestricted_steers_follow_the_closed_form(rng: np.random.Generator) ->
     for s in (0.1, 0.5, 1.0):
         exact = np.pi * s**2 - 8 * s**3 / 3 + s**4 / 2
         assert ch6._steer_unrestricted(rng, s, 40_000) == pytest.approx(exact, abs=0.01)
+
+
+# -- cross-checks on robokit.planning (H3's PRM, H5's sweep) -------------------------------------------------------
+
+
+def test_robokit_prm_edges_grow_like_the_errata_counts() -> None:
+    """§6.4.4's remark on robokit's own PRM (planar disc scene, certified edges): edges ∝ n with k nearest
+    neighbours, ∝ n² with a fixed radius."""
+    from robokit.planning import scenes
+    from robokit.planning.prm import PRM, PRMOptions
+
+    scene = scenes.planar_scene()
+    slopes = {}
+    for name, options in (("knn", PRMOptions(k=8)), ("radius", PRMOptions(connection="radius", radius=0.2))):
+        sizes, edges = [], []
+        for n in (100, 300):
+            roadmap = PRM(scene.space(), options, rng=4).build(n)
+            sizes.append(len(roadmap))
+            edges.append(len(roadmap.edges))
+        slopes[name] = ch6.growth_exponent(np.array(sizes), np.array(edges))
+    assert slopes["knn"] < 1.4 and slopes["radius"] > 1.7
+
+
+def test_robokit_sweep_is_n_log_n() -> None:
+    """§6.3.2, right as printed for robokit's sweep (robokit.planning.cells): its comparisons / (n log n)
+    stay bounded on scattered squares, n = 4m vertices."""
+    from robokit.planning.cells import vertical_decomposition
+    from robokit.planning.polygons import PolygonScene
+
+    rng = np.random.default_rng(5)
+    ratios = []
+    for m in (8, 32, 128):
+        centres = np.column_stack([np.arange(m) * 3.0 + rng.uniform(0, 1, m), rng.uniform(1, 9, m)])
+        squares = [c + np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]) for c in centres]
+        plane = PolygonScene(squares, np.array([-1.0, -1.0, 3.0 * m + 2.0, 11.0]))
+        n = 4 * m
+        ratios.append(vertical_decomposition(plane).operations / (n * math.log2(n)))
+    assert max(ratios) < 2 * min(ratios)
