@@ -203,6 +203,25 @@ def _support_points(shape: Any) -> tuple[np.ndarray, float]:
 
 
 @dataclass(frozen=True, eq=False)
+class _Adaptive:
+    """The tables of the configuration-dependent radii (see :meth:`MotionBounds.geometry_bounds`), over the
+    combinations c = (g, k) of a geometry and a joint of its chain."""
+
+    data: Any
+    geometry_joint: np.ndarray  # (ngeoms,) parent joint (an index into ``joints``)
+    centre: np.ndarray  # (ngeoms, 3) bounding-sphere centre in the joint frame
+    sphere: np.ndarray  # (ngeoms,) its radius
+    cg: np.ndarray  # (ncombo,) geometry
+    ck: np.ndarray  # (ncombo,) joint
+    axis: np.ndarray  # (njoints, 3) unit axis of each joint in its frame (0 without one: origin distance)
+    ang_index: np.ndarray  # (ncombo,) index of ‖Δ_k^ang‖ in f
+    stacked: np.ndarray  # (3 ncombo, nf): rows of ‖Δ_k^lin‖, r_static ‖Δ_k^ang‖, E_{g,k} (g's motion relative
+    # to joint k's frame, static)
+    geometry: np.ndarray  # (ngeoms, ncombo): B_g = Σ_k T_{g,k}
+    pairs: np.ndarray  # (npairs, ncombo): B_pair = Σ over both sides after the common ancestor
+
+
+@dataclass(frozen=True, eq=False)
 class MotionBounds:
     """Coefficients of the motion bounds of a robot's geometries and collision pairs (module docstring).
 
@@ -240,6 +259,7 @@ class MotionBounds:
     _lin1: tuple[np.ndarray, np.ndarray, np.ndarray] = field(repr=False)
     _tau1: tuple[np.ndarray, np.ndarray, np.ndarray] = field(repr=False)  # 1-DoF translating: ids, idx_q, s
     _multi: tuple[int, ...] = field(repr=False)  # joints with several DoFs
+    _adaptive: _Adaptive = field(repr=False)
 
     def features(self, q1: np.ndarray, q2: np.ndarray, delta: np.ndarray | None = None) -> np.ndarray:
         """f(q₁, q₂) (nf,): [‖Δ^lin‖ per joint, ‖Δ^ang‖ per joint, ‖Δ_k^ang‖ τ_i per combination]. Raw."""
@@ -284,13 +304,42 @@ class MotionBounds:
             return np.concatenate((lin, ang, ang[combos[:, 0]] * tau[combos[:, 1]]))
         return np.concatenate((lin, ang))
 
-    def geometry_bounds(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-        """B_g (ngeoms,) [m]: no point of geometry g moves (in the world) farther than B_g along γ. Raw."""
-        return self.geometry_coefficients @ self.features(q1, q2)
+    def geometry_bounds(self, q1: np.ndarray, q2: np.ndarray, *, adaptive: bool = False) -> np.ndarray:
+        """B_g (ngeoms,) [m]: no point of geometry g moves (in the world) farther than B_g along γ. Raw.
 
-    def pair_bounds(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-        """B_pair (npairs,) [m]: |d_k(γ(t)) − d_k(γ(s))| ≤ B_pair,k |t − s| for pair k. Raw."""
-        return self.pair_coefficients @ self.features(q1, q2)
+        ``adaptive``: each radius r_{g,k} is also bounded by its value at q₁ plus how far g can move relative
+        to joint k's frame (ρ_{g,k}(q₁) + E_{g,k}, the distance of g's bounding sphere from k's axis at q₁
+        plus the static bound of the joints after k), and the smaller of the two is used. On the Panda scene
+        this saves 5–10 % of the samples of 1–2 rad edges but costs about as much as it saves (reading the
+        joint placements from Python), so the checker uses the static bounds (``adaptive=False``)."""
+        f = self.features(q1, q2)
+        if not adaptive:
+            return self.geometry_coefficients @ f
+        return self._adaptive.geometry @ self._terms(q1, f, self._adaptive.data)
+
+    def pair_bounds(self, q1: np.ndarray, q2: np.ndarray, *, adaptive: bool = False) -> np.ndarray:
+        """B_pair (npairs,) [m]: |d_k(γ(t)) − d_k(γ(s))| ≤ B_pair,k |t − s| for pair k. Raw. ``adaptive``: as
+        :meth:`geometry_bounds`."""
+        f = self.features(q1, q2)
+        if not adaptive:
+            return self.pair_coefficients @ f
+        return self._adaptive.pairs @ self._terms(q1, f, self._adaptive.data)
+
+    def _terms(self, q1: np.ndarray, f: np.ndarray, data: Any) -> np.ndarray:
+        """T_{g,k} = ‖Δ_k^lin‖ + min(r_static, ρ(q₁) + E) ‖Δ_k^ang‖ for every (geometry, joint) of the chains."""
+        ad = self._adaptive
+        pin.forwardKinematics(self._model, data, q1)
+        H = np.array([M.homogeneous for M in data.oMi])
+        R, O = H[:, :3, :3], H[:, :3, 3]
+        gj = ad.geometry_joint
+        C = (R[gj] * ad.centre[:, None, :]).sum(axis=2) + O[gj]  # bounding-sphere centres, world
+        Aj = (R * ad.axis[:, None, :]).sum(axis=2)  # joint axes, world (0 for joints without one)
+        D = C[ad.cg] - O[ad.ck]  # (ncombo, 3): centre relative to joint k's origin
+        A = Aj[ad.ck]
+        along = (A * D).sum(axis=1)
+        rho = np.sqrt(np.maximum((D * D).sum(axis=1) - along * along, 0.0)) + ad.sphere[ad.cg]
+        lin, static, rel = (ad.stacked @ f).reshape(3, -1)
+        return lin + np.minimum(static, (rho + rel) * f[ad.ang_index])
 
 
 def _build_bounds(robot: Robot) -> MotionBounds:
@@ -370,6 +419,60 @@ def _build_bounds(robot: Robot) -> MotionBounds:
         Prow.append(coefficients(int(ga), common) + coefficients(int(gb), common))
     Pm = np.array(Prow).reshape(len(Prow), nf)
 
+    # configuration-dependent radii: one row per (geometry, joint of its chain)
+    cg_list, ck_list = [], []
+    for g, go in enumerate(cmodel.geometryObjects):
+        for k in chains[go.parentJoint][1:]:
+            cg_list.append(g)
+            ck_list.append(k)
+    nc = len(cg_list)
+    lin_rows, rad_rows, rel_rows = np.zeros((nc, nf)), np.zeros((nc, nf)), np.zeros((nc, nf))
+    for c, (g, k) in enumerate(zip(cg_list, ck_list, strict=True)):
+        lin, r0, tau_combos = rows[g][k]
+        lin_rows[c, k] = lin
+        rad_rows[c, nj + k] = r0
+        for t in tau_combos:
+            rad_rows[c, 2 * nj + t] = 1.0
+        rel_rows[c] = coefficients(g, k)
+    centres, spheres = np.zeros((ngeoms, 3)), np.zeros(ngeoms)
+    for g, go in enumerate(cmodel.geometryObjects):
+        P, rho = _support_points(go.geometry)
+        if not math.isfinite(rho):
+            centres[g], spheres[g] = 0.0, 1e12
+            continue
+        M = go.placement
+        pts = P @ np.asarray(M.rotation).T + np.asarray(M.translation)
+        centres[g] = (pts.min(axis=0) + pts.max(axis=0)) / 2.0
+        spheres[g] = float(np.max(np.linalg.norm(pts - centres[g], axis=1))) + rho
+    huge = 1e12  # an unbounded shape's radius: finite, so that 0 · radius stays 0 in the sums below
+    for arr in (rad_rows, rel_rows, spheres):
+        np.minimum(arr, huge, out=arr)
+    geometry_sum = np.zeros((ngeoms, nc))
+    for c, g in enumerate(cg_list):
+        geometry_sum[g, c] = 1.0
+    pair_sum = np.zeros((len(pair_ids), nc))
+    for p_, (ga, gb) in enumerate(pair_ids.tolist()):
+        ja, jb = cmodel.geometryObjects[ga].parentJoint, cmodel.geometryObjects[gb].parentJoint
+        common = [x for x, y in zip(chains[ja], chains[jb], strict=False) if x == y][-1]
+        for c, (g, k) in enumerate(zip(cg_list, ck_list, strict=True)):
+            if g in (ga, gb):
+                chain = chains[cmodel.geometryObjects[g].parentJoint]
+                if chain.index(k) > chain.index(common):
+                    pair_sum[p_, c] += 1.0
+    adaptive = _Adaptive(
+        model.createData(),
+        np.array([go.parentJoint for go in cmodel.geometryObjects], dtype=np.intp),
+        centres,
+        spheres,
+        np.array(cg_list, dtype=np.intp),
+        np.array(ck_list, dtype=np.intp),
+        np.array([np.zeros(3) if jt.axis is None else jt.axis for jt in joints]),
+        np.array([nj + k for k in ck_list], dtype=np.intp),
+        np.vstack((lin_rows, rad_rows, rel_rows)),
+        geometry_sum,
+        pair_sum,
+    )
+
     def one_dof(pred: Any, attr: str, index: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         sel = [j for j in range(1, nj) if pred(joints[j])]
         return (
@@ -401,6 +504,7 @@ def _build_bounds(robot: Robot) -> MotionBounds:
         lin1,
         tau1,
         multi,
+        adaptive,
     )
 
 
@@ -904,7 +1008,7 @@ def certified_segment(
     q1, q2 = np.array(q1, dtype=float), np.array(q2, dtype=float)
     queries, samples = eng.queries, eng.samples
     out = eng.check(q1, q2, m, tol, fl, report=True)
-    bounds = eng.bounds.pair_coefficients[eng.active] @ eng.bounds.features(q1, q2)
+    bounds = eng.bounds.pair_bounds(q1, q2)[eng.active]
     length = float(np.linalg.norm(pin.difference(robot.model, q1, q2)))
     q_out = None
     if out.q is not None:

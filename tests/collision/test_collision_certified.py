@@ -114,8 +114,12 @@ def assert_bounds_hold(
     ts = np.linspace(0.0, 1.0, steps + 1)
     for _ in range(segments):
         q1, q2 = random_q(robot, rng), random_q(robot, rng)
-        Bg = mb.geometry_bounds(q1, q2)
-        Bp = mb.pair_bounds(q1, q2)
+        Bg = mb.geometry_bounds(
+            q1, q2, adaptive=True
+        )  # the tighter of the two (the static one is checked too)
+        Bp = mb.pair_bounds(q1, q2, adaptive=True)
+        assert np.all(Bg <= mb.geometry_bounds(q1, q2) + 1e-12)
+        assert np.all(Bp <= mb.pair_bounds(q1, q2) + 1e-12)
         X = []
         D = []
         for t in ts:
