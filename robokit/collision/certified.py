@@ -58,6 +58,12 @@ Meshes are surfaces for Coal (:mod:`robokit.collision.checking`): a body that st
 must cross its surface to get in, so certifying the surface distance along a path from a free configuration
 certifies the solids too.
 
+**Endpoints.** The distances at an endpoint are cached by configuration (and margin): a tree extends from
+the same nodes again and again. At a new endpoint q₂ of a segment from a known q₁, a pair with
+d(q₁) − B_pair > ε + tolerance is free on the whole segment by one cone alone; its distance at q₂ is not
+computed but recorded as the lower bound d(q₁) − B_pair (computed later only if another segment's test needs
+it). On short edges this skips most pairs (on the Panda scene: 90 % of the 124 pairs for 0.2 rad edges).
+
 - :func:`motion_bounds`      the coefficients of B_g and B_pair for a robot (cached per collision model)
 - :func:`certified_segment`  the validated check of one segment: a :class:`CertifiedSegment`
 
