@@ -14,7 +14,8 @@ problems and the wall-clock limit :data:`TIME_LIMIT` per plan.
 
 **Planners** (:data:`SOLVERS`): robokit's ``rrt_connect``, ``prm`` and ``lazy_prm`` through
 :func:`robokit.planning.planner.plan` (edges certified by the space's edge check, §6.4.3), then
-:func:`robokit.planning.shortcut.shortcut`; the peers (:mod:`robokit.bench.peers.ompl_`: OMPL's RRTConnect
+:func:`robokit.planning.shortcut.shortcut`; robokit's ``rrt_connect`` again with the sampled edge check at δ that
+the peers get (``robokit_rrt_connect_sampled``: the same checker, planner against planner); the peers (:mod:`robokit.bench.peers.ompl_`: OMPL's RRTConnect
 and PRM with robokit's raw collision test as validity checker and motion validation at δ = :data:`RESOLUTION`
 rad; :mod:`robokit.bench.peers.pyroboplan_`: pyroboplan's RRT-Connect with checks ≤ δ apart, on its own scene
 only), each with its own simplification (OMPL's ``simplifySolution``, pyroboplan's ``shortcut_path``). A
@@ -54,7 +55,7 @@ import math
 import random
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -71,6 +72,7 @@ __all__ = [
     "RECHECK_RESOLUTION",
     "RESOLUTION",
     "ROBOKIT_PLANNERS",
+    "SAMPLED_PLANNERS",
     "SCENES",
     "SEEDS",
     "SOLVERS",
@@ -95,8 +97,9 @@ N_PROBLEMS = 50
 QUICK_PROBLEMS = 3
 SEEDS = 2
 QUICK_SEEDS = 1
-#: Wall-clock limit of one plan [s].
+#: Wall-clock limit of one plan [s], and of the harness's re-timing of a plan the planner failed.
 TIME_LIMIT = 10.0
+RETIME_FAILED_LIMIT = 0.5
 #: δ: the resolution of the sampled edge checks of the peers [rad] (OMPL's longest valid segment,
 #: pyroboplan's max_step_size: consecutive checked states at most δ apart in the joint-space norm).
 RESOLUTION = 0.05
@@ -113,8 +116,14 @@ PEER_SOLVERS: dict[str, tuple[str, dict[str, Any], tuple[str, ...] | None]] = {
     "ompl_prm": ("ompl", {"planner": "prm"}, None),
     "pyroboplan_rrt_connect": ("pyroboplan", {}, ("pyroboplan_panda",)),
 }
+#: robokit's planners run again with the peers' sampled edge check at δ (planner against planner).
+SAMPLED_PLANNERS = ("rrt_connect",)
 #: Every planner, in display order.
-SOLVERS = (*(f"robokit_{p}" for p in ROBOKIT_PLANNERS), *PEER_SOLVERS)
+SOLVERS = (
+    *(f"robokit_{p}" for p in ROBOKIT_PLANNERS),
+    *(f"robokit_{p}_sampled" for p in SAMPLED_PLANNERS),
+    *PEER_SOLVERS,
+)
 #: The planner whose median the speed target compares, and its baseline.
 TARGET_SOLVER = "robokit_rrt_connect"
 SPEED_BASELINE = "ompl_rrt_connect"
@@ -139,8 +148,13 @@ class Outcome(NamedTuple):
     reason: str
 
 
-#: A prepared planner: (q_start, q_goal, seed) → Outcome.
-Solve = Callable[[np.ndarray, np.ndarray, int], Outcome]
+class Solve(Protocol):
+    """A prepared planner: (q_start, q_goal, seed) → Outcome, within ``limit`` [s] (``None``: the time limit it
+    was made with)."""
+
+    def __call__(
+        self, q_start: np.ndarray, q_goal: np.ndarray, seed: int, limit: float | None = None, /
+    ) -> Outcome: ...
 
 
 class Prepared(NamedTuple):
@@ -205,21 +219,30 @@ def recheck(
 # -- planners --------------------------------------------------------------------------------------------------
 
 
-def _robokit_planner(space: Any, planner: str, *, time_limit: float) -> Prepared:
+def _robokit_planner(space: Any, planner: str, *, time_limit: float, sampled: bool = False) -> Prepared:
     """robokit's ``planner`` through :func:`robokit.planning.planner.plan` (its default options), then
-    :func:`robokit.planning.shortcut.shortcut` (its defaults), both seeded with the problem's seed."""
+    :func:`robokit.planning.shortcut.shortcut` (its defaults), both seeded with the problem's seed.
+
+    ``sampled``: the space's edge check is the sampled one at δ (``EdgeChecker(space, certified=False,
+    resolution=RESOLUTION)``, the check OMPL and pyroboplan are given) instead of the certified one: the same
+    planner with the peers' checker, to compare planner against planner; its paths may collide between samples.
+    """
     from robokit.planning.planner import plan, planner_class
     from robokit.planning.shortcut import shortcut
 
+    if sampled:
+        from robokit.planning.edges import EdgeChecker
+
+        space._edges = EdgeChecker(space, certified=False, resolution=RESOLUTION)  # the space's edge check
     cls = planner_class(planner)
-    options = getattr(cls, "options", None)
+    options = getattr(cls, "Options", None)
     listed = repr(options()) if isinstance(options, type) else "its defaults"
     perf = time.perf_counter
     nq = space.nq
 
-    def solve(q_start: np.ndarray, q_goal: np.ndarray, seed: int) -> Outcome:
+    def solve(q_start: np.ndarray, q_goal: np.ndarray, seed: int, limit: float | None = None) -> Outcome:
         t0 = perf()
-        r = plan(space, q_start, q_goal, planner=planner, rng=seed, time_limit=time_limit)
+        r = plan(space, q_start, q_goal, planner=planner, rng=seed, time_limit=limit or time_limit)
         plan_s = perf() - t0
         if not r.success:
             empty = np.zeros((0, nq))
@@ -231,10 +254,11 @@ def _robokit_planner(space: Any, planner: str, *, time_limit: float) -> Prepared
             True, np.asarray(r.path), np.asarray(short), plan_s, shorten_s, int(r.collision_checks), ""
         )
 
+    edges = f"sampled edges at δ = {RESOLUTION:g} rad" if sampled else "certified edges (§6.4.3)"
     note = (
-        f"robokit_{planner} = robokit.planning.plan(space, q_start, q_goal, planner={planner!r}, rng=seed, "
-        f"time_limit={time_limit:g}) with {listed}, certified edges (§6.4.3), then planning.shortcut(space, path, "
-        "rng=seed) (its defaults)"
+        f"robokit_{planner}{'_sampled' if sampled else ''} = robokit.planning.plan(space, q_start, q_goal, "
+        f"planner={planner!r}, rng=seed, time_limit={time_limit:g}) with {listed}, {edges}, then "
+        "planning.shortcut(space, path, rng=seed) (its defaults, the same edge check)"
     )
     return Prepared(solve, note)
 
@@ -242,7 +266,10 @@ def _robokit_planner(space: Any, planner: str, *, time_limit: float) -> Prepared
 def _prepare(name: str, space: Any, seed: int, *, time_limit: float) -> Prepared:
     """Planner ``name`` (of :data:`SOLVERS`) made for the scene of ``space``; a peer's adapter imported here."""
     if name.startswith("robokit_"):
-        return _robokit_planner(space, name[len("robokit_") :], time_limit=time_limit)
+        planner = name[len("robokit_") :]
+        sampled = planner.endswith("_sampled")
+        planner = planner.removesuffix("_sampled")
+        return _robokit_planner(space, planner, time_limit=time_limit, sampled=sampled)
     peer, options, _ = PEER_SOLVERS[name]
     module = peers.adapter(peer)
     if peer == "pyroboplan":
@@ -376,15 +403,20 @@ def _metrics(scene: Any, problems: Any, plans: Sequence[_Plan]) -> dict[str, flo
     return m
 
 
-def _representative(plans: Mapping[str, Sequence[_Plan]]) -> tuple[int, int]:
-    """(problem, seed) the harness re-times: the first plan every planner solved, else the first."""
+def _representative(plans: Mapping[str, Sequence[_Plan]]) -> tuple[int, int, set[str]]:
+    """(problem, seed, the planners that solved it) the harness re-times: the first plan solved by the most
+    planners."""
     lists = list(plans.values())
     if not lists or not lists[0]:
-        return 0, 0
-    for k, first in enumerate(lists[0]):
-        if all(k < len(pl) and pl[k].outcome.success for pl in lists):
-            return first.problem, first.seed
-    return lists[0][0].problem, lists[0][0].seed
+        return 0, 0, set()
+    best, solved = 0, -1
+    for k in range(len(lists[0])):
+        count = sum(k < len(pl) and pl[k].outcome.success for pl in lists)
+        if count > solved:
+            best, solved = k, count
+    first = lists[0][best]
+    who = {name for name, pl in plans.items() if best < len(pl) and pl[best].outcome.success}
+    return first.problem, first.seed, who
 
 
 def run_scene(
@@ -414,8 +446,16 @@ def run_scene(
     solve = {s: p.solve for s, p in prepared.items()}
     plans = _time_solvers(problems, solve, seeds, rng, name)
     metrics = {s: _metrics(scene, problems, pl) for s, pl in plans.items()}
-    k, k_seed = _representative(plans)
+    k, k_seed, solved_k = _representative(plans)
     qs, qg = problems.starts[k], problems.goals[k]
+    # the harness re-times that plan; a planner that failed it gets RETIME_FAILED_LIMIT, not the full limit
+    impls: dict[str, Callable[[], object]] = {
+        s: functools.partial(
+            fn, qs, qg, k_seed, None if s in solved_k else min(time_limit, RETIME_FAILED_LIMIT)
+        )
+        for s, fn in solve.items()
+    }
+    failed_k = sorted(set(solve) - solved_k)
     pairs = len(scene.robot.collision_model.collisionPairs)
     for m in metrics.values():
         m["collision_pairs"] = float(pairs)
@@ -425,7 +465,7 @@ def run_scene(
         "plan",
         SECTION,
         name,
-        {s: functools.partial(fn, qs, qg, k_seed) for s, fn in solve.items()},
+        impls,
         {},
         baseline=baseline,
         metrics=metrics,
@@ -437,7 +477,14 @@ def run_scene(
             f"per plan; every path re-checked with raw pin.computeCollisions at {RECHECK_RESOLUTION:g} rad "
             f"(δ = {RESOLUTION:g} rad / 10); metrics median_s / p95_s over all plans (failures included), each "
             f"plan timed alone, planners interleaved in a shuffled order per problem; record median_s = harness "
-            f"timing of problem {k}; " + "; ".join(p.note for p in prepared.values())
+            f"timing of problem {k} (seed {k_seed})"
+            + (
+                f", failed by {', '.join(failed_k)}: re-timed with a {RETIME_FAILED_LIMIT:g} s limit"
+                if failed_k
+                else ""
+            )
+            + "; "
+            + "; ".join(p.note for p in prepared.values())
         ),
     )
 
@@ -447,7 +494,7 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
     n = QUICK_PROBLEMS if quick else N_PROBLEMS
     seeds = QUICK_SEEDS if quick else SEEDS
     for name in QUICK_SCENES if quick else SCENES:
-        case = run_scene(name, n, seeds, rng, rounds=2 if quick else 3)
+        case = run_scene(name, n, seeds, rng, solvers=SOLVERS, rounds=2 if quick else 3)
         if case is not None:
             yield case
 

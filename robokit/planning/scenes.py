@@ -123,6 +123,9 @@ class Scene:
             free-flyer or planar joint; NaN entries keep the model's limit (the quaternion and (cos θ, sin θ)
             coordinates are not bounded).
         obstacles: the names of the obstacles, in the order they were added.
+        weights: ``None`` (unit weights), or the (nv,) tangent weights of the metric that :meth:`space` uses by
+            default (the free-flyer's rotation weighted by its body's radius: a turn of θ moves no point of the
+            body by more than r θ).
     """
 
     name: str
@@ -130,6 +133,7 @@ class Scene:
     description: str
     bounds: tuple[np.ndarray, np.ndarray] | None = None
     obstacles: tuple[str, ...] = field(default=())
+    weights: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.bounds is not None:
@@ -147,10 +151,11 @@ class Scene:
         return self.robot.nq
 
     def space(self, **options: Any) -> ConfigurationSpace:
-        """The :class:`~robokit.planning.space.ConfigurationSpace` of the scene (its bounds; ``options``:
-        ``weights=``, ``margin=``)."""
+        """The :class:`~robokit.planning.space.ConfigurationSpace` of the scene: its bounds and weights;
+        ``options``: ``weights=`` (replacing the scene's), ``margin=``."""
         from robokit.planning.space import ConfigurationSpace
 
+        options.setdefault("weights", self.weights)
         return ConfigurationSpace(self.robot, bounds=self.bounds, **options)
 
 
@@ -289,13 +294,19 @@ def talos_arm_shelves() -> Scene:
 
 
 #: The L-shaped body of :func:`free_flyer_wall`: the bar (length, side) and the foot (length, side) [m].
-FREE_FLYER_BAR = (0.4, 0.06)
-FREE_FLYER_FOOT = (0.2, 0.06)
+FREE_FLYER_BAR = (0.5, 0.06)
+FREE_FLYER_FOOT = (0.15, 0.06)
 #: The wall: side of the square hole, thickness, half-extent [m]; the position bounds of the body's origin [m].
-WALL_HOLE = 0.24
+WALL_HOLE = 0.3
 WALL_THICKNESS = 0.04
 WALL_HALF_EXTENT = 1.5
 FREE_FLYER_BOUNDS = ((-1.0, -0.75, -0.75), (1.0, 0.75, 0.75))
+#: The largest distance of a point of the L from the joint's origin [m] (a corner of the foot).
+FREE_FLYER_RADIUS = math.sqrt(
+    (0.5 * FREE_FLYER_BAR[0]) ** 2
+    + (FREE_FLYER_FOOT[0] - 0.5 * FREE_FLYER_BAR[1]) ** 2
+    + (0.5 * FREE_FLYER_FOOT[1]) ** 2
+)
 
 
 def free_flyer_wall() -> Scene:
@@ -303,11 +314,15 @@ def free_flyer_wall() -> Scene:
     the plane x = 0 with a square hole of side :data:`WALL_HOLE` at its centre.
 
     The L: a bar of :data:`FREE_FLYER_BAR` along its x axis (centred on the joint) and a foot of
-    :data:`FREE_FLYER_FOOT` along y at its +x end. The bar (0.4 m) is longer than the hole's diagonal
-    (0.34 m), so the body passes only with the bar nearly perpendicular to the wall, the foot turned to fit.
-    The wall (four boxes around the hole) extends to ±:data:`WALL_HALF_EXTENT`, beyond the reach of a body
-    whose origin stays within :data:`FREE_FLYER_BOUNDS`: going round it is impossible. The bounds are both the
-    model's translation limits and the scene's ``bounds`` (the quaternion is not bounded).
+    :data:`FREE_FLYER_FOOT` along y at its +x end. The bar (0.5 m) is longer than the hole's side and
+    its diagonal (0.42 m): it cannot pass lying in the wall's plane, only bar first, moving roughly along its
+    own axis through the hole (the wall is thin, 4 cm: a tilted bar crosses it on a short piece; the foot
+    reaches 0.12 m from the bar's axis and fits the 0.15 m half-hole). The wall (four boxes around the hole) extends to ±:data:`WALL_HALF_EXTENT`,
+    beyond the reach of a body whose origin stays within :data:`FREE_FLYER_BOUNDS`: going round it is
+    impossible. The bounds are both the model's translation limits and the scene's ``bounds`` (the quaternion is
+    not bounded). The scene's metric weights the rotation by the body's radius r = :data:`FREE_FLYER_RADIUS`
+    (no point of the body is farther from the joint's origin), so that d(q₁, q₂) bounds the motion of its
+    points to first order.
     """
     model = pin.Model()
     model.name = "free_flyer_wall"
@@ -348,6 +363,7 @@ def free_flyer_wall() -> Scene:
         robot,
         f"an L-shaped body (SE(3)) through a {WALL_HOLE} m square hole in a wall",
         bounds=(np.concatenate([lo, nan]), np.concatenate([hi, nan])),
+        weights=(1.0, 1.0, 1.0, *(3 * (FREE_FLYER_RADIUS,))),
     )
 
 

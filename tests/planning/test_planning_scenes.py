@@ -158,17 +158,28 @@ def test_free_flyer_passes_the_hole_only_bar_first(wall: scenes.Scene) -> None:
     assert _free(wall, r.q0)
     through = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # the bar along x, across the hole
     assert _free(wall, through)
-    across = np.concatenate([np.zeros(3), pin.Quaternion(pin.utils.rotate("z", math.pi / 2)).coeffs()])
-    assert not _free(wall, across)  # the bar along the wall: 0.4 m > the 0.24 m hole
-    # a straight translation through the hole hits the wall with the foot (0.17 m off the axis > 0.12 m)
+    for axis in ("y", "z"):  # the bar in the wall's plane: 0.5 m > the hole's side 0.3 m
+        turned = np.concatenate([np.zeros(3), pin.Quaternion(pin.utils.rotate(axis, math.pi / 2)).coeffs()])
+        assert not _free(wall, turned), axis
+    # the diagonal of the hole is 0.42 m < 0.5 m too: the bar lying along it collides
+    diagonal = pin.utils.rotate("x", math.pi / 4) @ pin.utils.rotate("z", math.pi / 2)
+    assert not _free(wall, np.concatenate([np.zeros(3), pin.Quaternion(diagonal).coeffs()]))
+    # tilted by 45° the bar crosses the 4 cm wall on a short piece: free at the hole's centre
+    # straight through, bar first: the foot (0.12 m off the bar's axis) fits the 0.15 m half-hole
     a, b = through.copy(), through.copy()
     a[0], b[0] = -0.6, 0.6
+    assert not collision.check_segment(r, a, b, 0.005).in_collision
+    tilt = np.concatenate([np.zeros(3), pin.Quaternion(pin.utils.rotate("y", math.pi / 4)).coeffs()])
+    assert _free(wall, tilt)
+    b[1] = 0.2  # 5 cm off the hole's side: the bar hits the wall
     assert collision.check_segment(r, a, b, 0.005).in_collision
     # the wall reaches beyond the body from anywhere within the bounds: going round is impossible
-    reach = math.hypot(
-        0.5 * scenes.FREE_FLYER_BAR[0], scenes.FREE_FLYER_FOOT[0] - 0.5 * scenes.FREE_FLYER_BAR[1]
-    )
-    assert max(abs(v) for v in hi[1:3]) + reach + 0.05 < scenes.WALL_HALF_EXTENT
+    assert max(abs(v) for v in hi[1:3]) + scenes.FREE_FLYER_RADIUS + 0.05 < scenes.WALL_HALF_EXTENT
+    signs = [(sx, sy, sz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+    bar = [[0.25 * sx, 0.03 * sy, 0.03 * sz] for sx, sy, sz in signs]
+    foot = [[0.22 + 0.03 * sx, 0.045 + 0.075 * sy, 0.03 * sz] for sx, sy, sz in signs]
+    assert np.linalg.norm(bar + foot, axis=1).max() == pytest.approx(scenes.FREE_FLYER_RADIUS)
+    assert wall.space().weights[3:] == pytest.approx(3 * [scenes.FREE_FLYER_RADIUS])
 
 
 def test_planar_scenes() -> None:

@@ -120,7 +120,9 @@ def make_planner(
             [[path.getState(k)[i] for i in indices] for k in range(path.getStateCount())], dtype=float
         ).reshape(-1, nq)
 
-    def solve(q_start: np.ndarray, q_goal: np.ndarray, problem_seed: int) -> Outcome:
+    def solve(
+        q_start: np.ndarray, q_goal: np.ndarray, problem_seed: int, limit: float | None = None
+    ) -> Outcome:
         setup.clear()
         setup.setPlanner(cls(si))
         start, goal = state_space.allocState(), state_space.allocState()
@@ -130,7 +132,7 @@ def make_planner(
         setup.setStartAndGoalStates(start, goal)
         counter[0] = 0
         t0 = time.perf_counter()
-        status = setup.solve(float(time_limit))
+        status = setup.solve(float(limit or time_limit))
         plan_s = time.perf_counter() - t0
         checks = counter[0]
         if not setup.haveExactSolutionPath():

@@ -25,11 +25,15 @@ import contextlib
 import importlib.metadata
 import io
 import time
+import warnings
 from typing import Any
 
 import numpy as np
-from pyroboplan.planning.path_shortcutting import shortcut_path
-from pyroboplan.planning.rrt import RRTPlanner, RRTPlannerOptions
+
+with warnings.catch_warnings():  # pyroboplan imports meshcat, whose zmq event loop warns of its deprecation
+    warnings.simplefilter("ignore", DeprecationWarning)
+    from pyroboplan.planning.path_shortcutting import shortcut_path
+    from pyroboplan.planning.rrt import RRTPlanner, RRTPlannerOptions
 
 from robokit.bench.planning import Outcome, Prepared
 
@@ -53,13 +57,13 @@ def make_planner(space: Any, *, step: float, resolution: float, time_limit: floa
     model, cmodel = robot.model, robot.collision_model
     nq = space.nq
 
-    def solve(q_start: np.ndarray, q_goal: np.ndarray, seed: int) -> Outcome:
+    def solve(q_start: np.ndarray, q_goal: np.ndarray, seed: int, limit: float | None = None) -> Outcome:
         options = RRTPlannerOptions(
             max_step_size=resolution,
             max_connection_dist=step,
             rrt_connect=True,
             bidirectional_rrt=True,
-            max_planning_time=time_limit,
+            max_planning_time=limit or time_limit,
             rng_seed=int(seed) % (2**32),
             goal_biasing_probability=0.0,
             collision_distance_padding=0.0,
