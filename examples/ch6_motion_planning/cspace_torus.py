@@ -56,10 +56,10 @@ def with_obstacles(robot: Robot) -> Robot:
 def continuous_2r() -> Robot:
     """The planar 2R arm with its two joints made continuous (S¹ each: nq = 4, nv = 2)."""
     urdf = (Path(models_dir()) / "planar_2r.urdf").read_text(encoding="utf-8")
-    folder = tempfile.mkdtemp(prefix="robokit_ch6_")
-    path = os.path.join(folder, "planar_2r_continuous.urdf")
-    Path(path).write_text(urdf.replace('type="revolute"', 'type="continuous"'), encoding="utf-8")
-    return robokit.load(path, srdf=os.path.join(models_dir(), "planar_2r.srdf"))
+    with tempfile.TemporaryDirectory(prefix="robokit_ch6_") as folder:  # read at load time only (no meshes)
+        path = os.path.join(folder, "planar_2r_continuous.urdf")
+        Path(path).write_text(urdf.replace('type="revolute"', 'type="continuous"'), encoding="utf-8")
+        return robokit.load(path, srdf=os.path.join(models_dir(), "planar_2r.srdf"))
 
 
 def on_circle(theta: np.ndarray) -> np.ndarray:

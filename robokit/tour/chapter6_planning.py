@@ -85,10 +85,12 @@ def continuous_2r() -> Robot:
     """The planar 2R arm with continuous joints (S¹ × S¹: nq = 4, nv = 2), from its URDF with the joint type
     changed (written to a temporary folder)."""
     urdf = (Path(models_dir()) / "planar_2r.urdf").read_text(encoding="utf-8")
-    folder = tempfile.mkdtemp(prefix="robokit_tour_ch6_")
-    path = os.path.join(folder, "planar_2r_continuous.urdf")
-    Path(path).write_text(urdf.replace('type="revolute"', 'type="continuous"'), encoding="utf-8")
-    return load(path, srdf=os.path.join(models_dir(), "planar_2r.srdf"))
+    with tempfile.TemporaryDirectory(
+        prefix="robokit_tour_ch6_"
+    ) as folder:  # read at load time only (no meshes)
+        path = os.path.join(folder, "planar_2r_continuous.urdf")
+        Path(path).write_text(urdf.replace('type="revolute"', 'type="continuous"'), encoding="utf-8")
+        return load(path, srdf=os.path.join(models_dir(), "planar_2r.srdf"))
 
 
 def on_circle(theta: np.ndarray) -> np.ndarray:
