@@ -611,6 +611,7 @@ class _Engine:
         self.links = [(link_name(robot, a), link_name(robot, b)) for a, b in pairs]
         self.queries = 0
         self.samples = 0
+        self._B = np.zeros(self.npairs)  # the pair bounds of the segment being checked
 
     def _placements(self) -> list[bytes]:
         return [go.placement.homogeneous.tobytes() for go in self.watched_objects]
@@ -723,18 +724,14 @@ class _Engine:
             return _Sample(1.0, q, d, inferred, key), (
                 closest if closest >= 0 and d[closest] <= margin else -1
             )
-        dr = ref.d
-        limit = margin + tol
-        d = [math.inf] * self.npairs
-        need = []
-        inferred = set()
-        for k in self.active_list:
-            lower = dr[k] - B[k]
-            if lower > limit:
-                d[k] = lower
-                inferred.add(k)
-            else:
-                need.append(k)
+        act = self.active
+        lower = np.array(ref.d)[act] - self._B[act]
+        free = lower > margin + tol
+        full = np.full(self.npairs, math.inf)
+        full[act[free]] = lower[free]
+        d = full.tolist()
+        need = act[~free].tolist()
+        inferred = set(act[free].tolist())
         hit = self.evaluate(q, need, d, margin, tol, True) if need else -1
         if hit >= 0:
             return _Sample(1.0, q, d, inferred, None), hit
@@ -744,7 +741,9 @@ class _Engine:
 
     def _start(self, q1: np.ndarray, q2: np.ndarray, margin: float, tol: float) -> tuple[Any, ...]:
         delta = pin.difference(self.model, q1, q2)
-        B = (self.bounds.pair_coefficients @ self.bounds.features(q1, q2, delta)).tolist()
+        Barr = self.bounds.pair_coefficients @ self.bounds.features(q1, q2, delta)
+        self._B = Barr
+        B = Barr.tolist()
         k1, k2 = (margin, q1.tobytes()), (margin, q2.tobytes())
         if k1 in self.cache or k2 not in self.cache:
             s0, hit0 = self.endpoint(q1, margin, tol)
@@ -783,6 +782,13 @@ class _Engine:
         low = -1
         best = math.inf
         redo: list[int] = []
+        if len(P) > 24 and type(ad) is list and type(bd) is list:  # many pairs (two endpoints): numpy first
+            idx = self.active if P is self.active_list else np.array(P, dtype=np.intp)
+            slack_all = np.array(ad)[idx] + np.array(bd)[idx] - self._B[idx] * dt - twice
+            ok = slack_all > 0.0
+            if ok.any():
+                best = float(slack_all[ok].min())
+            P = idx[~ok].tolist()
         for k in P:
             bk = B[k] * dt
             slack = ad[k] + bd[k] - bk - twice
