@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robokit.planning import cells, figures, minkowski, visibility_graph
+from robokit.planning import cells, figures, minkowski, visibility
 from robokit.planning.polygons import NOTES_GOAL, NOTES_START, PolygonScene, notes_scene
 from robokit.results import PlanResult
 from robokit.textbook import combinatorial as textbook
@@ -75,9 +75,9 @@ def main() -> None:
     for figure in ("6.2", "6.3"):
         scene = notes_scene(figure)
         dec = cells.vertical_decomposition(scene)
-        vg = visibility_graph.visibility_graph(scene)
+        vg = visibility.visibility_graph(scene)
         road = cells.plan_cells(scene, NOTES_START, NOTES_GOAL, decomposition=dec)
-        best = visibility_graph.shortest_path(scene, NOTES_START, NOTES_GOAL, graph=vg)
+        best = visibility.shortest_path(scene, NOTES_START, NOTES_GOAL, graph=vg)
         same = dec.keys() == textbook.vertical_decomposition(scene).keys()
         print(f"\nFigure {figure}: start {NOTES_START.tolist()} → goal {NOTES_GOAL.tolist()}")
         print(

@@ -32,7 +32,7 @@ Combinatorial planning in the plane (§6.2.2, §6.3.2), exact and complete:
   ``notes_scene`` (the notes' Figures 6.2 and 6.3)
 - :mod:`.minkowski`  the C-obstacle K_o ⊕ (−K_r) (robokit's erratum of §6.2.2), ``minkowski_sum``
 - :mod:`.cells`      the vertical cell decomposition by plane sweep, its roadmap and ``plan_cells``
-- :mod:`.visibility_graph`  the visibility graph and the ``shortest_path``
+- :mod:`.visibility`  the visibility graph and the ``shortest_path``
 - :mod:`.figures`    the pictures of C-obstacles, cells, roadmaps and paths (Figures 6.2–6.6)
 
 And :mod:`.scenes`, the benchmark's and the tour's scenes (pyroboplan's Panda scene, Talos' left arm among
@@ -107,7 +107,7 @@ from robokit.planning.scenes import (
 from robokit.planning.shortcut import shortcut
 from robokit.planning.space import ConfigurationSpace
 from robokit.planning.timing import TimedPath, TrajectoryCheck, check_trajectory, time_parameterize
-from robokit.planning.visibility_graph import VisibilityGraph, shortest_path, visibility_graph
+from robokit.planning.visibility import VisibilityGraph, shortest_path, visibility_graph
 
 __all__ = [
     "ITERATION_LIMIT",

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 
 from robokit.planning.cells import vertical_decomposition
 from robokit.planning.polygons import PolygonScene
-from robokit.planning.visibility_graph import visibility_graph
+from robokit.planning.visibility import visibility_graph
 from robokit.results import PlanResult
 from robokit.textbook.combinatorial import CellDecomposition, VisibilityGraph
 

@@ -11,7 +11,7 @@ obstacles and over the convex parts of non-convex shapes.
 - :class:`PolygonScene`: the workspace box, the obstacles and the robot; it computes, once, the C-obstacles,
   the box 𝒞_box of the translations that keep the robot inside the workspace, and the free space
   𝒞_free = 𝒞_box \\ 𝒞_obs (a shapely geometry), whose boundary rings (snapped to a grid of ``SNAP`` × the
-  scene's size) are what the combinatorial planners of §6.3.2 read (:mod:`robokit.planning.cells`, :mod:`robokit.planning.visibility_graph` and their textbook
+  scene's size) are what the combinatorial planners of §6.3.2 read (:mod:`robokit.planning.cells`, :mod:`robokit.planning.visibility` and their textbook
   twins in :mod:`robokit.textbook.combinatorial`).
 
 Convention: 𝒞_free is closed — a translation where the robot touches an obstacle without overlapping it is

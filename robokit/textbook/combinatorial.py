@@ -1,7 +1,7 @@
 """Combinatorial planning in the plane in the straightforward way (§6.2.2, §6.3.2): the textbook twins.
 
 Same names and signatures as the fast path (:mod:`robokit.planning.minkowski`, :mod:`robokit.planning.cells`,
-:mod:`robokit.planning.visibility_graph`), written the way the notes describe them, with no search structure:
+:mod:`robokit.planning.visibility`), written the way the notes describe them, with no search structure:
 
 - :func:`c_obstacle`: K_o ⊕ (−K_r) as the convex hull of all n·m vertex differences (scipy's qhull),
   O(nm log nm), against the fast O(n + m) sorted edge merge.

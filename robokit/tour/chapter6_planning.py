@@ -253,7 +253,7 @@ def _samplers(quick: bool) -> tuple[list[str], list[Image]]:
 def _combinatorial() -> tuple[list[str], list[Image]]:
     from robokit.planning import figures, polygons
     from robokit.planning.cells import plan_cells, vertical_decomposition
-    from robokit.planning.visibility_graph import shortest_path
+    from robokit.planning.visibility import shortest_path
 
     s, g = polygons.NOTES_START, polygons.NOTES_GOAL
     open_scene, closed_scene = polygons.notes_scene("6.2"), polygons.notes_scene("6.3")

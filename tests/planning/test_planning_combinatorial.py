@@ -31,14 +31,14 @@ from robokit.errors import (
     NonFiniteInput,
     OutsideLimits,
 )
-from robokit.planning import cells, figures, minkowski, visibility_graph
+from robokit.planning import cells, figures, minkowski, visibility
 from robokit.planning.polygons import NOTES_GOAL, NOTES_START, Polygon, PolygonScene, notes_scene
 from robokit.textbook import combinatorial as textbook
 
 PLANNERS = [
     ("cells", cells.plan_cells),
     ("cells_textbook", textbook.plan_cells),
-    ("vg", visibility_graph.shortest_path),
+    ("vg", visibility.shortest_path),
     ("vg_textbook", textbook.shortest_path),
 ]
 
@@ -282,7 +282,7 @@ def test_a_robot_translated_along_a_degenerate_scene_with_a_square_robot() -> No
     robot = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
     scene = PolygonScene(obstacles, np.array([0.0, 0.0, 8.0, 6.0]), robot)
     _check_decomposition(scene)
-    r = visibility_graph.shortest_path(scene, [1.0, 3.0], [7.0, 3.0])
+    r = visibility.shortest_path(scene, [1.0, 3.0], [7.0, 3.0])
     # over the top of both C-obstacles [1.5, 3.5] × [0.5, 5] and [4.5, 6.5] × [0.5, 5] (below: blocked, their
     # bottom is on 𝒞_box's)
     expected = 2 * math.hypot(0.5, 2.0) + 5.0
@@ -327,7 +327,7 @@ def test_complete_no_path_on_figure_6_3_and_a_path_on_figure_6_2(name: str, plan
 
 def test_fast_and_textbook_visibility_graphs_are_the_same() -> None:
     for scene in (notes_scene("6.2"), notes_scene("6.3"), _random_scene(np.random.default_rng(5), 6)):
-        fast, slow = visibility_graph.visibility_graph(scene), textbook.visibility_graph(scene)
+        fast, slow = visibility.visibility_graph(scene), textbook.visibility_graph(scene)
         assert fast.edge_set() == slow.edge_set() and len(fast.edges) > 0
         np.testing.assert_array_equal(fast.component, slow.component)
 
@@ -336,11 +336,11 @@ def test_shortest_path_lengths_agree_and_beat_the_roadmap() -> None:
     rng = np.random.default_rng(7)
     for seed in range(3):
         scene = _random_scene(np.random.default_rng(20 + seed), 8)
-        vg, tvg = visibility_graph.visibility_graph(scene), textbook.visibility_graph(scene)
+        vg, tvg = visibility.visibility_graph(scene), textbook.visibility_graph(scene)
         dec = cells.vertical_decomposition(scene)
         pts = _free_points(scene, rng, 8)
         for s, g in zip(pts[::2], pts[1::2], strict=True):
-            fast = visibility_graph.shortest_path(scene, s, g, graph=vg)
+            fast = visibility.shortest_path(scene, s, g, graph=vg)
             slow = textbook.shortest_path(scene, s, g, graph=tvg)
             road = cells.plan_cells(scene, s, g, decomposition=dec)
             assert fast.success == slow.success == road.success
@@ -389,7 +389,7 @@ def test_the_visibility_graph_path_is_optimal_against_a_fine_grid() -> None:
     step h is within ~2.6 % + O(h) of it."""
     scene = notes_scene("6.2")
     for s, g in ((NOTES_START, NOTES_GOAL), (np.array([1.0, 5.0]), np.array([8.8, 0.5]))):
-        best = visibility_graph.shortest_path(scene, s, g).length
+        best = visibility.shortest_path(scene, s, g).length
         grid = _grid_length(scene, s, g, 0.05)
         assert best <= grid + 1e-9
         assert grid <= 1.03 * best + 0.2
@@ -456,7 +456,7 @@ def test_figures_return_a_figure_and_write_pngs(tmp_path: object) -> None:
 
     out = Path(str(tmp_path))
     scene = notes_scene("6.2")
-    r = visibility_graph.shortest_path(scene, NOTES_START, NOTES_GOAL)
+    r = visibility.shortest_path(scene, NOTES_START, NOTES_GOAL)
     fig = figures.plot_c_obstacles(scene, NOTES_START, NOTES_GOAL, result=r, save=out / "c.png")
     assert fig.axes and (out / "c.png").stat().st_size > 1000
     figures.plot_cells(scene, result=cells.plan_cells(scene, NOTES_START, NOTES_GOAL), save=out / "cells.png")
@@ -475,8 +475,8 @@ def test_the_textbook_twins_have_the_fast_names_and_signatures() -> None:
         (minkowski.c_obstacle, textbook.c_obstacle),
         (cells.vertical_decomposition, textbook.vertical_decomposition),
         (cells.plan_cells, textbook.plan_cells),
-        (visibility_graph.visibility_graph, textbook.visibility_graph),
-        (visibility_graph.shortest_path, textbook.shortest_path),
+        (visibility.visibility_graph, textbook.visibility_graph),
+        (visibility.shortest_path, textbook.shortest_path),
     ]
     for fast, slow in pairs:
         assert fast.__name__ == slow.__name__
@@ -486,7 +486,7 @@ def test_the_textbook_twins_have_the_fast_names_and_signatures() -> None:
         )
         assert a == b, fast.__name__
     assert cells.CellDecomposition is textbook.CellDecomposition  # one result type, both layers
-    assert visibility_graph.VisibilityGraph is textbook.VisibilityGraph
+    assert visibility.VisibilityGraph is textbook.VisibilityGraph
 
 
 def test_c_obstacle_inputs_are_checked() -> None:
