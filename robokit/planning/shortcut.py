@@ -70,8 +70,8 @@ def shortcut(
         greedy: first run the deterministic farthest-visible-waypoint pass.
 
     Returns:
-        (m, nq) read-only waypoints, m ≤ k + 2·iterations, first and last rows those of ``path``; its length
-        (``space.path_length``) is at most that of ``path``.
+        (m, nq) read-only waypoints, m ≤ k + iterations (a shortcut adds two points and drops one at least),
+        first and last rows those of ``path``; its length (``space.path_length``) is at most that of ``path``.
 
     Raises:
         DimensionError, NonFiniteInput, InvalidConfiguration: a malformed path. InvalidArgument: a bad
