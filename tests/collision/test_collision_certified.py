@@ -319,17 +319,38 @@ def test_margin_and_counters() -> None:
     assert res.length == pytest.approx(1.3)
 
 
+def two_cubes_mesh() -> coal.BVHModelOBBRSS:
+    """One triangle mesh of two 10 cm cubes centred at x = ±0.15 m: its convex hull spans the 20 cm gap."""
+    corners = shapes.BOX_CORNERS * 0.05
+    faces = [
+        (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+        (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),
+    ]  # fmt: skip
+    shift = np.array([0.15, 0.0, 0.0])
+    vertices = np.vstack([corners - shift, corners + shift])
+    triangles = np.array(faces + [(a + 8, b + 8, c + 8) for a, b, c in faces])
+    return shapes.mesh(vertices, triangles)
+
+
 def test_hull_overlap_falls_back_to_the_meshes() -> None:
-    """Self pairs of the Panda whose hulls touch but meshes do not are decided by the meshes."""
-    robot = panda_scene()
+    """A ball in the gap of a two-cube mesh: the hull overlaps it all along the motion, the mesh never does."""
+    model = pin.Model()
+    j = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j")
+    model.appendBodyToJoint(j, pin.Inertia.Random(), pin.SE3.Identity())
+    model.lowerPositionLimit, model.upperPositionLimit = np.array([-3.0]), np.array([3.0])
+    cmodel = pin.GeometryModel()
+    cmodel.addGeometryObject(pin.GeometryObject("cubes", j, pin.SE3.Identity(), two_cubes_mesh()))
+    robot = robokit.Robot(model, cmodel, cmodel.copy(), name="cubes")
+    collision.add_obstacle(robot, "ball", shapes.sphere(0.03), _se3(0.0, 0.0, 0.0))
     eng = _engine(robot)
-    assert not all(eng.exact) and any(eng.exact)
-    q = robot.q0
-    res = collision.certified_segment(robot, q, q)
+    assert eng.exact == [False]
+    q1, q2 = np.array([0.0]), np.array([2.0])  # the cubes turn about the ball: 7 cm of clearance throughout
+    res = collision.certified_segment(robot, q1, q2)
     assert not res.in_collision
-    assert res.clearance == pytest.approx(collision.distance_to_collision(robot, q).distance, abs=1e-5) or (
-        res.clearance < collision.distance_to_collision(robot, q).distance
-    )
+    assert res.queries >= 2 * res.samples  # every sample needed the hull and then the mesh
+    assert 0.0 < res.clearance <= 0.07 + 1e-9  # a certified lower bound of the true 7 cm
+    assert not collision.certified_segment(robot, q1, q2, margin=0.06).in_collision
+    assert collision.certified_segment(robot, q1, q2, margin=0.08).in_collision
 
 
 def test_obstacles_moved_after_the_first_check_are_seen() -> None:
