@@ -346,7 +346,8 @@ def free_volume_bound(space: Any) -> float:
 
 
 def rewiring_gamma(space: Any, factor: float = 1.1) -> float:
-    """``factor`` × γ* = (2 (1 + 1/d))^{1/d} (μ/ζ_d)^{1/d} [Karaman, Frazzoli 2011] with μ = :func:`free_volume_bound`."""
+    """``factor`` × γ*, γ* = (2 (1 + 1/d))^{1/d} (μ/ζ_d)^{1/d} [Karaman, Frazzoli 2011], d = nv, ζ_d the
+    volume of the unit d-ball and μ = :func:`free_volume_bound`."""
     d = int(space.nv)
     zeta = math.pi ** (d / 2.0) / math.gamma(d / 2.0 + 1.0)
     return factor * (2.0 * (1.0 + 1.0 / d)) ** (1.0 / d) * (free_volume_bound(space) / zeta) ** (1.0 / d)

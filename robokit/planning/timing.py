@@ -333,7 +333,8 @@ def time_parameterize(
             if np.any(bad):
                 raise InvalidArgument(
                     f"acceleration_limits: DoF {np.flatnonzero(bad).tolist()} moves but has no finite "
-                    "acceleration limit (nor a finite velocity limit to derive one from); give acceleration_limits"
+                    "acceleration limit (nor a finite velocity limit to derive one from); "
+                    "give acceleration_limits"
                 )
             sd_max = float(np.min(vmax[moving] / np.abs(D[i][moving])))
             sdd_max = float(np.min(amax[moving] / np.abs(D[i][moving])))
