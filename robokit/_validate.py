@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import operator
 import sys
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -170,6 +171,35 @@ def integer(x: Any, name: str = "n", *, minimum: int | None = None, maximum: int
             expected = f"in [{minimum}, {maximum}]"
         raise InvalidArgument(f"{name}: expected an integer {expected}, received {value}")
     return value
+
+
+def rng(x: Any, name: str = "rng", *, optional: bool = True) -> int | np.random.Generator | None:
+    """``x`` when it is a source of randomness: a seed (an int ≥ 0, not a bool), a numpy Generator, or None (fresh
+    entropy; refused when not ``optional``, for functions whose ``rng`` must be explicit). A seed is returned
+    as an int.
+
+    Raises:
+        InvalidArgument: anything else, or a negative seed.
+    """
+    if isinstance(x, np.random.Generator) or (x is None and optional):
+        return x
+    expected = "a seed (int ≥ 0), a numpy Generator" + (" or None" if optional else "")
+    if isinstance(x, (bool, np.bool_)) or x is None:
+        raise InvalidArgument(f"{name}: expected {expected}, received {x!r}")
+    try:
+        seed = operator.index(x)
+    except TypeError:
+        raise InvalidArgument(f"{name}: expected {expected}, received {_describe(x)}") from None
+    if seed < 0:
+        raise InvalidArgument(f"{name}: expected {expected}, received {seed}")
+    return seed
+
+
+def generator(x: Any, name: str = "rng", *, optional: bool = True) -> np.random.Generator:
+    """:func:`rng`'s value as a numpy Generator: a Generator as it is (its stream continues), a seed through
+    ``np.random.default_rng``, None as fresh entropy."""
+    x = rng(x, name, optional=optional)
+    return x if isinstance(x, np.random.Generator) else np.random.default_rng(x)
 
 
 def flag(x: Any, name: str) -> bool:

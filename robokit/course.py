@@ -214,6 +214,34 @@ _T_NARROW = (
 )
 
 
+_planning = _chapter("planning", "planning", "examples/ch6_motion_planning")
+_T_SPACE = ("tests/planning/test_planning_space.py", "tests/planning/test_planning_neighbors.py")
+_T_SAMPLERS = ("tests/planning/test_planning_sampling.py",)
+_T_EDGES = ("tests/planning/test_planning_edges.py", "tests/collision/test_collision_certified.py")
+_T_PLAN = ("tests/planning/test_planning_plan.py", "tests/planning/test_planning_textbook.py")
+_T_PRM = ("tests/planning/test_planning_prm.py", "tests/planning/test_planning_textbook.py")
+_T_RRT = (
+    "tests/planning/test_planning_rrt.py",
+    "tests/planning/test_planning_shortcut.py",
+    "tests/planning/test_planning_timing.py",
+    "tests/planning/test_planning_textbook.py",
+)
+_T_PLANE = ("tests/planning/test_planning_combinatorial.py",)
+_PLANE = ("c_obstacle", "vertical_decomposition", "plan_cells", "visibility_graph", "shortest_path")
+#: §6.1's configuration space has no textbook twin, and this is why.
+_SPACE_IS_PINOCCHIO = (
+    "no textbook twin is needed: the configuration space is Pinocchio's Lie-group operations on the model "
+    "(difference, integrate, interpolate; the metric ‖W (q₂ ⊖ q₁)‖ on them), which the textbook planners of "
+    "robokit.textbook.planning call the same way, sampling joint by joint inside their own loops"
+)
+#: §6.4.2's samplers have no textbook twin, and this is why.
+_SAMPLERS_ARE_NUMPY = (
+    "no textbook twin is needed: the samplers are themselves numpy and scipy.stats.qmc on the space's "
+    "bounds, and the notes describe no sampler beyond the uniform one that the textbook planners draw "
+    "joint by joint"
+)
+
+
 _ik = _chapter("ik", "ik", "examples/ch4_inverse_kinematics")
 _T_SOLVE = (
     "tests/ik/test_ik_solve.py",
@@ -349,6 +377,104 @@ _DONE: dict[str, Coverage] = {
         tests=(*_T_SHAPES, *_T_ROBOT),
         example="robot_collision.py",
         no_textbook=_OBSTACLES_ARE_DATA,
+    ),
+    "6": _planning(
+        ("plan", "ConfigurationSpace", "PRM", "RRTConnect", "shortcut", "time_parameterize"),
+        ("plan",),
+        tests=(*_T_PLAN, *_T_PRM, *_T_RRT),
+        example="rrt_connect_panda.py",
+    ),
+    "6.1": _planning(
+        ("ConfigurationSpace", "NearestNeighbors"),
+        (),
+        tests=_T_SPACE,
+        example="cspace_torus.py",
+        no_textbook=_SPACE_IS_PINOCCHIO,
+    ),
+    "6.1.1": _planning(
+        ("ConfigurationSpace",),
+        (),
+        tests=_T_SPACE,
+        example="cspace_torus.py",
+        no_textbook=_SPACE_IS_PINOCCHIO,
+    ),
+    "6.1.2": _planning(
+        ("ConfigurationSpace",),
+        (),
+        tests=_T_SPACE,
+        example="cspace_torus.py",
+        no_textbook=_SPACE_IS_PINOCCHIO,
+    ),
+    "6.1.3": _planning(
+        ("ConfigurationSpace", "free_flyer_wall", "talos_arm_shelves"),
+        (),
+        tests=(*_T_SPACE, "tests/planning/test_planning_scenes.py"),
+        example="cspace_torus.py",
+        no_textbook=_SPACE_IS_PINOCCHIO,
+    ),
+    "6.2.2": _planning(
+        ("c_obstacle", "c_obstacles", "minkowski_sum", "PolygonScene", "plot_c_obstacles"),
+        ("c_obstacle",),
+        tests=_T_PLANE,
+        example="plane_combinatorial.py",
+    ),
+    "6.3": _planning(
+        ("plan", "plan_cells"),
+        ("plan", "plan_cells"),
+        tests=(*_T_PLAN, *_T_PLANE),
+        example="plane_combinatorial.py",
+    ),
+    "6.3.1": _planning(
+        ("plan", "plan_cells", "shortest_path"),
+        ("plan", "plan_cells", "shortest_path"),
+        tests=(*_T_PLAN, *_T_PLANE),
+        example="plane_combinatorial.py",
+    ),
+    "6.3.2": _planning(
+        (*_PLANE, "plot_cells", "plot_visibility_graph"),
+        _PLANE,
+        tests=_T_PLANE,
+        example="plane_combinatorial.py",
+    ),
+    "6.4": _planning(
+        ("plan", "PRM", "RRT", "RRTConnect", "RRTStar"),
+        ("plan",),
+        tests=(*_T_PLAN, *_T_PRM, *_T_RRT),
+        example="rrt_connect_panda.py",
+    ),
+    "6.4.1": _planning(
+        ("plan", "ConfigurationSpace", "EdgeChecker"),
+        ("plan", "edge_free"),
+        tests=(*_T_PLAN, *_T_EDGES),
+        example="prm_vs_visibility.py",
+    ),
+    "6.4.2": _planning(
+        ("uniform", "halton", "sobol", "gaussian", "bridge_test", "obstacle_based", "sampler_figure"),
+        (),
+        tests=_T_SAMPLERS,
+        example="samplers.py",
+        no_textbook=_SAMPLERS_ARE_NUMPY,
+    ),
+    "6.4.3": _with(
+        _planning(
+            ("EdgeChecker", "NearestNeighbors"),
+            ("edge_free",),
+            tests=(*_T_EDGES, *_T_SPACE),
+            example="rrt_connect_panda.py",
+        ),
+        fast=("robokit.collision.certified_segment", "robokit.collision.segment_in_collision"),
+    ),
+    "6.4.4": _planning(
+        ("PRM", "LazyPRM", "VisibilityPRM", "prm", "lazy_prm", "visibility_prm"),
+        ("prm", "lazy_prm", "visibility_prm", "dijkstra"),
+        tests=_T_PRM,
+        example="prm_vs_visibility.py",
+    ),
+    "6.4.5": _planning(
+        ("RRT", "RRTConnect", "RRTStar", "rrt", "rrt_connect", "rrt_star", "shortcut", "time_parameterize"),
+        ("rrt", "rrt_connect", "rrt_star"),
+        tests=_T_RRT,
+        example="rrt_connect_panda.py",
     ),
     "4": _ik(
         ("solve", "track", "strict"),
@@ -542,7 +668,7 @@ _DONE: dict[str, Coverage] = {
 }
 
 _PLANNED: dict[str, str] = {
-    "6": "a later issue: robokit.planning (configuration space, PRM, RRT) on robokit.collision",
+    "6.3.3": "Chapter 8 (the next issue): robokit.control's iLQR and DDP on the dynamics of Chapter 5",
     "8": "a later issue: robokit.control (optimal control)",
 }
 
@@ -554,7 +680,14 @@ def course_map() -> list[Entry]:
         if number in _DONE:
             entries.append(Entry(number, title, "done", _DONE[number]))
         else:
-            entries.append(Entry(number, title, "planned", Coverage(planned=_PLANNED[number.split(".")[0]])))
+            entries.append(
+                Entry(
+                    number,
+                    title,
+                    "planned",
+                    Coverage(planned=_PLANNED.get(number) or _PLANNED[number.split(".")[0]]),
+                )
+            )
     return entries
 
 

@@ -2,7 +2,7 @@
 
 What you will see: the planar scene of robokit.planning.scenes (a disc translating in the unit square among four
 boxes, with a 10 cm gap) and 20 seeded start/goal problems (scenes.problems: none solved by its straight
-segment). PRM (k = 10 nearest neighbours, robokit.planning.prm.PRM) is built with more and more samples until
+segment). PRM (k = 10 nearest neighbours, robokit.planning.roadmap.PRM) is built with more and more samples until
 its roadmap answers all 20 queries (PRM.query, Dijkstra on the roadmap); Visibility-PRM (guards and connectors,
 Siméon, Laumond and Nissoux 2000) is built until 100 samples in a row add nothing. For each: the nodes and edges
 kept, the collision checks spent and the queries solved — Visibility-PRM keeps a few guards where PRM needs
@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from _common import parse_args, show
 
 from robokit.planning import scenes
-from robokit.planning.prm import PRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
+from robokit.planning.roadmap import PRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
 
 QUERIES = 20
 SIZES = (25, 50, 100, 200, 400, 800)  # PRM's sample budgets, tried in turn

@@ -5,7 +5,7 @@ What you will see: the Panda (7 DoF, fingers locked) among the five obstacles of
 pyroboplan sets them). Seeded start/goal problems (scenes.problems: collision-free, none solved by its straight
 segment) are planned with robokit.planning.plan (RRT-Connect, Kuffner and LaValle 2000; every edge certified
 collision-free, not sampled): success, planning time, nodes, collision checks and the path length before and
-after random shortcutting (robokit.planning.shortcut). The first path is then timed with rest-to-rest
+after random shortcutting (robokit.planning.shortcutting). The first path is then timed with rest-to-rest
 trapezoidal profiles within the Panda's velocity limits (robokit.planning.timing.time_parameterize) and the
 timed motion re-checked for collision with raw Pinocchio every 0.005 rad (check_trajectory). Without
 --headless: the timed motion animated in Meshcat among the obstacles, with the hand's path drawn.
@@ -24,7 +24,7 @@ from _common import parse_args, show
 
 from robokit.planning import scenes
 from robokit.planning.planner import plan
-from robokit.planning.shortcut import shortcut
+from robokit.planning.shortcutting import shortcut
 from robokit.planning.timing import check_trajectory, time_parameterize
 
 HAND = "panda_hand"

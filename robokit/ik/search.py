@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from robokit.errors import InvalidArgument
+from robokit import _validate
 
 if TYPE_CHECKING:
     from robokit.ik.limits import JointLimits
@@ -34,7 +34,6 @@ __all__ = [
     "TIME_BUDGET",
     "Settings",
     "Start",
-    "check_rng",
     "multistart",
     "restart_sampler",
     "seed",
@@ -162,34 +161,15 @@ def multistart(
 # -- restarts ----------------------------------------------------------------------------------------------
 
 
-def check_rng(rng: Any) -> Any:
-    """``rng`` when it is a seed (int ≥ 0), a numpy Generator or None.
-
-    Raises:
-        InvalidArgument: anything else, or a negative int.
-    """
-    if rng is None or isinstance(rng, np.random.Generator):
-        return rng
-    try:
-        value = operator.index(rng)
-    except TypeError:
-        raise InvalidArgument(
-            f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {type(rng).__name__}"
-        ) from None
-    if value < 0 or isinstance(rng, (bool, np.bool_)):
-        raise InvalidArgument(f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {rng!r}")
-    return rng
-
-
 def seed(rng: Any) -> int:
     """A 64-bit seed from ``rng``: the int itself modulo 2⁶⁴, one draw of a Generator, fresh entropy for None.
 
     Raises:
-        InvalidArgument: as :func:`check_rng`.
+        InvalidArgument: as :func:`robokit._validate.rng`.
     """
     if type(rng) is int and rng >= 0:  # the common case first
         return rng & (2**64 - 1)
-    check_rng(rng)
+    _validate.rng(rng)
     if rng is None:
         return secrets.randbits(64)
     if isinstance(rng, np.random.Generator):

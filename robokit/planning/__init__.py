@@ -19,10 +19,10 @@ The planners (§6.4.4–6.4.5), one entry point and one result (:class:`robokit.
 - :mod:`.planner`    ``plan(robot_or_space, q_start, q_goal, *, planner="rrt_connect", rng, time_limit,
   max_iterations, options)`` and one function per planner (``prm``, ``lazy_prm``, ``visibility_prm``, ``rrt``,
   ``rrt_connect``, ``rrt_star``); ``Planner``, the base class (``register`` adds one)
-- :mod:`.prm`        ``PRM`` (k-nearest or radius connection; build once, query many times), ``LazyPRM``,
+- :mod:`.roadmap`    ``PRM`` (k-nearest or radius connection; build once, query many times), ``LazyPRM``,
   ``VisibilityPRM`` (guards and connectors)
-- :mod:`.rrt`        ``RRT`` (goal bias, steer with one unit), ``RRTConnect``, ``RRTStar`` (length over time)
-- :mod:`.shortcut`   random shortcutting, each shortcut certified like any edge
+- :mod:`.tree`       ``RRT`` (goal bias, steer with one unit), ``RRTConnect``, ``RRTStar`` (length over time)
+- :mod:`.shortcutting` random shortcutting, each shortcut certified like any edge
 - :mod:`.timing`     ``time_parameterize``: rest-to-rest trapezoidal profiles within the velocity and
   acceleration limits, ``check_trajectory`` re-checks the timed motion
 
@@ -80,8 +80,7 @@ from robokit.planning.planner import (
     visibility_prm,
 )
 from robokit.planning.polygons import Polygon, PolygonScene, notes_scene
-from robokit.planning.prm import PRM, LazyPRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
-from robokit.planning.rrt import RRT, RRTConnect, RRTConnectOptions, RRTOptions, RRTStar, RRTStarOptions
+from robokit.planning.roadmap import PRM, LazyPRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
 from robokit.planning.sampling import (
     SAMPLERS,
     bridge_test,
@@ -104,9 +103,10 @@ from robokit.planning.scenes import (
     scene,
     talos_arm_shelves,
 )
-from robokit.planning.shortcut import shortcut
+from robokit.planning.shortcutting import shortcut
 from robokit.planning.space import ConfigurationSpace
 from robokit.planning.timing import TimedPath, TrajectoryCheck, check_trajectory, time_parameterize
+from robokit.planning.tree import RRT, RRTConnect, RRTConnectOptions, RRTOptions, RRTStar, RRTStarOptions
 from robokit.planning.visibility import VisibilityGraph, shortest_path, visibility_graph
 
 __all__ = [

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import importlib
 import math
-import operator
 import time
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -65,8 +64,8 @@ __all__ = [
     "visibility_prm",
 ]
 
-#: The planners :func:`plan` knows, by name (RRT family: :mod:`robokit.planning.rrt`; PRM family:
-#: :mod:`robokit.planning.prm`).
+#: The planners :func:`plan` knows, by name (RRT family: :mod:`robokit.planning.tree`; PRM family:
+#: :mod:`robokit.planning.roadmap`).
 PLANNERS = ("rrt_connect", "rrt", "rrt_star", "prm", "lazy_prm", "visibility_prm")
 
 #: Reasons a run stops without a path because its budget is spent.
@@ -74,7 +73,7 @@ TIME_LIMIT = "time limit"
 ITERATION_LIMIT = "iteration limit"
 
 #: Modules whose import registers the planners of :data:`PLANNERS`.
-_MODULES = ("robokit.planning.prm", "robokit.planning.rrt")
+_MODULES = ("robokit.planning.roadmap", "robokit.planning.tree")
 
 _CLASSES: dict[str, type[Planner]] = {}
 
@@ -140,29 +139,6 @@ def as_space(robot_or_space: Any) -> ConfigurationSpace:
         "robot_or_space: expected a robokit.Robot or a robokit.planning.ConfigurationSpace, received "
         f"{type(robot_or_space).__module__}.{type(robot_or_space).__name__}"
     )
-
-
-def _generator(rng: Any) -> np.random.Generator:
-    """``np.random.default_rng(rng)`` for a seed ≥ 0, a Generator (used as it is) or None (fresh entropy)."""
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if rng is not None:
-        if isinstance(rng, (bool, np.bool_)):
-            raise InvalidArgument(
-                f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {rng!r}"
-            )
-        try:
-            value = operator.index(rng)
-        except TypeError:
-            raise InvalidArgument(
-                f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {type(rng).__name__}"
-            ) from None
-        if value < 0:
-            raise InvalidArgument(
-                f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {rng}"
-            )
-        rng = value
-    return np.random.default_rng(rng)
 
 
 def _budget(time_limit: Any, max_iterations: Any) -> tuple[float, int | None]:
@@ -234,7 +210,7 @@ class Run:
         """Validate a call (budget, rng, endpoints through ``space.check_endpoint``) and start its clock."""
         t0 = _perf_counter()
         limit, iterations = _budget(time_limit, max_iterations)
-        generator = _generator(rng)
+        generator = _validate.generator(rng)
         qs = np.array(space.check_endpoint(q_start, "q_start"), dtype=float)
         qg = np.array(space.check_endpoint(q_goal, "q_goal"), dtype=float)
         return cls(space, planner, qs, qg, rng=generator, time_limit=limit, max_iterations=iterations, t0=t0)

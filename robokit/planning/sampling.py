@@ -63,19 +63,8 @@ def _space(space: Any) -> ConfigurationSpace:
     return space
 
 
-def _generator(rng: Any) -> np.random.Generator:
-    """``rng`` as a Generator: a Generator as it is, an int as a seed."""
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if isinstance(rng, (int, np.integer)) and not isinstance(rng, (bool, np.bool_)):
-        return np.random.default_rng(int(rng))
-    raise InvalidArgument(
-        f"rng: expected a numpy.random.Generator or an int seed, received {type(rng).__name__}"
-    )
-
-
 def _common(space: Any, n: Any, rng: Any) -> tuple[ConfigurationSpace, int, np.random.Generator]:
-    return _space(space), _validate.integer(n, "n", minimum=0), _generator(rng)
+    return _space(space), _validate.integer(n, "n", minimum=0), _validate.generator(rng, optional=False)
 
 
 def _budget(max_attempts: Any, n: int) -> int:

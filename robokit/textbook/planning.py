@@ -38,6 +38,12 @@ Options: None, or the fast path's options dataclass of the planner (``robokit.pl
 
 Every planner returns a :class:`~robokit.results.PlanResult` (the type the fast path returns): a path from
 q_start to q_goal, or ``success=False`` with ``reason`` ``"time limit"`` or ``"iteration limit"``.
+
+The combinatorial planners of the plane (§6.2.2, §6.3.2) have their straightforward O(n²) twins in
+:mod:`robokit.textbook.combinatorial` (the C-obstacle as the hull of all vertex differences, the cells by a ray
+from every vertex against every edge, the visibility graph by every pair against every edge), re-exported here
+under the fast path's names: ``c_obstacle``, ``vertical_decomposition``, ``plan_cells``, ``visibility_graph``,
+``shortest_path``.
 """
 
 from __future__ import annotations
@@ -45,7 +51,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-import operator
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -57,18 +62,34 @@ from robokit import _validate
 from robokit.errors import ConfigurationInCollision, InvalidArgument, OutsideLimits
 from robokit.results import PlanResult
 from robokit.robot import Robot
+from robokit.textbook.combinatorial import (
+    CellDecomposition,
+    VisibilityGraph,
+    c_obstacle,
+    plan_cells,
+    shortest_path,
+    vertical_decomposition,
+    visibility_graph,
+)
 
 __all__ = [
     "FIXED_RESOLUTION",
+    "CellDecomposition",
     "PlanResult",
+    "VisibilityGraph",
+    "c_obstacle",
     "dijkstra",
     "edge_free",
     "lazy_prm",
     "plan",
+    "plan_cells",
     "prm",
     "rrt",
     "rrt_connect",
     "rrt_star",
+    "shortest_path",
+    "vertical_decomposition",
+    "visibility_graph",
     "visibility_prm",
 ]
 
@@ -295,7 +316,7 @@ class _Call:
         self.max_iterations = (
             None if max_iterations is None else _validate.integer(max_iterations, "max_iterations", minimum=1)
         )
-        self.rng = _generator(rng)
+        self.rng = _validate.generator(rng)
         self.options = _read_options(options)
         self.resolution = _validate.scalar(self.options["resolution"], "options.resolution", positive=True)
         self.qs = self.space.endpoint(q_start, "q_start")
@@ -343,25 +364,6 @@ class _Call:
             planner=self.name,
             history=tuple(history or ()),
         )
-
-
-def _generator(rng: Any) -> np.random.Generator:
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if rng is not None:
-        try:
-            if isinstance(rng, (bool, np.bool_)):
-                raise TypeError
-            rng = operator.index(rng)
-        except TypeError:
-            raise InvalidArgument(
-                f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {rng!r}"
-            ) from None
-        if rng < 0:
-            raise InvalidArgument(
-                f"rng: expected a seed (int ≥ 0), a numpy Generator or None, received {rng}"
-            )
-    return np.random.default_rng(rng)
 
 
 def _read_options(options: Any) -> dict[str, Any]:

@@ -302,7 +302,7 @@ def _lift(Q: np.ndarray, z: float) -> np.ndarray:
 
 def _roadmaps() -> tuple[list[str], list[Scene]]:
     from robokit.planning import scenes
-    from robokit.planning.prm import PRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
+    from robokit.planning.roadmap import PRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
 
     scene = scenes.planar_scene()
     problems = scenes.problems(scene, QUERIES, 0)
@@ -379,7 +379,7 @@ def grow_tree(
 def _panda(quick: bool) -> tuple[list[str], list[Scene]]:
     from robokit.planning import scenes
     from robokit.planning.planner import plan
-    from robokit.planning.shortcut import shortcut
+    from robokit.planning.shortcutting import shortcut
     from robokit.planning.timing import check_trajectory, time_parameterize
 
     scene = scenes.panda_scene()

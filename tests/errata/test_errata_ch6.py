@@ -308,7 +308,7 @@ def test_robokit_prm_edges_grow_like_the_errata_counts() -> None:
     """§6.4.4's remark on robokit's own PRM (planar disc scene, certified edges): edges ∝ n with k nearest
     neighbours, ∝ n² with a fixed radius."""
     from robokit.planning import scenes
-    from robokit.planning.prm import PRM, PRMOptions
+    from robokit.planning.roadmap import PRM, PRMOptions
 
     scene = scenes.planar_scene()
     slopes = {}

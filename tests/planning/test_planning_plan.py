@@ -21,7 +21,7 @@ from robokit.errors import (
 )
 from robokit.planning import planner as planner_module
 from robokit.planning.planner import PLANNERS, Planner, Run, plan, register
-from robokit.planning.prm import PRMOptions, VisibilityPRMOptions
+from robokit.planning.roadmap import PRMOptions, VisibilityPRMOptions
 from robokit.planning.space import ConfigurationSpace
 from robokit.results import PlanResult
 

@@ -15,7 +15,7 @@ from _planar_scenes import GOAL, START, closed_scene, colliding_segments, passag
 import robokit
 from robokit import collision
 from robokit.errors import InvalidArgument
-from robokit.planning.prm import NO_PATH, PRM, LazyPRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
+from robokit.planning.roadmap import NO_PATH, PRM, LazyPRM, PRMOptions, VisibilityPRM, VisibilityPRMOptions
 from robokit.planning.space import ConfigurationSpace
 
 ROADMAPS = [PRM, LazyPRM, VisibilityPRM]

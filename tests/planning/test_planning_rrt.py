@@ -1,4 +1,4 @@
-"""RRT, RRT-Connect and RRT* (robokit.planning.rrt): valid paths, seeds, goal bias, RRT*'s optimality, budgets."""
+"""RRT, RRT-Connect and RRT* (robokit.planning.tree): valid paths, seeds, goal bias, RRT*'s optimality, budgets."""
 
 from __future__ import annotations
 
@@ -26,7 +26,8 @@ from robokit import collision
 from robokit.errors import ConfigurationInCollision, InvalidArgument, OutsideLimits
 from robokit.planning.edges import EdgeChecker
 from robokit.planning.planner import plan
-from robokit.planning.rrt import (
+from robokit.planning.space import ConfigurationSpace
+from robokit.planning.tree import (
     RRT,
     RRTConnect,
     RRTConnectOptions,
@@ -36,7 +37,6 @@ from robokit.planning.rrt import (
     free_volume_bound,
     rewiring_gamma,
 )
-from robokit.planning.space import ConfigurationSpace
 
 PLANNERS = {
     "rrt": (RRT, RRTOptions),

@@ -1,4 +1,4 @@
-"""Random shortcutting (robokit.planning.shortcut): shorter or equal, same endpoints, still collision-free."""
+"""Random shortcutting (robokit.planning.shortcutting): shorter or equal, same endpoints, still collision-free."""
 
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ from rrt_scenes import (
 )
 
 from robokit.errors import DimensionError, InvalidArgument
-from robokit.planning.rrt import RRT, RRTConnect, RRTOptions
-from robokit.planning.shortcut import shortcut
+from robokit.planning.shortcutting import shortcut
 from robokit.planning.space import ConfigurationSpace
+from robokit.planning.tree import RRT, RRTConnect, RRTOptions
 
 
 @pytest.mark.parametrize("world", [box_world, wall_world])

@@ -34,8 +34,8 @@ from robokit.errors import (
     OutsideLimits,
 )
 from robokit.planning import planner as fast
-from robokit.planning.rrt import RRTConnectOptions, RRTOptions
 from robokit.planning.space import ConfigurationSpace
+from robokit.planning.tree import RRTConnectOptions, RRTOptions
 from robokit.results import PlanResult
 from robokit.textbook import planning as textbook
 

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from robokit import _validate
-from robokit.planning.planner import _generator, as_space
+from robokit.planning.planner import as_space
 from robokit.planning.timing import _waypoints
 
 __all__ = ["shortcut"]
@@ -81,7 +81,7 @@ def shortcut(
     P0 = _waypoints(space.robot, path)
     n_iter = _validate.integer(iterations, "iterations", minimum=0)
     do_greedy = _validate.flag(greedy, "greedy")
-    generator = _generator(rng)
+    generator = _validate.generator(rng)
     distance, interpolate = space.distance, space.interpolate
     is_free = space.edges.is_free
     P = [np.array(row) for row in P0]

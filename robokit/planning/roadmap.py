@@ -44,7 +44,7 @@ from robokit import _validate
 from robokit.errors import InvalidArgument
 from robokit.planning import sampling
 from robokit.planning.neighbors import NearestNeighbors
-from robokit.planning.planner import Planner, Run, _generator
+from robokit.planning.planner import Planner, Run
 from robokit.planning.sampling import SAMPLERS
 from robokit.planning.space import ConfigurationSpace
 from robokit.results import PlanResult
@@ -175,7 +175,7 @@ class _Roadmap(Planner):
         self._cols: list[int] = []
         self._weights: list[float] = []
         self._parent: list[int] = []  # union-find over the nodes
-        self._rng = _generator(rng)
+        self._rng = _validate.generator(rng)
         self._buffer: list[np.ndarray] = []
         self.samples = 0  #: samples drawn by ``build`` and ``solve`` (free or not)
         #: edges checked (the certified check of the space) by builds, solves and queries
@@ -289,7 +289,7 @@ class _Roadmap(Planner):
         limit = (
             math.inf if time_limit is None else _validate.scalar(time_limit, "time_limit [s]", positive=True)
         )
-        generator = self._rng if rng is None else _generator(rng)
+        generator = self._rng if rng is None else _validate.generator(rng)
         deadline = time.perf_counter() + limit
         start = self.samples
         while not self._done() and (count is None or self.samples - start < count):
