@@ -263,3 +263,19 @@ def test_error_types_of_the_shared_checks() -> None:
         _validate.tangent(panda, tau, "tau")
     assert not isinstance(info.value, InvalidConfiguration)
     assert isinstance(info.value, InvalidInput) and isinstance(info.value, ValueError)
+
+
+def test_rng_is_a_seed_a_generator_or_none() -> None:
+    """One rule for every ``rng`` argument: a seed int ≥ 0 (numpy ints too), a Generator (its stream continues),
+    None (fresh entropy) unless the function wants an explicit one; bools, floats, strings, negatives refused."""
+    gen = np.random.default_rng(3)
+    assert _validate.rng(gen) is gen and _validate.generator(gen) is gen
+    assert _validate.rng(np.int64(7)) == 7 and type(_validate.rng(np.int64(7))) is int
+    assert _validate.rng(None) is None and isinstance(_validate.generator(None), np.random.Generator)
+    a, b = _validate.generator(5).random(4), np.random.default_rng(5).random(4)
+    np.testing.assert_array_equal(a, b)
+    for bad in (True, np.bool_(False), 1.0, "0", -1, [0]):
+        with pytest.raises(InvalidArgument, match=r"^rng: expected a seed"):
+            _validate.generator(bad)
+    with pytest.raises(InvalidArgument, match="numpy Generator, received None"):
+        _validate.generator(None, optional=False)
