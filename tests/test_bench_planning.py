@@ -102,6 +102,7 @@ def test_robokit_paths_are_certified(tiny_run: Run) -> None:
         assert m["colliding_raw"] == 0.0 and m["colliding_shortened"] == 0.0 and m["endpoint_errors"] == 0.0
         assert m["shortened_length_median"] <= m["length_median"] + 1e-9
         assert m["checks_median"] > 0 and m["recheck_samples"] > 0
+        assert m["configurations_median"] > 0 and m["pair_queries_median"] > 0
 
 
 def test_summary_states_the_targets_and_the_skipped_peers(tiny_run: Run) -> None:

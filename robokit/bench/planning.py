@@ -14,12 +14,13 @@ problems and the wall-clock limit :data:`TIME_LIMIT` per plan.
 
 **Planners** (:data:`SOLVERS`): robokit's ``rrt_connect``, ``prm`` and ``lazy_prm`` through
 :func:`robokit.planning.planner.plan` (edges certified by the space's edge check, §6.4.3), then
-:func:`robokit.planning.shortcut.shortcut`; robokit's ``rrt_connect`` again with the sampled edge check at δ that
-the peers get (``robokit_rrt_connect_sampled``: the same checker, planner against planner); the peers (:mod:`robokit.bench.peers.ompl_`: OMPL's RRTConnect
-and PRM with robokit's raw collision test as validity checker and motion validation at δ = :data:`RESOLUTION`
-rad; :mod:`robokit.bench.peers.pyroboplan_`: pyroboplan's RRT-Connect with checks ≤ δ apart, on its own scene
-only), each with its own simplification (OMPL's ``simplifySolution``, pyroboplan's ``shortcut_path``). A
-missing peer is skipped with one line naming it and its install command.
+:func:`robokit.planning.shortcutting.shortcut`; robokit's ``rrt_connect`` again with the sampled edge check at
+δ that the peers get (``robokit_rrt_connect_sampled``: the same checker, planner against planner); the peers
+(:mod:`robokit.bench.peers.ompl_`: OMPL's RRTConnect and PRM with robokit's raw collision test as validity
+checker and motion validation at δ = :data:`RESOLUTION` rad; :mod:`robokit.bench.peers.pyroboplan_`:
+pyroboplan's RRT-Connect with checks ≤ δ apart, on its own scene only), each with its own simplification
+(OMPL's ``simplifySolution``, pyroboplan's ``shortcut_path``). A missing peer is skipped with one line naming
+it and its install command.
 
 **Verdict**, computed here on every returned path, never taken from a planner: the path starts at q_start and
 ends at q_goal, and every straight segment between consecutive rows — the geodesic ``pin.interpolate``, the
@@ -32,8 +33,11 @@ sample, for the raw path and for the shortened one (target: none for robokit).
 :data:`TIME_LIMIT`), ``median_s`` and ``p95_s`` of the planning time over all plans (failures at their time),
 ``shorten_median_s``, ``length_median`` and ``shortened_length_median`` (the manifold metric of the space,
 robokit's ``path_length``, on every planner's paths), ``waypoints_median``, ``checks_median`` (robokit: its
-``collision_checks`` — configurations and edge pieces, the edge check's distance or collision queries; OMPL:
-calls of the validity checker, i.e. ``pin.computeCollisions``; pyroboplan: not counted), ``colliding_raw`` and
+``collision_checks`` — configuration tests and edge queries; OMPL: calls of the validity checker, i.e.
+``pin.computeCollisions``; pyroboplan: not counted), ``configurations_median`` (the configurations at which
+the collision model was evaluated while planning — robokit: its configuration tests and the edge check's
+samples, where the certified check computes the distances of the pairs not yet certified; OMPL: its validity
+calls) and ``pair_queries_median`` (robokit: pair distance computations of the certified check), ``colliding_raw`` and
 ``colliding_shortened`` (paths), ``endpoint_errors``. Each plan is timed alone with ``perf_counter`` (the
 planner's call; the shortening timed apart), planners interleaved in an order shuffled per problem, garbage
 collection off inside a problem, BLAS on one thread. The record's own ``median_s`` is the harness's timing of
@@ -137,7 +141,9 @@ _skipped: dict[str, dict[str, list[str]]] = {}
 class Outcome(NamedTuple):
     """What one plan returned: success, the raw path and the shortened one ((k, nq); (0, nq) on failure), the
     planning and shortening times [s] measured around the calls, the collision checks the planner reports
-    (``None``: not counted), and its reason."""
+    (``None``: not counted), its reason, and (``None``: not counted) the configurations at which the robot's
+    collision model was evaluated while planning (a collision test or the distances of the pairs) and the pair
+    distance computations."""
 
     success: bool
     path: np.ndarray
@@ -146,6 +152,8 @@ class Outcome(NamedTuple):
     shorten_s: float
     checks: int | None
     reason: str
+    configurations: int | None = None
+    pair_queries: int | None = None
 
 
 class Solve(Protocol):
@@ -221,14 +229,14 @@ def recheck(
 
 def _robokit_planner(space: Any, planner: str, *, time_limit: float, sampled: bool = False) -> Prepared:
     """robokit's ``planner`` through :func:`robokit.planning.planner.plan` (its default options), then
-    :func:`robokit.planning.shortcut.shortcut` (its defaults), both seeded with the problem's seed.
+    :func:`robokit.planning.shortcutting.shortcut` (its defaults), both seeded with the problem's seed.
 
     ``sampled``: the space's edge check is the sampled one at δ (``EdgeChecker(space, certified=False,
     resolution=RESOLUTION)``, the check OMPL and pyroboplan are given) instead of the certified one: the same
     planner with the peers' checker, to compare planner against planner; its paths may collide between samples.
     """
     from robokit.planning.planner import plan, planner_class
-    from robokit.planning.shortcut import shortcut
+    from robokit.planning.shortcutting import shortcut
 
     if sampled:
         from robokit.planning.edges import EdgeChecker
@@ -239,25 +247,31 @@ def _robokit_planner(space: Any, planner: str, *, time_limit: float, sampled: bo
     listed = repr(options()) if isinstance(options, type) else "its defaults"
     perf = time.perf_counter
     nq = space.nq
+    edges = space.edges
 
     def solve(q_start: np.ndarray, q_goal: np.ndarray, seed: int, limit: float | None = None) -> Outcome:
+        # configurations evaluated = the space's own tests (its checks that are not edge queries) + the edge
+        # check's samples; pair queries = the certified check's distance computations (0 when sampled)
+        before = (space.checks - edges.checks, edges.samples, edges.queries)
         t0 = perf()
         r = plan(space, q_start, q_goal, planner=planner, rng=seed, time_limit=limit or time_limit)
         plan_s = perf() - t0
+        configurations = space.checks - edges.checks - before[0] + edges.samples - before[1]
+        queries = edges.queries - before[2]
+        checks = int(r.collision_checks)
         if not r.success:
             empty = np.zeros((0, nq))
-            return Outcome(False, empty, empty, plan_s, 0.0, int(r.collision_checks), str(r.reason))
+            return Outcome(False, empty, empty, plan_s, 0.0, checks, str(r.reason), configurations, queries)
         t0 = perf()
         short = shortcut(space, r.path, rng=seed)
         shorten_s = perf() - t0
-        return Outcome(
-            True, np.asarray(r.path), np.asarray(short), plan_s, shorten_s, int(r.collision_checks), ""
-        )
+        path = np.asarray(r.path)
+        return Outcome(True, path, np.asarray(short), plan_s, shorten_s, checks, "", configurations, queries)
 
-    edges = f"sampled edges at δ = {RESOLUTION:g} rad" if sampled else "certified edges (§6.4.3)"
+    how = f"sampled edges at δ = {RESOLUTION:g} rad" if sampled else "certified edges (§6.4.3)"
     note = (
         f"robokit_{planner}{'_sampled' if sampled else ''} = robokit.planning.plan(space, q_start, q_goal, "
-        f"planner={planner!r}, rng=seed, time_limit={time_limit:g}) with {listed}, {edges}, then "
+        f"planner={planner!r}, rng=seed, time_limit={time_limit:g}) with {listed}, {how}, then "
         "planning.shortcut(space, path, rng=seed) (its defaults, the same edge check)"
     )
     return Prepared(solve, note)
@@ -273,7 +287,7 @@ def _prepare(name: str, space: Any, seed: int, *, time_limit: float) -> Prepared
     peer, options, _ = PEER_SOLVERS[name]
     module = peers.adapter(peer)
     if peer == "pyroboplan":
-        from robokit.planning.rrt import RRTConnectOptions
+        from robokit.planning.tree import RRTConnectOptions
 
         prepared: Prepared = module.make_planner(
             space, step=RRTConnectOptions().step, resolution=RESOLUTION, time_limit=time_limit
@@ -400,6 +414,13 @@ def _metrics(scene: Any, problems: Any, plans: Sequence[_Plan]) -> dict[str, flo
     }
     if len(checks) == n and n:
         m["checks_median"] = _median([float(c) for c in checks])
+    for key, values in (
+        ("configurations_median", [p.outcome.configurations for p in plans]),
+        ("pair_queries_median", [p.outcome.pair_queries for p in plans]),
+    ):
+        known = [float(v) for v in values if v is not None]
+        if len(known) == n and n:
+            m[key] = _median(known)
     return m
 
 
@@ -575,15 +596,16 @@ def summary(records: list[dict[str, object]]) -> str:
     if by_scene:
         lines.append(
             "planning: success = a path within the time limit; median / p95 over all plans; lengths on the "
-            f"manifold, raw → shortened; colliding = paths with a colliding sample at the {RECHECK_RESOLUTION:g} "
-            "rad raw re-check (raw / shortened)"
+            "manifold, raw → shortened; checks = the planner's own count, configs = configurations evaluated; "
+            f"colliding = paths with a colliding sample at the {RECHECK_RESOLUTION:g} rad raw re-check "
+            "(raw / shortened)"
         )
     for scene, by in by_scene.items():
         first = _m(next(iter(by.values())))
         label = f"{scene} ({first['problems']:.0f} problems, {first['plans']:.0f} plans)"
         lines.append(
             f"  {label:<44} {'success':>8} "
-            f"{'median ms':>10} {'p95 ms':>10} {'length':>15} {'short ms':>9} {'checks':>8} {'colliding':>10}"
+            f"{'median ms':>10} {'p95 ms':>10} {'length':>15} {'short ms':>9} {'checks':>8} {'configs':>8} {'colliding':>10}"
         )
         for impl, r in by.items():
             m = _m(r)
@@ -591,7 +613,8 @@ def summary(records: list[dict[str, object]]) -> str:
             lines.append(
                 f"    {impl:<40} {_num(m['success_rate'], '7.1f', 100)}% {_num(m['median_s'], '10.2f', 1e3)} "
                 f"{_num(m['p95_s'], '10.2f', 1e3)} {length:>15} {_num(m['shorten_median_s'], '9.2f', 1e3)} "
-                f"{_num(m.get('checks_median'), '8.0f')} {m['colliding_raw']:>4.0f} / {m['colliding_shortened']:<3.0f}"
+                f"{_num(m.get('checks_median'), '8.0f')} {_num(m.get('configurations_median'), '8.0f')} "
+                f"{m['colliding_raw']:>4.0f} / {m['colliding_shortened']:<3.0f}"
             )
     ratios: list[str] = []
     for scene, by in by_scene.items():

@@ -317,10 +317,10 @@ def free_flyer_wall() -> Scene:
     :data:`FREE_FLYER_FOOT` along y at its +x end. The bar (0.5 m) is longer than the hole's side and
     its diagonal (0.42 m): it cannot pass lying in the wall's plane, only bar first, moving roughly along its
     own axis through the hole (the wall is thin, 4 cm: a tilted bar crosses it on a short piece; the foot
-    reaches 0.12 m from the bar's axis and fits the 0.15 m half-hole). The wall (four boxes around the hole) extends to ±:data:`WALL_HALF_EXTENT`,
-    beyond the reach of a body whose origin stays within :data:`FREE_FLYER_BOUNDS`: going round it is
-    impossible. The bounds are both the model's translation limits and the scene's ``bounds`` (the quaternion is
-    not bounded). The scene's metric weights the rotation by the body's radius r = :data:`FREE_FLYER_RADIUS`
+    reaches 0.12 m from the bar's axis and fits the 0.15 m half-hole). The wall (four boxes around the hole)
+    extends to ±:data:`WALL_HALF_EXTENT`, beyond the reach of a body whose origin stays within
+    :data:`FREE_FLYER_BOUNDS`: going round it is impossible. The bounds are both the model's translation limits
+    and the scene's ``bounds`` (the quaternion is not bounded). The scene's metric weights the rotation by the body's radius r = :data:`FREE_FLYER_RADIUS`
     (no point of the body is farther from the joint's origin), so that d(q₁, q₂) bounds the motion of its
     points to first order.
     """

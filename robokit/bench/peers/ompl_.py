@@ -1,5 +1,5 @@
 """OMPL's side of ``robokit bench planning``: RRTConnect and PRM of the Open Motion Planning Library
-[Şucan, Moll, Kavraki 2012] through its Python bindings (``pip install ompl``, 2.0.1), on robokit's scenes.
+[Sucan, Moll, Kavraki 2012] through its Python bindings (``pip install ompl``, 2.0.1), on robokit's scenes.
 
 What OMPL is given, so that the comparison is planner against planner:
 
@@ -137,7 +137,7 @@ def make_planner(
         checks = counter[0]
         if not setup.haveExactSolutionPath():
             empty = np.zeros((0, nq))
-            return Outcome(False, empty, empty, plan_s, 0.0, checks, str(status.asString()))
+            return Outcome(False, empty, empty, plan_s, 0.0, checks, str(status.asString()), checks)
         raw = states(setup.getSolutionPath())
         shortened = raw
         shorten_s = 0.0
@@ -146,7 +146,7 @@ def make_planner(
             setup.simplifySolution()
             shorten_s = time.perf_counter() - t0
             shortened = states(setup.getSolutionPath())
-        return Outcome(True, raw, shortened, plan_s, shorten_s, checks, "")
+        return Outcome(True, raw, shortened, plan_s, shorten_s, checks, "", checks)
 
     note = (
         f"ompl_{planner} = OMPL {version()} og.{cls.__name__} ({detail}) on a RealVectorStateSpace({nq}) with the "
