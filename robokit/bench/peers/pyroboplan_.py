@@ -12,7 +12,11 @@ joint-space Euclidean norm, its default 0.05), ``max_connection_dist`` = robokit
 default, ∞, makes an extension fail whenever the whole segment to the sample is not free),
 ``goal_biasing_probability`` 0, ``collision_distance_padding`` 0, ``max_planning_time`` = the benchmark's
 limit, ``rng_seed`` = the problem's seed (pyroboplan seeds numpy's global generator with it). Its path is then
-shortened by its own ``shortcut_path`` (100 iterations, checks at δ), timed apart. pyroboplan prints its
+shortened by its own ``shortcut_path`` (100 iterations, checks at δ), timed apart. Its shortened paths are
+re-checked like every path, and they collide: ``shortcut_path`` (1.3.1) validates the shortcut q_low → q_high
+(q_low on the segment ending at waypoint i = idx_low) but then writes q_low over waypoint i and keeps
+``path[:i] + path[idx_high - 1:]``, which drops q_low: the path it returns joins waypoint i − 1 to q_high, a
+segment it never checked. pyroboplan prints its
 progress; the adapter swallows it. pyroboplan does not count its collision checks (``checks`` is ``None``).
 
 ``pyroboplan.planning`` is imported at the top: importing this adapter is the test of whether pyroboplan can
