@@ -135,12 +135,21 @@ def test_residual_jacobian_is_the_derivative_along_q_plus_p(name: str, rng: np.r
 
 def test_the_printed_log_of_4_1_1_has_the_norm_of_the_error(rng: np.random.Generator) -> None:
     # (4.1.1) ‖log(⁰K_n(q)⁻¹ M*)‖ vs e = log(M*⁻¹ M): opposite vectors, one norm (§4.1 right as printed)
+    # seeded placements (pin.SE3.Random is not); near a half-turn log₆ loses digits, hence rel 1e-9
+    def placement() -> pin.SE3:
+        return pin.SE3(pin.exp3(rng.uniform(-np.pi, np.pi) * _unit(rng)), rng.uniform(-1.0, 1.0, 3))
+
     for _ in range(20):
-        M, Ms = pin.SE3.Random(), pin.SE3.Random()
+        M, Ms = placement(), placement()
         printed = pin.log6(M.inverse() * Ms).vector
         e = pin.log6(Ms.inverse() * M).vector
         np.testing.assert_allclose(printed, -e, atol=1e-10)
-        assert np.linalg.norm(printed) == pytest.approx(np.linalg.norm(e), rel=1e-12)
+        assert np.linalg.norm(printed) == pytest.approx(np.linalg.norm(e), rel=1e-9)
+
+
+def _unit(rng: np.random.Generator) -> np.ndarray:
+    x = rng.normal(size=3)
+    return x / np.linalg.norm(x)
 
 
 def test_the_error_is_a_fixed_vector_of_jlog6(rng: np.random.Generator) -> None:
