@@ -673,139 +673,38 @@ def plan(
     return _RUN[name](call)
 
 
-def prm(
-    robot_or_space: Any,
-    q_start: Any,
-    q_goal: Any,
-    *,
-    rng: Any = 0,
-    time_limit: float = 10.0,
-    max_iterations: int | None = None,
-    options: Any = None,
-) -> PlanResult:
-    """PRM (§6.4.4): batches of samples joined to their k nearest nodes, Dijkstra; see :func:`plan`."""
-    return plan(
-        robot_or_space,
-        q_start,
-        q_goal,
-        planner="prm",
-        rng=rng,
-        time_limit=time_limit,
-        max_iterations=max_iterations,
-        options=options,
-    )
+def _named(name: str, doc: str) -> Any:
+    """:func:`plan` with ``planner=name``: the same arguments but ``planner``, the same result."""
+
+    def call(
+        robot_or_space: Any,
+        q_start: Any,
+        q_goal: Any,
+        *,
+        rng: Any = 0,
+        time_limit: float = 10.0,
+        max_iterations: int | None = None,
+        options: Any = None,
+    ) -> PlanResult:
+        return plan(
+            robot_or_space,
+            q_start,
+            q_goal,
+            planner=name,
+            rng=rng,
+            time_limit=time_limit,
+            max_iterations=max_iterations,
+            options=options,
+        )
+
+    call.__name__ = call.__qualname__ = name
+    call.__doc__ = f"{doc}; see :func:`plan`."
+    return call
 
 
-def lazy_prm(
-    robot_or_space: Any,
-    q_start: Any,
-    q_goal: Any,
-    *,
-    rng: Any = 0,
-    time_limit: float = 10.0,
-    max_iterations: int | None = None,
-    options: Any = None,
-) -> PlanResult:
-    """Lazy PRM: the edges checked on the shortest path only; see :func:`plan`."""
-    return plan(
-        robot_or_space,
-        q_start,
-        q_goal,
-        planner="lazy_prm",
-        rng=rng,
-        time_limit=time_limit,
-        max_iterations=max_iterations,
-        options=options,
-    )
-
-
-def visibility_prm(
-    robot_or_space: Any,
-    q_start: Any,
-    q_goal: Any,
-    *,
-    rng: Any = 0,
-    time_limit: float = 10.0,
-    max_iterations: int | None = None,
-    options: Any = None,
-) -> PlanResult:
-    """Visibility-PRM (§6.4.4): guards and connectors; see :func:`plan`."""
-    return plan(
-        robot_or_space,
-        q_start,
-        q_goal,
-        planner="visibility_prm",
-        rng=rng,
-        time_limit=time_limit,
-        max_iterations=max_iterations,
-        options=options,
-    )
-
-
-def rrt(
-    robot_or_space: Any,
-    q_start: Any,
-    q_goal: Any,
-    *,
-    rng: Any = 0,
-    time_limit: float = 10.0,
-    max_iterations: int | None = None,
-    options: Any = None,
-) -> PlanResult:
-    """RRT (§6.4.5): nearest node, steer with 1 unit towards q_dir; see :func:`plan`."""
-    return plan(
-        robot_or_space,
-        q_start,
-        q_goal,
-        planner="rrt",
-        rng=rng,
-        time_limit=time_limit,
-        max_iterations=max_iterations,
-        options=options,
-    )
-
-
-def rrt_connect(
-    robot_or_space: Any,
-    q_start: Any,
-    q_goal: Any,
-    *,
-    rng: Any = 0,
-    time_limit: float = 10.0,
-    max_iterations: int | None = None,
-    options: Any = None,
-) -> PlanResult:
-    """RRT-Connect: two trees, greedy connection; see :func:`plan`."""
-    return plan(
-        robot_or_space,
-        q_start,
-        q_goal,
-        planner="rrt_connect",
-        rng=rng,
-        time_limit=time_limit,
-        max_iterations=max_iterations,
-        options=options,
-    )
-
-
-def rrt_star(
-    robot_or_space: Any,
-    q_start: Any,
-    q_goal: Any,
-    *,
-    rng: Any = 0,
-    time_limit: float = 10.0,
-    max_iterations: int | None = None,
-    options: Any = None,
-) -> PlanResult:
-    """RRT*: best parent and rewiring within r_n; runs its whole budget; see :func:`plan`."""
-    return plan(
-        robot_or_space,
-        q_start,
-        q_goal,
-        planner="rrt_star",
-        rng=rng,
-        time_limit=time_limit,
-        max_iterations=max_iterations,
-        options=options,
-    )
+prm = _named("prm", "PRM (§6.4.4): batches of samples joined to their k nearest nodes, Dijkstra")
+lazy_prm = _named("lazy_prm", "Lazy PRM: the edges checked on the shortest path only")
+visibility_prm = _named("visibility_prm", "Visibility-PRM (§6.4.4): guards and connectors")
+rrt = _named("rrt", "RRT (§6.4.5): nearest node, steer with 1 unit towards q_dir")
+rrt_connect = _named("rrt_connect", "RRT-Connect: two trees, the second greedily connected to the first")
+rrt_star = _named("rrt_star", "RRT*: best parent and rewiring within r_n; runs its whole budget")
