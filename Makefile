@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.robokit-installed
 SOURCES := robokit tests examples setup.py
 
-.PHONY: install tour test lint bench clean
+.PHONY: install tour test lint bench peers clean
 
 $(STAMP): pyproject.toml setup.py robokit/ik/_lm.cpp robokit/simulation/_step.cpp
 	@$(PYTHON) -c 'import sys; sys.exit("robokit needs Python >= 3.10, found " + sys.version.split()[0]) if sys.version_info < (3, 10) else None'
@@ -28,6 +28,12 @@ lint: $(STAMP)
 
 test: lint
 	$(BIN)/python -m pytest
+
+# the benchmarks' peers: the [peers] extra, and pyroboplan without its dependencies (its metadata pins pin 4.0;
+# its code runs on pin 4.1, and `robokit bench planning` reads its Panda scene and runs its RRT-Connect)
+peers: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[peers]"
+	$(BIN)/python -m pip install --quiet --no-deps "pyroboplan==1.3.1"
 
 bench: $(STAMP)
 	$(BIN)/robokit bench --json bench-results/bench.json
