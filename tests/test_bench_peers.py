@@ -46,7 +46,10 @@ def test_adapter_is_discovered_by_its_import(peer: str) -> None:
     if reason is None:
         module = peers.adapter(peer)
         assert module.__name__ == f"robokit.bench.peers.{peer}_"
-        expected = "make_solver" if peer in IK_PEERS else "dynamics"
+        planning_peers = ("ompl", "pyroboplan")  # robokit bench planning's
+        expected = (
+            "make_solver" if peer in IK_PEERS else "make_planner" if peer in planning_peers else "dynamics"
+        )
         assert callable(getattr(module, expected))
     else:
         assert peers.distribution(peer) in reason and peers.INSTALL_HINT in reason
