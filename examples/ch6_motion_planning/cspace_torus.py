@@ -19,14 +19,11 @@ from __future__ import annotations
 import io
 import itertools
 import math
-import os
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
-from scipy import ndimage
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from _common import parse_args, show
@@ -35,82 +32,20 @@ import robokit
 from robokit import collision
 from robokit.planning.planner import plan
 from robokit.planning.space import ConfigurationSpace
-from robokit.robot import Robot, models_dir
-
-#: The obstacles: (name, shape, centre [m]) in the arm's x-z plane.
-OBSTACLES = (
-    ("ball", collision.sphere(0.25), (1.1, 0.0, 0.8)),
-    ("post", collision.box(0.3, 0.3, 0.6), (-0.9, 0.0, -0.7)),
+from robokit.tour.chapter6_planning import ARM_GOAL as GOAL
+from robokit.tour.chapter6_planning import ARM_START as START
+from robokit.tour.chapter6_planning import (  # the scene and grid helpers the tour's picture uses too
+    arm_with_obstacles,
+    c_obs_grid,
+    continuous_2r,
+    grid_components,
+    nearest_free_cell,
+    on_circle,
 )
-START, GOAL = np.array([2.8, 0.4]), np.array([-2.8, -0.4])  # [rad], on either side of θ₁ = ±π
-
-
-def with_obstacles(robot: Robot) -> Robot:
-    for name, shape, centre in OBSTACLES:
-        collision.add_obstacle(
-            robot, name, shape, pin.SE3(np.eye(3), np.array(centre)), color=(0.8, 0.4, 0.2, 1)
-        )
-    return robot
-
-
-def continuous_2r() -> Robot:
-    """The planar 2R arm with its two joints made continuous (S¹ each: nq = 4, nv = 2)."""
-    urdf = (Path(models_dir()) / "planar_2r.urdf").read_text(encoding="utf-8")
-    with tempfile.TemporaryDirectory(prefix="robokit_ch6_") as folder:  # read at load time only (no meshes)
-        path = os.path.join(folder, "planar_2r_continuous.urdf")
-        Path(path).write_text(urdf.replace('type="revolute"', 'type="continuous"'), encoding="utf-8")
-        return robokit.load(path, srdf=os.path.join(models_dir(), "planar_2r.srdf"))
-
-
-def on_circle(theta: np.ndarray) -> np.ndarray:
-    """(θ₁, θ₂) → (cos θ₁, sin θ₁, cos θ₂, sin θ₂), the continuous joints' coordinates."""
-    return np.array([math.cos(theta[0]), math.sin(theta[0]), math.cos(theta[1]), math.sin(theta[1])])
 
 
 def angles(q: np.ndarray) -> np.ndarray:
     return np.array([math.atan2(q[1], q[0]), math.atan2(q[3], q[2])])
-
-
-def c_obs_grid(robot: Robot, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """θ samples (n,) of [−π, π) and the (n, n) grid of collisions [i = θ₁, j = θ₂] (raw Pinocchio)."""
-    theta = -math.pi + 2 * math.pi * np.arange(n) / n
-    m, d, cm, cd = robot.model, robot.data, robot.collision_model, robot.collision_data
-    grid = np.array(
-        [[pin.computeCollisions(m, d, cm, cd, np.array([a, b]), True) for b in theta] for a in theta]
-    )
-    return theta, grid
-
-
-def nearest_free_cell(theta: np.ndarray, grid: np.ndarray, q: np.ndarray) -> tuple[int, int]:
-    """The free grid cell nearest to q on the torus (a coarse grid may mark a free q's own cell)."""
-    i, j = np.nonzero(~grid)
-    wrap = lambda x: (x + math.pi) % (2 * math.pi) - math.pi  # noqa: E731
-    k = int(np.argmin(wrap(theta[i] - q[0]) ** 2 + wrap(theta[j] - q[1]) ** 2))
-    return int(i[k]), int(j[k])
-
-
-def components(free: np.ndarray, periodic: bool) -> np.ndarray:
-    """Labels 1, 2, ... of the connected components of the free grid cells (4-neighbours,
-    ``scipy.ndimage.label``); ``periodic``: the first and last rows and columns are neighbours (the torus)."""
-    labels, count = ndimage.label(free)
-    if periodic:
-        parent = list(range(count + 1))
-
-        def find(a: int) -> int:
-            while parent[a] != a:
-                a = parent[a]
-            return a
-
-        for a, b in ((labels[0], labels[-1]), (labels[:, 0], labels[:, -1])):
-            for x, y in zip(a, b, strict=True):
-                if x and y:
-                    parent[max(find(x), find(y))] = min(find(x), find(y))
-        roots = sorted({find(k) for k in range(1, count + 1)})
-        relabel = np.zeros(count + 1, dtype=int)
-        for k in range(1, count + 1):
-            relabel[k] = roots.index(find(k)) + 1
-        labels = relabel[labels]
-    return labels
 
 
 def dense(path_angles: np.ndarray, wrap: bool, per_segment: int = 20) -> np.ndarray:
@@ -159,7 +94,7 @@ def figure_png(theta: np.ndarray, grid: np.ndarray, torus: np.ndarray) -> bytes:
 
 def main() -> None:
     args = parse_args(__doc__)
-    robot = with_obstacles(robokit.load("planar_2r"))
+    robot = arm_with_obstacles(robokit.load("planar_2r"))
     n = 60 if args.headless else 120
     theta, grid = c_obs_grid(robot, n)
     print(
@@ -174,7 +109,7 @@ def main() -> None:
     free = ~grid
     i_s, j_s = nearest_free_cell(theta, grid, START)
     i_g, j_g = nearest_free_cell(theta, grid, GOAL)
-    square_parts, torus_parts = components(free, periodic=False), components(free, periodic=True)
+    square_parts, torus_parts = grid_components(free, periodic=False), grid_components(free, periodic=True)
     print(
         f"\nC_free's connected components on the grid: {square_parts.max()} on the square [−π, π]² (edges are walls), "
         f"{torus_parts.max()} on the torus (opposite edges glued)"
@@ -185,7 +120,7 @@ def main() -> None:
     )
 
     limited = plan(robot, START, GOAL, planner="rrt_connect", rng=0, time_limit=0.5 if args.headless else 2.0)
-    circle = with_obstacles(continuous_2r())
+    circle = arm_with_obstacles(continuous_2r())
     space = ConfigurationSpace(circle)
     torus = plan(space, on_circle(START), on_circle(GOAL), planner="rrt_connect", rng=0, time_limit=5.0)
     assert torus.success, torus.reason
