@@ -12,6 +12,8 @@ A concept has one result type whichever layer computes it, so that a test or a b
 - :class:`FreeMotion`       q̈_f and the free contact acceleration a_{c,f} (§5.4.2).
 - :class:`PlanResult`       the outcome of a motion planner (§6.3–6.4): every planner of ``robokit.planning`` and
   of ``robokit.textbook.planning`` returns it.
+- :class:`OCPResult`        the outcome of an optimal control solver (§8): every solver of ``robokit.control`` and
+  the textbook iLQR of ``robokit.textbook.control`` return it.
 - :class:`Sampled`          what a motion sampled every ``dt`` offers (``len``, ``duration``): the base of
   ``robokit.dynamics.Trajectory`` and ``robokit.ik.TrackingResult``.
 """
@@ -31,6 +33,7 @@ __all__ = [
     "FreeMotion",
     "HierarchyResult",
     "IKResult",
+    "OCPResult",
     "PlanResult",
     "Sampled",
 ]
@@ -215,3 +218,40 @@ class PlanResult:
     time_s: float
     planner: str
     history: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class OCPResult:
+    """Outcome of an optimal control solver (§8): a trajectory (x_0..T, u_0..T−1), its cost and how the solver
+    got there.
+
+    Attributes:
+        xs: (T + 1, nx) read-only states; x_0 = x̂_0 once the solver reached feasibility.
+        us: (T, nu) read-only controls.
+        cost: Σ_t Δt ℓ_t(x_t, u_t) + ℓ_T(x_T) at (xs, us).
+        iterations: iterations done (backward pass + line search).
+        converged: the stopping test held (expected decrease below ``tolerance`` on a feasible trajectory).
+        reason: ``"converged"``, or why not (``"max_iterations"``, ``"regularization above …"``, ``"non-finite
+            initial rollout"``, …).
+        gains: (T, nu, ndx) read-only feedback gains K_t of the last backward pass: u = u_t + K_t (x ⊖ x_t) is the
+            locally optimal policy around the trajectory (MPC and tracking use it).
+        feasibility: max_t ‖gap_t‖∞ of the dynamics defects f_t(x_t, u_t) ⊖ x_{t+1} (and x̂_0 ⊖ x_0); 0 for
+            single-shooting solvers.
+        history: per-iteration series, each a read-only array of length ``iterations + 1`` (index 0: the
+            initial guess): ``cost``, ``step`` (the accepted α, 0 when none), ``regularization`` (μ),
+            ``feasibility``, ``stop`` (the expected decrease).
+        time_s: wall-clock time of the solve [s].
+        solver: the solver's name.
+    """
+
+    xs: np.ndarray
+    us: np.ndarray
+    cost: float
+    iterations: int
+    converged: bool
+    reason: str
+    gains: np.ndarray
+    feasibility: float
+    history: dict[str, np.ndarray]
+    time_s: float
+    solver: str

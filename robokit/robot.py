@@ -146,6 +146,10 @@ class Robot:
         self.visual_model = visual_model if visual_model is not None else pin.GeometryModel()
         self.visual_data = self.visual_model.createData()
         self.urdf_path, self.srdf_path = urdf_path, srdf_path
+        #: how :func:`load` built the model from ``urdf_path`` (``free_flyer``, ``package_dirs``,
+        #: ``locked_joints`` as {name: values}), for another process to rebuild it; empty for models built in
+        #: memory
+        self.load_options: dict[str, Any] = {}
         self.q_shape: tuple[int] = (model.nq,)
         self.v_shape: tuple[int] = (model.nv,)
         #: True when some joint stores a unit quaternion or unit complex (nq_j ≠ nv_j): free-flyer,
@@ -492,10 +496,26 @@ def load(
         srdf_path = os.fspath(srdf) if srdf is not None else None
         model, cmodel, vmodel, q0 = _load_urdf(urdf, srdf_path, package_dirs, bool(free_flyer))
         name = os.path.splitext(os.path.basename(urdf))[0]
+    full, q_full = model, q0
     model, cmodel, vmodel, q0 = _lock(model, cmodel, vmodel, q0, locked_joints)
     if g is not None:
         model.gravity = pin.Motion(g, np.zeros(3))
-    return Robot(model, cmodel, vmodel, name=name, q0=q0, urdf_path=urdf, srdf_path=srdf_path)
+    robot = Robot(model, cmodel, vmodel, name=name, q0=q0, urdf_path=urdf, srdf_path=srdf_path)
+    kept = set(model.names)
+    robot.load_options = {
+        "free_flyer": full.njoints > 1 and full.joints[1].shortname() == "JointModelFreeFlyer",
+        "package_dirs": _default_package_dirs(urdf)
+        if package_dirs is None
+        else [os.fspath(d) for d in package_dirs],
+        "locked_joints": {
+            full.names[j]: np.atleast_1d(np.asarray(locked_joints[full.names[j]], dtype=float)).tolist()
+            if isinstance(locked_joints, Mapping) and locked_joints.get(full.names[j]) is not None
+            else q_full[full.joints[j].idx_q : full.joints[j].idx_q + full.joints[j].nq].tolist()
+            for j in range(1, full.njoints)
+            if full.names[j] not in kept
+        },
+    }
+    return robot
 
 
 #: Longest chain :func:`serial_chain` builds (its Pinocchio Data would take ~4 GB).

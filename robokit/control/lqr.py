@@ -1,0 +1,142 @@
+"""The linear-quadratic regulator (§8): u = −K x for x⁺ = A x + B u and the cost Σ xᵀQx + uᵀRu.
+
+- Finite horizon T: the Riccati recursion backwards from P_T (``terminal``, default Q),
+      K_t = (R + BᵀP_{t+1}B)⁻¹ BᵀP_{t+1}A,   P_t = Q + AᵀP_{t+1}(A − B K_t),
+  gives the time-varying gains K_0 … K_{T−1} (the same recursion as DDP's backward pass, which on a linear
+  system with quadratic costs is exact in one iteration).
+- Infinite horizon: P solves the discrete algebraic Riccati equation P = Q + AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA,
+  here by the doubling algorithm [Anderson 1978] (quadratic convergence: P after 2ᵏ Riccati steps at the
+  k-th iteration), and K = (R + BᵀPB)⁻¹BᵀPA [Anderson, Moore 1990]; the tests compare it with
+  ``scipy.linalg.solve_discrete_are``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from robokit._validate import _as_float_array, check_finite, integer
+from robokit.errors import DimensionError, InvalidArgument
+
+__all__ = ["lqr", "riccati"]
+
+
+def _square(M: Any, n: int | None, name: str) -> np.ndarray:
+    arr = _as_float_array(M, name)
+    if arr.ndim == 0 and n == 1:
+        arr = arr.reshape(1, 1)
+    if arr.ndim != 2 or arr.shape[0] != arr.shape[1] or (n is not None and arr.shape[0] != n):
+        raise DimensionError(f"{name} (square)", (n if n is not None else -1,) * 2, arr.shape)
+    check_finite(arr, name)
+    return arr
+
+
+def _symmetric(M: np.ndarray, name: str, *, definite: bool) -> np.ndarray:
+    if not np.allclose(M, M.T, rtol=1e-10, atol=1e-12 * max(1.0, float(np.abs(M).max()))):
+        raise InvalidArgument(f"{name}: expected a symmetric matrix")
+    S = 0.5 * (M + M.T)
+    w = np.linalg.eigvalsh(S)
+    tol = 1e-12 * max(1.0, float(np.abs(w).max()))
+    if definite and w.min() <= 0.0:
+        raise InvalidArgument(
+            f"{name}: expected a positive definite matrix (smallest eigenvalue {w.min():.3g})"
+        )
+    if not definite and w.min() < -tol:
+        raise InvalidArgument(
+            f"{name}: expected a positive semi-definite matrix (smallest eigenvalue {w.min():.3g})"
+        )
+    return S
+
+
+def _system(A: Any, B: Any, Q: Any, R: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    A_ = _square(A, None, "A")
+    n = A_.shape[0]
+    B_ = _as_float_array(B, "B")
+    if B_.ndim == 1 and B_.shape == (n,):
+        B_ = B_.reshape(n, 1)
+    if B_.ndim != 2 or B_.shape[0] != n:
+        raise DimensionError("B (n × m)", (n, -1), B_.shape)
+    check_finite(B_, "B")
+    m = B_.shape[1]
+    Q_ = _symmetric(_square(Q, n, "Q"), "Q", definite=False)
+    R_ = _symmetric(_square(R, m, "R"), "R", definite=True)
+    return A_, B_, Q_, R_
+
+
+def _gain(A: np.ndarray, B: np.ndarray, R: np.ndarray, P: np.ndarray) -> np.ndarray:
+    BtP = B.T @ P
+    return np.linalg.solve(R + BtP @ B, BtP @ A)
+
+
+def riccati(
+    A: Any, B: Any, Q: Any, R: Any, *, tolerance: float = 1e-13, max_iterations: int = 200
+) -> np.ndarray:
+    """P ≥ 0, the stabilising solution of the discrete algebraic Riccati equation (doubling algorithm).
+
+    Raises:
+        DimensionError, InvalidArgument: bad matrices (Q not symmetric positive semi-definite, R not positive
+            definite); InvalidArgument: the iteration does not converge ((A, B) not stabilisable, or
+            (A, Q) with an unobservable mode on the unit circle).
+    """
+    A_, B_, Q_, R_ = _system(A, B, Q, R)
+    n = A_.shape[0]
+    Ak, Gk, Hk = A_.copy(), B_ @ np.linalg.solve(R_, B_.T), Q_.copy()
+    eye = np.eye(n)
+    for _ in range(integer(max_iterations, "max_iterations", minimum=1)):
+        W = eye + Gk @ Hk
+        try:
+            WiA = np.linalg.solve(W, Ak)
+            WiG = np.linalg.solve(W, Gk)
+        except np.linalg.LinAlgError:
+            break
+        H_next = Hk + Ak.T @ Hk @ WiA
+        Gk = Gk + Ak @ WiG @ Ak.T
+        Ak = Ak @ WiA
+        if not np.all(np.isfinite(H_next)):
+            break
+        change = float(np.abs(H_next - Hk).max())
+        Hk = 0.5 * (H_next + H_next.T)
+        if change <= tolerance * max(1.0, float(np.abs(Hk).max())):
+            return Hk
+    raise InvalidArgument(
+        "lqr: the Riccati equation has no stabilising solution: (A, B) is not stabilisable, or a mode of A on "
+        "the unit circle is not seen by Q"
+    )
+
+
+def lqr(A: Any, B: Any, Q: Any, R: Any, *, horizon: int | None = None, terminal: Any = None) -> Any:
+    """The LQR gain(s) K of u = −K x for x⁺ = A x + B u and the cost Σ_t (x_tᵀQx_t + u_tᵀRu_t) (+ x_TᵀP_T x_T).
+
+    Args:
+        A: (n, n). B: (n, m) (or (n,) for one input). Q: (n, n) symmetric ≥ 0. R: (m, m) symmetric > 0.
+        horizon: None for the infinite horizon (one constant gain), or T ≥ 1 for the finite-horizon
+            time-varying gains.
+        terminal: P_T (n, n) symmetric ≥ 0 of the finite horizon (default Q).
+
+    Returns:
+        K (m, n) when ``horizon`` is None; else the list [K_0, …, K_{T−1}].
+
+    Raises:
+        DimensionError, InvalidArgument: bad matrices or horizon; InvalidArgument: no stabilising solution
+        (infinite horizon).
+    """
+    if horizon is None:
+        if terminal is not None:
+            raise InvalidArgument("lqr: terminal= is the final cost of a finite horizon; give horizon= too")
+        A_, B_, _, R_ = _system(A, B, Q, R)
+        return _gain(A_, B_, R_, riccati(A_, B_, Q, R_))
+    T = integer(horizon, "horizon (T)", minimum=1)
+    A_, B_, Q_, R_ = _system(A, B, Q, R)
+    P = (
+        Q_.copy()
+        if terminal is None
+        else _symmetric(_square(terminal, A_.shape[0], "terminal"), "terminal", definite=False)
+    )
+    gains = []
+    for _ in range(T):
+        K = _gain(A_, B_, R_, P)
+        P = Q_ + A_.T @ P @ (A_ - B_ @ K)
+        P = 0.5 * (P + P.T)
+        gains.append(K)
+    return gains[::-1]

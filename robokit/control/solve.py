@@ -1,0 +1,93 @@
+"""``control.solve``: one entry point for the optimal control solvers of :mod:`robokit.control.ddp` (§8)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from robokit._validate import choice
+from robokit.control.ddp import SOLVER_CLASSES
+from robokit.control.options import SolverOptions
+from robokit.control.problem import ShootingProblem
+from robokit.errors import InvalidArgument
+from robokit.results import OCPResult
+
+__all__ = ["SOLVERS", "initial_guess", "solve"]
+
+#: The solvers of :func:`solve`.
+SOLVERS = tuple(SOLVER_CLASSES)
+
+
+def initial_guess(problem: ShootingProblem, init: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """The guess (xs, us) from ``init``: None (u = 0 and its rollout; x̂_0 held where the rollout diverges),
+    an :class:`~robokit.results.OCPResult` (a warm start), or a pair (xs or None, us)."""
+    P = problem
+    if init is None:
+        us = np.zeros((P.horizon, P.nu))
+        xs = None
+    elif isinstance(init, OCPResult):
+        xs, us = P.check_states(init.xs, "init.xs"), P.check_controls(init.us, "init.us")
+    else:
+        try:
+            xs_in, us_in = init
+        except (TypeError, ValueError):
+            raise InvalidArgument(
+                f"init: expected None, an OCPResult or a pair (xs, us), received {type(init).__name__}"
+            ) from None
+        us = P.check_controls(us_in, "init us")
+        xs = None if xs_in is None else P.check_states(xs_in, "init xs")
+    if xs is None:
+        xs = P._rollout(us)[0]
+        if not np.all(np.isfinite(xs)):
+            xs = np.tile(P.x0, (P.horizon + 1, 1))
+    return xs, us.copy()
+
+
+def solve(
+    problem: ShootingProblem,
+    *,
+    solver: str = "fddp",
+    init: Any = None,
+    max_iterations: int | None = None,
+    tolerance: float | None = None,
+    options: SolverOptions | None = None,
+    callback: Any = None,
+) -> OCPResult:
+    """Solve the optimal control ``problem`` (§8).
+
+    Args:
+        problem: a :class:`~robokit.control.ShootingProblem`.
+        solver: ``"fddp"`` (default: multiple shooting, any warm start), ``"ddp"``, ``"ilqr"`` (single
+            shooting: the states are the rollout of the controls) or ``"box_ddp"`` (control bounds of the knots).
+        init: the initial guess: None (zero controls and their rollout), an OCPResult (warm start), or
+            (xs, us) with xs (T + 1, nx) or None.
+        max_iterations, tolerance: override those of ``options``.
+        options: :class:`~robokit.control.SolverOptions`.
+        callback: ``callback(iteration, xs, us, cost)`` after each iteration.
+
+    Returns:
+        the :class:`~robokit.results.OCPResult`: ``converged=False`` with the reason when the iterations,
+        the time or the regularisation run out — never NaN trajectories (a non-finite trial is rejected).
+
+    Raises:
+        InvalidArgument: not a problem, unknown solver, bad options or init. DimensionError: an init of the
+            wrong shape.
+    """
+    if not isinstance(problem, ShootingProblem):
+        raise InvalidArgument(
+            f"problem: expected a robokit.control.ShootingProblem, received {type(problem).__name__}"
+        )
+    name = choice(solver, SOLVERS, "solver")
+    if options is not None and not isinstance(options, SolverOptions):
+        raise InvalidArgument(f"options: expected a SolverOptions, received {type(options).__name__}")
+    opts = options or SolverOptions()
+    if max_iterations is not None:
+        opts = dataclasses.replace(opts, max_iterations=max_iterations)
+    if tolerance is not None:
+        opts = dataclasses.replace(opts, tolerance=tolerance)
+    if callback is not None and not callable(callback):
+        raise InvalidArgument("callback: expected callback(iteration, xs, us, cost)")
+    xs, us = initial_guess(problem, init)
+    return SOLVER_CLASSES[name](problem, opts).solve(xs, us, callback=callback)
