@@ -39,6 +39,7 @@ from robokit.control.costs import (
 from robokit.control.ddp import box_qp
 from robokit.control.dynamics import INTEGRATORS, Dynamics, ForwardDynamics, LinearDynamics
 from robokit.control.lqr import lqr, riccati
+from robokit.control.mpc import MPC, MPCResult
 from robokit.control.options import SolverOptions
 from robokit.control.problem import Knot, ShootingProblem
 from robokit.control.solve import SOLVERS, initial_guess, solve
@@ -48,6 +49,7 @@ from robokit.results import OCPResult
 __all__ = [
     "COSTS",
     "INTEGRATORS",
+    "MPC",
     "SOLVERS",
     "CoMPositionCost",
     "CollisionCost",
@@ -62,6 +64,7 @@ __all__ = [
     "JointLimitCost",
     "Knot",
     "LinearDynamics",
+    "MPCResult",
     "MultibodyState",
     "OCPResult",
     "PeriodicStateCost",
