@@ -216,7 +216,7 @@ class MPC:
             h = self.dt / 5.0 if sim_dt is None else scalar(sim_dt, "sim_dt", positive=True)
             traj = simulate(robot, q0, v0, controller, dt=h, duration=span, integrator="rk4")
         recs = self._records
-        columns = [
+        columns: list[np.ndarray] = [
             np.array([r[i] for r in recs], dtype=d) for i, d in enumerate((float, float, int, float, bool))
         ]
         controls = np.array([r[5] for r in recs])
