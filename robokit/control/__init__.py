@@ -42,7 +42,7 @@ from robokit.control.lqr import lqr, riccati
 from robokit.control.mpc import MPC, MPCResult
 from robokit.control.options import SolverOptions
 from robokit.control.problem import Knot, ShootingProblem
-from robokit.control.solve import SOLVERS, initial_guess, solve
+from robokit.control.solve import SOLVERS, initial_guess, quasi_static, solve
 from robokit.control.state import MultibodyState, State, VectorState
 from robokit.results import OCPResult
 
@@ -77,6 +77,7 @@ __all__ = [
     "initial_guess",
     "lqr",
     "problems",
+    "quasi_static",
     "riccati",
     "solve",
 ]

@@ -23,8 +23,8 @@ One iteration linearises the dynamics and takes a quadratic model of the costs a
 
 The model of the cost change at step α is ΔJ(α) ≈ α Δ₁ + ½ α² Δ₂ with Δ₁ = Σ kᵀQ_u + Σ p_tᵀ f̄_t and Δ₂ =
 Σ kᵀQ_uu k + Σ f̄_tᵀ P_t f̄_t (exact at α = 1 for the linear-quadratic model: the value of its solution). A
-step is taken when the cost decreases by at least ``accept`` × the predicted decrease (or, while closing gaps
-the model predicts an increase, when it increases by at most twice as much); μ (Levenberg–Marquardt on Q_uu)
+step is taken when the cost decreases by at least ``accept`` × the predicted decrease (or, while the trajectory
+is infeasible and closing its gaps is predicted to raise the cost, when it rises by at most twice as much); μ (Levenberg–Marquardt on Q_uu)
 (added to Q_uu and to P_t, as Crocoddyl does) grows ×``regularization_factor`` when Q_uu is not positive definite,
 no step is taken or the step is at most ``small_step``, and shrinks after a step α > ½. The solve stops, converged, when the trajectory is feasible and the predicted change of a full step,
 |ΔJ(1)| = |Δ₁ + ½ Δ₂|, is below ``tolerance`` (Crocoddyl's test).
@@ -301,7 +301,7 @@ class Solver:
                 if expected >= 0.0:
                     ok = actual >= o.accept * expected or abs(d1) < o.tolerance * 1e-3
                 else:  # closing gaps may raise the cost: allow up to twice the predicted rise
-                    ok = actual >= 2.0 * expected
+                    ok = not feasible and actual >= 2.0 * expected
                 if ok:
                     accepted = alpha
                     xs, us, cost = xs_try, us_try, cost_try

@@ -72,7 +72,7 @@ def pendulum_swing_up(
     lim = None if torque_limit is None else scalar(torque_limit, "torque_limit", positive=True)
     knot = Knot(dyn, run, lower=None if lim is None else [-lim], upper=None if lim is None else [lim])
     term = PeriodicStateCost(state, weights=[1.0, 1.0, 0.1], weight=weight_terminal)
-    x0 = np.array([np.pi, 0.0])
+    x0 = np.array([3.14, 0.0])  # not exactly π: the hanging equilibrium is a stationary point of the cost
     return ShootingProblem(
         x0, knot, [term], horizon=integer(horizon, "horizon", minimum=1), name="pendulum_swing_up"
     )
@@ -126,7 +126,7 @@ def kinova_reach(*, horizon: int = 100, dt: float = 1e-2, target: Any = (0.6, 0.
 
 def panda_reach(
     *,
-    horizon: int = 100,
+    horizon: int = 50,
     dt: float = 1e-2,
     target: Any = None,
     torque_limits: bool = True,
@@ -137,8 +137,9 @@ def panda_reach(
     """The Panda arm (fingers locked) from its default posture puts ``panda_hand`` at ``target`` (a placement;
     default: 0.5 m ahead, 0.4 m up, pointing down) in ``horizon`` × ``dt`` [s].
 
-    Costs as :func:`kinova_reach` (placement 1, state 0.1, control 1e-2; terminal placement 1e3), the
-    torque limits of the URDF (87 / 12 N m) as box-DDP's control bounds (``torque_limits=False``: none), and
+    Costs: running placement 10, state regularisation (towards x₀) 0.1, control 1e-4; terminal placement 1e3
+    — a fast reach (0.5 s), whose unconstrained optimum asks the wrist (joint 6) for 42 N m: the URDF's torque
+    limits (87 / 12 N m) are box-DDP's control bounds (``torque_limits=False``: none) —, and
     with ``obstacle=True`` a sphere of ``obstacle_radius`` [m] between the start and the target, kept at
     ``safety_distance`` [m] from the hand and the two links before it by :class:`CollisionCost` (weight 1e3).
     """
@@ -153,8 +154,8 @@ def panda_reach(
         if target is None
         else pin.SE3(se3(target, "target"))
     )
-    place = FramePlacementCost(robot, "panda_hand", goal, weight=1.0)
-    run: list[Any] = [place, StateCost(dyn.state, x0, weight=1e-1), ControlCost(dyn.nu, weight=1e-2)]
+    place = FramePlacementCost(robot, "panda_hand", goal, weight=10.0)
+    run: list[Any] = [place, StateCost(dyn.state, x0, weight=1e-1), ControlCost(dyn.nu, weight=1e-4)]
     if obstacle:
         pin.framesForwardKinematics(robot.model, robot.data, robot.q0)
         start = robot.data.oMf[robot.frame_id("panda_hand")].translation

@@ -6,6 +6,7 @@ import dataclasses
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from robokit._validate import choice
 from robokit.control.ddp import SOLVER_CLASSES
@@ -14,18 +15,19 @@ from robokit.control.problem import ShootingProblem
 from robokit.errors import InvalidArgument
 from robokit.results import OCPResult
 
-__all__ = ["SOLVERS", "initial_guess", "solve"]
+__all__ = ["SOLVERS", "initial_guess", "quasi_static", "solve"]
 
 #: The solvers of :func:`solve`.
 SOLVERS = tuple(SOLVER_CLASSES)
 
 
 def initial_guess(problem: ShootingProblem, init: Any = None) -> tuple[np.ndarray, np.ndarray]:
-    """The guess (xs, us) from ``init``: None (u = 0 and its rollout; x̂_0 held where the rollout diverges),
-    an :class:`~robokit.results.OCPResult` (a warm start), or a pair (xs or None, us)."""
+    """The guess (xs, us) from ``init``: None (the quasi-static controls of :func:`quasi_static` and their
+    rollout — the robot held still against gravity —, or x̂_0 held where that rollout diverges), an
+    :class:`~robokit.results.OCPResult` (a warm start), or a pair (xs or None, us)."""
     P = problem
     if init is None:
-        us = np.zeros((P.horizon, P.nu))
+        us = np.tile(quasi_static(P), (P.horizon, 1))
         xs = None
     elif isinstance(init, OCPResult):
         xs, us = P.check_states(init.xs, "init.xs"), P.check_controls(init.us, "init.us")
@@ -45,6 +47,22 @@ def initial_guess(problem: ShootingProblem, init: Any = None) -> tuple[np.ndarra
     return xs, us.copy()
 
 
+def quasi_static(problem: ShootingProblem) -> np.ndarray:
+    """The controls that hold x̂_0's configuration at rest against gravity: the least-squares u of S u = G(q̂_0)
+    (RNEA at zero velocity and acceleration; S the actuation matrix) for a robot's forward dynamics, else 0.
+    Under-actuated robots get the closest wrench they can produce (the hovering thrusts of a quadrotor)."""
+    from robokit.control.dynamics import ForwardDynamics
+
+    dyn = problem.running[0].dynamics
+    if not isinstance(dyn, ForwardDynamics):
+        return np.zeros(problem.nu)
+    q = problem.x0[: dyn.state.nq]
+    g = pin.rnea(dyn.model, dyn.data, q, np.zeros(dyn.state.nv), np.zeros(dyn.state.nv)).copy()
+    if dyn.actuation is None:
+        return g
+    return np.linalg.lstsq(dyn.actuation, g, rcond=None)[0]
+
+
 def solve(
     problem: ShootingProblem,
     *,
@@ -61,8 +79,8 @@ def solve(
         problem: a :class:`~robokit.control.ShootingProblem`.
         solver: ``"fddp"`` (default: multiple shooting, any warm start), ``"ddp"``, ``"ilqr"`` (single
             shooting: the states are the rollout of the controls) or ``"box_ddp"`` (control bounds of the knots).
-        init: the initial guess: None (zero controls and their rollout), an OCPResult (warm start), or
-            (xs, us) with xs (T + 1, nx) or None.
+        init: the initial guess: None (the quasi-static controls holding x̂_0 against gravity, and their
+            rollout), an OCPResult (warm start), or (xs, us) with xs (T + 1, nx) or None (the rollout of us).
         max_iterations, tolerance: override those of ``options``.
         options: :class:`~robokit.control.SolverOptions`.
         callback: ``callback(iteration, xs, us, cost)`` after each iteration.
