@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.robokit-installed
 SOURCES := robokit tests examples setup.py
 
-.PHONY: install tour test lint bench peers clean
+.PHONY: install tour test lint bench peers peers-control clean
 
 $(STAMP): pyproject.toml setup.py robokit/ik/_lm.cpp robokit/simulation/_step.cpp
 	@$(PYTHON) -c 'import sys; sys.exit("robokit needs Python >= 3.10, found " + sys.version.split()[0]) if sys.version_info < (3, 10) else None'
@@ -34,6 +34,15 @@ test: lint
 peers: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[peers]"
 	$(BIN)/python -m pip install --quiet --no-deps "pyroboplan==1.3.1"
+
+# the optimal-control peer of `robokit bench control`: Crocoddyl 3.2.1 from PyPI is built against Pinocchio 4.0
+# and is binary-incompatible with the 4.1 of .venv, so it gets a virtual environment of its own, which the
+# benchmark runs as a subprocess (robokit/bench/peers/crocoddyl_runner.py; ROBOKIT_CROCODDYL_PYTHON overrides it)
+peers-control:
+	test -x .venv-crocoddyl/bin/python || $(PYTHON) -m venv .venv-crocoddyl
+	.venv-crocoddyl/bin/python -m pip install --quiet --upgrade pip
+	.venv-crocoddyl/bin/python -m pip install --quiet "pin==4.0.0" "crocoddyl==3.2.1" numpy
+	.venv-crocoddyl/bin/python -c "import crocoddyl, pinocchio; print('crocoddyl', crocoddyl.__version__, 'beside pinocchio', pinocchio.__version__)"
 
 bench: $(STAMP)
 	$(BIN)/robokit bench --json bench-results/bench.json

@@ -53,10 +53,14 @@ class Case:
     metrics: dict[str, dict[str, float]] = field(default_factory=dict)
     #: rounds for this case (``None``: the run's default); slow cases (N = 10 000 objects) take fewer
     rounds: int | None = None
+    #: per impl, fields set at the top level of its record, over the harness's (``final_cost``, ``iterations``,
+    #: ...); an impl named here and not in ``impls`` (timed by the topic itself, or by a peer in its own
+    #: process) gets a record of the case's fields and these alone, its ``median_s`` among them
+    fields: dict[str, dict[str, object]] = field(default_factory=dict)
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
-    from robokit.bench import collision, contact, dynamics, ik, kinematics, planning, spatial
+    from robokit.bench import collision, contact, control, dynamics, ik, kinematics, planning, spatial
 
     return {
         "spatial": spatial.cases,
@@ -66,6 +70,7 @@ def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]
         "ik": ik.cases,
         "contact": contact.cases,
         "planning": planning.cases,
+        "control": control.cases,
     }
 
 
@@ -75,7 +80,7 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
     topic's table ("" for none). ``json_path``: the run's JSON file, beside which plots go."""
     from functools import partial
 
-    from robokit.bench import collision, contact, dynamics, ik, planning
+    from robokit.bench import collision, contact, control, dynamics, ik, planning
 
     return {
         "collision": collision.summary,
@@ -83,10 +88,11 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
         "ik": ik.summary,
         "contact": partial(contact.summary, json_path=json_path),
         "planning": planning.summary,
+        "control": control.summary,
     }
 
 
-TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik", "contact", "planning")
+TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik", "contact", "planning", "control")
 
 
 def run(
@@ -192,7 +198,22 @@ def _run_topics(
                     rec["note"] = case.note
                 if impl in case.metrics:
                     rec["metrics"] = dict(case.metrics[impl])
+                rec.update(case.fields.get(impl, {}))
                 topic_records.append(rec)
+            for impl, extra in case.fields.items():
+                if impl not in timings:
+                    rec = {
+                        "topic": case.topic,
+                        "name": case.name,
+                        "section": case.section,
+                        "robot": case.robot,
+                    }
+                    rec.update(impl=impl, max_error=case.max_error.get(impl), baseline=case.baseline)
+                    if case.note:
+                        rec["note"] = case.note
+                    if impl in case.metrics:
+                        rec["metrics"] = dict(case.metrics[impl])
+                    topic_records.append({**rec, **extra})
         bar.close()
         echo(format_table(topic, topic_records))
         summarize = summaries.get(topic)
