@@ -20,6 +20,7 @@ import math
 import os
 import stat
 import sys
+import types
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -418,3 +419,63 @@ def test_quick_run_without_crocoddyl_runs_robokit(
     assert {"kinova_reach", "double_pendulum_swing_up"} <= names
     assert "peer crocoddyl skipped" in text and "make peers-control" in text
     assert "== bench control" in text and f"wrote {path}" in text
+
+
+# -- the topic on a tiny problem: the textbook plumbing, and Crocoddyl's side where it is installed -----------
+
+
+@pytest.fixture
+def tiny_topic(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """The topic on one short problem (the pendulum — the double pendulum with its elbow locked —, T = 20,
+    torque-limited: box-DDP against BoxFDDP) and a textbook twin standing for ``robokit.textbook.control``
+    (the fast iLQR under the textbook's name)."""
+    problems = pytest.importorskip("robokit.control.problems")
+    from robokit import control
+
+    def tiny() -> Any:
+        return problems.pendulum_swing_up(horizon=20)
+
+    monkeypatch.setattr(problems, "tiny", tiny, raising=False)
+    monkeypatch.setattr(bc, "QUICK_PROBLEMS", ("tiny",))
+    textbook = types.ModuleType("robokit.textbook.control")
+    textbook.solve = lambda problem, *, init=None, max_iterations=200, tolerance=1e-9: control.solve(  # type: ignore[attr-defined]
+        problem, solver="ilqr", init=init, max_iterations=max_iterations, tolerance=tolerance
+    )
+    monkeypatch.setitem(sys.modules, "robokit.textbook.control", textbook)
+    yield
+
+
+def _run_tiny() -> tuple[dict[tuple[str, str], dict[str, Any]], str]:
+    lines: list[str] = []
+    records = bench.run(["control"], quick=True, progress=False, echo=lines.append)
+    return {(str(r["name"]), str(r["impl"])): r for r in records}, "\n".join(lines)
+
+
+def test_the_textbook_is_compared_with_the_fast_ilqr(
+    tiny_topic: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(crocoddyl_.ENV_VAR, "/no/crocoddyl/python")
+    by, text = _run_tiny()
+    assert set(by) == {("tiny", "robokit"), ("tiny", "textbook")}
+    tb = by[("tiny", "textbook")]
+    assert tb["solver"] == "ilqr" and tb["max_error"] == 0.0  # the same solver under two names
+    m = tb["metrics"]
+    assert m["cost_agreement"] == 0.0 and m["max_state_difference"] == 0.0 and m["ratio_to_fast_ilqr"] > 0
+    assert "textbook iLQR vs control.solve(solver='ilqr') on tiny" in text
+
+
+@needs_crocoddyl
+def test_the_topic_compares_with_crocoddyl(tiny_topic: None) -> None:
+    by, text = _run_tiny()
+    rk, cr = by[("tiny", "robokit")], by[("tiny", "crocoddyl")]
+    for r in (rk, cr):
+        for key in REQUIRED:
+            assert key in r
+    assert (rk["solver"], cr["solver"]) == ("box_ddp", "box_fddp")
+    assert cr["version"] == "3.2.1" and cr["median_s"] > 0 and rk["converged"] and cr["converged"]
+    assert cr["metrics"]["cross_check_error"] <= bc.CROSS_CHECK
+    assert rk["metrics"]["cost_agreement"] == pytest.approx(
+        abs(rk["final_cost"] - cr["final_cost"]) / cr["final_cost"]
+    )
+    assert "cross-check: robokit's problem.cost on Crocoddyl's xs, us" in text
+    assert "the problem definitions are the same" in text
