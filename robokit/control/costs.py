@@ -449,20 +449,28 @@ class CollisionCost(Cost):
 
     With the witness points p_A, p_B and the unit normal n̂ from A to B (d = n̂ᵀ(p_B − p_A)), ∂d/∂q =
     n̂ᵀ(J_B(p_B) − J_A(p_A)) where J(p) = J_lin − [p]× J_ang is the world-frame Jacobian of the point p fixed to
-    the body (zero for the world). Exact for convex shapes away from contact; for meshes the witness points
-    of Coal's BVH distance are used as they are.
+    the body (zero for the world). Exact for convex shapes away from contact; meshes are measured by their
+    convex hulls (``convex=True``, the default: GJK's witness points and a distance ≤ the mesh's, so the
+    margin is kept conservatively, at ~1 µs a query), or as meshes (``convex=False``: Coal's BVH distance,
+    ~50× slower).
 
     Args:
         robot: the robot (geometries of its collision model, obstacles included).
         pair: (name or index of geometry A, name or index of geometry B).
-        distance: d_safe [m] ≥ 0. weight: w ≥ 0.
+        distance: d_safe [m] ≥ 0. weight: w ≥ 0. convex: measure meshes by their convex hulls.
     """
 
     block = "q"
     needs = frozenset({"placements", "jacobians"})
 
     def __init__(
-        self, robot: Robot, pair: Sequence[Any], *, distance: float = 0.05, weight: float = 1.0
+        self,
+        robot: Robot,
+        pair: Sequence[Any],
+        *,
+        distance: float = 0.05,
+        weight: float = 1.0,
+        convex: bool = True,
     ) -> None:
         self.robot = robot
         gm = robot.collision_model
@@ -477,10 +485,23 @@ class CollisionCost(Cost):
         self.distance = scalar(distance, "CollisionCost: distance", nonnegative=True)
         super().__init__(weight, None, 1, "CollisionCost")
         self._objects = [gm.geometryObjects[i] for i in self.geometry_ids]
+        self.convex = bool(convex)
+        self._shapes = [self._shape(o.geometry) for o in self._objects]
         self._request = coal.DistanceRequest()
         self._request.enable_nearest_points = True
         self._result = coal.DistanceResult()
         self._witness: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _shape(self, geometry: Any) -> Any:
+        """The shape Coal measures: a mesh's convex hull when ``convex`` (a flat mesh stays a mesh)."""
+        if not self.convex or not isinstance(geometry, coal.BVHModelBase):
+            return geometry
+        from robokit.collision.shapes import convex_hull_of
+
+        try:
+            return convex_hull_of(geometry)
+        except InvalidArgument:
+            return geometry
 
     @staticmethod
     def _geometry(gm: pin.GeometryModel, g: Any) -> int:
@@ -497,9 +518,9 @@ class CollisionCost(Cost):
         placements = [data.oMi[o.parentJoint] * o.placement for o in self._objects]
         self._result.clear()
         d = coal.distance(
-            self._objects[0].geometry,
+            self._shapes[0],
             coal.Transform3s(placements[0].rotation, placements[0].translation),
-            self._objects[1].geometry,
+            self._shapes[1],
             coal.Transform3s(placements[1].rotation, placements[1].translation),
             self._request,
             self._result,

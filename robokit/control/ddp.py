@@ -293,7 +293,9 @@ class Solver:
             # line search
             accepted = 0.0
             for alpha in o.line_search:
-                with np.errstate(over="ignore", invalid="ignore"):  # a diverging trial is rejected, not reported
+                with np.errstate(
+                    over="ignore", invalid="ignore"
+                ):  # a diverging trial is rejected, not reported
                     xs_try, us_try, cost_try = self.forward(xs, us, fs, alpha)
                 if not math.isfinite(cost_try):
                     continue

@@ -45,6 +45,9 @@ __all__ = [
     "ur5_path",
 ]
 
+#: The Panda's links that :func:`panda_reach` keeps off its obstacle (with the hand and the fingers).
+_FOREARM = ("panda_link4", "panda_link5", "panda_link6", "panda_link7")
+
 #: The Panda without its fingers: the 7 arm joints.
 PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
@@ -131,17 +134,20 @@ def panda_reach(
     target: Any = None,
     torque_limits: bool = True,
     obstacle: bool = False,
-    obstacle_radius: float = 0.1,
+    obstacle_radius: float = 0.06,
     safety_distance: float = 0.05,
+    collision_weight: float = 1e5,
+    obstacle_offset: Any = (0.0, 0.0, 0.0),
 ) -> ShootingProblem:
     """The Panda arm (fingers locked) from its default posture puts ``panda_hand`` at ``target`` (a placement;
-    default: 0.5 m ahead, 0.4 m up, pointing down) in ``horizon`` × ``dt`` [s].
+    default: (0.45, 0.3, 0.35) m, pointing down) in ``horizon`` × ``dt`` [s] (0.5 s).
 
-    Costs: running placement 10, state regularisation (towards x₀) 0.1, control 1e-4; terminal placement 1e3
-    — a fast reach (0.5 s), whose unconstrained optimum asks the wrist (joint 6) for 42 N m: the URDF's torque
-    limits (87 / 12 N m) are box-DDP's control bounds (``torque_limits=False``: none) —, and
-    with ``obstacle=True`` a sphere of ``obstacle_radius`` [m] between the start and the target, kept at
-    ``safety_distance`` [m] from the hand and the two links before it by :class:`CollisionCost` (weight 1e3).
+    Costs: running placement 10, state regularisation (towards x₀) 0.1, control 1e-4; terminal placement 1e3.
+    The unconstrained optimum asks the wrist (joints 5 and 6) for 26 and 49 N m: with ``torque_limits`` the
+    URDF's limits (87 / 12 N m) are box-DDP's control bounds. With ``obstacle=True`` a sphere of
+    ``obstacle_radius`` [m] sits at the midpoint of the hand's start and target (+ ``obstacle_offset``), where
+    the obstacle-free motion passes 8 cm inside it; :class:`CollisionCost` (weight ``collision_weight``)
+    keeps the links 4–7, the hand and the fingers ``safety_distance`` [m] away (the start is 3.8 cm away).
     """
     from robokit.collision import add_obstacle
     from robokit.collision.shapes import sphere
@@ -150,7 +156,7 @@ def panda_reach(
     dyn = ForwardDynamics(robot, dt=dt)
     x0 = np.concatenate([robot.q0, np.zeros(robot.nv)])
     goal = (
-        pin.SE3(pin.utils.rpyToMatrix(np.pi, 0.0, 0.0), np.array([0.5, 0.0, 0.4]))
+        pin.SE3(pin.utils.rpyToMatrix(np.pi, 0.0, 0.0), np.array([0.45, 0.3, 0.35]))
         if target is None
         else pin.SE3(se3(target, "target"))
     )
@@ -159,13 +165,15 @@ def panda_reach(
     if obstacle:
         pin.framesForwardKinematics(robot.model, robot.data, robot.q0)
         start = robot.data.oMf[robot.frame_id("panda_hand")].translation
-        centre = 0.5 * (start + goal.translation) + np.array([0.0, 0.0, 0.05])
+        centre = 0.5 * (start + goal.translation) + np.asarray(obstacle_offset, dtype=float)
         shape = sphere(scalar(obstacle_radius, "obstacle_radius", positive=True))
         add_obstacle(robot, "obstacle", shape, pin.SE3(np.eye(3), centre))
         name = "obstacle"
         for geom in robot.collision_model.geometryObjects:
-            if geom.name.startswith(("panda_hand", "panda_link7", "panda_link6")):
-                run.append(CollisionCost(robot, (geom.name, name), distance=safety_distance, weight=1e3))
+            if geom.name.startswith(("panda_hand", "panda_leftfinger", "panda_rightfinger", *_FOREARM)):
+                run.append(
+                    CollisionCost(robot, (geom.name, name), distance=safety_distance, weight=collision_weight)
+                )
     limits = robot.model.effortLimit.copy() if torque_limits else None
     knot = Knot(dyn, run, lower=None if limits is None else -limits, upper=limits)
     term = [FramePlacementCost(robot, "panda_hand", goal, weight=1e3)]
