@@ -2,8 +2,8 @@
 control, measure the state, solve again.
 
 Every control period Δt the controller builds the problem from the measured state x̂ and the time t (a moving
-target moves with t), warm-starts the solver with the previous solution shifted by one knot — (x_1 … x_T, x_T)
-and (u_1 … u_{T−1}, u_{T−1}) — and applies u = u_0 + K_0 (x ⊖ x_0) (the solution's feedback gain, so that
+target moves with t), warm-starts the solver with the previous solution shifted by one knot — (x_1 … x_T, f(x_T, ū)) and
+(u_1 … u_{T−1}, ū), ū the quasi-static control at x_T — and applies u = u_0 + K_0 (x ⊖ x_0) (the solution's feedback gain, so that
 the simulator's finer steps between two solves see a locally optimal policy, not a constant torque). The
 warm start is what makes MPC affordable: the shifted solution is nearly optimal, so a few iterations suffice
 (``MPCResult.iterations`` shows it; ``warm_start=False`` solves each problem from zero controls).
@@ -26,7 +26,7 @@ import numpy as np
 from robokit._validate import choice, flag, integer, scalar
 from robokit.control.options import SolverOptions
 from robokit.control.problem import ShootingProblem
-from robokit.control.solve import SOLVERS, solve
+from robokit.control.solve import SOLVERS, quasi_static, solve
 from robokit.errors import InvalidArgument
 from robokit.results import OCPResult
 
@@ -76,9 +76,16 @@ class MPCResult:
         return float(np.mean(self.iterations))
 
 
-def _shift(result: OCPResult) -> tuple[np.ndarray, np.ndarray]:
-    xs = np.vstack([result.xs[1:], result.xs[-1:]])
-    us = np.vstack([result.us[1:], result.us[-1:]])
+def _shift(result: OCPResult, problem: ShootingProblem) -> tuple[np.ndarray, np.ndarray]:
+    """The previous solution one knot later: (x_1 … x_T, f(x_T, ū)) and (u_1 … u_{T−1}, ū), ū the control that
+    holds x_T's configuration against gravity (:func:`~robokit.control.solve.quasi_static`; repeating u_{T−1}
+    instead may be far from it at the end of a fast motion), x_1 replaced by the measured state."""
+    dyn = problem.running[-1].dynamics
+    assert dyn is not None
+    u_tail = quasi_static(problem, result.xs[-1])
+    xs = np.vstack([result.xs[1:], dyn.step(result.xs[-1], u_tail)])
+    us = np.vstack([result.us[1:], u_tail])
+    xs[0] = problem.x0
     return xs, us
 
 
@@ -148,11 +155,7 @@ class MPC:
             raise InvalidArgument(
                 f"problem_builder returned T = {problem.horizon}, expected horizon = {self.horizon}"
             )
-        init = _shift(self._last) if self.warm_start and self._last is not None else None
-        if init is not None:
-            xs, us = init
-            xs[0] = problem.x0
-            init = (xs, us)
+        init = _shift(self._last, problem) if self.warm_start and self._last is not None else None
         start = time.perf_counter()
         result = solve(problem, solver=self.solver, init=init, options=self.options)
         elapsed = time.perf_counter() - start

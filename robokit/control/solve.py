@@ -47,16 +47,17 @@ def initial_guess(problem: ShootingProblem, init: Any = None) -> tuple[np.ndarra
     return xs, us.copy()
 
 
-def quasi_static(problem: ShootingProblem) -> np.ndarray:
-    """The controls that hold x̂_0's configuration at rest against gravity: the least-squares u of S u = G(q̂_0)
-    (RNEA at zero velocity and acceleration; S the actuation matrix) for a robot's forward dynamics, else 0.
-    Under-actuated robots get the closest wrench they can produce (the hovering thrusts of a quadrotor)."""
+def quasi_static(problem: ShootingProblem, x: np.ndarray | None = None) -> np.ndarray:
+    """The controls that hold the configuration of x (default x̂_0) at rest against gravity: the least-squares u
+    of S u = G(q) (RNEA at zero velocity and acceleration; S the actuation matrix) for a robot's forward
+    dynamics, else 0. Under-actuated robots get the closest wrench they can produce (a quadrotor's hovering
+    thrusts)."""
     from robokit.control.dynamics import ForwardDynamics
 
     dyn = problem.running[0].dynamics
     if not isinstance(dyn, ForwardDynamics):
         return np.zeros(problem.nu)
-    q = problem.x0[: dyn.state.nq]
+    q = (problem.x0 if x is None else x)[: dyn.state.nq]
     g = pin.rnea(dyn.model, dyn.data, q, np.zeros(dyn.state.nv), np.zeros(dyn.state.nv)).copy()
     if dyn.actuation is None:
         return g
