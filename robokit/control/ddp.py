@@ -18,8 +18,9 @@ One iteration linearises the dynamics and takes a quadratic model of the costs a
   forward pass keeps (1 − α) of each, x_{t+1} = f(x_t, u_t) ⊕ (α − 1) f̄_{t+1}: a full step closes them all and
   any warm start (an infeasible guess of the states) can be used.
 - ``box_ddp`` [Tassa, Mansard, Todorov 2014]: control bounds u⁻ ≤ u ≤ u⁺ (the knots' ``lower``/``upper``):
-  k is the box-QP of Q's u-block solved by projected Newton, the rows of K of the clamped controls are zero,
-  the rollout clamps u; on top of FDDP's gaps, so infeasible warm starts work here too (Crocoddyl's BoxFDDP).
+  k is the box-QP of Q's u-block solved by projected Newton, the rows of K and of Q_u of the clamped controls
+  are zero, the rollout clamps u; on top of FDDP's gaps (the box QPs once the gaps are closed), so infeasible
+  warm starts work here too (Crocoddyl's BoxFDDP).
 
 The model of the cost change at step α is ΔJ(α) ≈ α Δ₁ + ½ α² Δ₂ with Δ₁ = Σ kᵀQ_u + Σ p_tᵀ f̄_t and Δ₂ =
 Σ kᵀQ_uu k + Σ f̄_tᵀ P_t f̄_t (exact at α = 1 for the linear-quadratic model: the value of its solution). A
@@ -54,38 +55,40 @@ def box_qp(
     x0: np.ndarray,
     *,
     max_iterations: int = 100,
-    tolerance: float = 1e-12,
+    tolerance: float = 1e-5,
 ) -> tuple[np.ndarray, np.ndarray]:
     """min ½ xᵀHx + gᵀx over lower ≤ x ≤ upper (H positive definite), by projected Newton [Bertsekas 1982]
-    as box-DDP uses it [Tassa, Mansard, Todorov 2014]: Newton steps on the free variables (those not at a bound
-    the gradient pushes against), a projected Armijo line search. Returns (x, the free set as a bool mask)."""
+    as box-DDP uses it [Tassa, Mansard, Todorov 2014]: from x0 clipped to the box, each iteration splits the
+    variables into clamped (at a bound the gradient pushes against) and free ones, takes the Newton step of
+    the free ones with the clamped ones held, and a projected backtracking search (α = 1, ½, …, 2⁻⁹; a step is
+    taken when the decrease is ≥ 0.1 × its first-order prediction); it stops when the free gradient is below
+    ``tolerance`` (∞-norm). Crocoddyl's ``BoxQP`` follows the same rules, which the benchmark's comparison
+    relies on. Returns (x, the free set of the last iteration as a bool mask)."""
     x = np.clip(x0, lower, upper)
     free = np.ones(len(x), dtype=bool)
     for _ in range(max_iterations):
         grad = g + H @ x
-        clamped = ((x <= lower) & (grad > 0.0)) | ((x >= upper) & (grad < 0.0))
-        free = ~clamped
+        free = ~(((x == lower) & (grad > 0.0)) | ((x == upper) & (grad < 0.0)))
         if not free.any():
             break
         gf = grad[free]
-        if float(gf @ gf) < tolerance:
-            break
         dx = np.zeros_like(x)
         dx[free] = -np.linalg.solve(H[np.ix_(free, free)], gf)
+        gstep = np.zeros_like(x)
+        gstep[free] = gf
         value = 0.5 * x @ H @ x + g @ x
-        alpha, moved = 1.0, False
-        while alpha > 1e-10:
+        for alpha in _BOX_STEPS:
             xn = np.clip(x + alpha * dx, lower, upper)
-            step = xn - x
-            if 0.5 * xn @ H @ xn + g @ xn - value <= 0.1 * float(grad @ step) and np.any(step != 0.0):
-                x, moved = xn, True
+            if value - (0.5 * xn @ H @ xn + g @ xn) > 0.1 * float(gstep @ (x - xn)):
+                x = xn
                 break
-            alpha *= 0.5
-        if not moved:
+        if float(np.abs(gf).max()) <= tolerance:
             break
-    grad = g + H @ x
-    free = ~(((x <= lower) & (grad > 0.0)) | ((x >= upper) & (grad < 0.0)))
     return x, free
+
+
+#: The projected search's steps of :func:`box_qp`.
+_BOX_STEPS = tuple(0.5**i for i in range(10))
 
 
 class Solver:
@@ -111,10 +114,11 @@ class Solver:
 
     # --- the backward pass ---------------------------------------------------------------------------------
     def backward(
-        self, D: Derivatives, fs: np.ndarray, xs: np.ndarray, us: np.ndarray, mu: float
+        self, D: Derivatives, fs: np.ndarray, xs: np.ndarray, us: np.ndarray, mu: float, feasible: bool = True
     ) -> tuple[float, float] | None:
         """The Riccati sweep; fills k, K, Q_u and returns (Δ₁, Δ₂), or None when some Q_uu + μI is not
-        positive definite."""
+        positive definite. Box-DDP solves its box QPs on feasible trajectories only (before, the gaps dominate
+        the step and the rollout clamps the controls anyway: Crocoddyl's BoxFDDP rule)."""
         T = D.T
         ndx = self.problem.ndx
         k_all, K_all, Qu_all = self._k, self._K, self._Qu
@@ -151,25 +155,21 @@ class Solver:
                 np.linalg.cholesky(Quu_r)
             except np.linalg.LinAlgError:
                 return None
-            bounds = self._bounds[t]
+            bounds = self._bounds[t] if feasible else None
             if bounds is None:
                 kK = np.linalg.solve(Quu_r, np.column_stack([Qu, Qux]))
                 k, K = -kK[:, 0], -kK[:, 1:]
-            else:
+            else:  # the box QP of δu, its free rows' gains; the clamped rows of Q_u no longer count
                 lo, hi = bounds
                 k, free = box_qp(Quu_r, Qu, lo - us[t], hi - us[t], k_all[t])
                 K = np.zeros_like(Qux)
                 if free.any():
                     K[free] = -np.linalg.solve(Quu_r[np.ix_(free, free)], Qux[free])
+                Qu = np.where(free, Qu, 0.0)
             k_all[t], K_all[t], Qu_all[t] = k, K, Qu
             Quuk = Quu_r @ k
-            if bounds is None:  # K = −Q_uu⁻¹Q_ux: the terms in Q_uu k + Q_u cancel
-                Vx = Qx + K.T @ Qu
-                Vxx = Qxx + Qux.T @ K
-            else:
-                KtQux = K.T @ Qux
-                Vx = Qx + K.T @ (Quuk + Qu) + Qux.T @ k
-                Vxx = Qxx + K.T @ Quu_r @ K + KtQux + KtQux.T
+            Vx = Qx + K.T @ Qu  # K = −Q_uu⁻¹Q_ux (on the free rows): the terms in Q_uu k + Q_u cancel
+            Vxx = Qxx + Qux.T @ K
             Vxx = 0.5 * (Vxx + Vxx.T)
             Vxx[diag] += mu
             d1 += float(k @ Qu)
@@ -268,7 +268,7 @@ class Solver:
                 fs[:] = 0.0
             # backward pass, regularised until every Q_uu + μI is positive definite
             while True:
-                model = self.backward(D, fs, xs, us, mu)
+                model = self.backward(D, fs, xs, us, mu, feasible)
                 if model is not None:
                     break
                 mu *= o.regularization_factor
