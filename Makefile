@@ -48,4 +48,4 @@ bench: $(STAMP)
 	$(BIN)/robokit bench --json bench-results/bench.json
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info tour bench-results .pytest_cache .ruff_cache robokit/ik/_lm.*.so robokit/simulation/_step.*.so
+	rm -rf $(VENV) build dist *.egg-info tour bench-results .pytest_cache .ruff_cache robokit/ik/_lm.*.so robokit/simulation/_step.*.so robokit/control/_ddp.*.so .venv-crocoddyl
