@@ -48,7 +48,9 @@ def test_the_textbook_imports_nothing_from_the_fast_path(path: Path) -> None:
     assert not bad, f"{path.name} imports from the fast path: {bad}"
 
 
-@pytest.mark.parametrize("chapter", ["spatial", "kinematics", "dynamics", "collision", "contact", "planning"])
+@pytest.mark.parametrize(
+    "chapter", ["spatial", "kinematics", "dynamics", "collision", "contact", "planning", "control"]
+)
 def test_the_shared_conventions_are_one_object_in_both_layers(chapter: str) -> None:
     """A name that both layers export and that is not a function of the layer (a constant, a result type, a
     convention) is the same object in both: defined once."""
