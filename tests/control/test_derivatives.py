@@ -259,12 +259,14 @@ def _panda_with_sphere() -> robokit.Robot:
     return robot
 
 
-def _collision_cost(robot: robokit.Robot, pair: tuple[str, str], distance: float) -> control.CollisionCost:
+def _collision_cost(
+    robot: robokit.Robot, pair: tuple[str, str], distance: float, *, convex: bool = True
+) -> control.CollisionCost:
     # CollisionCost sets coal's deprecated DistanceRequest.enable_nearest_points, a DeprecationWarning that the
     # suite's warnings-as-errors turns into a SystemError (test_collision_cost_builds_without_a_warning below)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
-        return control.CollisionCost(robot, pair, distance=distance, weight=3.0)
+        return control.CollisionCost(robot, pair, distance=distance, weight=3.0, convex=convex)
 
 
 def _case(name: str, rng: np.random.Generator) -> tuple[Any, np.ndarray, np.ndarray, Any]:
@@ -362,6 +364,8 @@ def _case(name: str, rng: np.random.Generator) -> tuple[Any, np.ndarray, np.ndar
         cost = _collision_cost(robot, ("panda_hand_0", "ball"), 0.3)
     elif name == "collision_links":  # both geometries move
         cost = _collision_cost(robot, ("panda_hand_0", "panda_link3_0"), 0.6)
+    elif name == "collision_mesh":  # the meshes themselves (Coal's BVH distance), not their convex hulls
+        cost = _collision_cost(robot, ("panda_link5_0", "ball"), 0.6, convex=False)
     elif name == "periodic":
         cost = control.PeriodicStateCost(S, weights=rng.uniform(0.5, 2, 6), weight=3.0)
     else:
@@ -396,6 +400,7 @@ COST_CASES = [
     "control_limits",
     "collision_obstacle",
     "collision_links",
+    "collision_mesh",
     "periodic",
 ]
 
@@ -560,6 +565,9 @@ def test_the_stacked_knot_derivatives_match_finite_differences_of_the_knot_cost(
     T, ndx, nu = P.horizon, P.ndx, P.nu
     xs = np.array([S.integrate(P.x0, 0.05 * rng.normal(size=ndx)) for _ in range(T + 1)])
     us = rng.normal(size=(T, nu))
+    collisions = [c for c in P.running[0].costs if isinstance(c, control.CollisionCost)]
+    if collisions:  # the obstacle's barrier is active at the test point
+        assert max(_Evaluator(c, S).residual(xs[0], us[0])[0] for c in collisions) > 0.0
     D = P.derivatives()
     cost = P._calc_diff(xs, us, D)
     assert cost == pytest.approx(P.cost(xs, us), rel=1e-12)
