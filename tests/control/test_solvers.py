@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 from typing import Any
 
@@ -21,6 +22,14 @@ import pytest
 
 from robokit import control
 from robokit.control import problems
+
+
+@functools.cache
+def _kinova(horizon: int) -> control.ShootingProblem:
+    """The Kinova reach, built once per horizon (loading the arm is most of a small solve's time); solving a
+    problem does not change it."""
+    return problems.kinova_reach(horizon=horizon)
+
 
 # --- a linear-quadratic problem: one Newton step is exact ------------------------------------------------------
 
@@ -88,8 +97,8 @@ def _check_solved(P: control.ShootingProblem, result: control.OCPResult) -> None
         pytest.param(
             lambda: problems.double_pendulum_swing_up(horizon=50), "ilqr", id="double_pendulum-ilqr"
         ),
-        pytest.param(lambda: problems.kinova_reach(horizon=30), "fddp", id="kinova_reach-fddp"),
-        pytest.param(lambda: problems.kinova_reach(horizon=30), "ilqr", id="kinova_reach-ilqr"),
+        pytest.param(lambda: _kinova(30), "fddp", id="kinova_reach-fddp"),
+        pytest.param(lambda: _kinova(30), "ilqr", id="kinova_reach-ilqr"),
         pytest.param(lambda: problems.ur5_path(horizon=30), "fddp", id="ur5_path-fddp"),
         pytest.param(lambda: problems.quadrotor_reach(horizon=30), "fddp", id="quadrotor_reach-fddp"),
     ],
@@ -137,7 +146,7 @@ def test_fddp_from_crocoddyl_s_guess_reproduces_crocoddyl_s_arm_example() -> Non
 def test_ilqr_ddp_and_fddp_reach_the_same_optimum_from_the_same_feasible_guess() -> None:
     """On the Kinova reach in 0.2 s (T = 10, 0.1 s, has two local optima: DDP stops at 7.390, iLQR at 7.316,
     each stationary for the other)."""
-    P = problems.kinova_reach(horizon=20)
+    P = _kinova(20)
     guess = control.initial_guess(P)
     results = {s: control.solve(P, solver=s, init=guess) for s in ("ilqr", "ddp", "fddp")}
     costs = {s: r.cost for s, r in results.items()}
@@ -198,7 +207,7 @@ def test_a_diverging_problem_ends_unconverged_with_a_reason_and_no_nan(solver: s
 
 @pytest.mark.parametrize("solver", control.SOLVERS)
 def test_a_spent_iteration_budget_ends_unconverged(solver: str) -> None:
-    P = problems.kinova_reach(horizon=10)
+    P = _kinova(10)
     r = control.solve(P, solver=solver, max_iterations=2)
     assert not r.converged and r.reason == "max_iterations" and r.iterations == 2
     assert np.all(np.isfinite(r.xs))
@@ -209,7 +218,7 @@ def test_a_spent_iteration_budget_ends_unconverged(solver: str) -> None:
 
 
 def test_a_spent_time_budget_ends_unconverged() -> None:
-    P = problems.kinova_reach(horizon=10)
+    P = _kinova(10)
     r = control.solve(P, options=control.SolverOptions(time_limit=1e-9))
     assert not r.converged and r.reason == "time_limit"
     assert len(r.history["cost"]) == r.iterations + 1
@@ -220,7 +229,7 @@ def test_a_spent_time_budget_ends_unconverged() -> None:
 
 @pytest.mark.parametrize("solver", control.SOLVERS)
 def test_the_result_is_frozen_read_only_and_its_history_has_one_entry_per_iteration(solver: str) -> None:
-    P = problems.kinova_reach(horizon=10)
+    P = _kinova(10)
     seen: list[int] = []
     r = control.solve(P, solver=solver, callback=lambda it, xs, us, cost: seen.append(it))
     assert r.solver == solver and r.converged and r.time_s > 0.0

@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
 import warnings
 from typing import Any
@@ -23,10 +24,17 @@ from robokit.errors import DimensionError, InvalidArgument
 from robokit.results import OCPResult
 from robokit.textbook import control as textbook
 
+
+@functools.cache
+def _kinova(horizon: int) -> control.ShootingProblem:
+    """The Kinova reach, built once per horizon (solving a problem does not change it)."""
+    return problems.kinova_reach(horizon=horizon)
+
+
 # --- the same iterates -----------------------------------------------------------------------------------------
 
 PROBLEMS = [
-    pytest.param(lambda: problems.kinova_reach(horizon=20), id="kinova_reach"),
+    pytest.param(lambda: _kinova(20), id="kinova_reach"),
     pytest.param(lambda: problems.double_pendulum_swing_up(horizon=30), id="double_pendulum_swing_up"),
     pytest.param(lambda: problems.quadrotor_reach(horizon=15), id="quadrotor_reach(free-flyer)"),
 ]
@@ -58,7 +66,7 @@ def test_the_textbook_ilqr_takes_the_fast_ilqr_s_iterates(build: Any) -> None:
 
 
 def test_options_as_a_solver_options_or_a_mapping_give_the_same_solve() -> None:
-    P = problems.kinova_reach(horizon=10)
+    P = _kinova(10)
     opts = control.SolverOptions(max_iterations=3, regularization=1e-6, line_search=(1.0, 0.5))
     a = textbook.solve(P, options=opts)
     b = textbook.solve(P, options={"max_iterations": 3, "regularization": 1e-6, "line_search": (1.0, 0.5)})
@@ -73,7 +81,7 @@ def test_options_as_a_solver_options_or_a_mapping_give_the_same_solve() -> None:
 
 
 def test_a_warm_start_from_the_solution_stops_at_once_and_the_callback_sees_each_iteration() -> None:
-    P = problems.kinova_reach(horizon=10)
+    P = _kinova(10)
     calls: list[tuple[int, float]] = []
     first = textbook.solve(P, callback=lambda it, xs, us, cost: calls.append((it, cost)))
     assert first.converged
@@ -107,7 +115,7 @@ def test_a_diverging_guess_ends_unconverged_without_nan() -> None:
 
 
 def test_the_textbook_refuses_other_solvers_and_bad_inputs() -> None:
-    P = problems.kinova_reach(horizon=3)
+    P = _kinova(3)
     for name in ("fddp", "ddp", "box_ddp", "newton"):
         with pytest.raises(InvalidArgument, match="iLQR only"):
             textbook.solve(P, solver=name)
