@@ -292,6 +292,7 @@ class FrameVelocityCost(_FrameCost):
     """r = ᶠν_f(q, v) − ν* ``(6,)`` [m/s; rad/s]: the frame's twist in its LOCAL axes; R = [∂ν/∂q, ∂ν/∂v]
     (``pin.getFrameVelocityDerivatives``)."""
 
+    block = "x"  # ν depends on q and v
     needs = frozenset({"placements", "velocities"})
 
     def __init__(
@@ -487,8 +488,7 @@ class CollisionCost(Cost):
         self._objects = [gm.geometryObjects[i] for i in self.geometry_ids]
         self.convex = bool(convex)
         self._shapes = [self._shape(o.geometry) for o in self._objects]
-        self._request = coal.DistanceRequest()
-        self._request.enable_nearest_points = True
+        self._request = coal.DistanceRequest()  # Coal 3 always computes the nearest points
         self._result = coal.DistanceResult()
         self._witness: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -511,7 +511,7 @@ class CollisionCost(Cost):
                 return int(g)
         elif isinstance(g, str) and gm.existGeometryName(g):
             return int(gm.getGeometryId(g))
-        raise GeometryNotFound(g, names)
+        raise GeometryNotFound(str(g), names)
 
     def _distance(self, kin: Kinematics) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         data = kin.data

@@ -87,6 +87,16 @@ def box_qp(
     return x, free
 
 
+def _held(xs: np.ndarray) -> np.ndarray:
+    """``xs`` with each non-finite row replaced by the last finite one before it (the diverged tail of a
+    rollout held at its last finite state): an OCPResult never carries NaN states."""
+    out = xs.copy()
+    for t in range(1, len(out)):
+        if not np.all(np.isfinite(out[t])):
+            out[t] = out[t - 1]
+    return out
+
+
 #: The projected search's steps of :func:`box_qp`.
 _BOX_STEPS = tuple(0.5**i for i in range(10))
 
@@ -241,15 +251,20 @@ class Solver:
         }
         fs = np.zeros((T + 1, P.ndx))
         mu = o.regularization
-        if not math.isfinite(cost):
+        if not math.isfinite(cost):  # nothing to linearise: return the guess, its diverged rows held finite
+            self._log(hist, math.inf, 0.0, mu, math.nan, math.nan)
+            what = (
+                "the rollout of the initial controls" if not self.multiple_shooting else "the initial guess"
+            )
             return self._result(
-                xs,
+                _held(xs),
                 us,
-                cost,
+                math.inf,
                 0,
                 False,
-                "the initial guess gives a non-finite cost or rollout",
-                0.0,
+                f"{what} diverges (non-finite cost): give a better init"
+                + (", or use fddp, which needs no rollout" if not self.multiple_shooting else ""),
+                math.nan,
                 hist,
                 start,
             )

@@ -69,10 +69,17 @@ def _gain(A: np.ndarray, B: np.ndarray, R: np.ndarray, P: np.ndarray) -> np.ndar
     return np.linalg.solve(R + BtP @ B, BtP @ A)
 
 
+def _stabilising(A: np.ndarray, B: np.ndarray, R: np.ndarray, P: np.ndarray) -> bool:
+    """The closed loop A − BK of P's gain is Schur-stable (every |eigenvalue| < 1)."""
+    K = _gain(A, B, R, P)
+    return bool(np.max(np.abs(np.linalg.eigvals(A - B @ K))) < 1.0)
+
+
 def riccati(
     A: Any, B: Any, Q: Any, R: Any, *, tolerance: float = 1e-13, max_iterations: int = 200
 ) -> np.ndarray:
-    """P ≥ 0, the stabilising solution of the discrete algebraic Riccati equation (doubling algorithm).
+    """P ≥ 0, the stabilising solution of the discrete algebraic Riccati equation: the doubling algorithm, its
+    closed loop checked Schur-stable, else (Q blind to an unstable mode) ``scipy.linalg.solve_discrete_are``.
 
     Raises:
         DimensionError, InvalidArgument: bad matrices (Q not symmetric positive semi-definite, R not positive
@@ -83,22 +90,38 @@ def riccati(
     n = A_.shape[0]
     Ak, Gk, Hk = A_.copy(), B_ @ np.linalg.solve(R_, B_.T), Q_.copy()
     eye = np.eye(n)
-    for _ in range(integer(max_iterations, "max_iterations", minimum=1)):
-        W = eye + Gk @ Hk
-        try:
-            WiA = np.linalg.solve(W, Ak)
-            WiG = np.linalg.solve(W, Gk)
-        except np.linalg.LinAlgError:
-            break
-        H_next = Hk + Ak.T @ Hk @ WiA
-        Gk = Gk + Ak @ WiG @ Ak.T
-        Ak = Ak @ WiA
-        if not np.all(np.isfinite(H_next)):
-            break
-        change = float(np.abs(H_next - Hk).max())
-        Hk = 0.5 * (H_next + H_next.T)
-        if change <= tolerance * max(1.0, float(np.abs(Hk).max())):
-            return Hk
+    P: np.ndarray | None = None
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging doubling is detected, not reported
+        for _ in range(integer(max_iterations, "max_iterations", minimum=1)):
+            W = eye + Gk @ Hk
+            try:
+                WiA = np.linalg.solve(W, Ak)
+                WiG = np.linalg.solve(W, Gk)
+            except np.linalg.LinAlgError:
+                break
+            H_next = Hk + Ak.T @ Hk @ WiA
+            Gk = Gk + Ak @ WiG @ Ak.T
+            Ak = Ak @ WiA
+            if not np.all(np.isfinite(H_next)):
+                break
+            change = float(np.abs(H_next - Hk).max())
+            Hk = 0.5 * (H_next + H_next.T)
+            if change <= tolerance * max(1.0, float(np.abs(Hk).max())):
+                P = Hk
+                break
+    if P is not None and _stabilising(A_, B_, R_, P):
+        return P
+    # the doubling from P₀ = Q converges to the stabilising solution when (A, Q) is detectable; when Q does not
+    # see an unstable mode it stops at another solution (P = 0 for A = 2, Q = 0): SciPy's generalised-eigenvalue
+    # solver finds the stabilising one if it exists
+    import scipy.linalg
+
+    try:
+        P = 0.5 * (S := scipy.linalg.solve_discrete_are(A_, B_, Q_, R_)) + 0.5 * S.T
+    except (np.linalg.LinAlgError, ValueError):
+        P = None
+    if P is not None and np.all(np.isfinite(P)) and _stabilising(A_, B_, R_, P):
+        return P
     raise InvalidArgument(
         "lqr: the Riccati equation has no stabilising solution: (A, B) is not stabilisable, or a mode of A on "
         "the unit circle is not seen by Q"

@@ -279,23 +279,29 @@ class ShootingProblem:
 
     # --- unvalidated, for the solvers --------------------------------------------------------------------
     def _cost(self, xs: np.ndarray, us: np.ndarray) -> float:
+        """The cost; inf when it overflows (a diverged trajectory), without numpy's warning."""
         total = 0.0
-        for t, k in enumerate(self.running):
-            total += k.calc(xs[t], us[t])[1] if k.costs else 0.0
-        return total + self.terminal.calc(xs[-1], None)[1]
+        with np.errstate(over="ignore", invalid="ignore"):
+            for t, k in enumerate(self.running):
+                total += k.calc(xs[t], us[t])[1] if k.costs else 0.0
+            total += self.terminal.calc(xs[-1], None)[1]
+        return total if np.isfinite(total) else np.inf
 
     def _rollout(self, us: np.ndarray, x0: np.ndarray | None = None) -> tuple[np.ndarray, float]:
-        """(xs, cost) of the rollout; xs rows after a non-finite state are NaN and the cost is inf."""
+        """(xs, cost) of the rollout; xs rows after a non-finite state are NaN and the cost is inf (the
+        overflow of a diverging rollout raises no numpy warning)."""
         xs = np.full((self.horizon + 1, self.nx), np.nan)
         xs[0] = self.x0 if x0 is None else x0
         cost = 0.0
-        for t, k in enumerate(self.running):
-            xn, c = k.calc(xs[t], us[t])
-            cost += c
-            if not all_finite(xn):  # type: ignore[arg-type]
-                return xs, np.inf
-            xs[t + 1] = xn
-        return xs, cost + self.terminal.calc(xs[-1], None)[1]
+        with np.errstate(over="ignore", invalid="ignore"):
+            for t, k in enumerate(self.running):
+                xn, c = k.calc(xs[t], us[t])
+                cost += c
+                if not all_finite(xn):  # type: ignore[arg-type]
+                    return xs, np.inf
+                xs[t + 1] = xn
+            cost += self.terminal.calc(xs[-1], None)[1]
+        return xs, cost if np.isfinite(cost) else np.inf
 
     def _calc_diff(self, xs: np.ndarray, us: np.ndarray, out: Derivatives) -> float:
         cost = 0.0
