@@ -605,7 +605,9 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, *, horizon: int | None = None, terminal:
     P_t = Q + AᵀP_{t+1}(A − BK_t). Infinite horizon: the same recursion iterated from P = Q until P stops
     changing: its fixed point solves the discrete algebraic Riccati equation P = Q + AᵀPA − AᵀPB(R +
     BᵀPB)⁻¹BᵀPA (linear convergence, at the rate of the closed loop's squared spectral radius: the fast path
-    uses the doubling algorithm instead); the gain is checked to make A − BK stable.
+    uses the doubling algorithm instead). The gain must make A − BK stable; when Q does not see an unstable
+    mode the iteration from Q can stop at a solution that does not (P = 0 for A = 2, Q = 0), and it is started
+    again from P = Q + I, a terminal cost that sees every mode.
 
     Args:
         A: (n, n). B: (n, m) (or (n,) for one input). Q: (n, n) symmetric ≥ 0. R: (m, m) symmetric > 0.
@@ -618,7 +620,7 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, *, horizon: int | None = None, terminal:
     Raises:
         DimensionError, InvalidArgument: bad matrices or horizon (Q not symmetric ≥ 0, R not symmetric > 0).
         InvalidArgument: infinite horizon without a stabilising solution (the iteration diverges: (A, B) not
-        stabilisable; it stalls; or its fixed point leaves an unstable mode unseen by Q).
+        stabilisable; it stalls; or no fixed point it reaches stabilises A − BK).
     """
     A_ = _square(A, None, "A")
     n = A_.shape[0]
@@ -645,15 +647,33 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, *, horizon: int | None = None, terminal:
         return gains[::-1]
     if terminal is not None:
         raise InvalidArgument("lqr: terminal= is the final cost of a finite horizon; give horizon= too")
-    P = Q_.copy()
+    gain = _riccati_limit(A_, B_, Q_, R_, Q_.copy())
+    if gain is None:
+        # from P₀ = Q the iteration stops at a solution whose closed loop is unstable when Q does not see an
+        # unstable mode (A = 2, Q = 0: P = 0 is a fixed point); a terminal cost that sees every mode, P₀ = Q + I,
+        # leads to the stabilising solution whenever (A, B) is stabilisable
+        gain = _riccati_limit(A_, B_, Q_, R_, Q_ + np.eye(n))
+    if gain is None:
+        raise InvalidArgument(
+            "lqr: the Riccati iteration converges to no gain whose closed loop A − BK is stable: (A, B) is not "
+            "stabilisable, or a mode of A on the unit circle is not seen by Q"
+        )
+    return gain
+
+
+def _riccati_limit(
+    A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, P: np.ndarray
+) -> np.ndarray | None:
+    """The gain of the Riccati iteration's fixed point from P, or None when that gain does not make A − BK
+    stable (spectral radius < 1). Raises InvalidArgument when the iteration diverges or stalls."""
     with np.errstate(over="ignore", invalid="ignore"):
         for _ in range(_RICCATI_ITERATIONS):
-            K, P_next = _riccati_step(A_, B_, Q_, R_, P)
+            _, P_next = _riccati_step(A, B, Q, R, P)
             size = float(np.abs(P_next).max())
             if not math.isfinite(size) or size > _RICCATI_DIVERGED:
                 raise InvalidArgument(
                     "lqr: the Riccati iteration diverges: (A, B) is not stabilisable (an unstable mode that no "
-                    "control reaches is seen by Q)"
+                    "control reaches is seen by the cost)"
                 )
             change = float(np.abs(P_next - P).max())
             P = P_next
@@ -664,12 +684,5 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, *, horizon: int | None = None, terminal:
                 f"lqr: the Riccati iteration did not converge in {_RICCATI_ITERATIONS} steps (a mode of A on the "
                 "unit circle that Q does not see?)"
             )
-    K = np.linalg.solve(R_ + B_.T @ P @ B_, B_.T @ P @ A_)
-    radius = float(np.abs(np.linalg.eigvals(A_ - B_ @ K)).max())
-    if radius >= 1.0:
-        raise InvalidArgument(
-            f"lqr: the Riccati iteration from P = Q converged to a gain whose closed loop A − BK is not stable "
-            f"(spectral radius {radius:.6g}): an unstable or marginal mode of A is not seen by Q, or (A, B) is "
-            "not stabilisable"
-        )
-    return K
+    K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    return K if float(np.abs(np.linalg.eigvals(A - B @ K)).max()) < 1.0 else None

@@ -262,11 +262,7 @@ def _panda_with_sphere() -> robokit.Robot:
 def _collision_cost(
     robot: robokit.Robot, pair: tuple[str, str], distance: float, *, convex: bool = True
 ) -> control.CollisionCost:
-    # CollisionCost sets coal's deprecated DistanceRequest.enable_nearest_points, a DeprecationWarning that the
-    # suite's warnings-as-errors turns into a SystemError (test_collision_cost_builds_without_a_warning below)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        return control.CollisionCost(robot, pair, distance=distance, weight=3.0, convex=convex)
+    return control.CollisionCost(robot, pair, distance=distance, weight=3.0, convex=convex)
 
 
 def _case(name: str, rng: np.random.Generator) -> tuple[Any, np.ndarray, np.ndarray, Any]:
@@ -373,15 +369,6 @@ def _case(name: str, rng: np.random.Generator) -> tuple[Any, np.ndarray, np.ndar
     return cost, x, u, S
 
 
-#: FrameVelocityCost inherits block = "q" from the frame costs, but its residual depends on v too and its
-#: Jacobian is 6 × 2nv: a knot adds it into the q-slice and fails (a broadcast ValueError).
-VELOCITY_BLOCK = pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="FrameVelocityCost.block is 'q' (inherited from _FrameCost) while its Jacobian is 6 × 2nv "
-    "(∂ν/∂q, ∂ν/∂v): add_derivatives into the knot's q-slice raises a broadcast ValueError",
-)
-
 COST_CASES = [
     "state_vector",
     "state_kinova",
@@ -391,8 +378,8 @@ COST_CASES = [
     "placement_hector",
     "translation_ur5",
     "translation_iris",
-    pytest.param("velocity_kinova", marks=VELOCITY_BLOCK),
-    pytest.param("velocity_hector", marks=VELOCITY_BLOCK),
+    "velocity_kinova",
+    "velocity_hector",
     "com_ur5",
     "com_hector",
     "joint_limits_ur5",
@@ -405,12 +392,8 @@ COST_CASES = [
 ]
 
 
-def _name(case: Any) -> str:
-    return case if isinstance(case, str) else case.values[0]
-
-
 def test_every_cost_class_has_a_case() -> None:
-    tested = {type(_case(_name(c), np.random.default_rng(0))[0]) for c in COST_CASES}
+    tested = {type(_case(name, np.random.default_rng(0))[0]) for name in COST_CASES}
     assert tested == set(control.COSTS)
 
 
@@ -453,15 +436,7 @@ def test_cost_gradient_and_gauss_newton_hessian_match_finite_differences(name: s
     _check_cost(*_case(name, rng), name=name)
 
 
-@pytest.mark.parametrize("name", ["velocity_kinova", "velocity_hector"])
-def test_frame_velocity_derivatives_match_finite_differences_on_the_whole_state(name: str, rng: Any) -> None:
-    """FrameVelocityCost's maths, checked on the x-block its Jacobian has (its declared block is not: above)."""
-    _check_cost(*_case(name, rng), name=name, block="x")
-
-
-def _check_cost(
-    cost: Any, x: np.ndarray, u: np.ndarray, S: Any, *, name: str, block: str | None = None
-) -> None:
+def _check_cost(cost: Any, x: np.ndarray, u: np.ndarray, S: Any, *, name: str) -> None:
     nu = len(u)
     ndx = S.ndx
     n = ndx + nu
@@ -472,7 +447,7 @@ def _check_cost(
     # analytic: the residual's Jacobian on its block and what add_derivatives adds there
     kin = ev._kin(x, True)
     R_block = cost.jacobian(kin, x, u, cost.residual(kin, x, u))
-    sl = _block(block or cost.block, ndx, nu)
+    sl = _block(cost.block, ndx, nu)
     R = np.zeros((cost.nr, n))
     R[:, sl] = R_block
     size = sl.stop - sl.start
@@ -519,14 +494,12 @@ def test_the_collision_distance_is_coal_s_distance_of_the_pair() -> None:
     assert 0.0 < d < 0.2
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="CollisionCost sets coal's deprecated DistanceRequest.enable_nearest_points (coal 3): the "
-    "DeprecationWarning is an error under the suite's filterwarnings and surfaces as a SystemError",
-)
 def test_collision_cost_builds_without_a_warning() -> None:
+    """Coal 3 deprecated DistanceRequest.enable_nearest_points: setting it warned, an error in this suite."""
     robot = _panda_with_sphere()
-    control.CollisionCost(robot, ("panda_hand_0", "ball"), distance=0.05)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        control.CollisionCost(robot, ("panda_hand_0", "ball"), distance=0.05)
 
 
 # --- a knot's stacked derivatives ------------------------------------------------------------------------------
@@ -534,9 +507,7 @@ def test_collision_cost_builds_without_a_warning() -> None:
 
 def _small_problems() -> list[Any]:
     def panda() -> control.ShootingProblem:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            return problems.panda_reach(horizon=2, obstacle=True, safety_distance=0.5)
+        return problems.panda_reach(horizon=2, obstacle=True, safety_distance=0.5)
 
     def kinova_velocity() -> control.ShootingProblem:
         robot = cached_robot("kinova")
@@ -548,7 +519,7 @@ def _small_problems() -> list[Any]:
 
     return [
         pytest.param(lambda: problems.kinova_reach(horizon=2), id="kinova_reach"),
-        pytest.param(kinova_velocity, id="kinova_frame_velocity", marks=VELOCITY_BLOCK),
+        pytest.param(kinova_velocity, id="kinova_frame_velocity"),
         pytest.param(lambda: problems.double_pendulum_swing_up(horizon=2), id="double_pendulum"),
         pytest.param(lambda: problems.quadrotor_reach(horizon=2), id="quadrotor_reach"),
         pytest.param(lambda: problems.ur5_path(horizon=2), id="ur5_path"),

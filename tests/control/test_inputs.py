@@ -189,12 +189,6 @@ def test_an_unknown_geometry_is_a_geometry_not_found() -> None:
     _raises(InvalidArgument, lambda: control.CollisionCost(robot, (names[0], names[1], names[2])), "pair")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=TypeError,
-    reason="CollisionCost._geometry raises GeometryNotFound(g, names) with the int g: NameNotFound's "
-    "difflib.get_close_matches(g, …) raises TypeError ('int' object is not iterable) instead",
-)
 @pytest.mark.parametrize("index", [17, -1], ids=["past the end", "negative"])
 def test_an_unknown_geometry_index_is_a_geometry_not_found(index: int) -> None:
     robot = cached_robot("panda")

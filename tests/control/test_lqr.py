@@ -150,32 +150,31 @@ def test_bad_inputs_raise_typed_errors(args: Any, kwargs: Any, error: type[Excep
     assert isinstance(info.value, InvalidInput)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=RuntimeWarning,
-    reason="control.riccati's doubling overflows before it gives up (H_next = Hk + AkᵀHk WiA, Ak @ WiA): "
-    "numpy's overflow RuntimeWarning is an error under the suite's filterwarnings, so an unstabilisable "
-    "system raises RuntimeWarning instead of InvalidArgument (needs np.errstate around the iteration)",
-)
 def test_an_unstabilisable_system_raises_invalid_argument() -> None:
-    """diag(2, 0.5) with B = e₂: the unstable mode 2 is reached by no control and Q sees it."""
+    """diag(2, 0.5) with B = e₂: the unstable mode 2 is reached by no control and Q sees it (and no numpy
+    overflow warning on the way: an error in this suite)."""
     with pytest.raises(InvalidArgument, match="stabilis"):
         control.lqr(np.diag([2.0, 0.5]), [[0.0], [1.0]], np.eye(2), [[1.0]])
+    with pytest.raises(InvalidArgument, match="stabilis"):
+        control.riccati(np.diag([2.0, 0.5]), [[0.0], [1.0]], np.eye(2), [[1.0]])
 
 
-def test_an_unstabilisable_system_raises_invalid_argument_once_overflow_warnings_are_silenced() -> None:
-    """The same system, the warning aside: the error itself is the typed one."""
-    with np.errstate(over="ignore", invalid="ignore"), pytest.raises(InvalidArgument, match="stabilis"):
-        control.lqr(np.diag([2.0, 0.5]), [[0.0], [1.0]], np.eye(2), [[1.0]])
+def test_a_marginal_mode_that_nothing_reaches_or_sees_has_no_stabilising_gain() -> None:
+    """A = 1, B = 0, Q = 0: P = 0 solves the DARE but leaves the closed loop at 1 (SciPy: no finite solution)."""
+    with pytest.raises(InvalidArgument):
+        control.lqr([[1.0]], [[0.0]], [[0.0]], [[1.0]])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="control.lqr returns K = 0 for an unstable A whose unstable mode Q does not see (A = 2, B = 1, "
-    "Q = 0, R = 1): the doubling from H₀ = Q stays at P = 0, a non-stabilising solution of the DARE, while "
-    "scipy.linalg.solve_discrete_are gives the stabilising P = 3 (K = 1.5); the closed loop is not checked",
-)
 def test_the_gain_is_stabilising_when_q_does_not_see_an_unstable_mode() -> None:
+    """A = 2, B = 1, Q = 0, R = 1: P = 0 solves the DARE but is not stabilising; SciPy's P = 3, K = 1.5 is."""
     K = control.lqr([[2.0]], [[1.0]], [[0.0]], [[1.0]])
     assert abs(2.0 - float(K[0, 0])) < 1.0
     assert float(K[0, 0]) == pytest.approx(1.5)
+    # and on a larger system: one unstable mode unseen by Q, with an observed stable part
+    A = np.diag([1.5, 0.5, 0.2])
+    B = np.array([[1.0], [1.0], [0.0]])
+    Q = np.diag([0.0, 1.0, 1.0])
+    _, K_ref = _scipy_gain(A, B, Q, np.eye(1))
+    K = control.lqr(A, B, Q, np.eye(1))
+    np.testing.assert_allclose(K, K_ref, rtol=1e-8, atol=1e-10)
+    assert np.abs(np.linalg.eigvals(A - B @ K)).max() < 1.0

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import warnings
 from typing import Any
 
 import numpy as np
@@ -169,37 +168,15 @@ def _diverging() -> control.ShootingProblem:
     return problems.double_pendulum_swing_up(horizon=20, dt=1.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=RuntimeWarning,
-    reason="the guess's rollout (solve.initial_guess → ShootingProblem._rollout → Cost.value_of) overflows "
-    "outside the line search's np.errstate: numpy's RuntimeWarning is an error under the suite's filterwarnings",
-)
-def test_a_diverging_guess_raises_no_overflow_warning() -> None:
-    control.solve(_diverging(), solver="fddp", max_iterations=5)
+@pytest.mark.parametrize("solver", control.SOLVERS)
+def test_a_diverging_guess_raises_no_overflow_warning(solver: str) -> None:
+    """The guess's rollout overflows: numpy's RuntimeWarning (an error in this suite) is not the user's."""
+    control.solve(_diverging(), solver=solver, max_iterations=5)
 
 
-NAN_STATES = pytest.mark.xfail(
-    strict=True,
-    reason="single shooting (Solver.solve: xs, cost = P._rollout(us)) returns the NaN rows of a diverging "
-    "guess's rollout in OCPResult.xs (reason 'the initial guess gives a non-finite cost or rollout'), and an "
-    "empty history (documented: iterations + 1 = 1 entry)",
-)
-
-
-@pytest.mark.parametrize(
-    "solver",
-    [
-        pytest.param("ilqr", marks=NAN_STATES),
-        pytest.param("ddp", marks=NAN_STATES),
-        "fddp",
-        "box_ddp",
-    ],
-)
+@pytest.mark.parametrize("solver", control.SOLVERS)
 def test_a_diverging_problem_ends_unconverged_with_a_reason_and_no_nan(solver: str) -> None:
-    with warnings.catch_warnings():  # the overflow of the guess's rollout: the test above
-        warnings.simplefilter("ignore", RuntimeWarning)
-        r = control.solve(_diverging(), solver=solver, max_iterations=30)
+    r = control.solve(_diverging(), solver=solver, max_iterations=30)
     assert not r.converged and r.reason and r.reason != "converged"
     assert np.all(np.isfinite(r.xs)) and np.all(np.isfinite(r.us))
     assert len(r.history["cost"]) == r.iterations + 1

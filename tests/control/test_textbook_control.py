@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import warnings
 from typing import Any
 
 import numpy as np
@@ -205,18 +204,21 @@ def test_the_textbook_lqr_refuses_what_the_fast_one_refuses() -> None:
     ]
     for args, kwargs, error in bad:
         for impl in (textbook.lqr, control.lqr):
-            with warnings.catch_warnings():  # the fast path's overflow (test_lqr.py) is not what this checks
-                warnings.simplefilter("ignore", RuntimeWarning)
-                with pytest.raises(error):
-                    impl(*args, **kwargs)
+            with pytest.raises(error):
+                impl(*args, **kwargs)
 
 
-def test_the_textbook_lqr_refuses_a_gain_that_leaves_an_unstable_mode() -> None:
-    """Q = 0 on an unstable A: the iteration from P = Q stays at P = 0 (K = 0, A unstable); the stabilising
-    solution (SciPy's P = 3) is not its limit, and the textbook says so instead of returning K = 0."""
+def test_the_textbook_lqr_finds_the_stabilising_gain_when_q_is_blind_to_an_unstable_mode() -> None:
+    """Q = 0 on an unstable A: the iteration from P = Q stays at P = 0 (K = 0, A unstable); started again from
+    P = Q + I it reaches SciPy's stabilising P = 3 (K = 1.5), as the fast path does."""
     assert scipy.linalg.solve_discrete_are([[2.0]], [[1.0]], [[0.0]], [[1.0]]) == pytest.approx(3.0)
-    with pytest.raises(InvalidArgument, match="not stable"):
-        textbook.lqr([[2.0]], [[1.0]], [[0.0]], [[1.0]])
+    K = textbook.lqr([[2.0]], [[1.0]], [[0.0]], [[1.0]])
+    assert float(K[0, 0]) == pytest.approx(1.5, rel=1e-10)
+    np.testing.assert_allclose(K, control.lqr([[2.0]], [[1.0]], [[0.0]], [[1.0]]), rtol=1e-10)
+    # a marginal mode that no control reaches and Q does not see: no stabilising gain at all
+    for impl in (textbook.lqr, control.lqr):
+        with pytest.raises(InvalidArgument):
+            impl([[1.0]], [[0.0]], [[0.0]], [[1.0]])
 
 
 def test_ilqr_on_a_linear_quadratic_problem_is_lqr_in_one_iteration(rng: Any) -> None:
