@@ -201,6 +201,35 @@ def test_a_spent_time_budget_ends_unconverged() -> None:
     assert len(r.history["cost"]) == r.iterations + 1
 
 
+class _Concave(control.LinearDynamics):
+    """A linear system whose DDP second-order term turns hugely concave after the first iteration: Q_uu + μI is
+    not positive definite for any μ ≤ max_regularization."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.calls = 0
+
+    def hessian_product(self, x: np.ndarray, u: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        self.calls += 1
+        n = self.state.ndx + self.nu
+        return -1e12 * np.eye(n) if self.calls > 5 else np.zeros((n, n))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="Solver.solve logs the failed backward pass (reason 'regularization above … (Q_uu not positive "
+    "definite)') even after iteration 0, whose entry the previous iteration already logged: the history has "
+    "iterations + 2 entries (documented: iterations + 1)",
+)
+def test_a_backward_pass_that_cannot_be_regularised_ends_with_the_history_of_its_iterations() -> None:
+    d = _Concave([[1.0, 0.1], [0.0, 1.0]], [[0.0], [0.1]])
+    knot = control.Knot(d, [control.StateCost(d.state), control.ControlCost(1)])
+    P = control.ShootingProblem([1.0, 0.0], knot, [control.StateCost(d.state, weight=10.0)], horizon=5)
+    r = control.solve(P, solver="ddp", tolerance=1e-30)
+    assert not r.converged and "not positive definite" in r.reason and r.iterations == 1
+    assert len(r.history["cost"]) == r.iterations + 1
+
+
 # --- the result ------------------------------------------------------------------------------------------------
 
 
