@@ -291,7 +291,8 @@ class Solver:
                     break
             if model is None:
                 reason = f"regularization above {o.max_regularization:g} (Q_uu not positive definite)"
-                self._log(hist, cost, 0.0, mu, feas, math.nan)
+                if it == 0:  # later iterations logged their entry already
+                    self._log(hist, cost, 0.0, mu, feas, math.nan)
                 break
             d1, d2 = model
             stop = abs(d1 + 0.5 * d2)
