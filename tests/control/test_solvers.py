@@ -215,12 +215,6 @@ class _Concave(control.LinearDynamics):
         return -1e12 * np.eye(n) if self.calls > 5 else np.zeros((n, n))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Solver.solve logs the failed backward pass (reason 'regularization above … (Q_uu not positive "
-    "definite)') even after iteration 0, whose entry the previous iteration already logged: the history has "
-    "iterations + 2 entries (documented: iterations + 1)",
-)
 def test_a_backward_pass_that_cannot_be_regularised_ends_with_the_history_of_its_iterations() -> None:
     d = _Concave([[1.0, 0.1], [0.0, 1.0]], [[0.0], [0.1]])
     knot = control.Knot(d, [control.StateCost(d.state), control.ControlCost(1)])
