@@ -215,6 +215,14 @@ _T_NARROW = (
 
 
 _planning = _chapter("planning", "planning", "examples/ch6_motion_planning")
+_control = _chapter("control", "control", "examples/ch8_optimal_control")
+_T_OCP = (
+    "tests/control/test_solvers.py",
+    "tests/control/test_derivatives.py",
+    "tests/control/test_textbook_control.py",
+    "tests/control/test_inputs.py",
+)
+_T_OC = (*_T_OCP, "tests/control/test_lqr.py", "tests/control/test_mpc.py", "tests/control/test_box_qp.py")
 _T_SPACE = ("tests/planning/test_planning_space.py", "tests/planning/test_planning_neighbors.py")
 _T_SAMPLERS = ("tests/planning/test_planning_sampling.py",)
 _T_EDGES = ("tests/planning/test_planning_edges.py", "tests/collision/test_collision_certified.py")
@@ -658,6 +666,32 @@ _DONE: dict[str, Coverage] = {
         tests=_T_NARROW,
         example="narrow_phase.py",
     ),
+    "6.3.3": _control(
+        ("solve", "ShootingProblem", "Knot", "ForwardDynamics", "FramePlacementCost", "CollisionCost"),
+        ("solve",),
+        tests=_T_OCP,
+        example="panda_obstacle.py",
+    ),
+    "8": _control(
+        (
+            "solve",
+            "ShootingProblem",
+            "Knot",
+            "MultibodyState",
+            "ForwardDynamics",
+            "LinearDynamics",
+            "StateCost",
+            "ControlCost",
+            "lqr",
+            "riccati",
+            "box_qp",
+            "quasi_static",
+            "MPC",
+        ),
+        ("solve", "lqr"),
+        tests=_T_OC,
+        example="double_pendulum_solvers.py",
+    ),
     "7.2.3": _collision(("distance",), ("frank_wolfe",), tests=_T_NARROW, example="narrow_phase.py"),
     "7.2.4": _collision(
         ("distance", "collide"),
@@ -667,10 +701,7 @@ _DONE: dict[str, Coverage] = {
     ),
 }
 
-_PLANNED: dict[str, str] = {
-    "6.3.3": "Chapter 8 (the next issue): robokit.control's iLQR and DDP on the dynamics of Chapter 5",
-    "8": "a later issue: robokit.control (optimal control)",
-}
+_PLANNED: dict[str, str] = {}
 
 
 def course_map() -> list[Entry]:
@@ -685,7 +716,7 @@ def course_map() -> list[Entry]:
                     number,
                     title,
                     "planned",
-                    Coverage(planned=_PLANNED.get(number) or _PLANNED[number.split(".")[0]]),
+                    Coverage(planned=_PLANNED.get(number) or _PLANNED.get(number.split(".")[0], "")),
                 )
             )
     return entries
