@@ -55,6 +55,7 @@ def chapters(quick: bool = False) -> list[Chapter]:
         chapter5_contacts,
         chapter6_planning,
         chapter7,
+        chapter8_control,
     )
 
     return [
@@ -65,6 +66,7 @@ def chapters(quick: bool = False) -> list[Chapter]:
         chapter5_contacts.build(quick),
         chapter6_planning.build(quick),
         chapter7.build(quick),
+        chapter8_control.build(quick),
         errata_chapter(),
     ]
 
