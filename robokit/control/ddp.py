@@ -22,8 +22,10 @@ One iteration linearises the dynamics and takes a quadratic model of the costs a
   are zero, the rollout clamps u; on top of FDDP's gaps (the box QPs once the gaps are closed), so infeasible
   warm starts work here too (Crocoddyl's BoxFDDP).
 
-The model of the cost change at step α is ΔJ(α) ≈ α Δ₁ + ½ α² Δ₂ with Δ₁ = Σ kᵀQ_u + Σ p_tᵀ f̄_t and Δ₂ =
-Σ kᵀQ_uu k + Σ f̄_tᵀ P_t f̄_t (exact at α = 1 for the linear-quadratic model: the value of its solution). A
+The model of the cost change at step α is ΔJ(α) ≈ α Δ₁ + ½ α² Δ₂ with Δ₁ = Σ kᵀQ_u and Δ₂ = Σ kᵀQ_uu k on a
+feasible trajectory; with gaps, FDDP's model [Mastalli et al. 2020] adds Σ (p_t + P_t f̄_t)ᵀ f̄_t to Δ₁ and
+−Σ f̄_tᵀ P_t f̄_t to Δ₂, and corrects both by how far the trial moved along the gaps, δv = Σ f̄_tᵀ P_t (x_t ⊖ x̄_t):
+Δ₁ − δv, Δ₂ + 2 δv (Crocoddyl's ``expectedImprovement``). A
 step is taken when the cost decreases by at least ``accept`` × the predicted decrease (or, while the trajectory
 is infeasible and closing its gaps is predicted to raise the cost, when it rises by at most twice as much); μ (Levenberg–Marquardt on Q_uu)
 (added to Q_uu and to P_t, as Crocoddyl does) grows ×``regularization_factor`` when Q_uu is not positive definite,
@@ -121,6 +123,8 @@ class Solver:
         self._Qu = np.zeros((T, nu))
         self._eye_u = np.eye(nu)
         self._bounds = [k.bounds for k in problem.running] if self.box else [None] * T
+        self._P = np.zeros((T + 1, ndx, ndx))  # the value Hessians of an infeasible backward pass
+        self._d_gap = (0.0, 0.0)
 
     # --- the backward pass ---------------------------------------------------------------------------------
     def backward(
@@ -135,12 +139,11 @@ class Solver:
         Vx, Vxx = D.lx[T].copy(), D.lxx[T].copy()
         diag = np.diag_indices(ndx)
         Vxx[diag] += mu
-        gaps = self.multiple_shooting
+        gaps = self.multiple_shooting and not feasible
         d1 = d2 = 0.0
         if gaps:
-            f = fs[T]
-            d1 += float(Vx @ f)
-            d2 += float(f @ Vxx @ f)
+            self._gap_terms(T, Vx, Vxx, fs[T])
+            d1, d2 = self._d_gap
         eye_u = self._eye_u
         running = self.problem.running
         for t in range(T - 1, -1, -1):
@@ -185,10 +188,24 @@ class Solver:
             d1 += float(k @ Qu)
             d2 += float(k @ Quuk)
             if gaps:
-                f = fs[t]
-                d1 += float(Vx @ f)
-                d2 += float(f @ Vxx @ f)
+                g1, g2 = self._gap_terms(t, Vx, Vxx, fs[t])
+                d1 += g1
+                d2 += g2
         return d1, d2
+
+    def _gap_terms(self, t: int, Vx: np.ndarray, Vxx: np.ndarray, f: np.ndarray) -> tuple[float, float]:
+        """Knot t's gap terms of the model of the cost change [Mastalli et al. 2020]: (V_xᵀ f̄ with V_x the
+        gradient at the gap's end, p_t + P_t f̄_t; −f̄ᵀP_t f̄), P_t kept for the trial's correction."""
+        Pf = Vxx @ f
+        self._P[t] = Vxx
+        self._d_gap = (float((Vx + Pf) @ f), -float(f @ Pf))
+        return self._d_gap
+
+    def _gap_correction(self, xs: np.ndarray, xs_try: np.ndarray, fs: np.ndarray) -> float:
+        """δv = Σ_t f̄_tᵀ P_t (x_t^try ⊖ x̄_t): how far the trial moved along the gaps' directions (Crocoddyl's
+        ``dv``); the model becomes ΔJ(α) = α (Δ₁ − δv) + ½ α² (Δ₂ + 2 δv)."""
+        S = self.problem.state
+        return -sum(float(fs[t] @ (self._P[t] @ S.diff(xs_try[t], xs[t]))) for t in range(len(fs)))
 
     # --- the forward pass ----------------------------------------------------------------------------------
     def forward(
@@ -315,10 +332,14 @@ class Solver:
                     xs_try, us_try, cost_try = self.forward(xs, us, fs, alpha)
                 if not math.isfinite(cost_try):
                     continue
-                expected = -(alpha * d1 + 0.5 * alpha * alpha * d2)
+                e1, e2 = d1, d2
+                if not feasible:
+                    dv = self._gap_correction(xs, xs_try, fs)
+                    e1, e2 = d1 - dv, d2 + 2.0 * dv
+                expected = -(alpha * e1 + 0.5 * alpha * alpha * e2)
                 actual = cost - cost_try
                 if expected >= 0.0:
-                    ok = actual >= o.accept * expected or abs(d1) < o.tolerance * 1e-3
+                    ok = actual >= o.accept * expected or abs(e1) < o.tolerance * 1e-3
                 else:  # closing gaps may raise the cost: allow up to twice the predicted rise
                     ok = not feasible and actual >= 2.0 * expected
                 if ok:
