@@ -61,8 +61,9 @@ def _load(name: str, **options: Any) -> Any:
 def pendulum_swing_up(
     *, horizon: int = 100, dt: float = 0.02, torque_limit: float | None = 1.0, weight_terminal: float = 100.0
 ) -> ShootingProblem:
-    """One pendulum (example-robot-data's double pendulum with ``joint2`` locked straight), from hanging (q = π)
-    to upright (q = 0) in ``horizon`` × ``dt`` [s].
+    """One pendulum (example-robot-data's double pendulum with ``joint2`` locked straight), from hanging
+    (q = 3.14: not exactly π, where the cost's gradient vanishes by symmetry) to upright (q = 0) in
+    ``horizon`` × ``dt`` [s].
 
     Costs: running 1e-3 ‖u‖² and 1e-3 of the periodic state cost (sin q, 1 − cos q, 0.1 v), terminal
     ``weight_terminal`` × the same; ``torque_limit`` [N m] bounds |u| for box-DDP (None: no bound).
