@@ -9,7 +9,7 @@ SOURCES := robokit tests examples setup.py
 
 .PHONY: install tour test lint bench peers peers-control clean
 
-$(STAMP): pyproject.toml setup.py robokit/ik/_lm.cpp robokit/simulation/_step.cpp
+$(STAMP): pyproject.toml setup.py robokit/ik/_lm.cpp robokit/simulation/_step.cpp robokit/control/_ddp.cpp
 	@$(PYTHON) -c 'import sys; sys.exit("robokit needs Python >= 3.10, found " + sys.version.split()[0]) if sys.version_info < (3, 10) else None'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip

@@ -13,6 +13,10 @@ The compiled step of the simulator (robokit/simulation/_step.cpp: the rigid NCP 
 detection) is built the same way, for a consumer of ``pinocchio::pinocchio_collision`` (which links
 ``coal::coal``); without it robokit.simulation.Simulator runs its Python loop
 (robokit.simulation._compiled.COMPILED_STEP says which one).
+
+The compiled DDP loop of robokit.control.solve (robokit/control/_ddp.cpp: iLQR, FDDP and box-DDP on a robot's
+forward dynamics) is built as the core of ik.solve is; without it control.solve runs its Python loop
+(robokit.control._compiled.COMPILED_CORE says which one).
 """
 
 from __future__ import annotations
@@ -55,6 +59,7 @@ _TARGETS: dict[str, tuple[str, tuple[str, ...]]] = {
         "pinocchio::pinocchio_collision",
         ("pinocchio::pinocchio_collision", "pinocchio::pinocchio_default", "coal::coal"),
     ),
+    "robokit.control._ddp": ("pinocchio::pinocchio_default", ("pinocchio::pinocchio_default",)),
 }
 
 
@@ -156,6 +161,7 @@ class _BuildCore(build_ext):
 _FALLBACK = {
     "robokit.ik._lm": "solve() will run its Python loop",
     "robokit.simulation._step": "the simulator will run its Python loop",
+    "robokit.control._ddp": "control.solve will run its Python loop",
 }
 
 
@@ -167,6 +173,9 @@ setup(
             sources=["robokit/simulation/_step.cpp"],
             language="c++",
             optional=True,
+        ),
+        Extension(
+            "robokit.control._ddp", sources=["robokit/control/_ddp.cpp"], language="c++", optional=True
         ),
     ],
     cmdclass={"build_ext": _BuildCore},

@@ -9,13 +9,14 @@ import numpy as np
 import pinocchio as pin
 
 from robokit._validate import choice
+from robokit.control._compiled import BACKENDS, COMPILED_CORE, dispatch
 from robokit.control.ddp import SOLVER_CLASSES
 from robokit.control.options import SolverOptions
 from robokit.control.problem import ShootingProblem
 from robokit.errors import InvalidArgument
 from robokit.results import OCPResult
 
-__all__ = ["SOLVERS", "initial_guess", "quasi_static", "solve"]
+__all__ = ["BACKENDS", "COMPILED_CORE", "SOLVERS", "initial_guess", "quasi_static", "solve"]
 
 #: The solvers of :func:`solve`.
 SOLVERS = tuple(SOLVER_CLASSES)
@@ -73,6 +74,7 @@ def solve(
     tolerance: float | None = None,
     options: SolverOptions | None = None,
     callback: Any = None,
+    backend: str = "auto",
 ) -> OCPResult:
     """Solve the optimal control ``problem`` (§8).
 
@@ -85,14 +87,18 @@ def solve(
         max_iterations, tolerance: override those of ``options``.
         options: :class:`~robokit.control.SolverOptions`.
         callback: ``callback(iteration, xs, us, cost)`` after each iteration.
+        backend: ``"auto"`` (the compiled core of :mod:`robokit.control._compiled` when :data:`COMPILED_CORE`
+            says it is loaded and it covers the problem and the solver, else the Python loop), ``"python"`` or
+            ``"compiled"``: the same algorithm and the same result.
 
     Returns:
         the :class:`~robokit.results.OCPResult`: ``converged=False`` with the reason when the iterations,
         the time or the regularisation run out — never NaN trajectories (a non-finite trial is rejected).
 
     Raises:
-        InvalidArgument: not a problem, unknown solver, bad options or init. DimensionError: an init of the
-            wrong shape.
+        InvalidArgument: not a problem, unknown solver or backend, bad options or init, ``backend="compiled"``
+            where the core is not loaded or does not cover the problem. DimensionError: an init of the wrong
+            shape.
     """
     if not isinstance(problem, ShootingProblem):
         raise InvalidArgument(
@@ -108,5 +114,9 @@ def solve(
         opts = dataclasses.replace(opts, tolerance=tolerance)
     if callback is not None and not callable(callback):
         raise InvalidArgument("callback: expected callback(iteration, xs, us, cost)")
+    mode = choice(backend, BACKENDS, "backend")
     xs, us = initial_guess(problem, init)
+    result = dispatch(problem, name, opts, xs, us, callback, mode)
+    if result is not None:
+        return result
     return SOLVER_CLASSES[name](problem, opts).solve(xs, us, callback=callback)
