@@ -418,6 +418,72 @@ def se3_arrays(
     return R, t
 
 
+def robot(x: Any, name: str = "robot") -> Robot:
+    """``x`` if it is a :class:`robokit.Robot`, else :class:`InvalidArgument` saying what was given."""
+    from robokit.robot import Robot as _Robot
+
+    if not isinstance(x, _Robot):
+        _not_a_robot(x)
+    return x
+
+
+def square_matrix(M: Any, n: int | None = None, name: str = "M") -> np.ndarray:
+    """``M`` as a finite float64 n × n matrix (any n when None; a scalar is 1 × 1 when n is 1)."""
+    arr = _as_float_array(M, name)
+    if arr.ndim == 0 and n == 1:
+        arr = arr.reshape(1, 1)
+    if arr.ndim != 2 or arr.shape[0] != arr.shape[1] or (n is not None and arr.shape[0] != n):
+        raise DimensionError(f"{name} (square)", (n if n is not None else -1,) * 2, arr.shape)
+    check_finite(arr, name)
+    return arr
+
+
+def symmetric(M: np.ndarray, name: str = "M", *, definite: bool) -> np.ndarray:
+    """The square ``M`` checked symmetric and positive definite (``definite``) or semi-definite (by its
+    eigenvalues, to rounding), returned symmetrised."""
+    if not np.allclose(M, M.T, rtol=1e-10, atol=1e-12 * max(1.0, float(np.abs(M).max(initial=0.0)))):
+        raise InvalidArgument(f"{name}: expected a symmetric matrix")
+    S = 0.5 * (M + M.T)
+    w = np.linalg.eigvalsh(S)
+    if definite and w.min() <= 0.0:
+        raise InvalidArgument(
+            f"{name}: expected a positive definite matrix (smallest eigenvalue {w.min():.3g})"
+        )
+    if not definite and w.min() < -1e-12 * max(1.0, float(np.abs(w).max())):
+        raise InvalidArgument(
+            f"{name}: expected a positive semi-definite matrix (smallest eigenvalue {w.min():.3g})"
+        )
+    return S
+
+
+def linear_quadratic(A: Any, B: Any, Q: Any, R: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, Q, R) of an LQR problem: A n × n, B n × m (or (n,) for one input), Q n × n symmetric ≥ 0, R m × m
+    symmetric > 0."""
+    A_ = square_matrix(A, None, "A")
+    n = A_.shape[0]
+    B_ = _as_float_array(B, "B")
+    if B_.ndim == 1 and B_.shape == (n,):
+        B_ = B_.reshape(n, 1)
+    if B_.ndim != 2 or B_.shape[0] != n:
+        raise DimensionError("B (n × m)", (n, -1), B_.shape)
+    check_finite(B_, "B")
+    Q_ = symmetric(square_matrix(Q, n, "Q"), "Q", definite=False)
+    R_ = symmetric(square_matrix(R, B_.shape[1], "R"), "R", definite=True)
+    return A_, B_, Q_, R_
+
+
+def box_bounds(lower: Any, upper: Any, size: int, name: str = "bounds") -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) as float64 ``(size,)`` bound vectors (±inf: no bound there) with lower ≤ upper."""
+    lo = bound_vector(lower, size, f"{name}: lower")
+    hi = bound_vector(upper, size, f"{name}: upper")
+    bad = np.flatnonzero(lo > hi)
+    if bad.size:
+        raise InvalidArgument(
+            f"{name}: lower > upper at indices {bad.tolist()} ({lo[bad].tolist()} > {hi[bad].tolist()})"
+        )
+    return lo.copy(), hi.copy()
+
+
 def _not_a_robot(robot: Any) -> NoReturn:
     raise InvalidArgument(
         f"robot: expected a robokit.Robot (from robokit.load, or robokit.Robot(model)), "

@@ -16,52 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from robokit._validate import _as_float_array, check_finite, integer
-from robokit.errors import DimensionError, InvalidArgument
+from robokit._validate import integer, linear_quadratic, scalar, square_matrix, symmetric
+from robokit.errors import InvalidArgument
 
 __all__ = ["lqr", "riccati"]
-
-
-def _square(M: Any, n: int | None, name: str) -> np.ndarray:
-    arr = _as_float_array(M, name)
-    if arr.ndim == 0 and n == 1:
-        arr = arr.reshape(1, 1)
-    if arr.ndim != 2 or arr.shape[0] != arr.shape[1] or (n is not None and arr.shape[0] != n):
-        raise DimensionError(f"{name} (square)", (n if n is not None else -1,) * 2, arr.shape)
-    check_finite(arr, name)
-    return arr
-
-
-def _symmetric(M: np.ndarray, name: str, *, definite: bool) -> np.ndarray:
-    if not np.allclose(M, M.T, rtol=1e-10, atol=1e-12 * max(1.0, float(np.abs(M).max()))):
-        raise InvalidArgument(f"{name}: expected a symmetric matrix")
-    S = 0.5 * (M + M.T)
-    w = np.linalg.eigvalsh(S)
-    tol = 1e-12 * max(1.0, float(np.abs(w).max()))
-    if definite and w.min() <= 0.0:
-        raise InvalidArgument(
-            f"{name}: expected a positive definite matrix (smallest eigenvalue {w.min():.3g})"
-        )
-    if not definite and w.min() < -tol:
-        raise InvalidArgument(
-            f"{name}: expected a positive semi-definite matrix (smallest eigenvalue {w.min():.3g})"
-        )
-    return S
-
-
-def _system(A: Any, B: Any, Q: Any, R: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    A_ = _square(A, None, "A")
-    n = A_.shape[0]
-    B_ = _as_float_array(B, "B")
-    if B_.ndim == 1 and B_.shape == (n,):
-        B_ = B_.reshape(n, 1)
-    if B_.ndim != 2 or B_.shape[0] != n:
-        raise DimensionError("B (n × m)", (n, -1), B_.shape)
-    check_finite(B_, "B")
-    m = B_.shape[1]
-    Q_ = _symmetric(_square(Q, n, "Q"), "Q", definite=False)
-    R_ = _symmetric(_square(R, m, "R"), "R", definite=True)
-    return A_, B_, Q_, R_
 
 
 def _gain(A: np.ndarray, B: np.ndarray, R: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -86,7 +44,8 @@ def riccati(
             definite); InvalidArgument: the iteration does not converge ((A, B) not stabilisable, or
             (A, Q) with an unobservable mode on the unit circle).
     """
-    A_, B_, Q_, R_ = _system(A, B, Q, R)
+    A_, B_, Q_, R_ = linear_quadratic(A, B, Q, R)
+    tol = scalar(tolerance, "tolerance", positive=True)
     n = A_.shape[0]
     Ak, Gk, Hk = A_.copy(), B_ @ np.linalg.solve(R_, B_.T), Q_.copy()
     eye = np.eye(n)
@@ -106,7 +65,7 @@ def riccati(
                 break
             change = float(np.abs(H_next - Hk).max())
             Hk = 0.5 * (H_next + H_next.T)
-            if change <= tolerance * max(1.0, float(np.abs(Hk).max())):
+            if change <= tol * max(1.0, float(np.abs(Hk).max())):
                 P = Hk
                 break
     if P is not None and _stabilising(A_, B_, R_, P):
@@ -147,14 +106,14 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, *, horizon: int | None = None, terminal:
     if horizon is None:
         if terminal is not None:
             raise InvalidArgument("lqr: terminal= is the final cost of a finite horizon; give horizon= too")
-        A_, B_, _, R_ = _system(A, B, Q, R)
+        A_, B_, _, R_ = linear_quadratic(A, B, Q, R)
         return _gain(A_, B_, R_, riccati(A_, B_, Q, R_))
     T = integer(horizon, "horizon (T)", minimum=1)
-    A_, B_, Q_, R_ = _system(A, B, Q, R)
+    A_, B_, Q_, R_ = linear_quadratic(A, B, Q, R)
     P = (
         Q_.copy()
         if terminal is None
-        else _symmetric(_square(terminal, A_.shape[0], "terminal"), "terminal", definite=False)
+        else symmetric(square_matrix(terminal, A_.shape[0], "terminal"), "terminal", definite=False)
     )
     gains = []
     for _ in range(T):

@@ -59,16 +59,19 @@ read, stacks the derivatives, and runs the passes itself.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-from robokit._validate import _as_float_array, check_finite, choice, integer, scalar
-from robokit.errors import DimensionError, InvalidArgument
+from robokit._validate import choice, integer, linear_quadratic, square_matrix, symmetric
+from robokit.control.costs import Kinematics
+from robokit.control.options import SolverOptions
+from robokit.control.problem import ShootingProblem
+from robokit.control.solve import quasi_static
+from robokit.errors import InvalidArgument
 from robokit.results import OCPResult
 
 __all__ = ["OCPResult", "lqr", "solve"]
@@ -76,127 +79,40 @@ __all__ = ["OCPResult", "lqr", "solve"]
 #: The only solver of this layer (the fast path has "ilqr", "ddp", "fddp" and "box_ddp").
 _SOLVERS = ("ilqr",)
 
-#: The options of robokit.control.SolverOptions and their defaults (read by name from a SolverOptions or a
-#: mapping).
-_DEFAULTS: dict[str, Any] = {
-    "max_iterations": 200,
-    "tolerance": 1e-9,
-    "regularization": 1e-9,
-    "min_regularization": 1e-9,
-    "max_regularization": 1e9,
-    "regularization_factor": 10.0,
-    "line_search": tuple(0.5**i for i in range(10)),
-    "accept": 0.1,
-    "small_step": 0.01,
-    "time_limit": None,
-}
-
-
 # --- options and inputs ----------------------------------------------------------------------------------------
 
 
 def _read_options(options: Any, max_iterations: Any, tolerance: Any) -> dict[str, Any]:
-    """The options as a dict: the defaults, then ``options`` (a SolverOptions, read by field name, or a
-    mapping of field names), then the keyword overrides; each value checked."""
-    values = dict(_DEFAULTS)
-    if options is not None:
-        if isinstance(options, Mapping):
-            unknown = sorted(set(options) - set(values))
-            if unknown:
-                raise InvalidArgument(f"options: unknown fields {unknown}; known: {sorted(values)}")
-            values.update(options)
-        elif all(hasattr(options, key) for key in values):
-            values.update({key: getattr(options, key) for key in values})
-        else:
-            raise InvalidArgument(
-                "options: expected None, a robokit.control.SolverOptions or a mapping of its fields, received "
-                f"{type(options).__name__}"
-            )
+    """The fields of the fast path's :class:`~robokit.control.SolverOptions` (one definition of the options and
+    their checks for both layers), with the keyword overrides, as a dict."""
+    if options is not None and not isinstance(options, SolverOptions):
+        raise InvalidArgument(
+            f"options: expected a robokit.control.SolverOptions, received {type(options).__name__}"
+        )
+    o = options or SolverOptions()
     if max_iterations is not None:
-        values["max_iterations"] = max_iterations
+        o = dataclasses.replace(o, max_iterations=max_iterations)
     if tolerance is not None:
-        values["tolerance"] = tolerance
-    v = values
-    v["max_iterations"] = integer(v["max_iterations"], "max_iterations", minimum=0)
-    v["tolerance"] = scalar(v["tolerance"], "tolerance", positive=True)
-    lo = scalar(v["min_regularization"], "options.min_regularization", nonnegative=True)
-    hi = scalar(v["max_regularization"], "options.max_regularization", positive=True)
-    mu = scalar(v["regularization"], "options.regularization", nonnegative=True)
-    if not lo <= mu <= hi:
-        raise InvalidArgument(
-            "options: expected min_regularization ≤ regularization ≤ max_regularization, received "
-            f"{lo:g}, {mu:g}, {hi:g}"
-        )
-    v["min_regularization"], v["max_regularization"], v["regularization"] = lo, hi, mu
-    v["regularization_factor"] = scalar(v["regularization_factor"], "options.regularization_factor")
-    if not v["regularization_factor"] > 1.0:
-        raise InvalidArgument(
-            f"options.regularization_factor: expected > 1, received {v['regularization_factor']}"
-        )
-    alphas = tuple(v["line_search"]) if not isinstance(v["line_search"], str) else ()
-    if not alphas or any(not 0.0 < scalar(a, "options.line_search[i]") <= 1.0 for a in alphas):
-        raise InvalidArgument(f"options.line_search: expected steps in (0, 1], received {v['line_search']!r}")
-    v["line_search"] = tuple(float(a) for a in alphas)
-    v["accept"] = scalar(v["accept"], "options.accept")
-    if not 0.0 < v["accept"] < 1.0:
-        raise InvalidArgument(f"options.accept: expected 0 < accept < 1, received {v['accept']}")
-    v["small_step"] = scalar(v["small_step"], "options.small_step")
-    if not 0.0 <= v["small_step"] < 1.0:
-        raise InvalidArgument(f"options.small_step: expected 0 ≤ small_step < 1, received {v['small_step']}")
-    if v["time_limit"] is not None:
-        v["time_limit"] = scalar(v["time_limit"], "options.time_limit", positive=True)
-    return values
+        o = dataclasses.replace(o, tolerance=tolerance)
+    return {f.name: getattr(o, f.name) for f in dataclasses.fields(o)}
 
 
 def _check_problem(problem: Any) -> None:
-    needed = ("x0", "horizon", "nu", "state", "running", "terminal")
-    if not all(hasattr(problem, name) for name in needed):
+    if not isinstance(problem, ShootingProblem):
         raise InvalidArgument(
             f"problem: expected a robokit.control.ShootingProblem, received {type(problem).__name__}"
         )
 
 
-def _controls(problem: Any, us: Any, name: str) -> np.ndarray:
-    arr = _as_float_array(us, name)
-    if arr.shape != (problem.horizon, problem.nu):
-        raise DimensionError(f"{name} (T × nu)", (problem.horizon, problem.nu), arr.shape)
-    check_finite(arr, name)
-    return arr.copy()
-
-
-def _check_states(problem: Any, xs: Any, name: str) -> None:
-    arr = _as_float_array(xs, name)
-    nx = problem.state.nx
-    if arr.shape != (problem.horizon + 1, nx):
-        raise DimensionError(f"{name} ((T + 1) × nx)", (problem.horizon + 1, nx), arr.shape)
-    for t, x in enumerate(arr):
-        problem.state.check(x, f"{name}[{t}]")
-
-
-def _quasi_static(problem: Any) -> np.ndarray:
-    """The controls that hold x̂_0's configuration still against gravity: S u = G(q̂_0) in the least-squares
-    sense, G = RNEA(q̂_0, 0, 0) (§5.2; S the actuation matrix, I when every joint is driven), for a robot's
-    forward dynamics; 0 for a linear system (the fast path's default guess too)."""
-    dyn = problem.running[0].dynamics
-    robot = getattr(dyn, "robot", None)
-    if robot is None:
-        return np.zeros(problem.nu)
-    model = robot.model
-    q = np.asarray(problem.x0[: model.nq], dtype=float)
-    g = pin.rnea(model, model.createData(), q, np.zeros(model.nv), np.zeros(model.nv)).copy()
-    S = getattr(dyn, "actuation", None)
-    return g if S is None else np.linalg.lstsq(S, g, rcond=None)[0]
-
-
 def _initial_controls(problem: Any, init: Any) -> np.ndarray:
-    """The controls of the guess: the quasi-static ones (None), a warm start's (an OCPResult) or the us of a
-    pair (xs or None, us). Single shooting: the states of a guess are checked, then replaced by the rollout of
-    its controls."""
+    """The controls of the guess: the fast path's default (the quasi-static ones, None), a warm start's (an
+    OCPResult) or the us of a pair (xs or None, us). Single shooting: the states of a guess are checked, then
+    replaced by the rollout of its controls."""
     if init is None:
-        return np.tile(_quasi_static(problem), (problem.horizon, 1))
+        return np.tile(quasi_static(problem), (problem.horizon, 1))
     if isinstance(init, OCPResult):
-        _check_states(problem, init.xs, "init.xs")
-        return _controls(problem, init.us, "init.us")
+        problem.check_states(init.xs, "init.xs")
+        return problem.check_controls(init.us, "init.us").copy()
     try:
         xs, us = init
     except (TypeError, ValueError):
@@ -204,41 +120,14 @@ def _initial_controls(problem: Any, init: Any) -> np.ndarray:
             f"init: expected None, an OCPResult or a pair (xs, us), received {type(init).__name__}"
         ) from None
     if xs is not None:
-        _check_states(problem, xs, "init xs")
-    return _controls(problem, us, "init us")
+        problem.check_states(xs, "init xs")
+    return problem.check_controls(us, "init us").copy()
 
 
 # --- the model: kinematics, costs, dynamics --------------------------------------------------------------------
 
 
-class _Kinematics:
-    """A robot's model and a data of its own, at the (q, v) of one knot: what the costs read (``model``,
-    ``data``, ``nq``, ``nv``)."""
-
-    def __init__(self, robot: Any) -> None:
-        self.robot = robot
-        self.model = robot.model
-        self.data = robot.model.createData()
-        self.nq, self.nv = robot.model.nq, robot.model.nv
-
-    def compute(self, x: np.ndarray, needs: frozenset[str], derivatives: bool) -> None:
-        """Placements (oMi), and as the costs need them: the joint twists, the joint Jacobians (with
-        ``derivatives``), the twists' derivatives, the centre of mass and its Jacobian."""
-        model, data = self.model, self.data
-        q, v = x[: self.nq], x[self.nq :]
-        if "velocities" in needs and derivatives:
-            pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
-        elif "velocities" in needs:
-            pin.forwardKinematics(model, data, q, v)
-        elif derivatives and "jacobians" in needs:
-            pin.computeJointJacobians(model, data, q)
-        else:
-            pin.forwardKinematics(model, data, q)
-        if "com" in needs:
-            if derivatives:
-                pin.jacobianCenterOfMass(model, data, q, False)
-            else:
-                pin.centerOfMass(model, data, q, False)
+_Kinematics = Kinematics  # the costs read the kinematics the fast path's knots compute, in either layer
 
 
 class _Knot:
@@ -560,33 +449,6 @@ _RICCATI_ITERATIONS = 200_000
 _RICCATI_DIVERGED = 1e100
 
 
-def _square(M: Any, n: int | None, name: str) -> np.ndarray:
-    arr = _as_float_array(M, name)
-    if arr.ndim == 0 and n == 1:
-        arr = arr.reshape(1, 1)
-    if arr.ndim != 2 or arr.shape[0] != arr.shape[1] or (n is not None and arr.shape[0] != n):
-        raise DimensionError(f"{name} (square)", (n if n is not None else -1,) * 2, arr.shape)
-    check_finite(arr, name)
-    return arr
-
-
-def _symmetric(M: np.ndarray, name: str, *, definite: bool) -> np.ndarray:
-    """M symmetric and positive (semi-)definite, by its eigenvalues."""
-    if not np.allclose(M, M.T, rtol=1e-10, atol=1e-12 * max(1.0, float(np.abs(M).max()))):
-        raise InvalidArgument(f"{name}: expected a symmetric matrix")
-    S = 0.5 * (M + M.T)
-    w = np.linalg.eigvalsh(S)
-    if definite and w.min() <= 0.0:
-        raise InvalidArgument(
-            f"{name}: expected a positive definite matrix (smallest eigenvalue {w.min():.3g})"
-        )
-    if not definite and w.min() < -1e-12 * max(1.0, float(np.abs(w).max())):
-        raise InvalidArgument(
-            f"{name}: expected a positive semi-definite matrix (smallest eigenvalue {w.min():.3g})"
-        )
-    return S
-
-
 def _riccati_step(
     A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, P: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -622,23 +484,14 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, *, horizon: int | None = None, terminal:
         InvalidArgument: infinite horizon without a stabilising solution (the iteration diverges: (A, B) not
         stabilisable; it stalls; or no fixed point it reaches stabilises A − BK).
     """
-    A_ = _square(A, None, "A")
+    A_, B_, Q_, R_ = linear_quadratic(A, B, Q, R)
     n = A_.shape[0]
-    B_ = _as_float_array(B, "B")
-    if B_.ndim == 1 and B_.shape == (n,):
-        B_ = B_.reshape(n, 1)
-    if B_.ndim != 2 or B_.shape[0] != n:
-        raise DimensionError("B (n × m)", (n, -1), B_.shape)
-    check_finite(B_, "B")
-    m = B_.shape[1]
-    Q_ = _symmetric(_square(Q, n, "Q"), "Q", definite=False)
-    R_ = _symmetric(_square(R, m, "R"), "R", definite=True)
     if horizon is not None:
         T = integer(horizon, "horizon (T)", minimum=1)
         P = (
             Q_.copy()
             if terminal is None
-            else _symmetric(_square(terminal, n, "terminal"), "terminal", definite=False)
+            else symmetric(square_matrix(terminal, n, "terminal"), "terminal", definite=False)
         )
         gains = []
         for _ in range(T):  # t = T − 1, …, 0

@@ -64,15 +64,13 @@ def test_the_textbook_ilqr_takes_the_fast_ilqr_s_iterates(build: Any) -> None:
     assert P.cost(slow.xs, slow.us) == pytest.approx(slow.cost, rel=1e-12)
 
 
-def test_options_as_a_solver_options_or_a_mapping_give_the_same_solve() -> None:
+def test_both_layers_read_the_same_solver_options() -> None:
     P = _kinova(10)
     opts = control.SolverOptions(max_iterations=3, regularization=1e-6, line_search=(1.0, 0.5))
     a = textbook.solve(P, options=opts)
-    b = textbook.solve(P, options={"max_iterations": 3, "regularization": 1e-6, "line_search": (1.0, 0.5)})
     c = control.solve(P, solver="ilqr", options=opts)
-    assert a.iterations == b.iterations == c.iterations == 3
+    assert a.iterations == c.iterations == 3
     assert a.reason == "max_iterations" and not a.converged
-    assert a.cost == pytest.approx(b.cost, rel=1e-14)
     assert a.cost == pytest.approx(c.cost, rel=1e-10)
     assert len(a.history["cost"]) == a.iterations + 1
     # the keywords override options
@@ -120,13 +118,11 @@ def test_the_textbook_refuses_other_solvers_and_bad_inputs() -> None:
             textbook.solve(P, solver=name)
     with pytest.raises(InvalidArgument, match="ShootingProblem"):
         textbook.solve("kinova_reach")
-    with pytest.raises(InvalidArgument, match="unknown fields"):
-        textbook.solve(P, options={"iterations": 3})
-    with pytest.raises(InvalidArgument):
-        textbook.solve(P, options=3)
-    for bad in ({"regularization_factor": 1.0}, {"accept": 1.5}, {"line_search": (0.0,)}, {"tolerance": 0.0}):
-        with pytest.raises(InvalidArgument):
+    for bad in ({"max_iterations": 3}, 3):  # the options are the fast path's SolverOptions, nothing else
+        with pytest.raises(InvalidArgument, match="SolverOptions"):
             textbook.solve(P, options=bad)
+    with pytest.raises(InvalidArgument):
+        textbook.solve(P, tolerance=0.0)
     with pytest.raises(InvalidArgument):
         textbook.solve(P, max_iterations=-1)
     with pytest.raises(DimensionError):
@@ -230,7 +226,7 @@ def test_ilqr_on_a_linear_quadratic_problem_is_lqr_in_one_iteration(rng: Any) ->
     d = control.LinearDynamics(A, B)
     knot = control.Knot(d, [control.StateCost(d.state, weights=q), control.ControlCost(m, weights=r)])
     P = control.ShootingProblem(rng.normal(size=n), knot, [control.StateCost(d.state, weights=qT)], horizon=T)
-    result = textbook.solve(P, options={"regularization": 0.0, "min_regularization": 0.0})
+    result = textbook.solve(P, options=control.SolverOptions(regularization=0.0, min_regularization=0.0))
     assert result.converged and result.iterations == 1
     gains = textbook.lqr(A, B, np.diag(q), np.diag(r), horizon=T, terminal=np.diag(qT))
     for t in range(T):
