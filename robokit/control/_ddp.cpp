@@ -58,6 +58,7 @@
 #include <pinocchio/algorithm/kinematics-derivatives.hpp>
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include <algorithm>
 #include <atomic>
@@ -909,6 +910,14 @@ struct Solver {
   VectorXd Vx, g, Qx, Qu, k, Quuk, dxv;
   MatrixXd Vxx, VFx, VFu, Qxx, Qux, Quu, Quu_r, K, kK;
   std::vector<MatrixXd> P_gap;  // the value Hessians P_t of an infeasible backward pass
+  // box_qp's and the box branch's workspace
+  struct BoxWork {
+    VectorXd grad, dx, xn, gstep, gf, sol, Hx, step, lo, hi;
+    MatrixXd Hf, Qf, Kf;
+    std::vector<int> idx;
+    Eigen::PartialPivLU<MatrixXd> lu;
+  } bw;
+  std::vector<char> free_set;
   VectorXd Pf;
   Eigen::LLT<MatrixXd> llt;
   // trajectories: columns x_t, u_t
@@ -1052,43 +1061,46 @@ struct Solver {
   void box_qp(const MatrixXd& H, const VectorXd& gq, const VectorXd& lower, const VectorXd& upper, VectorXd& x,
               std::vector<char>& free, int max_iterations = 100, double tolerance = 1e-5) {
     const int n = static_cast<int>(x.size());
+    BoxWork& b = bw;
     x = x.cwiseMax(lower).cwiseMin(upper);
     free.assign(n, 1);
-    VectorXd grad(n), dx(n), xn(n), gstep(n);
-    std::vector<int> idx;
     for (int it = 0; it < max_iterations; ++it) {
-      grad = gq;
-      grad.noalias() += H * x;
-      idx.clear();
+      b.grad = gq;
+      b.grad.noalias() += H * x;
+      b.idx.clear();
       for (int i = 0; i < n; ++i) {
-        free[i] = !((x[i] == lower[i] && grad[i] > 0.0) || (x[i] == upper[i] && grad[i] < 0.0));
-        if (free[i]) idx.push_back(i);
+        free[i] = !((x[i] == lower[i] && b.grad[i] > 0.0) || (x[i] == upper[i] && b.grad[i] < 0.0));
+        if (free[i]) b.idx.push_back(i);
       }
-      const int nf = static_cast<int>(idx.size());
+      const int nf = static_cast<int>(b.idx.size());
       if (nf == 0) break;
-      VectorXd gf(nf);
-      MatrixXd Hf(nf, nf);
-      for (int a = 0; a < nf; ++a) {
-        gf[a] = grad[idx[a]];
-        for (int b = 0; b < nf; ++b) Hf(a, b) = H(idx[a], idx[b]);
+      b.gf.resize(nf);
+      b.Hf.resize(nf, nf);
+      for (int i = 0; i < nf; ++i) {
+        b.gf[i] = b.grad[b.idx[i]];
+        for (int j = 0; j < nf; ++j) b.Hf(i, j) = H(b.idx[i], b.idx[j]);
       }
-      const VectorXd sol = Hf.partialPivLu().solve(gf);
-      dx.setZero();
-      gstep.setZero();
-      for (int a = 0; a < nf; ++a) {
-        dx[idx[a]] = -sol[a];
-        gstep[idx[a]] = gf[a];
+      b.lu.compute(b.Hf);
+      b.sol = b.lu.solve(b.gf);
+      b.dx.setZero(n);
+      b.gstep.setZero(n);
+      for (int i = 0; i < nf; ++i) {
+        b.dx[b.idx[i]] = -b.sol[i];
+        b.gstep[b.idx[i]] = b.gf[i];
       }
-      const double value = 0.5 * x.dot(H * x) + gq.dot(x);
+      b.Hx.noalias() = H * x;
+      const double value = 0.5 * x.dot(b.Hx) + gq.dot(x);
       double alpha = 1.0;
       for (int i = 0; i < 10; ++i, alpha *= 0.5) {  // _BOX_STEPS: 1, ½, …, 2⁻⁹
-        xn = (x + alpha * dx).cwiseMax(lower).cwiseMin(upper);
-        if (value - (0.5 * xn.dot(H * xn) + gq.dot(xn)) > 0.1 * gstep.dot(x - xn)) {
-          x = xn;
+        b.xn = (x + alpha * b.dx).cwiseMax(lower).cwiseMin(upper);
+        b.Hx.noalias() = H * b.xn;
+        b.step = x - b.xn;
+        if (value - (0.5 * b.xn.dot(b.Hx) + gq.dot(b.xn)) > 0.1 * b.gstep.dot(b.step)) {
+          x = b.xn;
           break;
         }
       }
-      if (gf.cwiseAbs().maxCoeff() <= tolerance) break;
+      if (b.gf.cwiseAbs().maxCoeff() <= tolerance) break;
     }
   }
 
@@ -1101,7 +1113,7 @@ struct Solver {
     const bool with_gaps = multiple_shooting && !feasible;
     d1 = d2 = 0.0;
     if (with_gaps) gap_terms(T, d1, d2);
-    std::vector<char> free;
+    std::vector<char>& free = free_set;
     for (int t = T - 1; t >= 0; --t) {
       const MatrixXd& A = Fx[t];
       const MatrixXd& B = Fu[t];
@@ -1136,22 +1148,26 @@ struct Solver {
         K = -kK.rightCols(ndx);
       } else {
         const Knot& kn = knot(t);
+        BoxWork& b = bw;
         k = k_all.col(t);
-        VectorXd lo = kn.lower - us.col(t), hi = kn.upper - us.col(t);
-        box_qp(Quu_r, Qu, lo, hi, k, free);
+        b.lo = kn.lower - us.col(t);
+        b.hi = kn.upper - us.col(t);
+        box_qp(Quu_r, Qu, b.lo, b.hi, k, free);
         K.setZero(nu, ndx);
-        std::vector<int> idx;
+        b.idx.clear();
         for (int i = 0; i < nu; ++i)
-          if (free[i]) idx.push_back(i);
-        const int nf = static_cast<int>(idx.size());
-        if (nf) {
-          MatrixXd Hf(nf, nf), Qf(nf, ndx);
-          for (int a = 0; a < nf; ++a) {
-            Qf.row(a) = Qux.row(idx[a]);
-            for (int b = 0; b < nf; ++b) Hf(a, b) = Quu_r(idx[a], idx[b]);
+          if (free[i]) b.idx.push_back(i);
+        const int nf = static_cast<int>(b.idx.size());
+        if (nf) {  // the free rows' gains −Q_uu,ff⁻¹ Q_ux,f
+          b.Hf.resize(nf, nf);
+          b.Qf.resize(nf, ndx);
+          for (int i = 0; i < nf; ++i) {
+            b.Qf.row(i) = Qux.row(b.idx[i]);
+            for (int j = 0; j < nf; ++j) b.Hf(i, j) = Quu_r(b.idx[i], b.idx[j]);
           }
-          MatrixXd Kf = -Hf.partialPivLu().solve(Qf);
-          for (int a = 0; a < nf; ++a) K.row(idx[a]) = Kf.row(a);
+          b.lu.compute(b.Hf);
+          b.Kf = b.lu.solve(b.Qf);
+          for (int i = 0; i < nf; ++i) K.row(b.idx[i]) = -b.Kf.row(i);
         }
         for (int i = 0; i < nu; ++i)  // the clamped rows of Q_u no longer count
           if (!free[i]) Qu[i] = 0.0;
