@@ -9,6 +9,8 @@
 - Chapter 3: the reference frames of a Jacobian or a force (:data:`REFERENCE_FRAMES`, :func:`reference_frame`),
   and a joint and its own configuration qᵢ (:func:`joint_model`, :func:`joint_configuration`: the unit blocks
   of quaternion and unit-complex joints, :data:`UNIT_BLOCKS`).
+- Chapter 8: the solvers' options (:class:`SolverOptions`), the kinematics a knot computes for its costs
+  (:class:`Kinematics`) and the default guess (:func:`quasi_static`).
 - Chapter 5 (§5.2–5.6): what a contact is (:class:`Contact`), the frame its force λ is expressed in
   (:func:`contact_rotation`: the normal is the z axis, λ = [λ_t1, λ_t2, λ_n] for a point contact) and the
   number of rows it adds (:data:`CONTACT_SIZES`).
@@ -376,3 +378,111 @@ def contact_residuals(
     return ContactResiduals(
         float(dynamics), max(constraint, 0.0), complementarity, max(cone, 0.0), dissipation
     )
+
+
+# --- Chapter 8: the options of the optimal control solvers, the kinematics their costs read, the default guess
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Options of :func:`robokit.control.solve` (every solver reads the same ones).
+
+    Attributes:
+        max_iterations: iterations at most (≥ 0; 0 evaluates the guess only).
+        tolerance: stop when the trajectory is feasible and the predicted change of a full step |ΔJ(1)| is below it.
+        regularization: the initial μ added to Q_uu (Levenberg–Marquardt); min_regularization,
+            max_regularization its range (above the maximum the solve stops, not converged);
+            regularization_factor: its growth/shrink factor (> 1).
+        line_search: the step lengths α tried, in order (each in (0, 1]).
+        accept: a step is taken when the cost drops by ≥ accept × the predicted drop (0 < accept < 1).
+        small_step: an accepted step α ≤ small_step also grows μ (a step that small means the quadratic model is
+            poor far from here: a larger μ shortens and turns the next direction towards the gradient).
+        time_limit: wall-clock budget [s] (None: none); the solve stops after the iteration that exceeds it.
+    """
+
+    max_iterations: int = 200
+    tolerance: float = 1e-9
+    regularization: float = 1e-9
+    min_regularization: float = 1e-9
+    max_regularization: float = 1e9
+    regularization_factor: float = 10.0
+    line_search: tuple[float, ...] = tuple(0.5**i for i in range(10))
+    accept: float = 0.1
+    small_step: float = 0.01
+    time_limit: float | None = None
+
+    def __post_init__(self) -> None:
+        _validate.integer(self.max_iterations, "SolverOptions.max_iterations", minimum=0)
+        _validate.scalar(self.tolerance, "SolverOptions.tolerance", positive=True)
+        lo = _validate.scalar(self.min_regularization, "SolverOptions.min_regularization", nonnegative=True)
+        hi = _validate.scalar(self.max_regularization, "SolverOptions.max_regularization", positive=True)
+        mu = _validate.scalar(self.regularization, "SolverOptions.regularization", nonnegative=True)
+        if not lo <= mu <= hi:
+            raise InvalidArgument(
+                f"SolverOptions: expected min_regularization ≤ regularization ≤ max_regularization, received "
+                f"{lo:g}, {mu:g}, {hi:g}"
+            )
+        if not _validate.scalar(self.regularization_factor, "SolverOptions.regularization_factor") > 1.0:
+            raise InvalidArgument(
+                f"SolverOptions.regularization_factor: expected > 1, received {self.regularization_factor}"
+            )
+        alphas = tuple(self.line_search)
+        if not alphas or any(
+            not 0.0 < _validate.scalar(a, "SolverOptions.line_search[i]") <= 1.0 for a in alphas
+        ):
+            raise InvalidArgument(
+                f"SolverOptions.line_search: expected steps in (0, 1], received {self.line_search!r}"
+            )
+        object.__setattr__(self, "line_search", tuple(float(a) for a in alphas))
+        if not 0.0 < _validate.scalar(self.accept, "SolverOptions.accept") < 1.0:
+            raise InvalidArgument(f"SolverOptions.accept: expected 0 < accept < 1, received {self.accept}")
+        if not 0.0 <= _validate.scalar(self.small_step, "SolverOptions.small_step") < 1.0:
+            raise InvalidArgument(
+                f"SolverOptions.small_step: expected 0 ≤ small_step < 1, received {self.small_step}"
+            )
+        if self.time_limit is not None:
+            _validate.scalar(self.time_limit, "SolverOptions.time_limit", positive=True)
+
+
+class Kinematics:
+    """The kinematics a knot computes once for its costs: the robot's model, a ``data`` of its own at (q, v)."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = _validate.robot(robot)
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.nq, self.nv = robot.model.nq, robot.model.nv
+
+    def compute(self, x: np.ndarray, needs: frozenset[str], derivatives: bool) -> None:
+        model, data = self.model, self.data
+        q, v = x[: self.nq], x[self.nq :]
+        if "velocities" in needs and derivatives:
+            pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
+        elif "velocities" in needs:
+            pin.forwardKinematics(model, data, q, v)
+        elif derivatives and "jacobians" in needs:
+            pin.computeJointJacobians(model, data, q)
+        else:
+            pin.forwardKinematics(model, data, q)
+        if "com" in needs:
+            if derivatives:
+                pin.jacobianCenterOfMass(model, data, q, False)
+            else:
+                pin.centerOfMass(model, data, q, False)
+
+
+def quasi_static(problem: Any, x: np.ndarray | None = None) -> np.ndarray:
+    """The controls that hold the configuration of x (default x̂_0) of an optimal control problem at rest
+    against gravity — the default guess of both layers' solvers (§8): the least-squares u of S u = G(q) (RNEA
+    at zero velocity and acceleration; S the actuation matrix, I when every joint is driven) when the first
+    knot's dynamics are a robot's, else 0. Under-actuated robots get the closest wrench they can produce (a
+    quadrotor's hovering thrusts). Unvalidated: ``robokit.control.quasi_static`` checks its arguments."""
+    dyn = problem.running[0].dynamics
+    robot = getattr(dyn, "robot", None)
+    if robot is None:
+        return np.zeros(problem.nu)
+    model = robot.model
+    q = (problem.x0 if x is None else x)[: model.nq]
+    g = pin.rnea(model, model.createData(), q, np.zeros(model.nv), np.zeros(model.nv)).copy()
+    S = getattr(dyn, "actuation", None)
+    return g if S is None else np.linalg.lstsq(S, g, rcond=None)[0]

@@ -222,7 +222,13 @@ _T_OCP = (
     "tests/control/test_textbook_control.py",
     "tests/control/test_inputs.py",
 )
-_T_OC = (*_T_OCP, "tests/control/test_lqr.py", "tests/control/test_mpc.py", "tests/control/test_box_qp.py")
+_T_OC = (
+    *_T_OCP,
+    "tests/control/test_lqr.py",
+    "tests/control/test_mpc.py",
+    "tests/control/test_box_qp.py",
+    "tests/control/test_solver_classes.py",
+)
 _T_SPACE = ("tests/planning/test_planning_space.py", "tests/planning/test_planning_neighbors.py")
 _T_SAMPLERS = ("tests/planning/test_planning_sampling.py",)
 _T_EDGES = ("tests/planning/test_planning_edges.py", "tests/collision/test_collision_certified.py")
@@ -684,7 +690,7 @@ _DONE: dict[str, Coverage] = {
             "ControlCost",
             "lqr",
             "riccati",
-            "box_qp",
+            "FDDP",
             "quasi_static",
             "MPC",
         ),

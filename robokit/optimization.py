@@ -11,6 +11,9 @@ velocity limits). Two methods:
   P_WW μ = x_u,W − b_W (KKT: Hx + g + E_W μ = 0), one |W|×|W| solve per pass instead of a new
   factorisation (:func:`active_set`, the entry point of hot loops that already hold P and x_u).
 - ``"proxqp"``: ProxSuite's dense QP with box constraints [Bambade et al. 2022].
+
+:func:`projected_newton` is a third method, warm-started and returning the free set: box-DDP's QP of each
+knot (``robokit.control``, §8).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from scipy.linalg.lapack import dposv
 from robokit import _validate
 from robokit.errors import DimensionError, InvalidArgument
 
-__all__ = ["BOX_QP_METHODS", "active_set", "box_qp"]
+__all__ = ["BOX_QP_METHODS", "active_set", "box_qp", "projected_newton"]
 
 #: Methods of :func:`box_qp`.
 BOX_QP_METHODS = ("active_set", "proxqp")
@@ -214,3 +217,50 @@ def _primal_active_set(
             break
         side[release] = 0
     return np.minimum(np.maximum(np.array(xs), lower), upper)
+
+
+#: The projected search's steps of :func:`projected_newton`.
+_PROJECTED_STEPS = tuple(0.5**i for i in range(10))
+
+
+def projected_newton(
+    H: np.ndarray,
+    g: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    x0: np.ndarray,
+    *,
+    max_iterations: int = 100,
+    tolerance: float = 1e-5,
+) -> tuple[np.ndarray, np.ndarray]:
+    """min ½ xᵀHx + gᵀx over lower ≤ x ≤ upper (H positive definite), by projected Newton [Bertsekas 1982]
+    as box-DDP uses it [Tassa, Mansard, Todorov 2014]: from x0 clipped to the box, each iteration splits the
+    variables into clamped (at a bound the gradient pushes against) and free ones, takes the Newton step of
+    the free ones with the clamped ones held, and a projected backtracking search (α = 1, ½, …, 2⁻⁹; a step is
+    taken when the decrease is ≥ 0.1 × its first-order prediction); it stops when the free gradient is below
+    ``tolerance`` (∞-norm). Crocoddyl's ``BoxQP`` follows the same rules, which the benchmark's comparison
+    relies on. Returns (x, the free set of the last iteration as a bool mask).
+
+    Unvalidated (the inner loop of ``robokit.control``'s box-DDP, one call per knot and iteration): H n × n
+    positive definite, g, lower ≤ upper and x0 float64 ``(n,)``."""
+    x = np.clip(x0, lower, upper)
+    free = np.ones(len(x), dtype=bool)
+    for _ in range(max_iterations):
+        grad = g + H @ x
+        free = ~(((x == lower) & (grad > 0.0)) | ((x == upper) & (grad < 0.0)))
+        if not free.any():
+            break
+        gf = grad[free]
+        dx = np.zeros_like(x)
+        dx[free] = -np.linalg.solve(H[np.ix_(free, free)], gf)
+        gstep = np.zeros_like(x)
+        gstep[free] = gf
+        value = 0.5 * x @ H @ x + g @ x
+        for alpha in _PROJECTED_STEPS:
+            xn = np.clip(x + alpha * dx, lower, upper)
+            if value - (0.5 * xn @ H @ xn + g @ xn) > 0.1 * float(gstep @ (x - xn)):
+                x = xn
+                break
+        if float(np.abs(gf).max()) <= tolerance:
+            break
+    return x, free

@@ -20,7 +20,9 @@ A concept has one result type whichever layer computes it, so that a test or a b
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
@@ -231,14 +233,14 @@ class OCPResult:
         cost: Σ_t Δt ℓ_t(x_t, u_t) + ℓ_T(x_T) at (xs, us).
         iterations: iterations done (backward pass + line search).
         converged: the stopping test held (expected decrease below ``tolerance`` on a feasible trajectory).
-        reason: ``"converged"``, or why not (``"max_iterations"``, ``"regularization above …"``, ``"non-finite
-            initial rollout"``, …).
+        reason: ``"converged"``, or why not (``"max_iterations"``, ``"time_limit"``, ``"regularization above …"``,
+            ``"the rollout of the initial controls diverges …"``, …).
         gains: (T, nu, ndx) read-only feedback gains K_t of the last backward pass: u = u_t + K_t (x ⊖ x_t) is the
             locally optimal policy around the trajectory (MPC and tracking use it).
         feasibility: max_t ‖gap_t‖∞ of the dynamics defects f_t(x_t, u_t) ⊖ x_{t+1} (and x̂_0 ⊖ x_0); 0 for
             single-shooting solvers.
-        history: per-iteration series, each a read-only array of length ``iterations + 1`` (index 0: the
-            initial guess): ``cost``, ``step`` (the accepted α, 0 when none), ``regularization`` (μ),
+        history: per-iteration series (a read-only mapping of read-only arrays) of length ``iterations + 1``
+            (index 0: the initial guess): ``cost``, ``step`` (the accepted α, 0 when none), ``regularization`` (μ),
             ``feasibility``, ``stop`` (the expected decrease).
         time_s: wall-clock time of the solve [s].
         solver: the solver's name.
@@ -252,6 +254,14 @@ class OCPResult:
     reason: str
     gains: np.ndarray
     feasibility: float
-    history: dict[str, np.ndarray]
+    history: Mapping[str, np.ndarray]
     time_s: float
     solver: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "history", MappingProxyType(dict(self.history)))
+
+    @property
+    def success(self) -> bool:
+        """``converged`` (the name the other results use)."""
+        return self.converged

@@ -518,6 +518,9 @@ def load(
     return robot
 
 
+#: The Panda's finger joints: ``load("panda", locked_joints=PANDA_FINGERS)`` is the 7-DoF arm.
+PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+
 #: Longest chain :func:`serial_chain` builds (its Pinocchio Data would take ~4 GB).
 MAX_CHAIN_LINKS = 500
 

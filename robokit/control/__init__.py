@@ -13,9 +13,10 @@ with the feasibility-driven and box-constrained variants and the LQR they genera
   and control limits, collision distance, periodic state — each a weighted residual ½ w ‖r‖²_a.
 - Problems (:mod:`~robokit.control.problem`): :class:`Knot`, :class:`ShootingProblem`; ready-made ones in
   :mod:`robokit.control.problems`.
-- Solvers (:mod:`~robokit.control.ddp`): :func:`solve` with ``solver="fddp" | "ddp" | "ilqr" | "box_ddp"``,
-  one :class:`SolverOptions`, one :class:`~robokit.results.OCPResult`; :func:`lqr` (finite and infinite
-  horizon).
+- Solvers: :func:`solve` (:mod:`~robokit.control.solve`) with ``solver="fddp" | "ddp" | "ilqr" |
+  "box_ddp"``, the classes :class:`FDDP`, :class:`DDP`, :class:`ILQR`, :class:`BoxDDP` of
+  :mod:`~robokit.control.ddp` with the same :class:`SolverOptions`, one :class:`~robokit.results.OCPResult`;
+  :func:`lqr` (finite and infinite horizon).
 - :class:`MPC` (:mod:`~robokit.control.mpc`): receding-horizon control closed around ``dynamics.simulate``.
 
 The textbook iLQR (plain loops, the derivation step by step) is :func:`robokit.textbook.control.solve`.
@@ -36,7 +37,7 @@ from robokit.control.costs import (
     PeriodicStateCost,
     StateCost,
 )
-from robokit.control.ddp import box_qp
+from robokit.control.ddp import DDP, FDDP, ILQR, BoxDDP, Solver
 from robokit.control.dynamics import INTEGRATORS, Dynamics, ForwardDynamics, LinearDynamics
 from robokit.control.lqr import lqr, riccati
 from robokit.control.mpc import MPC, MPCResult
@@ -48,9 +49,13 @@ from robokit.results import OCPResult
 
 __all__ = [
     "COSTS",
+    "DDP",
+    "FDDP",
+    "ILQR",
     "INTEGRATORS",
     "MPC",
     "SOLVERS",
+    "BoxDDP",
     "CoMPositionCost",
     "CollisionCost",
     "ControlCost",
@@ -69,11 +74,11 @@ __all__ = [
     "OCPResult",
     "PeriodicStateCost",
     "ShootingProblem",
+    "Solver",
     "SolverOptions",
     "State",
     "StateCost",
     "VectorState",
-    "box_qp",
     "initial_guess",
     "lqr",
     "problems",

@@ -36,7 +36,9 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import bound_vector, scalar, se3, vector
+from robokit._conventions import Kinematics
+from robokit._validate import _as_float_array, box_bounds, flag, integer, scalar, se3, vector
+from robokit._validate import robot as check_robot
 from robokit.control.state import MultibodyState, State
 from robokit.errors import GeometryNotFound, InvalidArgument
 
@@ -54,6 +56,7 @@ __all__ = [
     "FrameTranslationCost",
     "FrameVelocityCost",
     "JointLimitCost",
+    "Kinematics",
     "PeriodicStateCost",
     "StateCost",
 ]
@@ -65,9 +68,7 @@ def _activation(weights: Any, size: int, name: str) -> np.ndarray | None:
     """Per-row weights a ≥ 0 ``(size,)``; None for all ones."""
     if weights is None:
         return None
-    a = vector(
-        np.asarray(weights, dtype=float) if not isinstance(weights, np.ndarray) else weights, size, name
-    )
+    a = vector(_as_float_array(weights, name), size, name)
     if np.any(a < 0.0):
         raise InvalidArgument(f"{name}: expected weights ≥ 0, received {a.tolist()}")
     a = a.copy()
@@ -132,33 +133,6 @@ class Cost:
         }
 
 
-class Kinematics:
-    """The kinematics a knot computes once for its costs: the robot's model, a ``data`` of its own at (q, v)."""
-
-    def __init__(self, robot: Robot) -> None:
-        self.robot = robot
-        self.model = robot.model
-        self.data = robot.model.createData()
-        self.nq, self.nv = robot.model.nq, robot.model.nv
-
-    def compute(self, x: np.ndarray, needs: frozenset[str], derivatives: bool) -> None:
-        model, data = self.model, self.data
-        q, v = x[: self.nq], x[self.nq :]
-        if "velocities" in needs and derivatives:
-            pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
-        elif "velocities" in needs:
-            pin.forwardKinematics(model, data, q, v)
-        elif derivatives and "jacobians" in needs:
-            pin.computeJointJacobians(model, data, q)
-        else:
-            pin.forwardKinematics(model, data, q)
-        if "com" in needs:
-            if derivatives:
-                pin.jacobianCenterOfMass(model, data, q, False)
-            else:
-                pin.centerOfMass(model, data, q, False)
-
-
 def _state(state: Any, name: str) -> State:
     if not isinstance(state, State):
         raise InvalidArgument(
@@ -202,8 +176,6 @@ class ControlCost(Cost):
     block = "u"
 
     def __init__(self, nu: int, reference: Any = None, *, weights: Any = None, weight: float = 1.0) -> None:
-        from robokit._validate import integer
-
         nu = integer(nu, "ControlCost: nu", minimum=1)
         super().__init__(weight, weights, nu, "ControlCost")
         self.reference = (
@@ -230,7 +202,7 @@ class _FrameCost(Cost):
     needs = frozenset({"placements", "jacobians"})
 
     def __init__(self, robot: Robot, frame: Any, weight: float, weights: Any, nr: int, name: str) -> None:
-        self.robot = robot
+        self.robot = check_robot(robot)
         self.frame_id = robot.frame_id(frame)
         self.frame = robot.model.frames[self.frame_id].name
         super().__init__(weight, weights, nr, name)
@@ -322,7 +294,7 @@ class CoMPositionCost(Cost):
     needs = frozenset({"com"})
 
     def __init__(self, robot: Robot, position: Any, *, weights: Any = None, weight: float = 1.0) -> None:
-        self.robot = robot
+        self.robot = check_robot(robot)
         super().__init__(weight, weights, 3, "CoMPositionCost")
         self.position = vector(position, 3, "CoMPositionCost: position").copy()
         self.position.flags.writeable = False
@@ -340,17 +312,6 @@ class CoMPositionCost(Cost):
 def _barrier(z: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """min(z − lower, 0) + max(z − upper, 0): zero inside [lower, upper]."""
     return np.minimum(z - lower, 0.0) + np.maximum(z - upper, 0.0)
-
-
-def _bounds(lower: Any, upper: Any, size: int, name: str) -> tuple[np.ndarray, np.ndarray]:
-    lo = bound_vector(lower, size, f"{name}: lower")
-    hi = bound_vector(upper, size, f"{name}: upper")
-    bad = np.flatnonzero(lo > hi)
-    if bad.size:
-        raise InvalidArgument(
-            f"{name}: lower > upper at indices {bad.tolist()} ({lo[bad].tolist()} > {hi[bad].tolist()})"
-        )
-    return lo.copy(), hi.copy()
 
 
 class JointLimitCost(Cost):
@@ -374,9 +335,9 @@ class JointLimitCost(Cost):
         velocity: bool = False,
         weight: float = 1.0,
     ) -> None:
+        self.robot = check_robot(robot)
         model = robot.model
-        self.robot = robot
-        lo, hi = _bounds(
+        lo, hi = box_bounds(
             model.lowerPositionLimit if lower is None else lower,
             model.upperPositionLimit if upper is None else upper,
             model.nq,
@@ -390,7 +351,7 @@ class JointLimitCost(Cost):
         self._q_index = np.array(rows_q, dtype=int)
         self._v_of_q = np.array(rows_v, dtype=int)
         self._lo, self._hi = lo[self._q_index], hi[self._q_index]
-        self.velocity = bool(velocity)
+        self.velocity = flag(velocity, "JointLimitCost: velocity")
         vmax = np.asarray(model.velocityLimit, dtype=float)
         self._v_index = (
             np.flatnonzero(np.isfinite(vmax) & (vmax < 1e300)) if self.velocity else np.zeros(0, int)
@@ -428,10 +389,10 @@ class ControlLimitCost(Cost):
     block = "u"
 
     def __init__(self, nu: int, lower: Any, upper: Any, *, weight: float = 1.0) -> None:
-        from robokit._validate import integer
-
         nu = integer(nu, "ControlLimitCost: nu", minimum=1)
-        self.lower, self.upper = _bounds(lower, upper, nu, "ControlLimitCost")
+        self.lower, self.upper = box_bounds(lower, upper, nu, "ControlLimitCost")
+        for b in (self.lower, self.upper):
+            b.flags.writeable = False
         super().__init__(weight, None, nu, "ControlLimitCost")
 
     def residual(self, kin: Kinematics | None, x: np.ndarray, u: np.ndarray | None) -> np.ndarray:
@@ -473,9 +434,9 @@ class CollisionCost(Cost):
         weight: float = 1.0,
         convex: bool = True,
     ) -> None:
-        self.robot = robot
+        self.robot = check_robot(robot)
         gm = robot.collision_model
-        if isinstance(pair, (str, bytes)) or len(pair) != 2:
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
             raise InvalidArgument(
                 f"CollisionCost: pair: expected (geometry A, geometry B), received {pair!r}"
             )
@@ -486,7 +447,7 @@ class CollisionCost(Cost):
         self.distance = scalar(distance, "CollisionCost: distance", nonnegative=True)
         super().__init__(weight, None, 1, "CollisionCost")
         self._objects = [gm.geometryObjects[i] for i in self.geometry_ids]
-        self.convex = bool(convex)
+        self.convex = flag(convex, "CollisionCost: convex")
         self._shapes = [self._shape(o.geometry) for o in self._objects]
         self._request = coal.DistanceRequest()  # Coal 3 always computes the nearest points
         self._result = coal.DistanceResult()
@@ -551,13 +512,14 @@ class CollisionCost(Cost):
 
 class PeriodicStateCost(Cost):
     """r = (sin q, 1 − cos q, v) ``(3nv,)``: zero at q = 0 (mod 2π) and v = 0, without the jump of an angle
-    difference at ±π (the upright pendulum's cost). Robots whose joints all have one coordinate (revolute)."""
+    difference at ±π (the upright pendulum's cost). Robots whose joints all have one coordinate (nq = nv:
+    the revolute joints it is meant for, or prismatic ones)."""
 
     def __init__(self, state: State, *, weights: Any = None, weight: float = 1.0) -> None:
         self.state = _state(state, "PeriodicStateCost: state")
         if not isinstance(state, MultibodyState) or state.nq != state.nv:
             raise InvalidArgument(
-                "PeriodicStateCost: expected the state of a robot whose joints are all revolute (nq = nv)"
+                "PeriodicStateCost: expected the state of a robot whose joints all have one coordinate (nq = nv)"
             )
         self._nv = state.nv
         super().__init__(weight, weights, 3 * state.nv, "PeriodicStateCost")

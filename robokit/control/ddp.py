@@ -44,49 +44,11 @@ import numpy as np
 from robokit._validate import all_finite
 from robokit.control.options import SolverOptions
 from robokit.control.problem import Derivatives, ShootingProblem
+from robokit.errors import InvalidArgument
+from robokit.optimization import projected_newton
 from robokit.results import OCPResult
 
-__all__ = ["DDP", "FDDP", "ILQR", "SOLVER_CLASSES", "BoxDDP", "Solver", "box_qp"]
-
-
-def box_qp(
-    H: np.ndarray,
-    g: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    x0: np.ndarray,
-    *,
-    max_iterations: int = 100,
-    tolerance: float = 1e-5,
-) -> tuple[np.ndarray, np.ndarray]:
-    """min ½ xᵀHx + gᵀx over lower ≤ x ≤ upper (H positive definite), by projected Newton [Bertsekas 1982]
-    as box-DDP uses it [Tassa, Mansard, Todorov 2014]: from x0 clipped to the box, each iteration splits the
-    variables into clamped (at a bound the gradient pushes against) and free ones, takes the Newton step of
-    the free ones with the clamped ones held, and a projected backtracking search (α = 1, ½, …, 2⁻⁹; a step is
-    taken when the decrease is ≥ 0.1 × its first-order prediction); it stops when the free gradient is below
-    ``tolerance`` (∞-norm). Crocoddyl's ``BoxQP`` follows the same rules, which the benchmark's comparison
-    relies on. Returns (x, the free set of the last iteration as a bool mask)."""
-    x = np.clip(x0, lower, upper)
-    free = np.ones(len(x), dtype=bool)
-    for _ in range(max_iterations):
-        grad = g + H @ x
-        free = ~(((x == lower) & (grad > 0.0)) | ((x == upper) & (grad < 0.0)))
-        if not free.any():
-            break
-        gf = grad[free]
-        dx = np.zeros_like(x)
-        dx[free] = -np.linalg.solve(H[np.ix_(free, free)], gf)
-        gstep = np.zeros_like(x)
-        gstep[free] = gf
-        value = 0.5 * x @ H @ x + g @ x
-        for alpha in _BOX_STEPS:
-            xn = np.clip(x + alpha * dx, lower, upper)
-            if value - (0.5 * xn @ H @ xn + g @ xn) > 0.1 * float(gstep @ (x - xn)):
-                x = xn
-                break
-        if float(np.abs(gf).max()) <= tolerance:
-            break
-    return x, free
+__all__ = ["DDP", "FDDP", "ILQR", "SOLVER_CLASSES", "BoxDDP", "Solver"]
 
 
 def _held(xs: np.ndarray) -> np.ndarray:
@@ -97,10 +59,6 @@ def _held(xs: np.ndarray) -> np.ndarray:
         if not np.all(np.isfinite(out[t])):
             out[t] = out[t - 1]
     return out
-
-
-#: The projected search's steps of :func:`box_qp`.
-_BOX_STEPS = tuple(0.5**i for i in range(10))
 
 
 class Solver:
@@ -115,12 +73,17 @@ class Solver:
     box: ClassVar[bool] = False
 
     def __init__(self, problem: ShootingProblem, options: SolverOptions | None = None) -> None:
+        if not isinstance(problem, ShootingProblem):
+            raise InvalidArgument(f"problem: expected a ShootingProblem, received {type(problem).__name__}")
+        if options is not None and not isinstance(options, SolverOptions):
+            raise InvalidArgument(f"options: expected a SolverOptions, received {type(options).__name__}")
         self.problem = problem
         self.options = options if options is not None else SolverOptions()
         T, ndx, nu = problem.horizon, problem.ndx, problem.nu
         self._k = np.zeros((T, nu))
         self._K = np.zeros((T, nu, ndx))
         self._Qu = np.zeros((T, nu))
+        self._gains = np.zeros((T, nu, ndx))  # K of the last complete backward pass
         self._eye_u = np.eye(nu)
         self._bounds = [k.bounds for k in problem.running] if self.box else [None] * T
         self._P = np.zeros((T + 1, ndx, ndx))  # the value Hessians of an infeasible backward pass
@@ -174,14 +137,17 @@ class Solver:
                 k, K = -kK[:, 0], -kK[:, 1:]
             else:  # the box QP of δu, its free rows' gains; the clamped rows of Q_u no longer count
                 lo, hi = bounds
-                k, free = box_qp(Quu_r, Qu, lo - us[t], hi - us[t], k_all[t])
+                k, free = projected_newton(Quu_r, Qu, lo - us[t], hi - us[t], k_all[t])
                 K = np.zeros_like(Qux)
                 if free.any():
                     K[free] = -np.linalg.solve(Quu_r[np.ix_(free, free)], Qux[free])
                 Qu = np.where(free, Qu, 0.0)
             k_all[t], K_all[t], Qu_all[t] = k, K, Qu
             Quuk = Quu_r @ k
-            Vx = Qx + K.T @ Qu  # K = −Q_uu⁻¹Q_ux (on the free rows): the terms in Q_uu k + Q_u cancel
+            # K = −Q_uu⁻¹Q_ux: the terms in Q_uu k + Q_u cancel. With bounds (K and Q_u zero on the clamped rows)
+            # this drops the clamped rows' Q_uxᵀk from the exact V_x = Q_x + Q_uxᵀk: Crocoddyl's BoxFDDP value
+            # function, kept so that both give the same iterates
+            Vx = Qx + K.T @ Qu
             Vxx = Qxx + Qux.T @ K
             Vxx = 0.5 * (Vxx + Vxx.T)
             Vxx[diag] += mu
@@ -250,7 +216,9 @@ class Solver:
 
     # --- the loop ----------------------------------------------------------------------------------------
     def solve(self, xs: np.ndarray, us: np.ndarray, *, callback: Any = None) -> OCPResult:
-        """Solve from the guess (xs, us) (single shooting: xs is replaced by the rollout of us)."""
+        """Solve from the guess (xs, us), as :func:`robokit.control.solve.initial_guess` checks and builds it
+        (single shooting: xs is replaced by the rollout of us); :func:`robokit.control.solve` is the validated
+        entry point, which may also run the compiled core."""
         start = time.perf_counter()
         P, o = self.problem, self.options
         T = P.horizon
@@ -306,6 +274,8 @@ class Solver:
                 mu *= o.regularization_factor
                 if mu > o.max_regularization:
                     break
+            if model is not None:
+                self._gains[:] = self._K
             if model is None:
                 reason = f"regularization above {o.max_regularization:g} (Q_uu not positive definite)"
                 if it == 0:  # later iterations logged their entry already
@@ -392,7 +362,7 @@ class Solver:
             arr = np.array(values, dtype=float)
             arr.flags.writeable = False
             arrays[key] = arr
-        gains = self._K.copy()
+        gains = self._gains.copy()
         for a in (xs, us, gains):
             a.flags.writeable = False
         return OCPResult(

@@ -23,7 +23,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import _as_float_array, check_finite, choice, matrix, scalar
+from robokit._validate import _as_float_array, check_finite, choice, scalar, vector
+from robokit._validate import robot as check_robot
 from robokit.control.state import MultibodyState, State, VectorState
 from robokit.errors import DimensionError, InvalidArgument, UnsupportedJoint
 
@@ -72,8 +73,8 @@ class Dynamics:
                     xi, ui = x, u.copy()
                     ui[i - ndx] += sign * h
                 _, Fx, Fu = self.derivatives(xi, ui)
-                # F(z) maps into the tangent space at f(z); bring λ there by the transport of ⊖ (identity on
-                # flat spaces, where this is exact)
+                # F(z) maps into the tangent space at f(z), λ lives at f(z̄): taken as it is (exact on flat
+                # spaces; on SO(3)/SE(3) an O(h) approximation of the transport, part of the documented one)
                 rows.append(np.concatenate([Fx.T @ lam, Fu.T @ lam]))
             H[i] = (rows[0] - rows[1]) / (2.0 * h)
         return 0.5 * (H + H.T)
@@ -96,7 +97,9 @@ class LinearDynamics(Dynamics):
             raise DimensionError("B (n × m)", (n, -1), B_arr.shape)
         check_finite(B_arr, "B")
         self.A, self.B = A_arr.copy(), B_arr.copy()
-        self.c = np.zeros(n) if c is None else matrix(np.reshape(c, (n, 1)), (n, 1), "c").ravel().copy()
+        self.c = np.zeros(n) if c is None else vector(_as_float_array(c, "c"), n, "c").copy()
+        for M in (self.A, self.B, self.c):
+            M.flags.writeable = False
         self.state = VectorState(n)
         self.nu = self.B.shape[1]
         self.dt = scalar(dt, "dt", positive=True)
@@ -133,7 +136,7 @@ class ForwardDynamics(Dynamics):
     """
 
     def __init__(self, robot: Robot, *, dt: float, integrator: str = "euler", actuation: Any = None) -> None:
-        self.robot = robot
+        self.robot = check_robot(robot)
         self.model = robot.model
         self.data = robot.model.createData()
         self.state: MultibodyState = MultibodyState(robot)

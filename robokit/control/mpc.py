@@ -6,7 +6,8 @@ target moves with t), warm-starts the solver with the previous solution shifted 
 (u_1 … u_{T−1}, ū), ū the quasi-static control at x_T — and applies u = u_0 + K_0 (x ⊖ x_0) (the solution's feedback gain, so that
 the simulator's finer steps between two solves see a locally optimal policy, not a constant torque). The
 warm start is what makes MPC affordable: the shifted solution is nearly optimal, so a few iterations suffice
-(``MPCResult.iterations`` shows it; ``warm_start=False`` solves each problem from zero controls).
+(``MPCResult.iterations`` shows it; ``warm_start=False`` solves each problem from the default guess, the
+quasi-static controls of :func:`~robokit.control.solve.quasi_static`).
 
 :meth:`MPC.run` closes the loop around robokit's simulators: :func:`robokit.dynamics.simulate` (no contacts:
 ABA and RK4 at ``sim_dt``) or a :class:`robokit.simulation.Simulator` (contacts), whose ``controller(t, q, v)``
@@ -15,6 +16,7 @@ MPC is.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -98,7 +100,8 @@ class MPC:
         horizon: T ≥ 1 knots. dt: the control period Δt [s] > 0, also the problems' step.
         solver: a solver of :func:`robokit.control.solve` (``"fddp"`` by default).
         warm_start: start each solve from the previous solution shifted by one knot.
-        max_iterations: iterations per solve (a real-time budget; 10 by default).
+        max_iterations: iterations per solve (a real-time budget), overriding ``options``; 10 when neither
+            gives it.
         options: further :class:`SolverOptions`.
         feedback: apply u_0 + K_0 (x ⊖ x_0) between solves (else u_0 held).
 
@@ -114,7 +117,7 @@ class MPC:
         dt: float,
         solver: str = "fddp",
         warm_start: bool = True,
-        max_iterations: int = 10,
+        max_iterations: int | None = None,
         options: SolverOptions | None = None,
         feedback: bool = True,
     ) -> None:
@@ -130,11 +133,12 @@ class MPC:
         self.feedback = flag(feedback, "feedback")
         if options is not None and not isinstance(options, SolverOptions):
             raise InvalidArgument(f"options: expected a SolverOptions, received {type(options).__name__}")
-        self.options = (
-            SolverOptions(max_iterations=integer(max_iterations, "max_iterations", minimum=1))
-            if options is None
-            else options
-        )
+        opts = SolverOptions(max_iterations=10) if options is None else options
+        if max_iterations is not None:
+            opts = dataclasses.replace(
+                opts, max_iterations=integer(max_iterations, "max_iterations", minimum=1)
+            )
+        self.options = opts
         self.reset()
 
     def reset(self) -> None:
@@ -198,8 +202,10 @@ class MPC:
         Returns:
             the :class:`MPCResult`.
         """
+        from robokit._validate import robot as check_robot
         from robokit.dynamics import simulate
 
+        check_robot(robot)
         self.reset()
         span = scalar(duration, "duration", positive=True)
         probe = self.problem_builder(np.asarray(x0, dtype=float), 0.0, horizon=self.horizon, dt=self.dt)

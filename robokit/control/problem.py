@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from robokit._validate import _as_float_array, all_finite, bound_vector, check_finite, integer
+from robokit._validate import _as_float_array, all_finite, box_bounds, check_finite, integer
 from robokit.control.costs import Cost, Kinematics
 from robokit.control.dynamics import Dynamics, ForwardDynamics, _check_dynamics
 from robokit.control.state import MultibodyState, State
@@ -98,29 +98,26 @@ class Knot:
         else:
             if self.dynamics is None:
                 raise InvalidArgument("Knot: control bounds on a terminal knot (it has no control)")
-            lo = (
-                np.full(self.nu, -np.inf)
-                if lower is None
-                else bound_vector(lower, self.nu, "Knot: lower").copy()
+            lo, hi = box_bounds(
+                np.full(self.nu, -np.inf) if lower is None else lower,
+                np.full(self.nu, np.inf) if upper is None else upper,
+                self.nu,
+                "Knot: control bounds",
             )
-            hi = (
-                np.full(self.nu, np.inf)
-                if upper is None
-                else bound_vector(upper, self.nu, "Knot: upper").copy()
-            )
-            bad = np.flatnonzero(lo > hi)
-            if bad.size:
-                raise InvalidArgument(f"Knot: control bounds with lower > upper at indices {bad.tolist()}")
+            for b in (lo, hi):
+                b.flags.writeable = False
             self.bounds = (lo, hi)
 
-    def calc(self, x: np.ndarray, u: np.ndarray | None) -> tuple[np.ndarray | None, float]:
-        """(x⁺ or None, the knot's cost)."""
+    def calc(
+        self, x: np.ndarray, u: np.ndarray | None, *, step: bool = True
+    ) -> tuple[np.ndarray | None, float]:
+        """(x⁺ — None for a terminal knot or with ``step=False`` —, the knot's cost)."""
         if self._kin is not None:
             self._kin.compute(x, self.needs, False)
         cost = 0.0
         for c in self.costs:
             cost += c.value_of(c.residual(self._kin, x, u))  # type: ignore[arg-type]
-        xn = self.dynamics.step(x, u) if self.dynamics is not None and u is not None else None
+        xn = self.dynamics.step(x, u) if step and self.dynamics is not None and u is not None else None
         return xn, self.scale * cost
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray | None, out: Derivatives, t: int) -> float:
@@ -216,7 +213,7 @@ class ShootingProblem:
                 raise InvalidArgument("ShootingProblem: give horizon= (T) with a single running knot")
             T = integer(horizon, "horizon (T)", minimum=1)
             knots: tuple[Knot, ...] = (running,) * T
-        else:
+        elif isinstance(running, (list, tuple)):
             knots = tuple(running)
             if horizon is not None and integer(horizon, "horizon (T)", minimum=1) != len(knots):
                 raise InvalidArgument(f"horizon = {horizon} but {len(knots)} running knots were given")
@@ -224,16 +221,24 @@ class ShootingProblem:
                 raise InvalidArgument(
                     "horizon (T): expected at least one running knot, received none (T = 0)"
                 )
+        else:
+            raise InvalidArgument(
+                f"running: expected a Knot or a sequence of Knots, received {type(running).__name__}"
+            )
         for t, k in enumerate(knots):
             if not isinstance(k, Knot):
                 raise InvalidArgument(f"running[{t}]: expected a Knot, received {type(k).__name__}")
             if k.dynamics is None:
                 raise InvalidArgument(f"running[{t}]: a running knot needs dynamics")
         first = knots[0]
-        if not isinstance(terminal, Knot):
-            terminal = Knot(None, tuple(terminal), state=first.state)
+        if isinstance(terminal, (list, tuple, Cost)):
+            terminal = Knot(None, terminal, state=first.state)
+        elif not isinstance(terminal, Knot):
+            raise InvalidArgument(
+                f"terminal: expected a Knot or a sequence of costs, received {type(terminal).__name__}"
+            )
         if terminal.dynamics is not None:
-            terminal = Knot(None, terminal.costs, state=terminal.state)
+            raise InvalidArgument("terminal: the terminal knot has no dynamics: Knot(None, costs, state=...)")
         for t, k in enumerate((*knots, terminal)):
             if k.state.nx != first.state.nx or k.state.ndx != first.state.ndx:
                 raise DimensionError(
@@ -283,7 +288,7 @@ class ShootingProblem:
         total = 0.0
         with np.errstate(over="ignore", invalid="ignore"):
             for t, k in enumerate(self.running):
-                total += k.calc(xs[t], us[t])[1] if k.costs else 0.0
+                total += k.calc(xs[t], us[t], step=False)[1] if k.costs else 0.0
             total += self.terminal.calc(xs[-1], None)[1]
         return total if np.isfinite(total) else np.inf
 
@@ -329,7 +334,16 @@ class ShootingProblem:
         dyn = k0.dynamics
         if not isinstance(dyn, ForwardDynamics) or not isinstance(self.state, MultibodyState):
             raise InvalidArgument("describe(): only problems on a robot's ForwardDynamics are described")
+        if dyn.integrator != "euler":
+            raise InvalidArgument(
+                f"describe(): only Euler steps are described (this problem: {dyn.integrator})"
+            )
         robot = dyn.robot
+        if robot.urdf_path is None:
+            raise InvalidArgument(f"describe(): {robot.name!r} was not loaded from a URDF file")
+        for c in (*k0.costs, *self.terminal.costs):
+            if type(c).describe is Cost.describe:
+                raise InvalidArgument(f"describe(): {type(c).__name__} has no description as data")
         model_info = getattr(robot, "load_options", None) or {}
         desc: dict[str, Any] = {
             "name": self.name,

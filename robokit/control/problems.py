@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import integer, scalar, se3, vector
+from robokit._validate import flag, integer, scalar, se3, vector
 from robokit.control.costs import (
     CollisionCost,
     ControlCost,
@@ -34,6 +34,7 @@ from robokit.control.costs import (
 )
 from robokit.control.dynamics import ForwardDynamics
 from robokit.control.problem import Knot, ShootingProblem
+from robokit.robot import PANDA_FINGERS
 
 __all__ = [
     "PROBLEMS",
@@ -41,15 +42,13 @@ __all__ = [
     "kinova_reach",
     "panda_reach",
     "pendulum_swing_up",
+    "quadrotor_actuation",
     "quadrotor_reach",
     "ur5_path",
 ]
 
 #: The Panda's links that :func:`panda_reach` keeps off its obstacle (with the hand and the fingers).
 _FOREARM = ("panda_link4", "panda_link5", "panda_link6", "panda_link7")
-
-#: The Panda without its fingers: the 7 arm joints.
-PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
 
 def _load(name: str, **options: Any) -> Any:
@@ -163,7 +162,7 @@ def panda_reach(
     )
     place = FramePlacementCost(robot, "panda_hand", goal, weight=10.0)
     run: list[Any] = [place, StateCost(dyn.state, x0, weight=1e-1), ControlCost(dyn.nu, weight=1e-4)]
-    if obstacle:
+    if flag(obstacle, "obstacle"):
         pin.framesForwardKinematics(robot.model, robot.data, robot.q0)
         start = robot.data.oMf[robot.frame_id("panda_hand")].translation
         centre = 0.5 * (start + goal.translation) + np.asarray(obstacle_offset, dtype=float)
@@ -175,7 +174,7 @@ def panda_reach(
                 run.append(
                     CollisionCost(robot, (geom.name, name), distance=safety_distance, weight=collision_weight)
                 )
-    limits = robot.model.effortLimit.copy() if torque_limits else None
+    limits = robot.model.effortLimit.copy() if flag(torque_limits, "torque_limits") else None
     knot = Knot(dyn, run, lower=None if limits is None else -limits, upper=limits)
     term = [FramePlacementCost(robot, "panda_hand", goal, weight=1e3)]
     return ShootingProblem(x0, knot, term, horizon=integer(horizon, "horizon", minimum=1), name="panda_reach")
@@ -213,13 +212,15 @@ def quadrotor_actuation(arm: float = 0.1525, torque_coefficient: float = 0.015) 
     """S (6 × 4): the body wrench [f; τ] (LOCAL axes, the free-flyer's) of four thrusters of thrust u_i [N]
     along the body z axis at (±arm, 0) and (0, ±arm) in the plus configuration, spinning in alternate directions
     (yaw torque ±c u_i, c = ``torque_coefficient`` [m])."""
+    arm = scalar(arm, "arm", positive=True)
+    c = scalar(torque_coefficient, "torque_coefficient", nonnegative=True)
     S = np.zeros((6, 4))
     positions = ((arm, 0.0), (0.0, arm), (-arm, 0.0), (0.0, -arm))
     for i, ((x, y), spin) in enumerate(zip(positions, (1.0, -1.0, 1.0, -1.0), strict=True)):
         S[2, i] = 1.0
         S[3, i] = y
         S[4, i] = -x
-        S[5, i] = spin * torque_coefficient
+        S[5, i] = spin * c
     return S
 
 
@@ -236,7 +237,7 @@ def quadrotor_reach(
     q0[2] = 1.0
     x0 = np.concatenate([q0, np.zeros(robot.nv)])
     goal = pin.SE3(np.eye(3), np.array([1.0, 0.0, 1.5])) if target is None else pin.SE3(se3(target, "target"))
-    frame = robot.model.frames[2].name  # base_link
+    frame = "base_link"
     place = FramePlacementCost(robot, frame, goal, weight=1.0)
     run = [
         place,

@@ -6,8 +6,8 @@ import dataclasses
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
+from robokit._conventions import quasi_static as _quasi_static
 from robokit._validate import choice
 from robokit.control._compiled import BACKENDS, COMPILED_CORE, dispatch
 from robokit.control.ddp import SOLVER_CLASSES
@@ -26,6 +26,10 @@ def initial_guess(problem: ShootingProblem, init: Any = None) -> tuple[np.ndarra
     """The guess (xs, us) from ``init``: None (the quasi-static controls of :func:`quasi_static` and their
     rollout — the robot held still against gravity —, or x̂_0 held where that rollout diverges), an
     :class:`~robokit.results.OCPResult` (a warm start), or a pair (xs or None, us)."""
+    if not isinstance(problem, ShootingProblem):
+        raise InvalidArgument(
+            f"problem: expected a robokit.control.ShootingProblem, received {type(problem).__name__}"
+        )
     P = problem
     if init is None:
         us = np.tile(quasi_static(P), (P.horizon, 1))
@@ -48,21 +52,19 @@ def initial_guess(problem: ShootingProblem, init: Any = None) -> tuple[np.ndarra
     return xs, us.copy()
 
 
-def quasi_static(problem: ShootingProblem, x: np.ndarray | None = None) -> np.ndarray:
+def quasi_static(problem: ShootingProblem, x: Any = None) -> np.ndarray:
     """The controls that hold the configuration of x (default x̂_0) at rest against gravity: the least-squares u
     of S u = G(q) (RNEA at zero velocity and acceleration; S the actuation matrix) for a robot's forward
-    dynamics, else 0. Under-actuated robots get the closest wrench they can produce (a quadrotor's hovering
-    thrusts)."""
-    from robokit.control.dynamics import ForwardDynamics
+    dynamics, else 0 — the default guess (:func:`robokit._conventions.quasi_static`, which the textbook layer
+    shares). Under-actuated robots get the closest wrench they can produce (a quadrotor's hovering thrusts).
 
-    dyn = problem.running[0].dynamics
-    if not isinstance(dyn, ForwardDynamics):
-        return np.zeros(problem.nu)
-    q = (problem.x0 if x is None else x)[: dyn.state.nq]
-    g = pin.rnea(dyn.model, dyn.data, q, np.zeros(dyn.state.nv), np.zeros(dyn.state.nv)).copy()
-    if dyn.actuation is None:
-        return g
-    return np.linalg.lstsq(dyn.actuation, g, rcond=None)[0]
+    Raises:
+        InvalidArgument: not a problem. DimensionError, NonFiniteInput, InvalidConfiguration: a bad x."""
+    if not isinstance(problem, ShootingProblem):
+        raise InvalidArgument(
+            f"problem: expected a robokit.control.ShootingProblem, received {type(problem).__name__}"
+        )
+    return _quasi_static(problem, None if x is None else problem.state.check(x, "x"))
 
 
 def solve(

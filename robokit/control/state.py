@@ -21,7 +21,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._validate import configuration, integer, tangent, vector
+from robokit._validate import _as_float_array, configuration, integer, tangent, vector
+from robokit._validate import robot as check_robot
 from robokit.errors import DimensionError
 
 if TYPE_CHECKING:
@@ -111,7 +112,7 @@ class MultibodyState(State):
     """
 
     def __init__(self, robot: Robot) -> None:
-        self.robot = robot
+        self.robot = check_robot(robot)
         self.model = robot.model
         self.nq, self.nv = robot.model.nq, robot.model.nv
         self.nx, self.ndx = self.nq + self.nv, 2 * self.nv
@@ -149,7 +150,7 @@ class MultibodyState(State):
         return np.concatenate([pin.neutral(self.model), np.zeros(self.nv)])
 
     def check(self, x: Any, name: str = "x") -> np.ndarray:
-        arr = np.asarray(x, dtype=float) if not isinstance(x, np.ndarray) else x
+        arr = _as_float_array(x, name)
         if arr.shape != (self.nx,):
             raise DimensionError(
                 f"{name} (the state (q, v): nq = {self.nq}, nv = {self.nv})", (self.nx,), arr.shape

@@ -31,6 +31,7 @@ from robokit.ik import hierarchy
 from robokit.ik.limits import limited_coordinates
 from robokit.ik.tasks import PositionTask, PostureTask
 from robokit.kinematics import frame_placement
+from robokit.robot import PANDA_FINGERS
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
@@ -38,7 +39,6 @@ if TYPE_CHECKING:
 __all__ = ["PANDA_FINGERS", "PriorityDemonstration", "default_posture", "priority_demonstration"]
 
 #: The finger joints locked in the Chapter 4 Panda (nv = 7).
-PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
 #: Offsets from the Panda's q₀ of the default far posture [rad]; joint 6 is then sent to q₆ = −1 rad,
 #: beyond its lower limit (−0.0175 rad).

@@ -49,7 +49,7 @@ from robokit.collision.obstacles import add_obstacle, obstacle_names
 from robokit.collision.pairs import self_collision_pairs, set_collision_pairs
 from robokit.collision.shapes import box, cylinder, sphere
 from robokit.errors import InvalidArgument
-from robokit.robot import Robot, load
+from robokit.robot import PANDA_FINGERS, Robot, load
 
 if TYPE_CHECKING:
     from robokit.planning.space import ConfigurationSpace
@@ -77,7 +77,6 @@ __all__ = [
 #: its code runs on 4.1, hence ``--no-deps``).
 PYROBOPLAN_INSTALL = "pip install --no-deps pyroboplan==1.3.1"
 #: The Panda's finger joints, locked by the Panda scenes (at the SRDF's reference posture).
-PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 #: The joints of Talos's left arm: the only ones :func:`talos_arm_shelves` keeps.
 TALOS_ARM = tuple(f"arm_left_{i}_joint" for i in range(1, 8))
 #: Resolution of the straight-segment test of :func:`problems` [rad, or m and rad mixed for a free-flyer:

@@ -66,11 +66,8 @@ from typing import Any
 
 import numpy as np
 
+from robokit._conventions import Kinematics, SolverOptions, quasi_static
 from robokit._validate import choice, integer, linear_quadratic, square_matrix, symmetric
-from robokit.control.costs import Kinematics
-from robokit.control.options import SolverOptions
-from robokit.control.problem import ShootingProblem
-from robokit.control.solve import quasi_static
 from robokit.errors import InvalidArgument
 from robokit.results import OCPResult
 
@@ -98,7 +95,8 @@ def _read_options(options: Any, max_iterations: Any, tolerance: Any) -> dict[str
 
 
 def _check_problem(problem: Any) -> None:
-    if not isinstance(problem, ShootingProblem):
+    needed = ("x0", "horizon", "nu", "state", "running", "terminal", "check_states", "check_controls")
+    if not all(hasattr(problem, name) for name in needed):
         raise InvalidArgument(
             f"problem: expected a robokit.control.ShootingProblem, received {type(problem).__name__}"
         )

@@ -1,4 +1,4 @@
-"""control.box_qp (box-DDP's QP, §8) and control.quasi_static (the default guess)."""
+"""optimization.projected_newton (box-DDP's QP, §8) and control.quasi_static (the default guess)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ from scipy.optimize import minimize
 
 from robokit import control
 from robokit.control import problems
+from robokit.optimization import box_qp, projected_newton
 
 
 @pytest.mark.parametrize("seed", range(8))
-def test_box_qp_meets_the_kkt_conditions_and_matches_scipy(seed: int) -> None:
+def test_projected_newton_meets_the_kkt_conditions_and_matches_scipy(seed: int) -> None:
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 8))
     A = rng.standard_normal((n, n))
@@ -21,7 +22,7 @@ def test_box_qp_meets_the_kkt_conditions_and_matches_scipy(seed: int) -> None:
     lower = -rng.uniform(0.1, 1.0, n)
     upper = rng.uniform(0.1, 1.0, n)
     lower[0] = -np.inf  # an unbounded side
-    x, free = control.box_qp(H, g, lower, upper, np.zeros(n), tolerance=1e-10)
+    x, free = projected_newton(H, g, lower, upper, np.zeros(n), tolerance=1e-10)
     assert np.all(x >= lower) and np.all(x <= upper)
     grad = H @ x + g
     # KKT: zero gradient on the free variables, the gradient pushing outwards at an active bound
@@ -36,12 +37,13 @@ def test_box_qp_meets_the_kkt_conditions_and_matches_scipy(seed: int) -> None:
         options={"ftol": 1e-15, "gtol": 1e-12},
     )
     assert 0.5 * x @ H @ x + g @ x <= ref.fun + 1e-9
+    np.testing.assert_allclose(x, box_qp(H, g, lower, upper), atol=1e-7)  # the exact active-set method
 
 
-def test_box_qp_without_active_bounds_is_the_newton_step() -> None:
+def test_projected_newton_without_active_bounds_is_the_newton_step() -> None:
     H = np.array([[2.0, 0.5], [0.5, 1.0]])
     g = np.array([0.1, -0.2])
-    x, free = control.box_qp(H, g, np.full(2, -10.0), np.full(2, 10.0), np.zeros(2))
+    x, free = projected_newton(H, g, np.full(2, -10.0), np.full(2, 10.0), np.zeros(2))
     np.testing.assert_allclose(x, -np.linalg.solve(H, g), atol=1e-12)
     assert free.all()
 
