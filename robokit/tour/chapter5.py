@@ -14,11 +14,12 @@ from robokit.dynamics import Trajectory
 from robokit.textbook import dynamics as textbook
 from robokit.tour import Chapter, Image, Scene
 from robokit.viewer import Viewer
+from robokit.robot import PANDA_FINGERS
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
-FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+FINGERS = PANDA_FINGERS
 HAND = "panda_hand"
 
 #: The double pendulum's release: θ₁ = 120° from the downward vertical, θ₂ = −30° relative to rod 1, at rest.
