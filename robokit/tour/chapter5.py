@@ -11,10 +11,10 @@ import numpy as np
 
 from robokit import dynamics, load
 from robokit.dynamics import Trajectory
+from robokit.robot import PANDA_FINGERS
 from robokit.textbook import dynamics as textbook
 from robokit.tour import Chapter, Image, Scene
 from robokit.viewer import Viewer
-from robokit.robot import PANDA_FINGERS
 
 if TYPE_CHECKING:
     from robokit.robot import Robot
