@@ -12,6 +12,9 @@ Pinocchio than the one imported, or from another version of ``_ddp.cpp`` (``API_
 
 ``solve(..., backend=)``: ``"auto"`` (the core when it is loaded and covers the problem, else the Python loop),
 ``"python"``, or ``"compiled"`` (:class:`~robokit.errors.InvalidArgument` saying why when it cannot).
+
+The core computes the knots' derivatives on :data:`THREADS` threads (``ROBOKIT_CONTROL_THREADS`` sets it; the
+result does not depend on it); the forward pass and the Riccati sweep are sequential, as in Python.
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ __all__ = [
     "COMPILED_CORE",
     "COVERED_COSTS",
     "COVERED_SOLVERS",
+    "THREADS",
     "compiled_solve",
     "dispatch",
     "load_core",
