@@ -398,6 +398,9 @@ class SolverOptions:
         small_step: an accepted step α ≤ small_step also grows μ (a step that small means the quadratic model is
             poor far from here: a larger μ shortens and turns the next direction towards the gradient).
         time_limit: wall-clock budget [s] (None: none); the solve stops after the iteration that exceeds it.
+        threads: threads of the compiled core's derivatives (None: ``robokit.control._compiled.THREADS``, from
+            ``ROBOKIT_CONTROL_THREADS`` or the CPUs, at most 4); the result does not depend on it, and the
+            Python loop runs on one.
     """
 
     max_iterations: int = 200
@@ -410,6 +413,7 @@ class SolverOptions:
     accept: float = 0.1
     small_step: float = 0.01
     time_limit: float | None = None
+    threads: int | None = None
 
     def __post_init__(self) -> None:
         _validate.integer(self.max_iterations, "SolverOptions.max_iterations", minimum=0)
@@ -442,6 +446,8 @@ class SolverOptions:
             )
         if self.time_limit is not None:
             _validate.scalar(self.time_limit, "SolverOptions.time_limit", positive=True)
+        if self.threads is not None:
+            _validate.integer(self.threads, "SolverOptions.threads", minimum=1)
 
 
 class Kinematics:

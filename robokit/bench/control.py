@@ -86,6 +86,9 @@ QUICK_REPEATS = 1
 #: Iterations at most and the stopping threshold, the same for every solver (Crocoddyl's ``th_stop``).
 MAX_ITERATIONS = 200
 TOLERANCE = 1e-9
+#: Threads of both solvers: Crocoddyl's ``nthreads`` and robokit's ``SolverOptions.threads`` (one: a shared
+#: 2-core machine, and a like-for-like comparison)
+THREADS = 1
 #: Targets: the same final cost within 1 % on every problem; robokit's FDDP time per solve ≤ 2× Crocoddyl's
 #: on the arm reach.
 COST_TARGET = 0.01
@@ -269,6 +272,7 @@ def _crocoddyl(
             max_iterations=MAX_ITERATIONS,
             repeats=repeats,
             threshold=TOLERANCE,
+            nthreads=THREADS,
             timeout=RUNNER_TIMEOUT_S,
         )
         zero = (
@@ -277,6 +281,7 @@ def _crocoddyl(
                 max_iterations=MAX_ITERATIONS,
                 repeats=1,
                 threshold=TOLERANCE,
+                nthreads=THREADS,
                 timeout=RUNNER_TIMEOUT_S,
             )
             if zero_descs
@@ -470,9 +475,8 @@ def _case(
 def _robokit(problem: Any, solver: str, guess: tuple[np.ndarray, np.ndarray]) -> Callable[[], Any]:
     from robokit import control
 
-    return functools.partial(
-        control.solve, problem, solver=solver, init=guess, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE
-    )
+    options = control.SolverOptions(max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE, threads=THREADS)
+    return functools.partial(control.solve, problem, solver=solver, init=guess, options=options)
 
 
 def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:

@@ -23,6 +23,7 @@ The textbook iLQR (plain loops, the derivation step by step) is :func:`robokit.t
 """
 
 from robokit.control import problems
+from robokit.control._compiled import BACKENDS, COMPILED_CORE
 from robokit.control.costs import (
     COSTS,
     CollisionCost,
@@ -48,6 +49,8 @@ from robokit.control.state import MultibodyState, State, VectorState
 from robokit.results import OCPResult
 
 __all__ = [
+    "BACKENDS",
+    "COMPILED_CORE",
     "COSTS",
     "DDP",
     "FDDP",

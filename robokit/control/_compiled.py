@@ -301,7 +301,7 @@ def compiled_solve(
         float(o.accept),
         float(o.small_step),
         math.inf if o.time_limit is None else float(o.time_limit),
-        THREADS,
+        THREADS if o.threads is None else int(o.threads),
     )
     xs_out = np.array(xs, dtype=float, order="C")
     us_out = np.array(us, dtype=float, order="C")
