@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -254,12 +254,21 @@ class OCPResult:
     reason: str
     gains: np.ndarray
     feasibility: float
-    history: Mapping[str, np.ndarray]
+    history: Mapping[str, Any]
     time_s: float
     solver: str
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "history", MappingProxyType(dict(self.history)))
+        """Freeze what the solvers hand over: xs, us and gains read-only, each history series a read-only
+        float array in a read-only mapping."""
+        for a in (self.xs, self.us, self.gains):
+            a.flags.writeable = False
+        series = {}
+        for key, values in dict(self.history).items():
+            arr = np.array(values, dtype=float)
+            arr.flags.writeable = False
+            series[key] = arr
+        object.__setattr__(self, "history", MappingProxyType(series))
 
     @property
     def success(self) -> bool:

@@ -330,13 +330,6 @@ def compiled_solve(
         report,
     )
     rows = np.frombuffer(history, dtype=float).reshape(-1, len(_HISTORY))
-    arrays = {}
-    for i, key in enumerate(_HISTORY):
-        arr = rows[:, i].copy()
-        arr.flags.writeable = False
-        arrays[key] = arr
-    for a in (xs_out, us_out, gains):
-        a.flags.writeable = False
     return OCPResult(
         xs=xs_out,
         us=us_out,
@@ -346,7 +339,7 @@ def compiled_solve(
         reason=_reason(reason, o, solver),
         gains=gains,
         feasibility=float(feasibility),
-        history=arrays,
+        history={key: rows[:, i] for i, key in enumerate(_HISTORY)},
         time_s=time.perf_counter() - start,
         solver=solver,
     )

@@ -357,14 +357,6 @@ class Solver:
         hist: dict[str, list[float]],
         start: float,
     ) -> OCPResult:
-        arrays = {}
-        for key, values in hist.items():
-            arr = np.array(values, dtype=float)
-            arr.flags.writeable = False
-            arrays[key] = arr
-        gains = self._gains.copy()
-        for a in (xs, us, gains):
-            a.flags.writeable = False
         return OCPResult(
             xs=xs,
             us=us,
@@ -372,9 +364,9 @@ class Solver:
             iterations=iterations,
             converged=converged,
             reason=reason,
-            gains=gains,
+            gains=self._gains.copy(),
             feasibility=float(feasibility),
-            history=arrays,
+            history=hist,
             time_s=time.perf_counter() - start,
             solver=self.name,
         )

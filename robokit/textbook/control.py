@@ -351,9 +351,6 @@ def solve(
             history[key].append(value)
 
     def result(xs: np.ndarray, cost: float, iterations: int, converged: bool, reason: str) -> OCPResult:
-        arrays = {key: np.array(values, dtype=float) for key, values in history.items()}
-        for array in (xs, us, K, *arrays.values()):
-            array.flags.writeable = False
         return OCPResult(
             xs=xs,
             us=us,
@@ -363,7 +360,7 @@ def solve(
             reason=reason,
             gains=K,
             feasibility=0.0,
-            history=arrays,
+            history=history,
             time_s=time.perf_counter() - start,
             solver="ilqr",
         )
