@@ -3,7 +3,7 @@
 What you will see: robokit.control.MPC closed around robokit's simulator (dynamics.simulate: ABA and RK4 at a
 fifth of the control period). Every control period Δt = 20 ms it builds the optimal control problem from the
 measured state — knot k places the hand at the target of time t + kΔt (the target moves on an ellipse,
-robokit.tour.chapter8_control.mpc_target), with velocity and torque regularisation — solves it by FDDP
+robokit.control.problems.moving_target), with velocity and torque regularisation — solves it by FDDP
 [Mastalli et al. 2020] within 10 iterations, applies u_0 and, until the next solve, u_0 + K_0 (x ⊖ x_0) with
 the solution's feedback gain. Warm-started (the previous solution shifted by one knot) a solve needs a few
 iterations; from the default guess at every step it needs more, and often spends its whole budget. Printed:

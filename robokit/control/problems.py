@@ -12,6 +12,8 @@ keyword arguments change the horizon, the step, the target and the weights.
 - :func:`panda_reach`                the Panda arm reaches a pose within its torque limits (box-DDP), and with
   ``obstacle=True`` around a sphere (the collision cost of Chapter 7).
 - :func:`ur5_path`                   the UR5's tool follows a circle (a time-varying translation cost).
+- :func:`panda_tracking`             the problem builder of MPC: the Panda's hand following a moving target
+  (:func:`moving_target`).
 - :func:`quadrotor_reach`            a quadrotor (example-robot-data's Hector: a free-flyer on SE(3) moved by four
   thrusters, nu = 4 < nv = 6) flies to a pose.
 """
@@ -34,13 +36,17 @@ from robokit.control.costs import (
 )
 from robokit.control.dynamics import ForwardDynamics
 from robokit.control.problem import Knot, ShootingProblem
+from robokit.control.state import MultibodyState
+from robokit.errors import InvalidArgument
 from robokit.robot import PANDA_FINGERS
 
 __all__ = [
     "PROBLEMS",
     "double_pendulum_swing_up",
     "kinova_reach",
+    "moving_target",
     "panda_reach",
+    "panda_tracking",
     "pendulum_swing_up",
     "quadrotor_actuation",
     "quadrotor_reach",
@@ -252,6 +258,54 @@ def quadrotor_reach(
     return ShootingProblem(
         x0, knot, term, horizon=integer(horizon, "horizon", minimum=1), name="quadrotor_reach"
     )
+
+
+def moving_target(t: float) -> pin.SE3:
+    """The moving target of :func:`panda_tracking` at time t [s]: the hand pointing down, its position on an
+    ellipse in the plane x = 0.5 m (±0.15 m along y, 0.4 ± 0.1 m in z, 1.5 rad/s)."""
+    p = np.array([0.5, 0.15 * np.sin(1.5 * t), 0.4 + 0.1 * np.cos(1.5 * t)])
+    return pin.SE3(pin.utils.rpyToMatrix(np.pi, 0.0, 0.0), p)
+
+
+def panda_tracking(robot: Any, x_ref: Any, *, target: Any = moving_target) -> Any:
+    """The problem builder of MPC (:class:`robokit.control.MPC`) for the Panda's hand following ``target(t)``
+    (default :func:`moving_target`): ``builder(x, t, *, horizon, dt)`` starts at the measured state x and puts
+    knot k's hand at the target of time t + k Δt (the target's motion over the horizon is known). Costs:
+    running placement 100, velocity regularisation 0.1 (towards ``x_ref``'s), control 1e-5 (a larger one pulls
+    the torques towards zero, against gravity, and the hand sags below the target); terminal placement 1e3.
+
+    Args:
+        robot: the Panda (``robokit.load("panda", locked_joints=PANDA_FINGERS)``). x_ref: (nq + nv,) the
+            reference state of the velocity regularisation. target: ``target(t) -> pin.SE3``.
+    """
+    from robokit._validate import robot as check_robot
+
+    check_robot(robot)
+    if not callable(target):
+        raise InvalidArgument("target: expected target(t) -> pin.SE3")
+    dynamics: dict[float, ForwardDynamics] = {}
+    velocity_only = np.concatenate([np.zeros(robot.nv), np.ones(robot.nv)])
+    reference = MultibodyState(robot).check(x_ref, "x_ref")
+
+    def builder(x: np.ndarray, t: float, *, horizon: int, dt: float) -> ShootingProblem:
+        if dt not in dynamics:
+            dynamics[dt] = ForwardDynamics(robot, dt=dt)
+        dyn = dynamics[dt]
+        regularisation = [
+            StateCost(dyn.state, reference, weights=velocity_only, weight=1e-1),
+            ControlCost(dyn.nu, weight=1e-5),
+        ]
+        knots = [
+            Knot(
+                dyn,
+                [FramePlacementCost(robot, "panda_hand", target(t + k * dt), weight=1e2), *regularisation],
+            )
+            for k in range(horizon)
+        ]
+        term = [FramePlacementCost(robot, "panda_hand", target(t + horizon * dt), weight=1e3)]
+        return ShootingProblem(x, knots, term, name="panda_tracking")
+
+    return builder
 
 
 #: The builders by name.

@@ -464,43 +464,9 @@ def quadrotor_figure(run: QuadrotorRun) -> bytes:
 # -- (f) MPC of the Panda reaching a moving target ----------------------------------------------------------------
 
 
-def mpc_target(t: float) -> pin.SE3:
-    """The moving target at time t [s]: the hand pointing down, its position on an ellipse in the plane
-    x = 0.5 m (±0.15 m along y, 0.4 ± 0.1 m in z, 1.5 rad/s)."""
-    p = np.array([0.5, 0.15 * math.sin(1.5 * t), 0.4 + 0.1 * math.cos(1.5 * t)])
-    return pin.SE3(pin.utils.rpyToMatrix(np.pi, 0.0, 0.0), p)
-
-
-def mpc_builder(robot: Robot, x_ref: np.ndarray) -> Callable[..., ShootingProblem]:
-    """``builder(x, t, *, horizon, dt)``: from the measured state x, knot k places the hand at the target of
-    time t + k Δt (the target's motion over the horizon is known): running placement 100, velocity
-    regularisation 0.1 (towards ``x_ref``'s, zero), control 1e-5 (small: a larger one pulls the torques
-    towards zero, against gravity, and the hand sags below the target); terminal placement 1000."""
-    dynamics: dict[float, control.ForwardDynamics] = {}
-    velocity_only = np.concatenate([np.zeros(robot.nv), np.ones(robot.nv)])
-
-    def builder(x: np.ndarray, t: float, *, horizon: int, dt: float) -> ShootingProblem:
-        if dt not in dynamics:
-            dynamics[dt] = control.ForwardDynamics(robot, dt=dt)
-        dyn = dynamics[dt]
-        regularisation = [
-            control.StateCost(dyn.state, x_ref, weights=velocity_only, weight=1e-1),
-            control.ControlCost(dyn.nu, weight=1e-5),
-        ]
-        knots = [
-            control.Knot(
-                dyn,
-                [
-                    control.FramePlacementCost(robot, HAND, mpc_target(t + k * dt), weight=1e2),
-                    *regularisation,
-                ],
-            )
-            for k in range(horizon)
-        ]
-        term = [control.FramePlacementCost(robot, HAND, mpc_target(t + horizon * dt), weight=1e3)]
-        return control.ShootingProblem(x, knots, term, name="panda_mpc")
-
-    return builder
+#: The moving target and the MPC problems of the scene (robokit.control.problems, which the tour consumes).
+mpc_target = problems.moving_target
+mpc_builder = problems.panda_tracking
 
 
 @dataclass(frozen=True)

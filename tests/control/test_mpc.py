@@ -101,3 +101,16 @@ def test_bad_mpc_inputs() -> None:
     )
     with pytest.raises(InvalidArgument, match="horizon"):
         wrong.run(robot, x0, duration=0.1)
+
+
+def test_the_tracking_builder_follows_the_target_over_the_horizon() -> None:
+    """problems.panda_tracking: knot k's placement cost is the target of time t + k Δt."""
+    base = problems.panda_reach(horizon=5, torque_limits=False)
+    robot = base.running[0].dynamics.robot
+    P = problems.panda_tracking(robot, base.x0)(base.x0, 0.3, horizon=4, dt=0.02)
+    assert P.horizon == 4 and P.name == "panda_tracking"
+    for k, knot in enumerate(P.running):
+        place = next(c for c in knot.costs if isinstance(c, control.FramePlacementCost))
+        assert place.placement.isApprox(problems.moving_target(0.3 + 0.02 * k))
+    with pytest.raises(InvalidArgument):
+        problems.panda_tracking("panda", base.x0)
