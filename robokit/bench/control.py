@@ -12,8 +12,8 @@ bounded, in its own environment (``make peers-control``: Crocoddyl's wheels need
 :mod:`robokit.bench.peers.crocoddyl_` on ``problem.describe()`` — the problem as data: URDF, frames, weights,
 horizon, dt, x₀ — and the same initial guess, robokit's default (:func:`robokit.control.initial_guess`),
 given to both. Both stop at the same threshold :data:`TOLERANCE` within :data:`MAX_ITERATIONS` iterations.
-The textbook iLQR (:func:`robokit.textbook.control.solve`, skipped with a line when absent) is compared with
-the fast ``solver="ilqr"`` from the same guess.
+The textbook iLQR (:func:`robokit.textbook.control.solve`) is compared with the fast ``solver="ilqr"`` from
+the same guess.
 
 **Timing.** Every solve is timed alone with ``perf_counter`` (garbage collection off during it), robokit's
 solvers :data:`REPEATS` times interleaved in an order shuffled per repeat (``--quick``:
@@ -45,8 +45,6 @@ from __future__ import annotations
 
 import functools
 import gc
-import importlib
-import inspect
 import math
 import random
 import time
@@ -142,28 +140,6 @@ def _skip(what: str, exc: BaseException | str) -> None:
 
 
 # -- the solvers ---------------------------------------------------------------------------------------------
-
-
-def _textbook_solve() -> Callable[..., Any] | None:
-    """The textbook iLQR's ``solve(problem, *, init, max_iterations, tolerance)`` (``None``: skipped, with why)."""
-    try:
-        textbook_control = importlib.import_module("robokit.textbook.control")
-    except ImportError as exc:
-        _skip("textbook iLQR (robokit.textbook.control)", exc)
-        return None
-    fn = getattr(textbook_control, "solve", None)
-    if not callable(fn):
-        _skip("textbook iLQR", "robokit.textbook.control has no solve")
-        return None
-    params = inspect.signature(fn).parameters
-    takes = {name for name in ("solver", "init", "max_iterations", "tolerance") if name in params}
-
-    def solve(problem: Any, *, init: Any, max_iterations: int, tolerance: float) -> Any:
-        kwargs: dict[str, Any] = {"solver": "ilqr", "init": init}
-        kwargs.update(max_iterations=max_iterations, tolerance=tolerance)
-        return fn(problem, **{k: v for k, v in kwargs.items() if k in takes})
-
-    return solve
 
 
 def _solved(solver: str, result: Any, times: Sequence[float]) -> Solved:
@@ -493,20 +469,20 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         except Exception as exc:
             _skip(f"problem {name}", exc)
     crocoddyl, crocoddyl_zero = _crocoddyl(built, repeats, zero_guess=not quick)
-    textbook = _textbook_solve()
+    from robokit.textbook import control as textbook
+
     for name, (problem, guess) in built.items():
         solver = robokit_solver(problem)
         solvers: dict[str, tuple[str, Callable[[], Any]]] = {
-            "robokit": (solver, _robokit(problem, solver, guess))
-        }
-        if textbook is not None:  # the fast iLQR is the textbook's reference
-            solvers["ilqr"] = ("ilqr", _robokit(problem, "ilqr", guess))
-            solvers["textbook"] = (
+            "robokit": (solver, _robokit(problem, solver, guess)),
+            "ilqr": ("ilqr", _robokit(problem, "ilqr", guess)),  # the textbook's reference
+            "textbook": (
                 "ilqr",
                 functools.partial(
-                    textbook, problem, init=guess, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE
+                    textbook.solve, problem, init=guess, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE
                 ),
-            )
+            ),
+        }
         timed = _time_interleaved(solvers, repeats, rng, name)
         rk = timed.get("robokit")
         zero_rk = None
