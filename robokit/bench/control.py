@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import functools
 import gc
+import importlib
 import math
 import random
 import time
@@ -469,8 +470,7 @@ def cases(quick: bool, rng: np.random.Generator) -> Iterator[Case]:
         except Exception as exc:
             _skip(f"problem {name}", exc)
     crocoddyl, crocoddyl_zero = _crocoddyl(built, repeats, zero_guess=not quick)
-    from robokit.textbook import control as textbook
-
+    textbook = importlib.import_module("robokit.textbook.control")  # by name: a test stands a twin in for it
     for name, (problem, guess) in built.items():
         solver = robokit_solver(problem)
         solvers: dict[str, tuple[str, Callable[[], Any]]] = {
