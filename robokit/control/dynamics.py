@@ -194,7 +194,8 @@ class ForwardDynamics(Dynamics):
         self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(q̈, ∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂u = M⁻¹S)."""
-        # computeABADerivatives leaves data.ddq stale in Pinocchio 4.1: q̈ from ABA itself
+        # q̈ from ABA itself, not computeABADerivatives' data.ddq (equal to ~1e-11): x⁺ must be step()'s to the bit,
+        # or a rollout's gaps f(x_t, u_t) ⊖ x_{t+1} come out ~1e-14 instead of 0 and FDDP takes it as infeasible
         a = pin.aba(self.model, self.data, q, v, tau).copy()
         da_dq, da_dv, Minv = pin.computeABADerivatives(self.model, self.data, q, v, tau)
         da_du = Minv if self.actuation is None else Minv @ self.actuation

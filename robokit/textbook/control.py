@@ -125,24 +125,21 @@ def _initial_controls(problem: Any, init: Any) -> np.ndarray:
 # --- the model: kinematics, costs, dynamics --------------------------------------------------------------------
 
 
-_Kinematics = Kinematics  # the costs read the kinematics the fast path's knots compute, in either layer
-
-
 class _Knot:
     """One knot as the textbook reads it: its dynamics (None at the terminal knot), its costs, the factor Δt of
     its running cost (1 at the terminal knot) and the kinematics its costs need."""
 
-    def __init__(self, knot: Any, kinematics: dict[int, _Kinematics], ndx: int) -> None:
+    def __init__(self, knot: Any, kinematics: dict[int, Kinematics], ndx: int) -> None:
         self.dynamics = knot.dynamics
         self.costs = tuple(knot.costs)
         self.scale = 1.0 if self.dynamics is None else float(self.dynamics.dt)
         self.needs: frozenset[str] = frozenset().union(*(c.needs for c in self.costs))
         robots = [c.robot for c in self.costs if c.robot is not None]
-        self.kin: _Kinematics | None = None
+        self.kin: Kinematics | None = None
         if self.needs and robots:
             key = id(robots[0].model)
             if key not in kinematics:
-                kinematics[key] = _Kinematics(robots[0])
+                kinematics[key] = Kinematics(robots[0])
             self.kin = kinematics[key]
         nv = ndx // 2
         self.slices = {"x": slice(0, ndx), "q": slice(0, nv), "v": slice(nv, ndx)}
@@ -340,7 +337,7 @@ def solve(
         raise InvalidArgument("callback: expected callback(iteration, xs, us, cost)")
     us = _initial_controls(problem, init)
     T, nu, ndx = problem.horizon, problem.nu, problem.state.ndx
-    kinematics: dict[int, _Kinematics] = {}
+    kinematics: dict[int, Kinematics] = {}
     knots = [_Knot(knot, kinematics, ndx) for knot in (*problem.running, problem.terminal)]
     history: dict[str, list[float]] = {
         key: [] for key in ("cost", "step", "regularization", "feasibility", "stop")

@@ -19,7 +19,6 @@ from robokit.viewer import Viewer
 if TYPE_CHECKING:
     from robokit.robot import Robot
 
-FINGERS = PANDA_FINGERS
 HAND = "panda_hand"
 
 #: The double pendulum's release: θ₁ = 120° from the downward vertical, θ₂ = −30° relative to rod 1, at rest.
@@ -150,13 +149,13 @@ def build(quick: bool = False) -> Chapter:
     # limits, so the two 15 g prismatic fingers, which nothing holds once τ = 0, would be flung out of the
     # hand along their slides (tens of metres within the fall, measured below) and the scene would show
     # that, not the arm. Locking them welds them to the hand (their mass stays in the hand's inertia).
-    panda = load("panda", locked_joints=FINGERS)
+    panda = load("panda", locked_joints=PANDA_FINGERS)
     fall, fall_s = timed_simulation(panda, panda.q0, PANDA_DT, PANDA_DURATION, "rk4")
     fall_euler, _ = timed_simulation(panda, panda.q0, PANDA_DT, PANDA_DURATION, "semi_implicit_euler")
     fall_TV, fall_euler_TV = energies(panda, fall), energies(panda, fall_euler)
     free = load("panda")
     free_fall, _ = timed_simulation(free, free.q0, PANDA_DT, PANDA_DURATION, "rk4")
-    finger_cols = [free.model.joints[free.joint_id(j)].idx_q for j in FINGERS]
+    finger_cols = [free.model.joints[free.joint_id(j)].idx_q for j in PANDA_FINGERS]
     finger_travel = float(np.max(np.abs(free_fall.q[:, finger_cols])))
 
     # inverse ∘ direct dynamics on the full Panda (§5.2), fast path and textbook path
@@ -186,7 +185,7 @@ def build(quick: bool = False) -> Chapter:
         f"  V − V₀ down to {np.min(fall_TV[1] - fall_TV[1][0]):.1f} J, T up to {np.max(fall_TV[0]):.1f} J",
         f"  fingers free (nv = {free.nv}): nothing holds them (no joint limits in the simulation), they slide "
         f"up to {finger_travel:.0f} m",
-        f"    along their {_slides(free, FINGERS)} slides: hence locked. No friction or self-collision "
+        f"    along their {_slides(free, PANDA_FINGERS)} slides: hence locked. No friction or self-collision "
         "either: the arm swings through itself.",
     ]
 
