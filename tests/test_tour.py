@@ -18,6 +18,7 @@ import pytest
 from PIL import Image as PILImage
 
 from robokit import load
+from robokit.robot import PANDA_FINGERS
 from robokit.tour import chapter4, chapter5, run_tour
 
 _NUMBER = r"([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
@@ -50,7 +51,7 @@ def _check_chapter5(text: str, out: Path, index: str) -> None:
     assert "nan" not in ch5.lower()
     # the rods and the finger slides are described from the models, not from constants
     assert f"nv = 2: {chapter5._rods(load('planar_double_pendulum'))})" in ch5
-    assert f"along their {chapter5._slides(load('panda'), chapter5.FINGERS)} slides" in ch5
+    assert f"along their {chapter5._slides(load('panda'), PANDA_FINGERS)} slides" in ch5
     images = re.findall(r"<img src='([^']+)' alt='([^']+)'", index)
     names = {src for src, _ in images}
     assert {"ch5_double_pendulum_energy.png", "ch5_panda_energy.png"} <= names
@@ -101,7 +102,7 @@ def _check_chapter4(text: str, out: Path, index: str) -> None:
     )
     assert iterations >= 1 and restarts >= 0 and ms > 0.0 and margin >= 0.0
     assert f"{n}/{n} successes within the limits" in ch4
-    target = chapter4.target_pose(load("panda", locked_joints=chapter4.FINGERS))
+    target = chapter4.target_pose(load("panda", locked_joints=PANDA_FINGERS))
     assert "p* = ({:.3f}, {:.3f}, {:.3f}) m".format(*target.translation) in ch4
     converged, outside, excess, wrapped = _floats(
         r"same starts: (\d+)/\d+ reach ‖f‖ ≤ 1e-10, but (\d+) of them end beyond a joint limit \(by up to "
@@ -187,15 +188,15 @@ def test_chapter5_reads_rods_and_slides_from_the_model() -> None:
     pendulum.model.frames[pendulum.frame_id("tip")] = tip
     assert chapter5._rods(pendulum) == "a 1 kg, 1 m rod and a 2.5 kg, 0.6 m rod"
     panda = load("panda")
-    assert chapter5._slides(panda, chapter5.FINGERS) == "4 cm"
+    assert chapter5._slides(panda, PANDA_FINGERS) == "4 cm"
     upper = panda.model.upperPositionLimit.copy()
-    upper[panda.model.joints[panda.joint_id(chapter5.FINGERS[1])].idx_q] = 0.05
+    upper[panda.model.joints[panda.joint_id(PANDA_FINGERS[1])].idx_q] = 0.05
     panda.model.upperPositionLimit = upper
-    assert chapter5._slides(panda, chapter5.FINGERS) == "4 and 5 cm"
+    assert chapter5._slides(panda, PANDA_FINGERS) == "4 and 5 cm"
 
 
 def test_chapter4_helpers_measure_limits_and_motion() -> None:
-    robot = load("panda", locked_joints=chapter4.FINGERS)
+    robot = load("panda", locked_joints=PANDA_FINGERS)
     lo, hi = robot.lower_limits, robot.upper_limits
     q = robot.q0.copy()
     assert np.all(chapter4.limit_excess(robot, q) < 0.0)  # q0 is strictly inside

@@ -6,11 +6,11 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import kinematics, load
+from robokit.robot import PANDA_FINGERS
 from robokit.textbook import kinematics as textbook
 from robokit.tour import Chapter, Scene
 from robokit.viewer import Viewer
 
-FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND = "panda_hand"
 
 
@@ -26,7 +26,7 @@ def joint_sweep(q0: np.ndarray, lower: np.ndarray, upper: np.ndarray, steps: int
 
 
 def build(quick: bool = False) -> Chapter:
-    robot = load("panda", locked_joints=FINGERS)
+    robot = load("panda", locked_joints=PANDA_FINGERS)
     q = robot.q0.copy()
     M = kinematics.frame_placement(robot, q, HAND)
     J = kinematics.frame_jacobian(robot, q, HAND, "local")

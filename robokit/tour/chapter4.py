@@ -14,6 +14,7 @@ import pinocchio as pin
 from robokit import kinematics, load
 from robokit.ik import priority, solver, tracking
 from robokit.ik.limits import limited_coordinates
+from robokit.robot import PANDA_FINGERS
 from robokit.textbook import ik as textbook
 from robokit.tour import Chapter, Image, Scene
 from robokit.viewer import Viewer
@@ -23,7 +24,6 @@ if TYPE_CHECKING:
 
     from robokit.robot import Robot
 
-FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND = "panda_hand"
 
 #: (a) The target: the hand at this world position [m], turned by this angle about the world z axis [deg]
@@ -188,7 +188,7 @@ def _hold(qs: np.ndarray, frames: int) -> np.ndarray:
 
 def build(quick: bool = False) -> Chapter:
     frame_dt = FRAME_DT_QUICK if quick else FRAME_DT
-    robot = load("panda", locked_joints=FINGERS)
+    robot = load("panda", locked_joints=PANDA_FINGERS)
     q0 = robot.q0.copy()
     hand0 = kinematics.frame_placement(robot, q0, HAND)
     names = [_joint_of(robot, int(i)) for i in limited_coordinates(robot)[0]]

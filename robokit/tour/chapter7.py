@@ -6,12 +6,10 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import collision, load
-from robokit.robot import Robot
+from robokit.robot import PANDA_FINGERS, Robot
 from robokit.textbook import collision as textbook
 from robokit.tour import Chapter, Scene
 from robokit.viewer import Viewer
-
-FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 
 
 def _at(x: float, y: float, z: float, yaw: float = 0.0) -> pin.SE3:
@@ -20,7 +18,7 @@ def _at(x: float, y: float, z: float, yaw: float = 0.0) -> pin.SE3:
 
 def cluttered_panda() -> Robot:
     """The Panda (fingers locked) with a table, a shelf post, a ball, a capsule bar and a cylinder can."""
-    robot = load("panda", locked_joints=FINGERS)
+    robot = load("panda", locked_joints=PANDA_FINGERS)
     obstacles = [
         ("table", collision.box(0.6, 1.2, 0.04), _at(0.65, 0.0, 0.18)),
         ("post", collision.box(0.06, 0.06, 0.9), _at(0.45, -0.45, 0.65)),
