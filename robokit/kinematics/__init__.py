@@ -14,8 +14,10 @@ formulas live in :mod:`robokit.textbook.kinematics`.
 from robokit.kinematics.forward import forward_kinematics, frame_placement
 from robokit.kinematics.jacobian import REFERENCE_FRAMES, frame_jacobian, frame_velocity, reference_frame
 from robokit.kinematics.joints import joint_motion_subspace, joint_transform
+from robokit.kinematics.manipulability import MANIPULABILITY_PARTS, manipulability
 
 __all__ = [
+    "MANIPULABILITY_PARTS",
     "REFERENCE_FRAMES",
     "forward_kinematics",
     "frame_jacobian",
@@ -23,5 +25,6 @@ __all__ = [
     "frame_velocity",
     "joint_motion_subspace",
     "joint_transform",
+    "manipulability",
     "reference_frame",
 ]

@@ -40,6 +40,7 @@ __all__ = [  # the names of robokit.kinematics (REFERENCE_FRAMES and reference_f
     "frame_velocity",
     "joint_motion_subspace",
     "joint_transform",
+    "manipulability",
     "reference_frame",
 ]
 
@@ -255,3 +256,32 @@ def frame_velocity(
     """Twist ν_f = J(q) v of the frame (§3.2.2), shape ``(6,)`` [linear [m/s]; angular [rad/s]]."""
     v = tangent(robot, v)
     return frame_jacobian(robot, q, frame, reference) @ v
+
+
+# -- manipulability [Yoshikawa 1985] -------------------------------------------------------------------------
+
+#: The rows of J = [linear; angular] each ``part`` of :func:`manipulability` keeps.
+_PARTS = {"translation": slice(0, 3), "rotation": slice(3, 6), "full": slice(0, 6)}
+
+
+def manipulability(
+    robot: Robot,
+    q: Any,
+    frame: str | int,
+    *,
+    part: str = "translation",
+    reference: str | pin.ReferenceFrame = "local_world_aligned",
+) -> float:
+    """Yoshikawa's measure w = √det(J_p J_pᵀ) [Yoshikawa 1985] of the rows J_p of :func:`frame_jacobian`
+    (``part``: ``"translation"``, ``"rotation"`` or ``"full"``), as he defines it: the determinant of the Gram
+    matrix. When the rows outnumber the joints (m > nv) J_p J_pᵀ is singular at every q, and the determinant
+    of the other Gram matrix J_pᵀ J_p is taken (the product of the same nonzero singular values); a
+    determinant that rounds below zero at a singularity is 0. The fast path takes the singular values."""
+    from robokit._validate import choice
+
+    rows = _PARTS[choice(part, tuple(_PARTS), "part")]
+    J = frame_jacobian(robot, q, frame, reference)[rows]
+    if J.shape[1] == 0:  # no joint: the frame cannot move
+        return 0.0
+    gram = J @ J.T if J.shape[0] <= J.shape[1] else J.T @ J
+    return float(np.sqrt(max(float(np.linalg.det(gram)), 0.0)))
