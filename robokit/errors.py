@@ -20,6 +20,10 @@ The tree::
     ├── UnsupportedJoint (NotImplementedError), SingularMassMatrix (ValueError)
     ├── ModelFileNotFound (FileNotFoundError), ModelLoadError (ValueError), OutputError (OSError)
     ├── ViewerError (RuntimeError)         BrowserNotFound
+    ├── BatchError (RuntimeError)          a sweep of robokit.batch that cannot run or resume
+    │   ├── DaskUnavailable (ImportError)  the dask engine without dask[distributed] installed
+    │   ├── RobotMismatch                  a worker's rebuilt robot differs from the caller's
+    │   └── StoreMismatch                  a results folder that holds another sweep
     ├── robokit.errata.EmptySample (RuntimeError)   an errata check that measured nothing
     └── robokit.bench.peers.PeerUnavailable (ImportError)   a benchmark peer that is not installed
 """
@@ -155,3 +159,27 @@ class ViewerError(RobokitError, RuntimeError):
 
 class BrowserNotFound(ViewerError):
     """No headless Chromium is installed (``apt-get install chromium``)."""
+
+
+class BatchError(RobokitError, RuntimeError):
+    """A sweep of :mod:`robokit.batch` cannot run or resume (the engine failed, a worker could not build the
+    robot, ...). An item whose call raises is not one: it becomes a :class:`robokit.batch.Failed` entry."""
+
+
+class DaskUnavailable(BatchError, ImportError):
+    """The ``dask`` engine (or a scheduler address) was asked for, and ``dask[distributed]`` is not installed;
+    the message says how to install it."""
+
+
+class RobotMismatch(BatchError):
+    """The robot that a worker rebuilt from a :class:`robokit.batch.RobotDescription` differs from the robot the
+    caller described (another URDF at the same path, a model changed in memory): ``differences`` names what."""
+
+    def __init__(self, message: str, differences: Iterable[str] = ()) -> None:
+        self.differences = list(differences)
+        super().__init__(message)
+
+
+class StoreMismatch(BatchError):
+    """A results folder given to :func:`robokit.batch.map` holds the chunks of another sweep (another function,
+    items, robot, seed or arguments), which a resume would mix with this one."""

@@ -146,9 +146,9 @@ class Robot:
         self.visual_model = visual_model if visual_model is not None else pin.GeometryModel()
         self.visual_data = self.visual_model.createData()
         self.urdf_path, self.srdf_path = urdf_path, srdf_path
-        #: how :func:`load` built the model from ``urdf_path`` (``free_flyer``, ``package_dirs``,
-        #: ``locked_joints`` as {name: values}), for another process to rebuild it; empty for models built in
-        #: memory
+        #: how :func:`load` built the model (``source``: the name or path it was given, ``srdf``, ``gravity``,
+        #: ``free_flyer``, ``package_dirs``, ``locked_joints`` as {name: values}), for another process to rebuild
+        #: it (:func:`robokit.batch.describe`); empty for models built in memory
         self.load_options: dict[str, Any] = {}
         self.q_shape: tuple[int] = (model.nq,)
         self.v_shape: tuple[int] = (model.nv,)
@@ -503,6 +503,9 @@ def load(
     robot = Robot(model, cmodel, vmodel, name=name, q0=q0, urdf_path=urdf, srdf_path=srdf_path)
     kept = set(model.names)
     robot.load_options = {
+        "source": key,
+        "srdf": None if srdf is None else os.fspath(srdf),
+        "gravity": None if g is None else g.tolist(),
         "free_flyer": full.njoints > 1 and full.joints[1].shortname() == "JointModelFreeFlyer",
         "package_dirs": _default_package_dirs(urdf)
         if package_dirs is None
