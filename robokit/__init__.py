@@ -11,6 +11,7 @@ Subpackages (import them explicitly, e.g. ``from robokit import spatial``):
 - ``robokit.collision``   Chapter 7 (with §6.2) — shapes, obstacles, bounding volumes, broad and narrow phase.
 - ``robokit.planning``    Chapter 6 — configuration spaces, samplers, certified edges, PRM and RRT planners.
 - ``robokit.control``     Chapter 8 (with §6.3.3) — optimal control: LQR, iLQR, DDP, FDDP, box-DDP, MPC.
+- ``robokit.batch``       one call mapped over many items: serial, a pool of processes, or a Dask cluster.
 - ``robokit.textbook``    the notes' formulas in numpy, same names as the fast path, one module per chapter.
 - ``robokit.errata``      the notes' printed formulas evaluated against Pinocchio: what is wrong, measured.
 - ``robokit.course``      the course map: section → functions, tests, benchmark, example.
