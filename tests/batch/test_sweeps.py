@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 import robokit
 from robokit import batch, kinematics
 from robokit.batch import sweeps
