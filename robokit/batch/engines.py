@@ -154,7 +154,9 @@ def _processes(
                         raise _chunk_error("processes", pending[k][0], exc) from exc
                     del pending[k]
                     yield outcome
-            except BaseException:
+            except BaseException:  # Ctrl-C, or the caller stopped reading: end the running chunks now
+                for process in list(getattr(pool, "_processes", {}).values()):  # the pool's, started here
+                    process.terminate()
                 pool.shutdown(wait=True, cancel_futures=True)
                 raise
         if not pending:
@@ -444,7 +446,12 @@ def map(
         ]
 
     bar = tqdm(
-        total=n, initial=n - len(pending), disable=not show, unit="item", desc=f"{engine}", file=sys.stderr
+        total=n,
+        initial=n - len(pending),
+        disable=not show,
+        unit="item",
+        desc=f"{getattr(fn, '__name__', 'fn')} [{engine}]",
+        file=sys.stderr,
     )
     try:
         outcomes: Iterable[list[tuple[int, Any]]]
