@@ -27,6 +27,7 @@ runs without a time budget), no state carried from one item to the next on the w
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import io
 import json
@@ -346,7 +347,9 @@ def reachability(
         store=None if folder is None else folder / "cells",
         progress=progress,
         frame=frame_name,
-        options=options,
+        # a fresh copy: ik.solve caches its settings on the options object it is given, which would change
+        # the pickle by which the store recognises this sweep (and a resume would see another sweep)
+        options=dataclasses.replace(options),
     )
     elapsed = time.perf_counter() - t0
     count = len(items)
