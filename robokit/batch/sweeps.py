@@ -71,7 +71,9 @@ __all__ = [
 ]
 
 #: The IK options of :func:`reachability`: a 1 mm tolerance (a map's cells are centimetres wide) and a budget
-#: that an unreachable target spends in ≈ 2.5 ms on the Panda (a reachable one converges in ≈ 0.05 ms).
+#: that an unreachable target spends in ≈ 2 ms on the Panda (a reachable one converges in ≈ 0.05 ms): 2000
+#: Panda cells take ≈ 2 s of IK in one process. Measured on the 2028-cell Panda map: the defaults of IKOptions
+#: (1000 iterations, 100 restarts) and 5 × those budgets reach exactly the same cells, in 2 × and 5 × the time.
 REACHABILITY_OPTIONS = IKOptions(position_tolerance=1e-3, max_iterations=600, max_restarts=40)
 #: Configurations drawn to bound the frame's workspace, and the padding of that box (a fraction of its size).
 WORKSPACE_SAMPLES = 2000
@@ -253,6 +255,8 @@ class ReachabilityMap:
         robot, frame: what was mapped. axes: (x, y, z) the cell centres along each axis [m].
         success: (nx, ny, nz) IK reached the cell's centre within the tolerance.
         manipulability: (nx, ny, nz) w at the solution (translation, [Yoshikawa 1985]); NaN where unreachable.
+            It is w at the configuration IK found: a redundant arm reaches a point in many ways, each with its
+            own w (the map measures the solver's answers, not the best posture of each cell).
         position_error: (nx, ny, nz) [m]; iterations: (nx, ny, nz); q: (nx, ny, nz, nq) the configurations found
             (NaN for a failed task).
         failed: tasks that raised (their cells count as unreachable); errors: their messages (at most 5).
