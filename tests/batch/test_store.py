@@ -216,3 +216,20 @@ def test_read_of_a_folder_that_is_no_store(tmp_path: Path) -> None:
         batch.read(tmp_path)
     with pytest.raises(RobokitError):
         batch.read(tmp_path / "missing")
+
+
+@pytest.mark.parametrize("kind", ["SeedSequence", "Generator"])
+def test_resume_with_the_same_rng_object(tmp_path: Path, log: str, kind: str) -> None:
+    """The spec: map "again with the same store, fn, items, robot, rng and kwargs computes only the missing
+    items". The same SeedSequence (or Generator) object given again is the same rng: the sweep resumes (it
+    does not raise StoreMismatch because the first call advanced the object) and gives the first results."""
+    store = tmp_path / "sweep"
+    rng: Any = np.random.SeedSequence(12) if kind == "SeedSequence" else np.random.default_rng(12)
+    items = list(range(6))
+    first = batch.map(_tasks.counted, items, robot="planar_2r", rng=rng, chunk_size=2, store=store, log=log)
+    lost = sorted(chunks(store))[0]
+    (store / lost).unlink()
+    before = len(called(log))
+    again = batch.map(_tasks.counted, items, robot="planar_2r", rng=rng, chunk_size=2, store=store, log=log)
+    assert len(called(log)) - before == 2
+    assert same(again, first)
