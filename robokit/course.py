@@ -367,7 +367,17 @@ _DONE: dict[str, Coverage] = {
     "3.2.1": _kinematics(
         "forward_kinematics", "frame_placement", tests=_T_FK, example="forward_kinematics.py"
     ),
-    "3.2.2": _kinematics("frame_jacobian", "frame_velocity", tests=_T_JAC, example="forward_kinematics.py"),
+    "3.2.2": _with(
+        _kinematics(
+            "frame_jacobian",
+            "frame_velocity",
+            "manipulability",
+            tests=_T_JAC,
+            example="forward_kinematics.py",
+        ),
+        tests=("tests/kinematics/test_manipulability.py",),
+        example=("examples/ch4_inverse_kinematics/reachability_map.py",),
+    ),
     "6.2": _collision(
         ("in_collision", "add_obstacle", "self_collision_pairs", "environment_pairs", "filter_pairs"),
         (),

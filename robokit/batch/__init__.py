@@ -46,15 +46,20 @@ from robokit.batch.failed import Failed, failures, succeeded
 from robokit.batch.robots import RobotDescription, build, describe, fingerprint
 from robokit.batch.seeds import ItemSeeds
 from robokit.batch.store import read
+from robokit.errors import BatchError, DaskUnavailable, RobotMismatch, StoreMismatch
 
 __all__ = [
     "DASK_INSTALL",
     "ENGINES",
     "MAX_CHUNK",
     "POOL_RESTARTS",
+    "BatchError",
+    "DaskUnavailable",
     "Failed",
     "ItemSeeds",
     "RobotDescription",
+    "RobotMismatch",
+    "StoreMismatch",
     "build",
     "dask_available",
     "describe",

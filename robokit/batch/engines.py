@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import dataclasses
 import hashlib
 import importlib.util
 import inspect
@@ -42,6 +43,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import cloudpickle
+import numpy as np
 
 from robokit import _validate
 from robokit.batch.failed import Failed
@@ -317,9 +319,10 @@ def _takes_rng(fn: Callable[..., Any]) -> bool:
 
 
 def _items(items: Any) -> list[Any]:
-    if isinstance(items, (str, bytes, Mapping)) or not isinstance(items, Iterable):
+    if isinstance(items, (str, bytes, Mapping, set, frozenset)) or not isinstance(items, Iterable):
         raise InvalidArgument(
-            f"items: expected a sequence of items (a list, a tuple, an array's rows ...), received {type(items).__name__}"
+            "items: expected the items in an order (a list, a tuple, an array's rows, an iterator ...), received "
+            f"{type(items).__name__}"
         )
     return list(items)
 
@@ -328,22 +331,46 @@ def _default_chunk(n: int, workers: int) -> int:
     return max(1, min(MAX_CHUNK, math.ceil(n / (CHUNKS_PER_WORKER * workers))))
 
 
+def _canonical(obj: Any) -> Any:
+    """``obj`` as plain values for a digest: a dataclass by its fields (not the caches an object may keep in its
+    ``__dict__``), arrays by dtype, shape and bytes, containers element by element."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        fields = dataclasses.fields(obj)
+        return (type(obj).__qualname__, tuple((f.name, _canonical(getattr(obj, f.name))) for f in fields))
+    if isinstance(obj, np.ndarray):
+        return ("ndarray", obj.dtype.str, obj.shape, np.ascontiguousarray(obj).tobytes())
+    if isinstance(obj, Mapping):
+        return (
+            "mapping",
+            tuple(sorted(((repr(k), _canonical(v)) for k, v in obj.items()), key=lambda kv: kv[0])),
+        )
+    if isinstance(obj, (list, tuple)):
+        return (type(obj).__name__, tuple(_canonical(v) for v in obj))
+    return obj
+
+
 def _identity(fn: Callable[..., Any], items: list[Any], job: _Job, robot_key: str) -> dict[str, Any]:
-    """What the manifest of a store records of a sweep: the function, and a digest of the rest."""
-    try:
-        payload = pickle.dumps((items, dict(job.kwargs)), protocol=4)
-    except Exception:
+    """What the manifest of a store records of a sweep, by part (a mismatch names the parts that differ)."""
+
+    def digest(content: Any, what: str) -> str:
         try:
-            payload = cloudpickle.dumps((items, dict(job.kwargs)), protocol=4)
-        except Exception as exc:
-            raise InvalidArgument(
-                f"store: the items and arguments of a stored sweep must pickle: {exc}"
-            ) from exc
-    seeds = job.seeds
-    digest = hashlib.sha256(payload)
-    digest.update(repr((robot_key, seeds.entropy, seeds.spawn_key, seeds.pool_size, seeds.first)).encode())
+            payload = pickle.dumps(_canonical(content), protocol=4)
+        except Exception:
+            try:
+                payload = cloudpickle.dumps(_canonical(content), protocol=4)
+            except Exception as exc:
+                raise InvalidArgument(f"store: the {what} of a stored sweep must pickle: {exc}") from exc
+        return hashlib.sha256(payload).hexdigest()
+
+    s = job.seeds
     name = getattr(fn, "__qualname__", type(fn).__name__)
-    return {"function": f"{getattr(fn, '__module__', '?')}.{name}", "digest": digest.hexdigest()}
+    return {
+        "function": f"{getattr(fn, '__module__', '?')}.{name}",
+        "items digest": digest(items, "items"),
+        "arguments digest": digest(dict(job.kwargs), "arguments"),
+        "robot": robot_key,
+        "rng": repr((s.entropy, s.spawn_key, s.pool_size, s.first)),
+    }
 
 
 def map(
@@ -412,7 +439,7 @@ def map(
     show = sys.stderr.isatty() if progress is None else _validate.flag(progress, "progress")
     work = _items(items)
     n = len(work)
-    seeds = ItemSeeds.of(rng, n)
+    seeds = ItemSeeds.of(rng)
     if engine == "dask":
         _distributed()  # DaskUnavailable now, before anything is built
     own = robot if engine == "serial" and isinstance(robot, Robot) else None

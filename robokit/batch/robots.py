@@ -44,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.errors import InvalidArgument, RobotMismatch
+from robokit.errors import InvalidArgument, RobokitError, RobotMismatch
 from robokit.robot import Robot, available_models, load
 
 __all__ = ["KINDS", "RobotDescription", "build", "describe", "fingerprint", "instance"]
@@ -103,7 +103,10 @@ class RobotDescription:
             if self.models is not None:
                 digest.update(_dumps(self.models))
             if self.factory is not None:
-                digest.update(_dumps(self.factory))
+                try:
+                    digest.update(_dumps(self.factory))
+                except Exception:  # serial runs need no pickling; the other engines refuse it with the reason
+                    digest.update(f"unpicklable {id(self.factory)}".encode())
             object.__setattr__(self, "key", digest.hexdigest()[:16])
 
     def __repr__(self) -> str:
@@ -259,8 +262,10 @@ def describe(robot: Any, *, models: bool = False) -> RobotDescription:
         return robot
     if isinstance(robot, (str, os.PathLike)):
         source = os.fspath(robot)
-        if source not in _registry_names():
-            source = os.path.abspath(source)
+        if source not in _registry_names() and (
+            source.endswith(".urdf") or os.sep in source or os.path.exists(source)
+        ):
+            source = os.path.abspath(source)  # a path (load's rule): the same file from any working folder
         description = _BY_SOURCE.get((source, models))
         if description is None:
             loaded = load(source)
@@ -308,7 +313,10 @@ def _described_by_recipe(robot: Robot, found: dict[str, str]) -> RobotDescriptio
     if _load_recipe(robot) is None:
         return None
     description = _recipe(robot, found)
-    rebuilt = _build(description)
+    try:
+        rebuilt = _build(description)
+    except RobokitError:  # the recipe no longer builds (a file moved): send the models
+        return None
     if fingerprint(rebuilt) != found:
         return None
     _remember(description, rebuilt)
@@ -350,7 +358,10 @@ def _build(description: RobotDescription) -> Robot:
             )
         return robot
     if description.kind == "load":
-        robot = load(description.source, **dict(description.options))
+        options = dict(description.options)
+        if "locked_joints" in options:  # {name: values}, as load takes them
+            options["locked_joints"] = {name: list(values) for name, values in options["locked_joints"]}
+        robot = load(description.source, **options)
         frames = robot.model.frames
         for ob in description.obstacles:
             M = pin.SE3(np.array(ob.placement))  # relative to the joint, as the caller's model holds it

@@ -20,13 +20,14 @@ __all__ = ["ItemSeeds"]
 
 @dataclass(frozen=True)
 class ItemSeeds:
-    """The root of a sweep's streams: item i gets ``generator(i)`` = ``default_rng(root.spawn(n)[i])``.
+    """The root of a sweep's streams: item i gets ``generator(i)`` = ``default_rng(root.spawn(n)[i])``, computed
+    from the fields below alone.
 
     Attributes:
         entropy: the root's entropy (an int, or a tuple of ints).
         spawn_key: the root's spawn key.
         pool_size: the root's pool size.
-        first: the number of children the root had spawned before this sweep (items start after them).
+        first: the number of children the root had spawned before (the items' streams come after them).
     """
 
     entropy: Any
@@ -35,10 +36,11 @@ class ItemSeeds:
     first: int
 
     @classmethod
-    def of(cls, rng: Any, n: int) -> ItemSeeds:
-        """The streams of ``n`` items from ``rng``: a seed (int ≥ 0), a ``np.random.SeedSequence``, a numpy
-        Generator (its ``SeedSequence``: the items' streams are those of ``rng.spawn(n)``) or None (fresh entropy).
-        A SeedSequence or Generator given is advanced by ``n`` children, as ``spawn(n)`` would advance it.
+    def of(cls, rng: Any) -> ItemSeeds:
+        """The streams of ``n`` items from ``rng``: a seed (int ≥ 0), a ``np.random.SeedSequence`` (the children it
+        would spawn next: ``rng.spawn(n)``), a numpy Generator (its bit generator's SeedSequence, so that
+        ``default_rng(5)`` gives the streams of ``5``) or None (fresh entropy). The object given is not advanced:
+        the same ``rng`` gives the same streams again, which is what resuming a stored sweep needs.
 
         Raises:
             InvalidArgument: anything else, a negative seed.
@@ -49,9 +51,7 @@ class ItemSeeds:
                 raise InvalidArgument("rng: this Generator has no SeedSequence to spawn from; pass a seed")
             rng = seq
         if isinstance(rng, np.random.SeedSequence):
-            first = rng.n_children_spawned
-            rng.spawn(n)  # advance it, as numpy's spawn does
-            return cls(rng.entropy, tuple(rng.spawn_key), rng.pool_size, first)
+            return cls(rng.entropy, tuple(rng.spawn_key), rng.pool_size, rng.n_children_spawned)
         seed = _validate.rng(rng, "rng (a seed, a SeedSequence, a Generator or None)")
         assert not isinstance(seed, np.random.Generator)  # taken above
         root = np.random.SeedSequence(seed)

@@ -15,7 +15,6 @@ import time
 from typing import Any
 
 import numpy as np
-import psutil
 
 import robokit
 from robokit import collision, ik
@@ -214,14 +213,6 @@ def same(a: Any, b: Any) -> bool:
     if isinstance(a, (list, tuple)):
         return type(a) is type(b) and len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
     return bool(a == b) and (type(a) is type(b) or isinstance(a, np.generic) or isinstance(b, np.generic))
-
-
-def alive(pid: int) -> bool:
-    """Whether ``pid`` is a live process (a zombie, already ended, counts as gone)."""
-    try:
-        return psutil.pid_exists(pid) and psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
-    except psutil.NoSuchProcess:
-        return False
 
 
 def logged_factory(log: str, name: str = "planar_2r") -> robokit.Robot:

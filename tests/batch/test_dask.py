@@ -18,7 +18,8 @@ from typing import Any
 import _tasks
 import psutil
 import pytest
-from _tasks import alive, same
+from _tasks import same
+from conftest import alive
 
 import robokit
 from robokit import batch
