@@ -110,6 +110,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "rng": args.seed,
         "chunk_size": args.chunk_size,
         "progress": False if args.no_progress else None,
+        "resume": not args.fresh,
     }
     if args.sweep == "ik":
         import robokit
@@ -186,6 +187,11 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
         q.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
         q.add_argument("--chunk-size", type=int, metavar="C", help="items per task (default: automatic)")
         q.add_argument("--no-progress", action="store_true", help="no progress bar")
+        q.add_argument(
+            "--fresh",
+            action="store_true",
+            help="start again: delete the results a previous run left in --out (default: resume from them)",
+        )
         q.set_defaults(func=_cmd_sweep)
 
     q = kinds.add_parser(

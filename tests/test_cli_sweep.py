@@ -107,6 +107,12 @@ def test_sweep_plan_and_sim(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     printed = capsys.readouterr().out
     assert code == 0 and "Coulomb" in printed and "sticks" in printed and "slides" in printed
     assert (sim / "simulation.npz").is_file()
+    other = ["sweep", "sim", "--angles", "30", "--dt", "0.005", "--duration", "0.2", "--engine", "serial"]
+    other += ["--out", str(sim), "--no-progress"]
+    assert main(other) == 2  # another grid into the same folder: refused, saying how to start again
+    assert "--fresh" in capsys.readouterr().err
+    assert main([*other, "--fresh"]) == 0
+    assert "30.0" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(

@@ -384,6 +384,7 @@ def map(
     rng: Any = 0,
     chunk_size: int | None = None,
     store: str | os.PathLike[str] | None = None,
+    resume: bool = True,
     progress: bool | None = None,
     **kwargs: Any,
 ) -> list[Any]:
@@ -411,6 +412,7 @@ def map(
             do not depend on it.
         store: a folder to write each finished chunk to (:mod:`robokit.batch.store`); given again with the same
             function, items, robot, seed and arguments, only the missing items are computed (resume).
+        resume: False deletes what ``store`` holds (of this sweep or another) and starts again.
         progress: a tqdm bar on stderr (None: when stderr is a terminal).
         kwargs: passed to every call of ``fn``.
 
@@ -450,7 +452,7 @@ def map(
     writer = None
     if store is not None:
         key = description.key if description is not None else describe(own).key
-        writer = Store(store, n, _identity(fn, work, job, key))
+        writer = Store(store, n, _identity(fn, work, job, key), fresh=not _validate.flag(resume, "resume"))
         for i, value in writer.done.items():
             results[i] = value
     pending = [i for i in range(n) if writer is None or i not in writer.done]

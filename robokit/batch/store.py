@@ -134,8 +134,9 @@ class Store:
     Args:
         path: the folder (created if needed).
         n: the number of items.
-        identity: what identifies the sweep: ``function`` (its module and name) and ``digest`` (a hash of the
-            items, robot, seed and arguments) at least; written to the manifest.
+        identity: what identifies the sweep (its function, digests of its items and arguments, its robot and
+            seed), written to the manifest.
+        fresh: delete what a store of any sweep holds in the folder first, and start again.
 
     Attributes:
         done: index → result of the items already in the folder.
@@ -144,10 +145,20 @@ class Store:
         StoreMismatch: the folder holds another sweep. OutputError: it cannot be written.
     """
 
-    def __init__(self, path: str | os.PathLike[str], n: int, identity: Mapping[str, Any]) -> None:
+    def __init__(
+        self, path: str | os.PathLike[str], n: int, identity: Mapping[str, Any], *, fresh: bool = False
+    ) -> None:
         self.path = pathlib.Path(path)
         manifest = {"format": FORMAT, "items": n, **identity}
         existing = _manifest(self.path)
+        if fresh and existing is not None:  # start again: this store's files go (nothing else in the folder)
+            for file in [
+                *self.path.glob("chunk-*.npz"),
+                *self.path.glob(".chunk-*.tmp"),
+                self.path / "manifest.json",
+            ]:
+                file.unlink()
+            existing = None
         if existing is None:
             if self.path.exists() and any(self.path.glob("chunk-*.npz")):
                 raise StoreMismatch(
@@ -158,7 +169,7 @@ class Store:
             differ = sorted(k for k in {*manifest, *existing} if manifest.get(k) != existing.get(k))
             raise StoreMismatch(
                 f"{self.path} holds another sweep (it differs in: {', '.join(differ)}); give another folder, "
-                "or delete this one to start again"
+                "or start again with resume=False (robokit sweep --fresh)"
             )
         for stale in self.path.glob(".chunk-*.tmp"):  # left by a process killed while writing
             with contextlib.suppress(OSError):

@@ -27,7 +27,6 @@ runs without a time budget), no state carried from one item to the next on the w
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import io
 import json
@@ -102,6 +101,7 @@ def _map(
     rng: Any,
     chunk_size: int | None,
     store: Path | None,
+    resume: bool,
     progress: bool | None,
     **kwargs: Any,
 ) -> list[Any]:
@@ -118,6 +118,7 @@ def _map(
             rng=rng,
             chunk_size=chunk_size,
             store=None if store is None else str(store),
+            resume=resume,
             progress=progress,
             **kwargs,
         )
@@ -299,6 +300,7 @@ def reachability(
     rng: int = 0,
     out: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
+    resume: bool = True,
     options: IKOptions | None = None,
     chunk_size: int | None = None,
 ) -> ReachabilityMap:
@@ -312,9 +314,9 @@ def reachability(
         robot: the robot (a :class:`~robokit.Robot`; the workers rebuild it from :func:`robokit.batch.describe`).
         frame: the frame whose origin is placed.
         targets: about how many cells (≥ 1).
-        engine, workers, client, chunk_size, progress: as :func:`robokit.batch.map`.
+        engine, workers, client, chunk_size, progress, resume: as :func:`robokit.batch.map`.
         rng: seed (int ≥ 0) of the bounds and of every cell's restarts.
-        out: a folder for ``cells/`` (the batch store: a rerun resumes), ``reachability.npz``,
+        out: a folder for ``cells/`` (the batch store: a rerun resumes; ``resume=False`` starts again), ``reachability.npz``,
             ``reachability.png`` and ``summary.md`` / ``summary.json``; None writes nothing.
         options: :class:`~robokit.ik.IKOptions` (default :data:`REACHABILITY_OPTIONS`; no time budget, or the
             map depends on the machine's speed).
@@ -350,10 +352,9 @@ def reachability(
         chunk_size=chunk_size,
         store=None if folder is None else folder / "cells",
         progress=progress,
+        resume=resume,
         frame=frame_name,
-        # a fresh copy: ik.solve caches its settings on the options object it is given, which would change
-        # the pickle by which the store recognises this sweep (and a resume would see another sweep)
-        options=dataclasses.replace(options),
+        options=options,
     )
     elapsed = time.perf_counter() - t0
     count = len(items)
@@ -580,6 +581,7 @@ def planning_benchmark(
     rng: int = 0,
     out: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
+    resume: bool = True,
     chunk_size: int | None = None,
 ) -> PlanningBenchmark:
     """``problems`` × ``seeds`` × ``planners`` plans on a planning scene (§6.4).
@@ -594,7 +596,7 @@ def planning_benchmark(
         problems, seeds: start/goal pairs, and plans of each pair by each planner (≥ 1).
         time_limit: wall-clock cap per plan [s]; ``max_iterations``: the budget that decides (None: the time
             limit decides, and the results depend on the machine's speed).
-        engine, workers, client, chunk_size, progress, rng, out: as :func:`reachability` (files: ``plans/``,
+        engine, workers, client, chunk_size, progress, resume, rng, out: as :func:`reachability` (files: ``plans/``,
             ``planning.npz``, ``summary.md`` / ``summary.json``).
 
     Raises:
@@ -643,6 +645,7 @@ def planning_benchmark(
         chunk_size=chunk_size,
         store=None if folder is None else folder / "plans",
         progress=progress,
+        resume=resume,
         bounds=bounds,
         weights=scene.weights,
         time_limit=limit,
@@ -764,7 +767,9 @@ def incline_cell(
     next). ``robot``, the worker's robot of the batch, is not used. The box, released 0.1 mm above the plane, is
     simulated for ``duration`` [s] (the NCP at the velocity level, §5.5.1); from the step it touched, its
     displacement d and the least-squares slope a of its speed down the slope are measured and compared with
-    Coulomb's a* (:func:`coulomb_acceleration`) and d* = ½ a* t² over the same time t.
+    Coulomb's a* (:func:`coulomb_acceleration`) and d* = v₀ t + ½ a* t² over the same time t, v₀ being its speed
+    down the slope when it touched (gained in the 0.1 mm fall). Semi-implicit Euler moves the box by
+    v₀ t + ½ a (t² + t Δt): |d − d*| ≈ ½ a* t Δt, first order in Δt.
 
     Record: ``a``, ``a_coulomb`` [m/s²], ``d``, ``d_coulomb`` [m], ``a_error`` = |a − a*|, ``d_error`` = |d − d*|,
     ``sticks`` (Coulomb: tan θ ≤ μ), ``slid`` (simulated: d > 1 mm), ``success`` (the run finished), ``steps``.
@@ -784,7 +789,7 @@ def incline_cell(
     )
     a_star = coulomb_acceleration(theta, mu)
     if touched is None or len(result.q) - touched < 3:
-        a = d = t = math.nan
+        a = d = t = v_touch = math.nan
     else:
         speeds = []
         for q, v in zip(result.q[touched:], result.v[touched:], strict=True):
@@ -793,7 +798,8 @@ def incline_cell(
         d = float(down @ (result.q[-1, :3] - result.q[touched, :3]))
         a = float(np.polyfit(result.t[touched:], speeds, 1)[0])
         t = float(result.t[-1] - result.t[touched])
-    d_star = 0.5 * a_star * t * t
+        v_touch = speeds[0]
+    d_star = v_touch * t + 0.5 * a_star * t * t
     return {
         "a": a,
         "a_coulomb": a_star,
@@ -868,6 +874,7 @@ def simulation_grid(
     rng: int = 0,
     out: str | os.PathLike[str] | None = None,
     progress: bool | None = None,
+    resume: bool = True,
     chunk_size: int | None = None,
 ) -> SimulationGrid:
     """The box on an incline over ``angles`` × ``mus`` × ``dts``, each cell simulated for ``duration`` and
@@ -880,7 +887,7 @@ def simulation_grid(
     Args:
         angles: θ [rad], each in [0, π/2). mus: μ ≥ 0. dts: time steps Δt > 0 [s]. duration: [s] (> 0).
         size [m], mass [kg]: the box's.
-        engine, workers, client, chunk_size, progress, rng, out: as :func:`reachability` (files: ``cells/``,
+        engine, workers, client, chunk_size, progress, resume, rng, out: as :func:`reachability` (files: ``cells/``,
             ``simulation.npz``, ``summary.md`` / ``summary.json``).
 
     Raises:
@@ -909,6 +916,7 @@ def simulation_grid(
         chunk_size=chunk_size,
         store=None if folder is None else folder / "cells",
         progress=progress,
+        resume=resume,
         duration=span,
         size=a_size,
         mass=a_mass,

@@ -233,3 +233,15 @@ def test_resume_with_the_same_rng_object(tmp_path: Path, log: str, kind: str) ->
     again = batch.map(_tasks.counted, items, robot="planar_2r", rng=rng, chunk_size=2, store=store, log=log)
     assert len(called(log)) - before == 2
     assert same(again, first)
+
+
+def test_resume_false_starts_again(tmp_path: Path, log: str) -> None:
+    """resume=False deletes what the store holds (another sweep's chunks too) and computes every item."""
+    store = tmp_path / "store"
+    batch.map(_tasks.counted, [0, 1, 2], robot="planar_2r", store=str(store), log=log)
+    with pytest.raises(batch.StoreMismatch):
+        batch.map(_tasks.counted, [5, 6], robot="planar_2r", store=str(store), log=log)
+    again = batch.map(_tasks.counted, [5, 6], robot="planar_2r", store=str(store), log=log, resume=False)
+    assert again == batch.read(store) and len(_tasks.calls(log)) == 5
+    assert batch.map(_tasks.counted, [5, 6], robot="planar_2r", store=str(store), log=log) == again
+    assert len(_tasks.calls(log)) == 5  # the new store resumes: nothing computed again

@@ -109,6 +109,17 @@ def test_the_incline_cell_against_coulomb() -> None:
     assert slides["d_error"] < 0.1 * slides["d_coulomb"]
 
 
+def test_the_incline_displacement_error_is_first_order_in_dt() -> None:
+    """Semi-implicit Euler slides the box by v₀t + ½a(t² + tΔt): |d − d*| = ½ a* t Δt, halved with Δt."""
+    robot = sweeps.incline_robot()
+    errors = []
+    for dt in (4e-3, 2e-3):
+        cell = sweeps.incline_cell(robot, {"angle": math.radians(40.0), "mu": 0.3, "dt": dt}, duration=0.3)
+        assert cell["d_error"] == pytest.approx(0.5 * cell["a_coulomb"] * 0.3 * dt, rel=0.1)
+        errors.append(cell["d_error"])
+    assert errors[1] == pytest.approx(errors[0] / 2, rel=0.1)
+
+
 # -- the sweeps ---------------------------------------------------------------------------------------------
 
 
