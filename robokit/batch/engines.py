@@ -10,16 +10,18 @@ or the number of workers.
 - ``"serial"``: a loop here (on the Robot given, if one is given).
 - ``"processes"``: :class:`concurrent.futures.ProcessPoolExecutor` on this machine (``spawn`` processes: the same
   on Linux, macOS and Windows, and safe beside threads). The function, robot description and arguments go to
-  each process once, by cloudpickle, so a function defined in a script or a notebook works. A process that dies
-  breaks the pool: the chunks it had not returned are computed again on a new pool (up to
-  :data:`POOL_RESTARTS` times).
+  each process once; items and results travel by cloudpickle, so a function or a result type defined in a script
+  or a notebook works. A process that dies breaks the pool: the chunks it had not returned are computed again on
+  a new pool, up to :data:`POOL_RESTARTS` times; then what is left runs one item at a time, and an item during
+  which the process dies gives a ``Failed`` entry of type ``WorkerDied``.
 - ``"dask"``: a ``distributed.Client`` — a running scheduler (``client="tcp://host:8786"`` or a Client), or a
   :func:`local_cluster` started for the call and closed after it. The function, description and arguments are
   one task whose result each worker keeps; each chunk is a task that depends on it. When a worker dies, the
   scheduler computes its tasks again on the others; a chunk that kills workers repeatedly (Dask's
   ``allowed-failures``, 3 by default) gives ``Failed`` entries of type ``KilledWorker``.
 
-Each worker runs its BLAS on one thread (processes × threads would oversubscribe the cores).
+A result that does not pickle cannot leave its worker: it gives a ``Failed`` entry too. Each worker runs its BLAS
+on one thread (processes × threads would oversubscribe the cores).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import importlib.util
 import inspect
@@ -38,6 +41,7 @@ import pickle
 import signal
 import sys
 import traceback
+import types
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -108,14 +112,33 @@ def _call_chunk(
 _ONE_THREAD: list[Any] = []
 
 
-def _run_chunk(job: _Job, indices: Sequence[int], items: Sequence[Any]) -> list[tuple[int, Any]]:
-    """A chunk on a worker: its robot from the description (built once), BLAS on one thread."""
+def _pack(outcome: list[tuple[int, Any]]) -> bytes:
+    """A chunk's outcome as bytes to leave the worker; a result that does not pickle becomes a Failed entry."""
+    try:
+        return cloudpickle.dumps(outcome)
+    except Exception:
+        packable = []
+        for i, value in outcome:
+            try:
+                cloudpickle.dumps(value)
+            except Exception as exc:
+                value = Failed(
+                    i, type(exc).__name__, f"the result does not pickle, so it cannot leave the worker: {exc}"
+                )
+            packable.append((i, value))
+        return cloudpickle.dumps(packable)
+
+
+def _run_chunk(job: _Job, chunk: bytes) -> bytes:
+    """A chunk on a worker: its robot from the description (built once), BLAS on one thread. Items and results
+    travel by cloudpickle, so that the caller's own types (a script's, a notebook's) go both ways."""
     if not _ONE_THREAD:
         from threadpoolctl import threadpool_limits
 
         _ONE_THREAD.append(threadpool_limits(1))
     assert job.robot is not None
-    return _call_chunk(job, instance(job.robot), indices, items)
+    indices, items = pickle.loads(chunk)
+    return _pack(_call_chunk(job, instance(job.robot), indices, items))
 
 
 # -- the processes engine ---------------------------------------------------------------------------------------
@@ -128,45 +151,76 @@ def _init_process(job: bytes) -> None:
     _PROCESS_JOB[:] = [pickle.loads(job)]
 
 
-def _process_chunk(indices: Sequence[int], items: Sequence[Any]) -> list[tuple[int, Any]]:
-    return _run_chunk(_PROCESS_JOB[0], indices, items)
+def _process_chunk(chunk: bytes) -> bytes:
+    return _run_chunk(_PROCESS_JOB[0], chunk)
 
 
-def _processes(
-    job: bytes, chunks: list[tuple[list[int], list[Any]]], workers: int
-) -> Iterator[list[tuple[int, Any]]]:
-    pending = dict(enumerate(chunks))
+Chunk = tuple[list[int], bytes]  #: (indices, the pickled (indices, items))
+
+
+@contextlib.contextmanager
+def _pool(job: bytes, workers: int) -> Iterator[concurrent.futures.ProcessPoolExecutor]:
+    """A pool of ``workers`` spawned processes holding ``job``; on Ctrl-C, or when the caller stops reading, its
+    processes (started here) are ended at once rather than left to finish their chunks."""
     context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=_init_process, initargs=(job,)
+    ) as pool:
+        try:
+            yield pool
+        except BaseException:
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
+def _died(i: int) -> Failed:
+    return Failed(
+        i,
+        "WorkerDied",
+        "the worker process died while computing this item (the interpreter crashed or was killed: run the item "
+        "with engine='serial' to see how)",
+    )
+
+
+def _processes(job: bytes, chunks: list[Chunk], workers: int) -> Iterator[list[tuple[int, Any]]]:
+    pending = dict(enumerate(chunks))
     for _ in range(POOL_RESTARTS + 1):
-        with concurrent.futures.ProcessPoolExecutor(
-            max_workers=min(workers, len(pending)),
-            mp_context=context,
-            initializer=_init_process,
-            initargs=(job,),
-        ) as pool:
-            futures = {pool.submit(_process_chunk, *chunk): k for k, chunk in pending.items()}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    k = futures[future]
-                    try:
-                        outcome = future.result()
-                    except concurrent.futures.process.BrokenProcessPool:
-                        break  # a worker died: a new pool computes what is left
-                    except Exception as exc:
-                        raise _chunk_error("processes", pending[k][0], exc) from exc
-                    del pending[k]
-                    yield outcome
-            except BaseException:  # Ctrl-C, or the caller stopped reading: end the running chunks now
-                for process in list(getattr(pool, "_processes", {}).values()):  # the pool's, started here
-                    process.terminate()
-                pool.shutdown(wait=True, cancel_futures=True)
-                raise
+        with _pool(job, min(workers, len(pending))) as pool:
+            futures = {pool.submit(_process_chunk, chunk): k for k, (_, chunk) in pending.items()}
+            for future in concurrent.futures.as_completed(futures):
+                k = futures[future]
+                try:
+                    outcome = pickle.loads(future.result())
+                except concurrent.futures.process.BrokenProcessPool:
+                    break  # a worker died: a new pool computes what is left
+                except Exception as exc:
+                    raise _chunk_error("processes", pending[k][0], exc) from exc
+                del pending[k]
+                yield outcome
         if not pending:
             return
-    raise BatchError(
-        f"the processes engine lost a worker process {POOL_RESTARTS + 1} times; {len(pending)} chunks are not "
-        "computed (an item may crash the interpreter: run them with engine='serial' to see which)"
-    )
+    # The pool broke every time: what is left runs one item at a time, in order, on one process, so that an item
+    # during which the process dies is known, and becomes a Failed entry.
+    queue = [(i, item) for k in sorted(pending) for i, item in zip(*pickle.loads(pending[k][1]), strict=True)]
+    while queue:
+        with _pool(job, 1) as pool:
+            futures_in_order = [
+                pool.submit(_process_chunk, cloudpickle.dumps(([i], [item]))) for i, item in queue
+            ]
+            for n, future in enumerate(futures_in_order):
+                try:
+                    outcome = pickle.loads(future.result())
+                except concurrent.futures.process.BrokenProcessPool:
+                    yield [(queue[n][0], _died(queue[n][0]))]
+                    queue = queue[n + 1 :]
+                    break
+                except Exception as exc:
+                    raise _chunk_error("processes", [queue[n][0]], exc) from exc
+                yield outcome
+            else:
+                queue = []
 
 
 def _chunk_error(engine: str, indices: Sequence[int], exc: BaseException) -> BaseException:
@@ -219,8 +273,9 @@ def _end(pids: Iterable[int], timeout: float = 10.0) -> None:
 
 @contextlib.contextmanager
 def local_cluster(workers: int = 2, *, threads: int = 1) -> Iterator[Any]:
-    """A Dask ``LocalCluster`` of ``workers`` worker processes (``threads`` threads each) on 127.0.0.1, no
-    dashboard (its HTTP server on a free loopback port), and a ``distributed.Client`` connected to it, which the block gets. At the end the client and the
+    """A Dask ``LocalCluster`` of ``workers`` worker processes (``threads`` threads each) on 127.0.0.1 (its
+    HTTP server, the dashboard's, on a free loopback port), and a ``distributed.Client`` connected to it, which the
+    block gets. At the end the client and the
     cluster are closed, and any worker process still running is ended by its id.
 
     Raises:
@@ -257,12 +312,10 @@ def _load_job(job: bytes) -> _Job:
     return loaded
 
 
-def _dask(
-    job: bytes, chunks: list[tuple[list[int], list[Any]]], client: Any
-) -> Iterator[list[tuple[int, Any]]]:
+def _dask(job: bytes, chunks: list[Chunk], client: Any) -> Iterator[list[tuple[int, Any]]]:
     distributed = _distributed()
     shared = client.submit(_load_job, job, pure=False)  # a task, not scattered data: recomputed if lost
-    futures = {client.submit(_run_chunk, shared, *chunk, pure=False): k for k, chunk in enumerate(chunks)}
+    futures = {client.submit(_run_chunk, shared, chunk, pure=False): k for k, (_, chunk) in enumerate(chunks)}
     try:
         for future in distributed.as_completed(futures):
             indices = chunks[futures[future]][0]
@@ -275,7 +328,7 @@ def _dask(
                     yield [(i, Failed(i, "KilledWorker", message)) for i in indices]
                     continue
                 raise _chunk_error("dask", indices, exc) from exc
-            yield future.result()
+            yield pickle.loads(future.result())
             future.release()
     finally:
         client.cancel([*futures, shared])
@@ -292,6 +345,10 @@ def _client(client: Any, workers: int | None) -> Iterator[Any]:
     if isinstance(client, str):
         try:
             connected = distributed.Client(client, timeout="10s")
+        except ValueError as exc:  # not an address ('nonsense', a missing port)
+            raise InvalidArgument(
+                f"client: {client!r} is not a scheduler address (tcp://HOST:PORT): {exc}"
+            ) from exc
         except (OSError, TimeoutError) as exc:
             raise BatchError(f"cannot reach the Dask scheduler at {client}: {exc}") from exc
         try:
@@ -349,6 +406,23 @@ def _canonical(obj: Any) -> Any:
     return obj
 
 
+def _function(fn: Any) -> Any:
+    """What identifies ``fn`` for a store beyond its name: its code and constants, defaults, a partial's
+    arguments, a callable object's fields (editing a function's body, or another lambda, is another sweep)."""
+
+    def code(c: types.CodeType) -> Any:
+        consts = tuple(code(k) if isinstance(k, types.CodeType) else repr(k) for k in c.co_consts)
+        return (c.co_code, consts, c.co_names)
+
+    if isinstance(fn, functools.partial):
+        return ("partial", _function(fn.func), _canonical(fn.args), _canonical(fn.keywords))
+    if isinstance(fn, types.MethodType):
+        return ("method", _function(fn.__func__), _canonical(fn.__self__))
+    if hasattr(fn, "__code__"):
+        return (code(fn.__code__), _canonical(fn.__defaults__), _canonical(fn.__kwdefaults__))
+    return (type(fn).__module__, type(fn).__qualname__, _canonical(fn))
+
+
 def _identity(fn: Callable[..., Any], items: list[Any], job: _Job, robot_key: str) -> dict[str, Any]:
     """What the manifest of a store records of a sweep, by part (a mismatch names the parts that differ)."""
 
@@ -366,6 +440,7 @@ def _identity(fn: Callable[..., Any], items: list[Any], job: _Job, robot_key: st
     name = getattr(fn, "__qualname__", type(fn).__name__)
     return {
         "function": f"{getattr(fn, '__module__', '?')}.{name}",
+        "function digest": digest(_function(fn), "function"),
         "items digest": digest(items, "items"),
         "arguments digest": digest(dict(job.kwargs), "arguments"),
         "robot": robot_key,
@@ -407,7 +482,9 @@ def map(
         client: the ``dask`` engine's ``distributed.Client``, or a scheduler address (``"tcp://127.0.0.1:8786"``);
             None starts a local cluster for this call.
         rng: the root of the items' streams: a seed (int ≥ 0), a ``np.random.SeedSequence``, a Generator or None
-            (fresh entropy); item i gets ``default_rng(SeedSequence(rng).spawn(len(items))[i])``.
+            (fresh entropy); item i gets ``default_rng(SeedSequence(rng).spawn(len(items))[i])``. A SeedSequence
+            or a Generator (its bit generator's SeedSequence: ``default_rng(5)`` gives the streams of ``5``) is
+            not advanced: given again, it gives the same streams, as a resume needs; give two sweeps two seeds.
         chunk_size: items per task (default: about 4 chunks per worker, at most :data:`MAX_CHUNK`); the results
             do not depend on it.
         store: a folder to write each finished chunk to (:mod:`robokit.batch.store`); given again with the same
@@ -448,6 +525,15 @@ def map(
     description = None if own is not None else describe(robot)
     job = _Job(fn, description, seeds, _takes_rng(fn), dict(kwargs))
 
+    payload = b""
+    if engine != "serial":
+        try:
+            payload = cloudpickle.dumps(job)
+        except Exception as exc:
+            raise InvalidArgument(
+                f"fn, robot and kwargs must pickle for the {engine} engine: {type(exc).__name__}: {exc}"
+            ) from exc
+
     results: list[Any] = [None] * n
     writer = None
     if store is not None:
@@ -459,20 +545,22 @@ def map(
     if not pending:
         return results
 
-    payload = b""
-    if engine != "serial":
-        try:
-            payload = cloudpickle.dumps(job)
-        except Exception as exc:
-            raise InvalidArgument(
-                f"fn, robot and kwargs must pickle for the {engine} engine: {type(exc).__name__}: {exc}"
-            ) from exc
-
     def chunks(size: int) -> list[tuple[list[int], list[Any]]]:
         return [
             (pending[k : k + size], [work[i] for i in pending[k : k + size]])
             for k in range(0, len(pending), size)
         ]
+
+    def packed(size: int) -> list[Chunk]:
+        out = []
+        for indices, its in chunks(size):
+            try:
+                out.append((indices, cloudpickle.dumps((indices, its))))
+            except Exception as exc:
+                raise InvalidArgument(
+                    f"items: item {indices[0]}…{indices[-1]} does not pickle for the {engine} engine: {exc}"
+                ) from exc
+        return out
 
     bar = tqdm(
         total=n,
@@ -492,13 +580,13 @@ def map(
             elif engine == "processes":
                 count = workers or os.cpu_count() or 1
                 outcomes = _processes(
-                    payload, chunks(chunk_size or _default_chunk(len(pending), count)), count
+                    payload, packed(chunk_size or _default_chunk(len(pending), count)), count
                 )
             else:
                 dask_client = stack.enter_context(_client(client, workers))
                 count = sum(dask_client.nthreads().values()) or 1
                 outcomes = _dask(
-                    payload, chunks(chunk_size or _default_chunk(len(pending), count)), dask_client
+                    payload, packed(chunk_size or _default_chunk(len(pending), count)), dask_client
                 )
             for outcome in outcomes:
                 for i, value in outcome:

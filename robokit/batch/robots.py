@@ -22,8 +22,8 @@ What a description carries, by kind:
   called once per worker.
 
 :func:`describe` checks its own work: it rebuilds a ``"load"`` description once in the calling process and
-compares the :func:`fingerprint` (joints, frames, limits, inertias, gravity, geometries and their placements,
-collision pairs, obstacles, friction) with the robot's; if they differ it describes the robot by its models
+compares the :func:`fingerprint` (hashes of the pickled model and collision model, ``q0``, the obstacles and
+the friction coefficients) with the robot's; if they differ it describes the robot by its models
 instead. A worker compares the robot it built with the same fingerprint and raises :class:`RobotMismatch` when
 another machine's files give another robot. Other per-robot state of a chapter (a viewer, a cache) is not sent:
 it is rebuilt on demand, as in any fresh process.
@@ -40,11 +40,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import cloudpickle
 import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit.errors import InvalidArgument, RobokitError, RobotMismatch
+from robokit.errors import InvalidArgument, RobotMismatch
 from robokit.robot import Robot, available_models, load
 
 __all__ = ["KINDS", "RobotDescription", "build", "describe", "fingerprint", "instance"]
@@ -115,64 +116,33 @@ class RobotDescription:
 
 
 def _dumps(obj: Any) -> bytes:
-    try:
-        import cloudpickle
-
-        return cloudpickle.dumps(obj)
-    except ImportError:  # pragma: no cover - cloudpickle is a dependency
-        return pickle.dumps(obj)
+    return cloudpickle.dumps(obj)
 
 
 # -- the fingerprint --------------------------------------------------------------------------------------------
 
 
-def _digest(*arrays: Any) -> str:
-    h = hashlib.sha256()
-    for a in arrays:
-        if isinstance(a, str):
-            h.update(a.encode())
-        else:
-            h.update(np.ascontiguousarray(np.asarray(a, dtype=float)).tobytes())
-        h.update(b"|")
-    return h.hexdigest()[:12]
+def _hash(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:16]
 
 
 def fingerprint(robot: Robot) -> dict[str, str]:
-    """Short hashes of what makes two robots the same for robokit's algorithms, by part: ``joints`` (names,
-    types, placements), ``frames``, ``limits`` (position, velocity, effort), ``inertias``, ``gravity``, ``q0``,
-    ``geometries`` (of the collision model: names, parents, shape types, placements), ``pairs``, ``obstacles``,
-    ``friction``. The visual model is left out: workers do not draw. Two processes that load the same files get
-    the same fingerprint."""
+    """Hashes of what makes two robots the same for robokit's algorithms, by part: ``model`` (the pickled
+    ``pin.Model``: joints, frames, inertias, limits, armature, damping, friction, gravity, reference postures),
+    ``collision model`` (the pickled ``pin.GeometryModel``: every geometry with its shape, size and placement,
+    and the collision pairs in their order), ``q0``, ``obstacles`` and ``friction`` (the registries of
+    :func:`robokit.collision.add_obstacle` and :func:`robokit.contact.set_friction`). The visual model is left
+    out: workers do not draw. Two processes that load the same files get the same fingerprint."""
     from robokit.collision.obstacles import obstacle_names
-    from robokit.contact.friction import _entry
 
-    model, cmodel = robot.model, robot.collision_model
-    joints = "\n".join(f"{n} {j.shortname()}" for n, j in zip(model.names, model.joints, strict=True))
-    frames = "\n".join(f"{f.name} {f.parentJoint} {f.type}" for f in model.frames)
-
-    def geometries(gm: pin.GeometryModel) -> str:
-        return _digest(
-            "\n".join(
-                f"{g.name} {g.parentJoint} {g.parentFrame} {type(g.geometry).__name__}"
-                for g in gm.geometryObjects
-            ),
-            *[g.placement.homogeneous for g in gm.geometryObjects],
-        )
-
-    entry = _entry(robot)
     return {
-        "joints": _digest(joints, *[M.homogeneous for M in model.jointPlacements]),
-        "frames": _digest(frames, *[f.placement.homogeneous for f in model.frames]),
-        "limits": _digest(
-            model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit, model.effortLimit
+        "model": _hash(pickle.dumps(robot.model)),
+        "collision model": _hash(pickle.dumps(robot.collision_model)),
+        "q0": _hash(np.ascontiguousarray(robot.q0, dtype=float).tobytes()),
+        "obstacles": _hash(
+            repr((obstacle_names(robot), obstacle_names(robot, with_obstacles=True))).encode()
         ),
-        "inertias": _digest(*[np.r_[i.mass, i.lever, i.inertia.ravel()] for i in model.inertias]),
-        "gravity": _digest(model.gravity.vector),
-        "q0": _digest(robot.q0),
-        "geometries": geometries(cmodel),
-        "pairs": _digest(str([(p.first, p.second) for p in cmodel.collisionPairs])),
-        "obstacles": _digest(str(obstacle_names(robot)), str(obstacle_names(robot, with_obstacles=True))),
-        "friction": _digest(str(entry.default), str(sorted((sorted(k), v) for k, v in entry.pairs.items()))),
+        "friction": _hash(repr(_friction(robot)).encode()),
     }
 
 
@@ -315,7 +285,9 @@ def _described_by_recipe(robot: Robot, found: dict[str, str]) -> RobotDescriptio
     description = _recipe(robot, found)
     try:
         rebuilt = _build(description)
-    except RobokitError:  # the recipe no longer builds (a file moved): send the models
+    except (
+        Exception
+    ):  # the recipe does not build this robot (a file moved, geometry added by hand): send the models
         return None
     if fingerprint(rebuilt) != found:
         return None

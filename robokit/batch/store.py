@@ -46,6 +46,8 @@ _SCALARS = (bool, int, float, str)
 
 def _kind(value: Any) -> str | None:
     """How a record field is written: ``py-<type>`` (a Python scalar), ``np`` (a numpy scalar), ``array``."""
+    if isinstance(value, str) and value.endswith("\x00"):  # numpy's strings drop trailing NULs: not a column
+        return None
     for t in _SCALARS:
         if type(value) is t:
             return f"py-{t.__name__}"
@@ -117,7 +119,10 @@ def _decode(path: pathlib.Path) -> list[tuple[int, Any]]:
                 record = {}
                 for k, kind in kinds.items():
                     cell = cols[k][row]
-                    record[k] = cell.item() if kind.startswith("py-") else cell.copy()
+                    if kind.startswith("py-"):
+                        record[k] = cell.item()
+                    else:  # a numpy scalar as it was, an array (0-d included) as a new array
+                        record[k] = np.array(cell) if kind == "array" else cell
                 values.append(record)
         failed = [
             Failed(int(i), str(t), str(m), str(tb))
