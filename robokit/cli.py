@@ -132,9 +132,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             **common,
         )
     else:
+        degrees = _numbers(args.angles, "--angles")
+        bad = ", ".join(f"{a:g}" for a in degrees if not 0.0 <= a < 90.0)  # in degrees, as the user gave them
+        if bad:
+            raise InvalidArgument(f"--angles: expected incline angles in [0, 90) degrees, received {bad}")
         out = args.out or "sweeps/sim-incline"
         result = sweeps.simulation_grid(
-            angles=tuple(math.radians(a) for a in _numbers(args.angles, "--angles")),
+            angles=tuple(math.radians(a) for a in degrees),
             mus=_numbers(args.mu, "--mu"),
             dts=_numbers(args.dt, "--dt"),
             duration=args.duration,

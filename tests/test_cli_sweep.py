@@ -123,7 +123,11 @@ def test_sweep_plan_and_sim(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
         (["sweep", "plan", "plannar"], "scene"),
         (["sweep", "plan", "planar", "--planners", "rrt_conect"], "planner"),
         (["sweep", "sim", "--angles", "ten"], "--angles"),
-        (["sweep", "sim", "--angles", "95"], "angle"),
+        (
+            ["sweep", "sim", "--angles", "95"],
+            "--angles: expected incline angles in [0, 90) degrees, received 95",
+        ),
+        (["sweep", "sim", "--angles", "10,90,-5"], "in [0, 90) degrees, received 90, -5"),
         (
             ["sweep", "ik", "panda", "panda_hand", "--scheduler", "tcp://127.0.0.1:1", "--engine", "serial"],
             "--scheduler needs the dask engine",

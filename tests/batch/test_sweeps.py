@@ -5,6 +5,7 @@ write (a valid PNG), and a task that raises counted, not crashing the sweep."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import struct
@@ -186,6 +187,26 @@ def test_bad_arguments_are_refused_before_anything_runs(panda: Any) -> None:
         sweeps.simulation_grid(angles=(2.0,))
     with pytest.raises(InvalidArgument):
         sweeps.simulation_grid(dts=())
+
+
+def test_a_free_flying_robot_is_refused_before_anything_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Its base moves, so every target would be reached (a 100 % map): the message says how to fix the base."""
+    solo = robokit.load("solo12")
+    assert solo.model.joints[1].shortname() == "JointModelFreeFlyer"
+
+    def nothing_runs(*args: Any, **kwargs: Any) -> Any:
+        raise AssertionError("the sweep ran")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(
+            importlib.import_module("robokit.batch.sweeps.reachability"), "workspace_bounds", nothing_runs
+        )
+        patch.setattr(batch, "map", nothing_runs)
+        with pytest.raises(InvalidArgument, match=r"free-flyer.*robokit\.load\('solo12', free_flyer=False\)"):
+            sweeps.reachability(solo, "FL_FOOT", targets=10, progress=False)
+    fixed = robokit.load("solo12", free_flyer=False)  # as the message says: the leg's own reach
+    m = sweeps.reachability(fixed, "FL_FOOT", targets=27, progress=False)
+    assert m.failed == 0 and 0.0 < m.fraction < 1.0
 
 
 def _plans(result: sweeps.PlanningBenchmark) -> list[dict[str, Any]]:
