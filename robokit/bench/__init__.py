@@ -60,7 +60,7 @@ class Case:
 
 
 def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]]:
-    from robokit.bench import collision, contact, control, dynamics, ik, kinematics, planning, spatial
+    from robokit.bench import batch, collision, contact, control, dynamics, ik, kinematics, planning, spatial
 
     return {
         "spatial": spatial.cases,
@@ -71,6 +71,7 @@ def _topics() -> dict[str, Callable[[bool, np.random.Generator], Iterator[Case]]
         "contact": contact.cases,
         "planning": planning.cases,
         "control": control.cases,
+        "batch": batch.cases,
     }
 
 
@@ -80,7 +81,7 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
     topic's table ("" for none). ``json_path``: the run's JSON file, beside which plots go."""
     from functools import partial
 
-    from robokit.bench import collision, contact, control, dynamics, ik, planning
+    from robokit.bench import batch, collision, contact, control, dynamics, ik, planning
 
     return {
         "collision": collision.summary,
@@ -89,6 +90,7 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
         "contact": partial(contact.summary, json_path=json_path),
         "planning": planning.summary,
         "control": control.summary,
+        "batch": batch.summary,
     }
 
 
