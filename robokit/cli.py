@@ -115,7 +115,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.sweep == "ik":
         import robokit
 
-        robot = robokit.load(args.robot)
+        robot = robokit.load(args.robot, free_flyer=False)  # a reachability map is of a fixed base
         robot.frame_id(args.frame)  # an unknown frame fails before any worker starts
         out = args.out or f"sweeps/ik-{robot.name}"
         result: object = sweeps.reachability(robot, args.frame, targets=args.targets, out=out, **common)
@@ -203,7 +203,11 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
         help="a reachability map: position-only IK on a workspace grid, success and manipulability per cell, "
         "a PNG slice",
     )
-    q.add_argument("robot", metavar="ROBOT", help="a model name (robokit models) or a URDF path")
+    q.add_argument(
+        "robot",
+        metavar="ROBOT",
+        help="a model name (robokit models) or a URDF path, loaded with a fixed base",
+    )
     q.add_argument("frame", metavar="FRAME", help="the frame placed on each cell's centre (panda_hand)")
     q.add_argument("--targets", type=int, default=2000, metavar="N", help="about N grid cells (default 2000)")
     common(q, "sweeps/ik-ROBOT")

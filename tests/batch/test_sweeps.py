@@ -199,7 +199,7 @@ def test_a_free_flying_robot_is_refused_before_anything_runs(monkeypatch: pytest
 
     with monkeypatch.context() as patch:
         patch.setattr(
-            importlib.import_module("robokit.batch.sweeps.reachability"), "workspace_bounds", nothing_runs
+            importlib.import_module("robokit.batch.sweeps.reachability_map"), "workspace_bounds", nothing_runs
         )
         patch.setattr(batch, "map", nothing_runs)
         with pytest.raises(InvalidArgument, match=r"free-flyer.*robokit\.load\('solo12', free_flyer=False\)"):
@@ -242,7 +242,7 @@ def test_a_plan_that_raises_is_counted_not_fatal(monkeypatch: pytest.MonkeyPatch
             raise RuntimeError("boom")
         return real(robot, item, rng=rng, **kwargs)
 
-    monkeypatch.setattr(sweeps, "plan_cell", flaky)
+    monkeypatch.setattr(sweeps.planning, "plan_cell", flaky)
     r = sweeps.planning_benchmark("planar", planners=("rrt_connect",), problems=2, seeds=1, progress=False)
     assert r.per_planner["rrt_connect"]["failed"] == 1
     assert r.per_planner["rrt_connect"]["success_rate"] == 0.5

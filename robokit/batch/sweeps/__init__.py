@@ -26,7 +26,7 @@ runs without a time budget), no state carried from one item to the next on the w
 """
 
 from robokit.batch.sweeps.planning import PLANNING_PLANNERS, PlanningBenchmark, plan_cell, planning_benchmark
-from robokit.batch.sweeps.reachability import (
+from robokit.batch.sweeps.reachability_map import (
     REACHABILITY_OPTIONS,
     WORKSPACE_PADDING,
     WORKSPACE_SAMPLES,

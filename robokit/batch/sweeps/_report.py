@@ -57,15 +57,10 @@ class Run:
         store: str,
         **kwargs: Any,
     ) -> list[Any]:
-        """``batch.map(task, items, …)`` with this run's engine, its store ``folder/store``; stops the clock.
-
-        The task called is the package's binding of it (``robokit.batch.sweeps.<name>``): replacing a task there
-        (a test makes a plan raise) reaches the sweep, as when the sweeps were one module."""
-        from robokit.batch import sweeps
-
+        """``batch.map(task, items, …)`` with this run's engine, its store ``folder/store``; stops the clock."""
         self.store = store
         records = batch.map(
-            getattr(sweeps, task.__name__, task),
+            task,
             items,
             robot=robot,
             engine=self.engine,
