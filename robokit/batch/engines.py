@@ -10,7 +10,8 @@ or the number of workers.
 - ``"serial"``: a loop here (on the Robot given, if one is given).
 - ``"processes"``: :class:`concurrent.futures.ProcessPoolExecutor` on this machine (``spawn`` processes: the same
   on Linux, macOS and Windows, and safe beside threads). The function, robot description and arguments go to
-  each process once; items and results travel by cloudpickle, so a function or a result type defined in a script
+  each process once (the robot as its pickled models: the same machine and Pinocchio, and ~0.1 s to build
+  where parsing the Panda's URDF and meshes again takes 0.7 s); items and results travel by cloudpickle, so a function or a result type defined in a script
   or a notebook works. A process that dies breaks the pool: the chunks it had not returned are computed again on
   a new pool, up to :data:`POOL_RESTARTS` times; then what is left runs one item at a time, and an item during
   which the process dies gives a ``Failed`` entry of type ``WorkerDied``.
@@ -522,7 +523,9 @@ def map(
     if engine == "dask":
         _distributed()  # DaskUnavailable now, before anything is built
     own = robot if engine == "serial" and isinstance(robot, Robot) else None
-    description = None if own is not None else describe(robot)
+    # the processes engine runs on this machine, with this Pinocchio: the pickled models build in ~0.1 s where
+    # the recipe parses the URDF and its meshes again (0.7 s for the Panda); Dask's workers may be elsewhere
+    description = None if own is not None else describe(robot, models=engine == "processes")
     job = _Job(fn, description, seeds, _takes_rng(fn), dict(kwargs))
 
     payload = b""
@@ -537,7 +540,9 @@ def map(
     results: list[Any] = [None] * n
     writer = None
     if store is not None:
-        key = description.key if description is not None else describe(own).key
+        described = description if description is not None else describe(own)
+        # the robot's fingerprint, the same whichever way it is sent (a store resumes on any engine)
+        key = repr(described.expected) if described.expected else described.key
         writer = Store(store, n, _identity(fn, work, job, key), fresh=not _validate.flag(resume, "resume"))
         for i, value in writer.done.items():
             results[i] = value

@@ -208,9 +208,9 @@ def _load_recipe(robot: Robot) -> tuple[str, tuple[tuple[str, Any], ...]] | None
     return source, tuple(sorted(options.items()))
 
 
-#: Robot → (its fingerprint, its description) from the last :func:`describe`: describing the same unchanged
-#: robot again costs a fingerprint, not a rebuild.
-_DESCRIBED: weakref.WeakKeyDictionary[Robot, tuple[dict[str, str], RobotDescription]] = (
+#: Robot → {models: (its fingerprint, its description)} from the last :func:`describe`: describing the same
+#: unchanged robot again costs a fingerprint, not a rebuild.
+_DESCRIBED: weakref.WeakKeyDictionary[Robot, dict[bool, tuple[dict[str, str], RobotDescription]]] = (
     weakref.WeakKeyDictionary()
 )
 #: (name or path, models) → description, for robots given by name.
@@ -246,13 +246,13 @@ def describe(robot: Any, *, models: bool = False) -> RobotDescription:
         return description
     if isinstance(robot, Robot):
         found = fingerprint(robot)
-        cached = _DESCRIBED.get(robot)
-        if cached is not None and cached[0] == found and (cached[1].kind == "models") >= models:
+        cached = _DESCRIBED.setdefault(robot, {}).get(models)
+        if cached is not None and cached[0] == found:
             return cached[1]
         description = None if models else _described_by_recipe(robot, found)
         if description is None:
             description = _described_by_models(robot, found)
-        _DESCRIBED[robot] = (found, description)
+        _DESCRIBED[robot][models] = (found, description)
         return description
     if callable(robot):
         return RobotDescription("factory", getattr(robot, "__name__", type(robot).__name__), factory=robot)
