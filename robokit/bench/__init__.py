@@ -94,7 +94,7 @@ def _summaries(json_path: str | None = None) -> dict[str, Callable[[list[dict[st
     }
 
 
-TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik", "contact", "planning", "control")
+TOPICS = ("spatial", "kinematics", "dynamics", "collision", "ik", "contact", "planning", "control", "batch")
 
 
 def run(
