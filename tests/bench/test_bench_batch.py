@@ -27,7 +27,7 @@ PARALLEL = ("processes/1", "processes/2", "dask/1", "dask/2")
 
 
 def test_the_topic_is_registered() -> None:
-    assert "batch" in bench._topics() and "batch" in bench._summaries()
+    assert "batch" in bench.TOPICS and "batch" in bench._topics() and "batch" in bench._summaries()
 
 
 @pytest.fixture(scope="module")
@@ -197,9 +197,3 @@ def test_failed_entries_compare_by_type_and_message() -> None:
     assert bb.same_result(failed(0, "ValueError", "x"), failed(0, "ValueError", "x"))
     assert not bb.same_result(failed(0, "ValueError", "x"), failed(0, "ValueError", "y"))
     assert not bb.same_result(failed(0, "ValueError", "x"), True)
-
-
-def test_the_topic_is_registered() -> None:
-    from robokit import bench
-
-    assert "batch" in bench.TOPICS and "batch" in bench._topics() and "batch" in bench._summaries()
