@@ -46,6 +46,13 @@ MAX_ROTATION_ANGLE = 1e8
 SKEW_TOLERANCE = 1e-9
 #: Axis returned for the identity rotation, whose axis is undefined (angle 0).
 DEFAULT_AXIS = (1.0, 0.0, 0.0)
+#: The rows of a frame Jacobian J = [linear; angular] (§3.2.2) that each ``part`` of ``manipulability`` keeps
+#: [Yoshikawa 1985] (both layers).
+MANIPULABILITY_PARTS: dict[str, slice] = {
+    "translation": slice(0, 3),
+    "rotation": slice(3, 6),
+    "full": slice(0, 6),
+}
 
 
 class AxisAngle(NamedTuple):

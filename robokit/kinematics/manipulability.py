@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from robokit import _validate
-from robokit._conventions import REFERENCE_FRAMES, reference_frame
+from robokit._conventions import MANIPULABILITY_PARTS, REFERENCE_FRAMES, reference_frame
 from robokit._validate import configuration
 
 if TYPE_CHECKING:
@@ -34,12 +34,6 @@ if TYPE_CHECKING:
 
 __all__ = ["MANIPULABILITY_PARTS", "manipulability"]
 
-#: The rows of J = [linear; angular] each ``part`` keeps.
-MANIPULABILITY_PARTS: dict[str, slice] = {
-    "translation": slice(0, 3),
-    "rotation": slice(3, 6),
-    "full": slice(0, 6),
-}
 
 _compute_frame_jacobian = pin.computeFrameJacobian
 _singular_values = np.linalg.svd

@@ -24,7 +24,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from robokit._conventions import REFERENCE_FRAMES, joint_configuration, joint_model, reference_frame
+from robokit._conventions import (
+    MANIPULABILITY_PARTS,
+    REFERENCE_FRAMES,
+    joint_configuration,
+    joint_model,
+    reference_frame,
+)
 from robokit._validate import configuration, tangent
 from robokit.errors import UnsupportedJoint
 from robokit.textbook.spatial import _adjoint, _homogeneous, _quat_to_matrix, _rodrigues, _se3_inverse
@@ -260,9 +266,6 @@ def frame_velocity(
 
 # -- manipulability [Yoshikawa 1985] -------------------------------------------------------------------------
 
-#: The rows of J = [linear; angular] each ``part`` of :func:`manipulability` keeps.
-_PARTS = {"translation": slice(0, 3), "rotation": slice(3, 6), "full": slice(0, 6)}
-
 
 def manipulability(
     robot: Robot,
@@ -279,7 +282,7 @@ def manipulability(
     determinant that rounds below zero at a singularity is 0. The fast path takes the singular values."""
     from robokit._validate import choice
 
-    rows = _PARTS[choice(part, tuple(_PARTS), "part")]
+    rows = MANIPULABILITY_PARTS[choice(part, tuple(MANIPULABILITY_PARTS), "part")]
     J = frame_jacobian(robot, q, frame, reference)[rows]
     if J.shape[1] == 0:  # no joint: the frame cannot move
         return 0.0
