@@ -11,15 +11,18 @@ or the number of workers.
 - ``"processes"``: :class:`concurrent.futures.ProcessPoolExecutor` on this machine (``spawn`` processes: the same
   on Linux, macOS and Windows, and safe beside threads). The function, robot description and arguments go to
   each process once (the robot as its pickled models: the same machine and Pinocchio, and ~0.1 s to build
-  where parsing the Panda's URDF and meshes again takes 0.7 s); items and results travel by cloudpickle, so a function or a result type defined in a script
-  or a notebook works. A process that dies breaks the pool: the chunks it had not returned are computed again on
-  a new pool, up to :data:`POOL_RESTARTS` times; then what is left runs one item at a time, and an item during
-  which the process dies gives a ``Failed`` entry of type ``WorkerDied``.
+  where parsing the Panda's URDF and meshes again takes 0.7 s); items and results travel by cloudpickle, so a
+  function or a result type defined in a script or a notebook works. Each call starts its pool and ends it
+  (about 1.3 s of start-up on 2 cores: interpreters that import robokit and Pinocchio). A process that dies
+  breaks the pool: the chunks it had not returned are computed again on a new pool, up to
+  :data:`POOL_RESTARTS` times; then what is left runs one item at a time, and an item during which the process
+  dies gives a ``Failed`` entry of type ``WorkerDied``.
 - ``"dask"``: a ``distributed.Client`` — a running scheduler (``client="tcp://host:8786"`` or a Client), or a
   :func:`local_cluster` started for the call and closed after it. The function, description and arguments are
   one task whose result each worker keeps; each chunk is a task that depends on it. When a worker dies, the
-  scheduler computes its tasks again on the others; a chunk that kills workers repeatedly (Dask's
-  ``allowed-failures``, 3 by default) gives ``Failed`` entries of type ``KilledWorker``.
+  scheduler computes its tasks again on the others. A chunk that kills the workers running it more than Dask's
+  ``allowed-failures`` (3 by default) runs again one item per task, and the item that kills them gives a
+  ``Failed`` entry of type ``WorkerDied``, as on the processes engine.
 
 A result that does not pickle cannot leave its worker: it gives a ``Failed`` entry too. Each worker runs its BLAS
 on one thread (processes × threads would oversubscribe the cores).
@@ -52,7 +55,7 @@ import numpy as np
 
 from robokit import _validate
 from robokit.batch.failed import Failed
-from robokit.batch.robots import RobotDescription, describe, instance
+from robokit.batch.robots import RobotDescription, describe, fingerprint, instance
 from robokit.batch.seeds import ItemSeeds
 from robokit.batch.store import Store
 from robokit.errors import BatchError, DaskUnavailable, InvalidArgument, RobokitError
@@ -176,12 +179,13 @@ def _pool(job: bytes, workers: int) -> Iterator[concurrent.futures.ProcessPoolEx
             raise
 
 
-def _died(i: int) -> Failed:
+def _died(i: int, detail: str = "") -> Failed:
+    """Item i during which the worker process died (on every engine the same entry)."""
     return Failed(
         i,
         "WorkerDied",
         "the worker process died while computing this item (the interpreter crashed or was killed: run the item "
-        "with engine='serial' to see how)",
+        f"with engine='serial' to see how){detail}",
     )
 
 
@@ -316,19 +320,24 @@ def _load_job(job: bytes) -> _Job:
 def _dask(job: bytes, chunks: list[Chunk], client: Any) -> Iterator[list[tuple[int, Any]]]:
     distributed = _distributed()
     shared = client.submit(_load_job, job, pure=False)  # a task, not scattered data: recomputed if lost
-    futures = {client.submit(_run_chunk, shared, chunk, pure=False): k for k, (_, chunk) in enumerate(chunks)}
+    futures = {client.submit(_run_chunk, shared, chunk[1], pure=False): chunk for chunk in chunks}
+    running = distributed.as_completed(futures)
     try:
-        for future in distributed.as_completed(futures):
-            indices = chunks[futures[future]][0]
+        for future in running:
+            indices, payload = futures.pop(future)
             if future.status == "error":
                 exc = future.exception()
-                if isinstance(exc, distributed.KilledWorker):
-                    message = (
-                        f"the chunk of items {indices[0]}…{indices[-1]} killed the workers that ran it: {exc}"
-                    )
-                    yield [(i, Failed(i, "KilledWorker", message)) for i in indices]
+                if not isinstance(exc, distributed.KilledWorker):
+                    raise _chunk_error("dask", indices, exc) from exc
+                if len(indices) == 1:  # this item killed every worker that ran it
+                    yield [(indices[0], _died(indices[0], f" ({exc})"))]
                     continue
-                raise _chunk_error("dask", indices, exc) from exc
+                for i, item in zip(*pickle.loads(payload), strict=True):  # find the item: one per task
+                    single = ([i], cloudpickle.dumps(([i], [item])))
+                    again = client.submit(_run_chunk, shared, single[1], pure=False)
+                    futures[again] = single
+                    running.add(again)
+                continue
             yield pickle.loads(future.result())
             future.release()
     finally:
@@ -471,7 +480,7 @@ def map(
             ``fn(robot, item, **kwargs)``; when it has a parameter ``rng``, it also gets ``rng=`` the item's own
             ``np.random.Generator``. It should not change the robot's model: a worker keeps its robot for the
             next items.
-        items: the items, in order (any iterable but a string or a mapping; each must pickle for the
+        items: the items, in order (any iterable but a string, a mapping or a set; each must pickle for the
             processes and dask engines).
         robot: a registry name (``"panda"``), a URDF path, a :class:`~robokit.Robot` (its obstacles, collision
             pairs and friction included), a zero-argument callable returning a Robot, or a
@@ -540,9 +549,12 @@ def map(
     results: list[Any] = [None] * n
     writer = None
     if store is not None:
-        described = description if description is not None else describe(own)
         # the robot's fingerprint, the same whichever way it is sent (a store resumes on any engine)
-        key = repr(described.expected) if described.expected else described.key
+        if own is not None:
+            key = repr(tuple(fingerprint(own).items()))
+        else:
+            assert description is not None
+            key = repr(description.expected) if description.expected else description.key
         writer = Store(store, n, _identity(fn, work, job, key), fresh=not _validate.flag(resume, "resume"))
         for i, value in writer.done.items():
             results[i] = value
@@ -582,11 +594,17 @@ def map(
                 target = own if own is not None else instance(description)  # type: ignore[arg-type]
                 size = chunk_size or _default_chunk(len(pending), 1)
                 outcomes = (_call_chunk(job, target, *chunk) for chunk in chunks(size))
+                if writer is not None:  # what is stored is what a worker would send: results that pickle
+                    outcomes = (pickle.loads(_pack(outcome)) for outcome in outcomes)
             elif engine == "processes":
                 count = workers or os.cpu_count() or 1
                 outcomes = _processes(
                     payload, packed(chunk_size or _default_chunk(len(pending), count)), count
                 )
+            elif client is None:  # the chunks packed (items checked) before the local cluster starts
+                count = workers or os.cpu_count() or 1
+                local_chunks = packed(chunk_size or _default_chunk(len(pending), count))
+                outcomes = _dask(payload, local_chunks, stack.enter_context(_client(None, count)))
             else:
                 dask_client = stack.enter_context(_client(client, workers))
                 count = sum(dask_client.nthreads().values()) or 1

@@ -14,7 +14,8 @@ What a description carries, by kind:
   frames, colours), the collision pairs, the friction coefficients of :func:`robokit.contact.set_friction` and
   ``q0``.
 - ``"models"``: any other robot (built in code, or a loaded one changed in a way the recipe does not record,
-  such as edited joint limits or :func:`robokit.collision.convex_hulls`), as its pickled Pinocchio models
+  such as edited joint limits or :func:`robokit.collision.convex_hulls`), and every robot the ``processes``
+  engine sends (``describe(robot, models=True)``: the same machine), as its pickled Pinocchio models
   (``pin.Model`` and the collision ``pin.GeometryModel``, meshes included; not the visual model: workers do not
   draw) with the same registries. The workers need the same Pinocchio version; the description is as large as
   the collision meshes (4 MB for the Panda).
@@ -98,14 +99,16 @@ class RobotDescription:
     key: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise InvalidArgument(f"kind: expected one of {KINDS}, received {self.kind!r}")
         if not self.key:
             content = (self.kind, self.source, self.options, self.obstacles, self.collision_pairs)
-            digest = hashlib.sha256(_dumps((*content, self.friction, self.q0, self.expected)))
+            digest = hashlib.sha256(cloudpickle.dumps((*content, self.friction, self.q0, self.expected)))
             if self.models is not None:
-                digest.update(_dumps(self.models))
+                digest.update(cloudpickle.dumps(self.models))
             if self.factory is not None:
                 try:
-                    digest.update(_dumps(self.factory))
+                    digest.update(cloudpickle.dumps(self.factory))
                 except Exception:  # serial runs need no pickling; the other engines refuse it with the reason
                     digest.update(f"unpicklable {id(self.factory)}".encode())
             object.__setattr__(self, "key", digest.hexdigest()[:16])
@@ -113,10 +116,6 @@ class RobotDescription:
     def __repr__(self) -> str:
         extra = f", {len(self.obstacles)} obstacles" if self.obstacles else ""
         return f"RobotDescription({self.kind!r}, {self.source!r}{extra}, key={self.key!r})"
-
-
-def _dumps(obj: Any) -> bytes:
-    return cloudpickle.dumps(obj)
 
 
 # -- the fingerprint --------------------------------------------------------------------------------------------
@@ -213,8 +212,8 @@ def _load_recipe(robot: Robot) -> tuple[str, tuple[tuple[str, Any], ...]] | None
 _DESCRIBED: weakref.WeakKeyDictionary[Robot, dict[bool, tuple[dict[str, str], RobotDescription]]] = (
     weakref.WeakKeyDictionary()
 )
-#: (name or path, models) → description, for robots given by name.
-_BY_SOURCE: dict[tuple[str, bool], RobotDescription] = {}
+#: (name or path, models, the file's mtime and size) → description, for robots given by name or path.
+_BY_SOURCE: dict[tuple[str, bool, tuple[int, ...]], RobotDescription] = {}
 
 
 def describe(robot: Any, *, models: bool = False) -> RobotDescription:
@@ -236,13 +235,18 @@ def describe(robot: Any, *, models: bool = False) -> RobotDescription:
             source.endswith(".urdf") or os.sep in source or os.path.exists(source)
         ):
             source = os.path.abspath(source)  # a path (load's rule): the same file from any working folder
-        description = _BY_SOURCE.get((source, models))
+        try:  # a file edited since is another robot
+            stat = os.stat(source)
+            stamp: tuple[int, ...] = (stat.st_mtime_ns, stat.st_size)
+        except OSError:
+            stamp = ()  # a registry name, or a missing file (load says so)
+        description = _BY_SOURCE.get((source, models, stamp))
         if description is None:
             loaded = load(source)
             found = fingerprint(loaded)
             description = _described_by_models(loaded, found) if models else _recipe(loaded, found)
             _remember(description, loaded)  # this process's instance: no second load
-            _BY_SOURCE[(source, models)] = description
+            _BY_SOURCE[(source, models, stamp)] = description
         return description
     if isinstance(robot, Robot):
         found = fingerprint(robot)
@@ -285,10 +289,8 @@ def _described_by_recipe(robot: Robot, found: dict[str, str]) -> RobotDescriptio
     description = _recipe(robot, found)
     try:
         rebuilt = _build(description)
-    except (
-        Exception
-    ):  # the recipe does not build this robot (a file moved, geometry added by hand): send the models
-        return None
+    except Exception:
+        return None  # the recipe does not build this robot (a file moved, geometry added by hand): send the models
     if fingerprint(rebuilt) != found:
         return None
     _remember(description, rebuilt)

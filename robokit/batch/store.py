@@ -2,8 +2,9 @@
 
 A store is a folder::
 
-    manifest.json                     what sweep it holds: the number of items, the function, a digest of the
-                                      items, robot, seed and arguments (another sweep is refused)
+    manifest.json                     what sweep it holds: the number of items, the function and a digest of
+                                      its code, digests of the items and arguments, the robot's fingerprint
+                                      and the seed (another sweep is refused)
     chunk-00000000-00000250.npz       the results of items 0 … 249, written when that chunk finished
     ...
 
@@ -16,8 +17,8 @@ chunk file is one ``np.load`` away for any user, and the results of robokit's sw
 names to numbers, strings, flags and arrays — which are written as columns (``np.load(path)`` reads them
 without pickle: ``index`` and one array per field). Failed items are columns too (``failed_index``,
 ``failed_type``, ``failed_message``, ``failed_traceback``). Results of any other type (an ``IKResult``, a
-``PlanResult``) are pickled inside the file as an object array; reading those needs ``allow_pickle=True``,
-which :func:`read` passes — open only the stores you wrote.
+``PlanResult``) are pickled (cloudpickle) into the byte array ``objects``, which :func:`read` unpickles — open
+only the stores you wrote.
 """
 
 from __future__ import annotations
@@ -27,9 +28,11 @@ import io
 import json
 import os
 import pathlib
+import pickle
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+import cloudpickle
 import numpy as np
 
 from robokit._io import write_bytes_atomic, write_text_atomic
@@ -94,10 +97,8 @@ def _encode(outcomes: list[tuple[int, Any]]) -> bytes:
     }
     values = [v for _, v in ok]
     columns = _columns(values) if values else ({}, {})
-    if columns is None:
-        objects = np.empty(len(values), dtype=object)
-        objects[:] = values
-        arrays["objects"] = objects
+    if columns is None:  # by cloudpickle, as the results came from the workers
+        arrays["objects"] = np.frombuffer(cloudpickle.dumps(values), dtype=np.uint8)
     else:
         arrays["fields"] = np.array(json.dumps(columns[1]))
         arrays.update({f"field:{k}": v for k, v in columns[0].items()})
@@ -107,10 +108,10 @@ def _encode(outcomes: list[tuple[int, Any]]) -> bytes:
 
 
 def _decode(path: pathlib.Path) -> list[tuple[int, Any]]:
-    with np.load(path, allow_pickle=True) as f:
+    with np.load(path, allow_pickle=False) as f:
         index = f["index"].tolist()
         if "objects" in f:
-            values = list(f["objects"])
+            values = list(pickle.loads(f["objects"].tobytes()))
         else:
             kinds: dict[str, str] = json.loads(f["fields"].item()) if "fields" in f else {}
             cols = {k: f[f"field:{k}"] for k in kinds}

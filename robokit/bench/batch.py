@@ -7,9 +7,9 @@
   configurations q* uniform within the limits (so that every target is reachable), sent as 4 × 4 matrices;
   the task :func:`solve_target` calls :func:`robokit.ik.solve` from ``q0`` with the item's own generator
   (``rng``, which :func:`robokit.batch.map` passes) and returns the record ``{success, q, iterations,
-  restarts, reason}``. The compiled core solves one in about 0.15 ms: a sub-millisecond item.
+  restarts, reason}``. The compiled core solves one in about 0.2 ms: a sub-millisecond item.
 - ``ik_python`` (§4.1): the same targets solved by the Python loop (``IKOptions(backend="python")``, about
-  2 ms per target): the same algorithm, items ten times heavier.
+  1.7 ms per target): the same algorithm, items about nine times heavier.
 - ``collision`` (§6.2): :data:`N_CONFIGURATIONS` configurations uniform within the limits, around two
   obstacles (:data:`OBSTACLES`, a table and a pillar, so that :func:`robokit.batch.describe` carries obstacles
   to the workers); the task is :func:`robokit.collision.in_collision` itself, about 80 µs per q.
@@ -101,7 +101,7 @@ __all__ = [
 ]
 
 TOPIC = "batch"
-#: The workloads, in display order, and the section of the notes of each; ``--quick`` runs two.
+#: The workloads, in display order, and the section of the notes of each; ``--quick`` runs three.
 WORKLOADS = {"ik": "4.1", "ik_python": "4.1", "collision": "6.2", "collision_chunking": "6.2"}
 QUICK_WORKLOADS = ("ik", "collision", "collision_chunking")
 #: IK targets (``ik``, ``ik_python``) and collision configurations, full run and ``--quick``.
@@ -312,7 +312,7 @@ def _configs(workload: str, n: int, quick: bool) -> list[Config]:
         return [
             Config("serial", 1),
             Config("loop", 1),
-            *(Config(engine, w) for engine in ("processes", "dask") for w in WORKERS),
+            *(Config(engine, w) for engine in ENGINES[1:] for w in WORKERS),
         ]
     sizes = QUICK_CHUNK_SIZES if quick else CHUNK_SIZES
     out = [Config("serial", 1)]

@@ -93,6 +93,16 @@ def test_an_item_that_kills_its_process_is_a_failed_entry(monkeypatch: pytest.Mo
     assert isinstance(results[3], batch.Failed) and results[3].type == "WorkerDied"
 
 
+def test_an_item_that_kills_its_dask_workers_is_the_same_failed_entry(dask_client: Any) -> None:
+    """Dask gives up on a chunk after its allowed failures; its items then run one per task, and only the item
+    that kills the workers fails — as on the processes engine (the nannies start new workers)."""
+    results = batch.map(
+        exit_on_three, list(range(6)), robot="planar_2r", engine="dask", client=dask_client, chunk_size=3
+    )
+    assert [r for i, r in enumerate(results) if i != 3] == [0, 1, 2, 4, 5]
+    assert isinstance(results[3], batch.Failed) and results[3].type == "WorkerDied"
+
+
 def test_a_scheduler_address_that_is_not_one() -> None:
     with pytest.raises(InvalidArgument, match="not a scheduler address"):
         batch.map(tip_height, [0.0], robot="planar_2r", engine="dask", client="nonsense")

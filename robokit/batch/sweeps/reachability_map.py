@@ -155,8 +155,9 @@ def reachability(
         targets: about how many cells (≥ 1).
         engine, workers, client, chunk_size, progress, resume: as :func:`robokit.batch.map`.
         rng: seed (int ≥ 0) of the bounds and of every cell's restarts.
-        out: a folder for ``cells/`` (the batch store: a rerun resumes; ``resume=False`` starts again), ``reachability.npz``,
-            ``reachability.png`` and ``summary.md`` / ``summary.json``; None writes nothing.
+        out: a folder for ``cells/`` (the batch store: a rerun resumes; ``resume=False`` starts again),
+            ``reachability.npz``, ``reachability.png`` and ``summary.md`` / ``summary.json``; None writes
+            nothing.
         options: :class:`~robokit.ik.IKOptions` (default :data:`REACHABILITY_OPTIONS`; no time budget, or the
             map depends on the machine's speed).
 
